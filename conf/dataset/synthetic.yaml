@@ -1,0 +1,19 @@
+# The embedded default dataset, rendered by the `synthesize` stage into data/synthetic.
+name: synthetic
+root: data/synthetic
+# fail: stop at the first bad sequence; skip: leave it out and record why in reports/skipped.json
+on_error: fail
+# Protocol sets (the paper's S1, S2, S3 and their synthetic counterparts).
+sets:
+  s1:
+    activities: [walk, jog, run]
+    train_environments: [A]
+    test_environments: [A]
+  s2:
+    activities: [bend, walk, jack, jump, wave1, wave2]
+    train_environments: [A]
+    test_environments: [A]
+  s3:
+    activities: [walk, jog, run, wave1, wave2]
+    train_environments: [A]
+    test_environments: [B]

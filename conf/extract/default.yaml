@@ -1,0 +1,2 @@
+# Foreground silhouettes (stage `extract`): `video` = background subtraction, `masks` = official masks.
+source: video

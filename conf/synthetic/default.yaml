@@ -1,0 +1,3 @@
+# Rendering of the embedded synthetic dataset (stage `synthesize`).
+seed: 2009
+size: default
