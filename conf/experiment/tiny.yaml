@@ -1,0 +1,11 @@
+# @package _global_
+# A tiny configuration for end-to-end tests and quick looks: `python -m stages.compose +experiment=tiny`,
+# or add `- experiment: tiny` to the defaults list of conf/config.yaml for `dvc exp run`.
+defaults:
+  - override /synthetic: tiny
+
+tracking:
+  particles: 60
+  n_jobs: 1
+eval:
+  permutations: 5

@@ -1,0 +1,119 @@
+# The pipeline. Each stage depends on exactly the code it runs and the parameter keys it reads, so a
+# change to circle.* reruns quantize and what follows, tracking.* reruns track and what follows, and
+# eval.* reruns evaluation only. Compose params.yaml from conf/ with `python -m stages.compose`.
+stages:
+  synthesize:
+    cmd: python -m stages.synthesize
+    deps:
+      - stages/synthesize.py
+      - stages/_common.py
+      - fqhma/synthetic.py
+      - fqhma/skeleton.py
+      - fqhma/io.py
+    params:
+      - synthetic
+    outs:
+      - data/synthetic
+
+  extract:
+    cmd: python -m stages.extract
+    deps:
+      - ${dataset.root}
+      - stages/extract.py
+      - stages/_common.py
+      - fqhma/datasets.py
+      - fqhma/video.py
+      - fqhma/silhouettes.py
+      - fqhma/io.py
+    params:
+      - dataset.name
+      - dataset.root
+      - dataset.on_error
+      - extract
+    outs:
+      - data/silhouettes
+    metrics:
+      - reports/skipped.json:
+          cache: false
+
+  track:
+    cmd: python -m stages.track
+    deps:
+      - data/silhouettes
+      - stages/track.py
+      - stages/_common.py
+      - fqhma/tracking.py
+      - fqhma/likelihood.py
+      - fqhma/skeleton.py
+      - fqhma/silhouettes.py
+      - fqhma/io.py
+    params:
+      - tracking.particles
+      - tracking.seed
+      - tracking.skeleton
+    outs:
+      - data/tracks.parquet
+
+  quantize:
+    cmd: python -m stages.quantize
+    deps:
+      - data/tracks.parquet
+      - stages/quantize.py
+      - stages/_common.py
+      - fqhma/circle.py
+      - fqhma/fuzzy.py
+      - fqhma/skeleton.py
+      - fqhma/io.py
+    params:
+      - circle
+      - tracking.skeleton
+    outs:
+      - data/states.parquet
+
+  qnt:
+    cmd: python -m stages.qnt
+    deps:
+      - data/states.parquet
+      - stages/qnt.py
+      - stages/_common.py
+      - fqhma/qnt.py
+      - fqhma/circle.py
+      - fqhma/fuzzy.py
+      - fqhma/io.py
+    params:
+      - circle
+      - qnt
+    outs:
+      - data/qnt.parquet
+
+  evaluate:
+    foreach: ${dataset.sets}
+    do:
+      cmd: python -m stages.evaluate ${key}
+      deps:
+        - data/qnt.parquet
+        - data/tracks.parquet
+        - data/silhouettes
+        - stages/evaluate.py
+        - stages/_common.py
+        - fqhma/protocol.py
+        - fqhma/qnt.py
+        - fqhma/baselines
+        - fqhma/io.py
+      params:
+        - eval
+        - dataset.sets.${key}
+      metrics:
+        - metrics/${key}.json:
+            cache: false
+      plots:
+        - plots/${key}/confusion.csv:
+            cache: false
+            template: confusion
+            x: predicted
+            y: actual
+        - plots/${key}/roc.csv:
+            cache: false
+            template: simple
+            x: fpr
+            y: tpr

@@ -1,0 +1,31 @@
+"""params.yaml is the composition of conf/: a test fails when someone edits one without the other."""
+from __future__ import annotations
+
+from omegaconf import OmegaConf
+
+from stages import compose
+from tests.conftest import ROOT
+
+
+def test_committed_params_equal_composition_of_conf():
+    committed = OmegaConf.to_container(OmegaConf.load(ROOT / "params.yaml"))
+    assert committed == compose.composed(), (
+        "params.yaml differs from conf/: run `python -m stages.compose` and commit params.yaml")
+
+
+def test_check_mode_detects_drift(tmp_path, monkeypatch):
+    target = tmp_path / "params.yaml"
+    monkeypatch.setattr(compose, "ROOT", tmp_path)
+    # compose reads conf/ from the real project but compares against the temporary params.yaml
+    monkeypatch.setattr(compose, "composed", lambda o=(), config_dir=None, _c=compose.composed:
+                        _c(o, config_dir or ROOT / "conf"))
+    target.write_text(compose.render(compose.composed()))
+    assert compose.main(["--check"]) == 0
+    target.write_text(compose.render(compose.composed(["circle.r=8"])))
+    assert compose.main(["--check"]) == 1
+
+
+def test_overrides_select_groups_and_values():
+    cfg = compose.composed(["circle.r=8", "synthetic=tiny"])
+    assert cfg["circle"]["r"] == 8
+    assert cfg["synthetic"] == OmegaConf.to_container(OmegaConf.load(ROOT / "conf/synthetic/tiny.yaml"))

@@ -1,0 +1,106 @@
+"""End to end: the DVC pipeline on the tiny configuration in a temporary git repository.
+
+Proves the stage cache's granularity: changing ``circle.r`` reruns quantize and what follows only,
+``tracking.particles`` reruns track and what follows only, an ``eval`` key reruns evaluation only.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT
+
+pytestmark = pytest.mark.slow
+
+UPSTREAM = ("synthesize", "extract", "track", "quantize", "qnt")
+
+
+def _run(cmd, cwd, env, check=True):
+    p = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    if check and p.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stdout}\n{p.stderr}")
+    return p
+
+
+def _ran(output: str) -> set[str]:
+    """Stages that actually ran (not skipped, not restored from the run cache)."""
+    return set(re.findall(r"Running stage '([^']+)'", output))
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory):
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    repo = tmp_path_factory.mktemp("pipeline")
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                           cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        src = ROOT / f
+        if src.is_file() and not f.startswith(("tests/", "benchmarks/")):
+            dst = repo / f
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst)
+    cfg = repo / "conf" / "config.yaml"
+    cfg.write_text(cfg.read_text().replace("  - _self_", "  - experiment: tiny\n  - _self_"))
+    env = dict(os.environ)
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    env.update(DVC_NO_ANALYTICS="1", DVC_IGNORE_ISATTY="1", TQDM_DISABLE="1",
+               GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
+               GIT_COMMITTER_EMAIL="t@t", PYTHONPATH=str(repo))
+    _run([sys.executable, "-m", "stages.compose"], repo, env)
+    _run(["git", "init", "-q"], repo, env)
+    _run(["git", "add", "-A"], repo, env)
+    _run(["git", "commit", "-qm", "tiny"], repo, env)
+    out = _run([sys.executable, "-m", "dvc", "repro"], repo, env)
+    return repo, env, out.stdout + out.stderr
+
+
+def _exp(repo, env, *overrides):
+    args = [sys.executable, "-m", "dvc", "exp", "run"]
+    for o in overrides:
+        args += ["-S", o]
+    p = _run(args, repo, env)
+    return p.stdout + p.stderr
+
+
+def test_full_run_produces_metrics_and_plots(repo):
+    path, _, out = repo
+    assert {"synthesize", "extract", "track", "quantize", "qnt"} <= _ran(out)
+    for s in ("s1", "s2", "s3"):
+        m = json.loads((path / "metrics" / f"{s}.json").read_text())
+        for key in ("ccr_mean", "n_sequences", "n_permutations", "time_per_recognition_s"):
+            assert key in m, (s, key)
+        assert 0.0 <= m["ccr_mean"] <= 1.0
+        assert any(k.startswith("ccr.") for k in m) and any(k.startswith("auc.") for k in m)
+        head = (path / "plots" / s / "confusion.csv").read_text().splitlines()[0]
+        assert head == "actual,predicted"
+        assert (path / "plots" / s / "roc.csv").read_text().startswith("class,fpr,tpr")
+    assert not list(path.glob("data/**/*.tmp*")), "a temporary file was left behind"
+
+
+def test_circle_change_reruns_quantize_and_after_only(repo):
+    path, env, _ = repo
+    ran = _ran(_exp(path, env, "circle.r=8"))
+    assert {"quantize", "qnt"} <= ran
+    assert not ran & {"synthesize", "extract", "track"}
+
+
+def test_particle_change_reruns_track_and_after_only(repo):
+    path, env, _ = repo
+    ran = _ran(_exp(path, env, "tracking.particles=40"))
+    assert "track" in ran
+    assert not ran & {"synthesize", "extract"}
+
+
+def test_eval_change_reruns_evaluation_only(repo):
+    path, env, _ = repo
+    _run([sys.executable, "-m", "dvc", "exp", "run"], path, env)  # back to the committed config
+    ran = _ran(_exp(path, env, "eval.seed=7"))
+    assert ran and all(s.startswith(("evaluate", "report")) for s in ran), ran
