@@ -37,14 +37,98 @@ dataset:
       - B
 synthetic:
   seed: 2009
-  size: default
+  subjects: 9
+  frames: 50
+  frames_jitter: 8
+  width: 180
+  height: 144
+  fps: 25.0
+  codec: FFV1
+  masks: true
+  n_jobs: 2
+  environments:
+    A:
+      activities:
+      - walk
+      - jog
+      - run
+      - bend
+      - jack
+      - jump
+      - wave1
+      - wave2
+      repetitions: 2
+      body_height: 66.0
+      noise: 3.0
+      blur: 0.0
+      style: wall
+    B:
+      activities:
+      - walk
+      - jog
+      - run
+      - wave1
+      - wave2
+      repetitions: 1
+      body_height: 54.0
+      noise: 6.0
+      blur: 0.7
+      style: field
 extract:
   source: video
+  low: 18.0
+  high: 30.0
+  shadow_min: 0.6
+  shadow_max: 0.97
+  shadow_chroma: 4.0
+  open_radius: 1
+  close_radius: 2
+  max_hole: 50
+  min_area: 30
+  background_frames: 300
+  repair_threshold: 60.0
+  repair_blur: 2.5
+  repair_dilate: 5
+  repair_margin: 30.0
+  donors: 5
+  donor_min_cc: 0.6
+  donor_min_span: 0.3
+  isolate_decoder: true
+  decode_timeout: 300
 tracking:
   particles: 400
   seed: 0
   n_jobs: 2
   skeleton: full
+  noise:
+    translation: 1.0
+    angle: 0.06
+    trunk: 0.02
+    translation_velocity: 0.5
+    angle_velocity: 0.04
+  damping: 0.8
+  likelihood:
+    beta: 25.0
+    w_bg: 1.0
+    w_fg: 1.0
+    w_edge: 0.5
+    edge_clip: 8.0
+    width_scale: 1.0
+  init:
+    height_frames: 10
+    samples: 3000
+    rounds: 6
+    keep: 60
+    sweeps: 2
+    grid: 48
+    spread: 0.05
+    pose: null
+  limits: null
+  min_area: 20
+  lost_iou: 0.2
+  reinit_after: 5
+  resample_threshold: 1.0
+  estimate: mean
 circle:
   r: 16
   s: 12
@@ -53,7 +137,37 @@ qnt:
   m: 24
   normalization: resample
   velocity: true
+  angular_velocity_scale: 0.3
+  hip_speed_scale: 0.25
+  velocity_weight: 1.0
+  hip_speed_weight: 1.0
 eval:
   seed: 0
   permutations: 50
   train_fraction: 0.5
+  train_fractions:
+  - 0.01
+  - 0.2
+  - 0.5
+  methods:
+  - qnt
+  - hmm
+  - fhmm
+  - mhi
+  n_jobs: 2
+  hmm:
+    states: 4
+    codebook_size: 16
+    iterations: 20
+    tol: 0.01
+    pseudocount: 0.1
+  fhmm:
+    lambdas:
+    - -0.5
+    - 0.0
+    - 1.0
+    - 4.0
+    inner_folds: 3
+  mhi:
+    tau: 20
+    shrinkage: 0.1

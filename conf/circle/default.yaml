@@ -1,4 +1,7 @@
 # Fuzzy qualitative unit circle (eqs. 3-8): r orientation states, s translation states.
+# r: number of orientation states over angle / 2 pi (eq. 3, the paper's 16); integer >= 2
 r: 16
+# s: number of translation states over distance from the hip / chain length (eq. 3, the paper's 12); integer >= 2
 s: 12
+# kappa0: core width of every state in units of its spread alpha (corrected eq. 6); > 0
 kappa0: 5.0

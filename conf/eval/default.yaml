@@ -1,4 +1,35 @@
-# Evaluation protocol (stage `evaluate`).
+# Evaluation protocol (stage `evaluate`, fqhma/protocol.py; paper Sec. III-B/C, note section 7).
+# Seed of the subject-disjoint random permutations (the same splits for every method).
 seed: 0
+# Number of random permutations of training and test subjects (the paper: 50).
 permutations: 50
+# Fraction of the training-environment subjects that train (at least one; at least one left to test).
 train_fraction: 0.5
+# Training fractions of Table VI (1 % means one subject), each run with `permutations` splits.
+train_fractions: [0.01, 0.2, 0.5]
+# Recognisers to evaluate: qnt (the paper's), hmm, fhmm (its baselines), mhi (Bobick & Davis).
+methods: [qnt, hmm, fhmm, mhi]
+# Parallel worker processes for the splits (joblib); 1 = in process.
+n_jobs: 2
+# Discrete HMM baseline (fqhma/baselines/hmm.py): left-right hidden states per class (the paper: 4),
+hmm:
+  states: 4
+  # k-means codebook size (discrete symbols of the per-frame track features),
+  codebook_size: 16
+  # Baum-Welch iterations at most and the log-likelihood gain that stops it earlier,
+  iterations: 20
+  tol: 0.01
+  # pseudocount added to expected emission counts (unseen symbols keep a non-zero probability).
+  pseudocount: 0.1
+# Fuzzy HMM baseline (fqhma/baselines/fhmm.py), same states/codebook/iterations as `hmm`:
+fhmm:
+  # Sugeno lambda values tried (> -1; 0 is the HMM), chosen by inner cross-validation on training subjects,
+  lambdas: [-0.5, 0.0, 1.0, 4.0]
+  # at most this many inner folds over the training subjects.
+  inner_folds: 3
+# Bobick & Davis MEI/MHI baseline (fqhma/baselines/mhi.py):
+mhi:
+  # motion history duration tau (frames),
+  tau: 20
+  # covariance shrinkage towards its mean variance, in [0, 1].
+  shrinkage: 0.1

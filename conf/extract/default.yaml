@@ -1,2 +1,25 @@
 # Foreground silhouettes (stage `extract`): `video` = background subtraction, `masks` = official masks.
 source: video
+# Background subtraction (fqhma/silhouettes.py); distances are RGB grey levels (0..255), areas pixels.
+low: 18.0               # hysteresis low threshold on ||frame - background||
+high: 30.0              # a blob must contain at least one pixel above this
+shadow_min: 0.6         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_min, shadow_max] ...
+shadow_max: 0.97
+shadow_chroma: 4.0      # ... and colour distortion ||I - aB|| below this
+open_radius: 1          # morphological opening radius (px): removes isolated noise
+close_radius: 2         # closing radius (px): bridges small gaps in limbs
+max_hole: 50            # holes up to this area (px) are filled (not the loop of raised arms)
+min_area: 30            # a largest blob smaller than this (px) is noise: empty frame
+background_frames: 300  # at most this many evenly spaced frames enter the median background
+# Repair of the median background when the person stays in place (jack, wave, bend), from donor
+# videos of the same scene (dataset-defined) in which the person crosses the field.
+repair_threshold: 60.0  # blurred median vs registered donors: larger differences are the person
+repair_blur: 2.5        # Gaussian sigma (px) before that comparison
+repair_dilate: 5        # grow the repaired area by this radius (px) before inpainting
+repair_margin: 30.0     # added to low/high inside the repaired area (its background is uncertain)
+donors: 5               # at most this many donors; 0 disables the repair
+donor_min_cc: 0.6       # ECC correlation a registered donor must reach to be used
+donor_min_span: 0.3     # a donor's silhouette centroid travels at least this fraction of the width
+# Decoding in a child process: an OpenCV crash (SIGABRT) becomes an error naming the file.
+isolate_decoder: true
+decode_timeout: 300     # seconds per video before the decoder is killed (null: no limit)

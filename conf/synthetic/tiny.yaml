@@ -1,3 +1,27 @@
-# A tiny rendering for tests: few subjects, short clips.
+# A tiny rendering for end-to-end tests (a few seconds): 3 subjects, 1 repetition, short clips.
+# Keys as in default.yaml (see there for their meaning).
 seed: 2009
-size: tiny
+subjects: 3
+frames: 18
+frames_jitter: 2
+width: 180
+height: 144
+fps: 25.0
+codec: FFV1
+masks: true
+n_jobs: 1
+environments:
+  A:
+    activities: [walk, jog, run, bend, jack, jump, wave1, wave2]
+    repetitions: 1
+    body_height: 66.0
+    noise: 3.0
+    blur: 0.0
+    style: wall
+  B:
+    activities: [walk, jog, run, wave1, wave2]
+    repetitions: 1
+    body_height: 54.0
+    noise: 6.0
+    blur: 0.7
+    style: field

@@ -1,5 +1,34 @@
-# Condensation tracking (stage `track`).
-particles: 400
-seed: 0
-n_jobs: 2
-skeleton: full
+# Condensation tracking (stage `track`; fqhma/tracking.py, fqhma/likelihood.py).
+particles: 400            # particles per frame (the paper's 400, 800, 2000)
+seed: 0                   # root seed; each sequence's seed is derived from it and its sequence_id
+n_jobs: 2                 # sequences tracked in parallel (results identical for any value)
+skeleton: full            # half (the paper's 5 DOF) | full (both arms and both legs)
+noise:                    # dynamics: constant velocity + Gaussian noise (std per frame)
+  translation: 1.0        # px, on tx, ty
+  angle: 0.06             # rad, on the limb joints
+  trunk: 0.02             # rad, on the trunk angle
+  translation_velocity: 0.5  # px/frame, on the translation velocities
+  angle_velocity: 0.04    # rad/frame, on the joint velocities (trunk: scaled by trunk/angle)
+damping: 0.8              # fraction of the velocity kept per frame (1 = constant velocity)
+likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovered + w_edge edge/edge_clip)
+  beta: 25.0              # sharpness (inverse temperature)
+  w_bg: 1.0               # weight of the model's fraction on background
+  w_fg: 1.0               # weight of the silhouette's fraction left uncovered
+  w_edge: 0.5             # weight of the outline's mean distance to silhouette edges
+  edge_clip: 8.0          # px: edge distances are clipped here
+  width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
+init:                     # automatic initialisation (unless pose is given)
+  height_frames: 10       # first non-empty frames whose bounding boxes give the body height
+  samples: 3000           # random poses in the first search round
+  rounds: 6               # refinement rounds around the best poses
+  keep: 60                # poses kept between rounds
+  sweeps: 2               # coordinate sweeps (grid per joint) on the best pose
+  grid: 48                # grid values per joint and sweep
+  spread: 0.05            # rad (x20 px for tx, ty): spread of the initial particles
+  pose: null              # manual initial pose {tx, ty, height (px), <joint>: rad for every joint}
+limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
+min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
+lost_iou: 0.2             # estimate IoU with the silhouette below this flags the frame lost
+reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
+resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
+estimate: mean            # mean (weighted particle mean) | map (best particle)

@@ -1,0 +1,86 @@
+"""Speed of the condensation tracker on one core: frames/s at 400, 800, 2000 particles on 180 x 144
+silhouettes, against a straightforward per-particle loop of the same likelihood, same run.
+
+Usage: ``python benchmarks/bench_tracking.py [--frames 60] [--loop-particles 40]``
+
+The silhouettes are a rendered walk (80 px tall body). The tracker starts from a manual pose, so the
+figures are per-frame costs (prediction, likelihood, weights, resampling, estimate), not the initial
+search. The loop's frame rate at N particles is 1 / (N x its measured time per particle).
+"""
+from __future__ import annotations
+
+import os
+
+for _v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from fqhma import likelihood as lk  # noqa: E402
+from fqhma import skeleton as sk  # noqa: E402
+from fqhma import tracking as tr  # noqa: E402
+
+
+def rendered_walk(T, height=80.0, H=144, W=180):
+    t = np.arange(T)
+    w = 2 * np.pi / 24
+    a = {"trunk": np.pi + 0.04 * np.sin(2 * w * t), "shoulder": np.pi / 2 + 0.35 * np.sin(w * t + np.pi),
+         "elbow": np.pi + 0.3 + 0.2 * np.sin(w * t), "hip": np.pi + 0.4 * np.sin(w * t),
+         "knee": np.pi - 0.35 - 0.3 * np.sin(w * t + 1.2),
+         "shoulder2": tr.mirror_angle("shoulder", np.pi / 2 + 0.35 * np.sin(w * t)),
+         "elbow2": tr.mirror_angle("elbow", np.pi + 0.3 + 0.2 * np.sin(w * t + np.pi)),
+         "hip2": tr.mirror_angle("hip", np.pi + 0.4 * np.sin(w * t + np.pi)),
+         "knee2": tr.mirror_angle("knee", np.pi - 0.35 - 0.3 * np.sin(w * t + np.pi + 1.2))}
+    tx, ty = 50 + 1.0 * t, np.full(T, 72.0)
+    L, R = lk.body_dimensions(height)
+    caps = lk.particle_capsules(a, tx, ty, L, R, sk.get_skeleton("full"))
+    masks = np.stack([lk.rasterize(c, (H, W)) for c in caps])
+    pose = {"tx": tx[0], "ty": ty[0], "height": height, **{j: float(sk.wrap(a[j][0])) for j in a}}
+    return masks, pose, caps
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--frames", type=int, default=60)
+    ap.add_argument("--loop-particles", type=int, default=40)
+    args = ap.parse_args()
+    masks, pose, _ = rendered_walk(args.frames)
+    # warm up the numba kernels
+    tr.track_sequence(masks[:3], tr.TrackerParams(particles=50, init=tr.InitParams(pose=pose)), 0)
+
+    # the straightforward loop: time per particle of the same likelihood
+    params = lk.LikelihoodParams()
+    rng = np.random.default_rng(0)
+    model = tr.BodyModel(sk.get_skeleton("full"), pose["height"], tr.TrackerParams())
+    x0 = np.array([pose["tx"], pose["ty"]] + [pose[j] for j in sk.get_skeleton("full").joints])
+    X = model.clip(x0 + rng.normal(0, 0.05, (args.loop_particles, model.dim)))
+    caps = model.capsules(X)
+    t0 = time.perf_counter()
+    ll_loop = lk.loop_log_likelihood(caps, masks[0], params)
+    loop_per_particle = (time.perf_counter() - t0) / len(caps)
+    ll_vec = lk.log_likelihood(caps, lk.prepare_frame(masks[0], params.edge_clip), params)
+    assert np.allclose(ll_loop, ll_vec), "loop and kernel disagree"
+
+    print(f"# one core; {args.frames} frames of 180 x 144; loop measured on {len(caps)} particles "
+          f"({loop_per_particle * 1e3:.3f} ms per particle)")
+    print("| particles | tracker frames/s | likelihood-only frames/s | loop frames/s | tracker / loop |")
+    print("|---|---|---|---|---|")
+    for n in (400, 800, 2000):
+        p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose))
+        t0 = time.perf_counter()
+        tr.track_sequence(masks, p, 0)
+        fps = args.frames / (time.perf_counter() - t0)
+        Xn = model.clip(x0 + rng.normal(0, 0.05, (n, model.dim)))
+        t0 = time.perf_counter()
+        for m in masks:
+            lk.log_likelihood(model.capsules(Xn), lk.prepare_frame(m, params.edge_clip), params)
+        fps_ll = args.frames / (time.perf_counter() - t0)
+        fps_loop = 1.0 / (n * loop_per_particle)
+        print(f"| {n} | {fps:.0f} | {fps_ll:.0f} | {fps_loop:.2f} | {fps / fps_loop:.0f}x |")
+
+
+if __name__ == "__main__":
+    main()

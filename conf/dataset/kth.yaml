@@ -1,0 +1,31 @@
+# KTH human actions (Schuldt, Laptev, Caputo 2004), the paper's S1. Clips
+# person<NN>_<action>_d<K>[_uncomp].avi flat or in per-action folders; 00sequences.txt (when present)
+# splits every clip into its repetitions, else a clip is one sequence.
+# KTH action names are mapped to the project's vocabulary by activity_names (sets use the mapped names).
+name: kth
+root: data/kth
+# fail: stop at the first bad sequence; skip: leave it out and record why in reports/skipped.json
+on_error: fail
+sequences_file: 00sequences.txt
+# scenarios d1 outdoors, d2 outdoors with scale variation, d3 other clothes, d4 indoors (null: all)
+scenarios: [d1, d2, d3, d4]
+# a clip name without _d<K> (person15_handwaving.avi) belongs to this scenario
+default_scenario: d1
+# extract only these (mapped) activities (null: all found)
+activities: [walk, jog, run]
+activity_names:
+  walking: walk
+  jogging: jog
+  running: run
+  boxing: box
+  handwaving: handwave
+  handclapping: handclap
+download:
+  base_url: http://www.nada.kth.se/cvap/actions/
+  files: [00sequences.txt, walking.zip, jogging.zip, running.zip, boxing.zip, handwaving.zip,
+          handclapping.zip]
+sets:
+  s1:
+    activities: [walk, jog, run]
+    train_environments: [d1, d2, d3, d4]
+    test_environments: [d1, d2, d3, d4]

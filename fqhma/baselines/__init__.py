@@ -1,0 +1,110 @@
+"""Baseline recognisers the paper compares the QNT against (Sec. III-C), on the same splits.
+
+- :mod:`fqhma.baselines.hmm`: 4-state left-right discrete HMM per class (hmmlearn ``CategoricalHMM``).
+- :mod:`fqhma.baselines.fhmm`: fuzzy HMM of Mohamed & Gader (Choquet integrals, Sugeno lambda-measures).
+- :mod:`fqhma.baselines.mhi`: Bobick & Davis motion energy / motion history images with Hu moments.
+
+This module holds what the two HMMs share: per-frame features of the tracks, the k-means codebook
+that turns them into discrete symbols, and the left-right initialisation (reading-the-paper note,
+section 7).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fqhma.skeleton import SKELETONS
+
+#: Body-length columns of tracks.parquet whose sum (pixels) scales the hip velocity.
+_BODY = ("len_trunk", "len_thigh", "len_shank")
+
+
+def frame_features(tracks, joints=None) -> dict:
+    """Per-frame features of every tracked sequence: ``sequence_id -> (T, D)`` float64, frames in order.
+
+    Per frame: ``cos`` and ``sin`` of every joint angle (circular, so no cut at 0 = 2 pi), every joint
+    velocity (rad/frame) and the hip velocity ``tx_vel, ty_vel`` divided by the body length
+    ``len_trunk + len_thigh + len_shank`` (1/frame), so that speed (walk, jog, run) is kept and
+    image scale is not. ``tracks`` is the tracks table (pandas DataFrame, columns as in
+    docs/architecture.md); ``joints`` defaults to those of the ``full`` skeleton present in it.
+    """
+    if joints is None:
+        joints = [j for j in SKELETONS["full"].joints if j in tracks.columns]
+    need = ["sequence_id", "frame", "tx_vel", "ty_vel", *_BODY, *joints, *(f"{j}_vel" for j in joints)]
+    missing = [c for c in need if c not in tracks.columns]
+    if missing or not joints:
+        raise ValueError(f"tracks table lacks columns {missing or ['<joint angles>']}")
+    t = tracks.sort_values(["sequence_id", "frame"], kind="stable")
+    ang = t[list(joints)].to_numpy(float)
+    vel = t[[f"{j}_vel" for j in joints]].to_numpy(float)
+    body = t[list(_BODY)].to_numpy(float).sum(axis=1)
+    if np.any(body <= 0):
+        raise ValueError("tracks table: non-positive body length (len_trunk + len_thigh + len_shank)")
+    hip = t[["tx_vel", "ty_vel"]].to_numpy(float) / body[:, None]
+    feats = np.concatenate([np.cos(ang), np.sin(ang), vel, hip], axis=1)
+    ids = t["sequence_id"].to_numpy()
+    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+    return {ids[s]: f for s, f in zip(starts, np.split(feats, starts[1:]))}
+
+
+class Codebook:
+    """k-means vector quantiser of standardised frame features (the HMMs' discrete symbols).
+
+    ``size`` codewords (fewer if there are fewer distinct frames), scikit-learn ``KMeans`` seeded by
+    ``seed``; features are z-scored with the training frames' mean and standard deviation.
+    """
+
+    def __init__(self, size: int = 16, seed: int = 0, n_init: int = 1):
+        self.size, self.seed, self.n_init = int(size), int(seed), int(n_init)
+
+    def fit(self, frames: np.ndarray) -> "Codebook":
+        from sklearn.cluster import KMeans
+
+        frames = np.asarray(frames, float)
+        self.mean_ = frames.mean(axis=0)
+        self.scale_ = np.maximum(frames.std(axis=0), 1e-9)
+        z = (frames - self.mean_) / self.scale_
+        k = int(min(self.size, len(np.unique(z.round(9), axis=0))))
+        self.kmeans_ = KMeans(n_clusters=max(k, 1), n_init=self.n_init, random_state=self.seed).fit(z)
+        self.n_symbols_ = self.size  # symbol alphabet stays `size` so emission matrices are comparable
+        return self
+
+    def encode(self, frames: np.ndarray) -> np.ndarray:
+        """Symbol (codeword index, int64) of every frame."""
+        z = (np.asarray(frames, float) - self.mean_) / self.scale_
+        return self.kmeans_.predict(z).astype(np.int64)
+
+
+def concat(symbol_lists) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenated symbols and the ``(n + 1,)`` offsets of the sequences in it."""
+    lengths = np.array([len(s) for s in symbol_lists], dtype=np.int64)
+    if np.any(lengths < 1):
+        raise ValueError("a sequence has no frames")
+    offsets = np.r_[0, np.cumsum(lengths)].astype(np.int64)
+    return np.concatenate([np.asarray(s, np.int64) for s in symbol_lists]), offsets
+
+
+def left_right_init(symbol_lists, n_states: int, n_symbols: int, pseudocount: float):
+    """Initial ``(pi, A, B)`` of a left-right model (note, section 7).
+
+    ``pi = [1, 0, ...]``; ``A`` upper bidiagonal with the stay probability ``1 - 1/d`` for the mean
+    state duration ``d = mean(T) / n_states`` (the last state absorbs); ``B`` from the uniform
+    segmentation of every training sequence into ``n_states`` equal parts, plus ``pseudocount``.
+    Deterministic, so the HMM and the FHMM start from the same model.
+    """
+    pi = np.zeros(n_states)
+    pi[0] = 1.0
+    mean_t = float(np.mean([len(s) for s in symbol_lists]))
+    stay = 1.0 - 1.0 / max(mean_t / n_states, 1.0 + 1e-9)
+    stay = min(max(stay, 0.05), 0.95)
+    A = np.zeros((n_states, n_states))
+    idx = np.arange(n_states - 1)
+    A[idx, idx] = stay
+    A[idx, idx + 1] = 1.0 - stay
+    A[-1, -1] = 1.0
+    B = np.full((n_states, n_symbols), float(pseudocount))
+    for s in symbol_lists:
+        s = np.asarray(s, np.int64)
+        seg = np.minimum((np.arange(len(s)) * n_states) // len(s), n_states - 1)
+        np.add.at(B, (seg, s), 1.0)
+    B /= B.sum(axis=1, keepdims=True)
+    return pi, A, B

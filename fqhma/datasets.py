@@ -1,0 +1,299 @@
+"""The datasets of Sec. III-A as lists of sequence records: Weizmann (S2), KTH (S1) and the synthetic set.
+
+``list_sequences(dataset_cfg) -> list[Sequence]`` with ``dataset_cfg`` a plain mapping (the ``dataset``
+group of the configuration): ``name`` (``synthetic`` | ``weizmann`` | ``kth``), ``root`` and the keys of
+that dataset (see ``conf/dataset/<name>.yaml``). A record names the video file (or None), the frame
+range of the sequence inside it and, for Weizmann, the key of its official mask array.
+
+Activity names: Weizmann's own (``bend``, ``jack``, ``jump``, ``pjump``, ``run``, ``side``, ``skip``,
+``walk``, ``wave1``, ``wave2``); KTH's are mapped by ``activity_names`` (default ``walking -> walk``,
+``jogging -> jog``, ``running -> run``, ``boxing -> box``, ``handwaving -> handwave``,
+``handclapping -> handclap``) so that the protocol sets share the synthetic set's vocabulary.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+WEIZMANN_ACTIONS = ("bend", "jack", "jump", "pjump", "run", "side", "skip", "walk", "wave1", "wave2")
+KTH_ACTIONS = ("boxing", "handclapping", "handwaving", "jogging", "running", "walking")
+KTH_ACTIVITY_NAMES = {"walking": "walk", "jogging": "jog", "running": "run", "boxing": "box",
+                      "handwaving": "handwave", "handclapping": "handclap"}
+
+
+class DatasetError(ValueError):
+    """The dataset on disk does not match what its configuration says; the message names the file."""
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """One sequence: where its frames are and its labels.
+
+    ``start``/``stop``: 0-based half-open frame range inside ``video`` (``stop`` None = to the end).
+    ``scene``: sequences of one scene share a camera set-up (background repair may borrow across them).
+    """
+
+    sequence_id: str
+    subject: str
+    activity: str
+    environment: str
+    repetition: int
+    video: Path | None
+    start: int = 0
+    stop: int | None = None
+    fps: float = 25.0
+    mask_key: str | None = None
+    scene: str = ""
+    extra: dict = field(default_factory=dict, compare=False)
+
+
+def list_sequences(dataset_cfg: dict, source: str = "video") -> list[Sequence]:
+    """The sequences of the dataset ``dataset_cfg['name']`` under ``dataset_cfg['root']``.
+
+    ``source``: ``video`` lists the videos found; ``masks`` (Weizmann only) lists the entries of the
+    official mask file, with their video when it is present.
+    """
+    cfg = dict(dataset_cfg)
+    if source not in ("video", "masks"):
+        raise DatasetError(f"source must be 'video' or 'masks', not {source!r}")
+    if source == "masks" and cfg.get("name") != "weizmann":
+        raise DatasetError(f"dataset {cfg.get('name')!r} has no official silhouettes: use extract.source=video")
+    cfg["_source"] = source
+    name = cfg.get("name")
+    if "root" not in cfg:
+        raise DatasetError("dataset config has no 'root'")
+    root = Path(cfg["root"])
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root}: dataset root of {name!r} not found (set dataset.root, or run "
+                                "the download stage)")
+    if name == "synthetic":
+        return _synthetic(root, cfg)
+    if name == "weizmann":
+        return _weizmann(root, cfg)
+    if name == "kth":
+        return _kth(root, cfg)
+    raise DatasetError(f"unknown dataset name {name!r}: expected synthetic, weizmann or kth")
+
+
+def _filter_activities(seqs, cfg, known, where):
+    acts = cfg.get("activities")
+    if acts is None:
+        return seqs
+    unknown = sorted(set(acts) - set(known))
+    if unknown:
+        raise DatasetError(f"{where}: unknown activity name(s) {unknown} in dataset.activities; "
+                           f"known: {sorted(known)}")
+    return [s for s in seqs if s.activity in set(acts)]
+
+
+# ---------------------------------------------------------------------------------------------------
+# synthetic
+
+SYNTHETIC_COLUMNS = ("sequence_id", "subject", "activity", "environment", "repetition", "n_frames",
+                     "height", "width", "fps", "video")
+
+
+def _synthetic(root: Path, cfg) -> list[Sequence]:
+    import pyarrow.parquet as pq
+
+    index = root / "index.parquet"
+    if not index.exists():
+        raise FileNotFoundError(f"{index}: synthetic index not found (run the synthesize stage)")
+    try:
+        table = pq.read_table(index)
+    except Exception as e:
+        raise DatasetError(f"{index}: unreadable parquet ({e})") from None
+    missing = [c for c in SYNTHETIC_COLUMNS if c not in table.column_names]
+    if missing:
+        raise DatasetError(f"{index}: missing column(s) {missing}")
+    rows = table.select(list(SYNTHETIC_COLUMNS)).to_pylist()
+    ids = [r["sequence_id"] for r in rows]
+    if len(set(ids)) != len(ids):
+        raise DatasetError(f"{index}: duplicate sequence_id values")
+    out = []
+    for r in rows:
+        out.append(Sequence(sequence_id=str(r["sequence_id"]), subject=str(r["subject"]),
+                            activity=str(r["activity"]), environment=str(r["environment"]),
+                            repetition=int(r["repetition"]), video=root / str(r["video"]), start=0,
+                            stop=int(r["n_frames"]), fps=float(r["fps"]), scene=f"synthetic-{r['environment']}",
+                            extra={"n_frames": int(r["n_frames"]), "height": int(r["height"]),
+                                   "width": int(r["width"])}))
+    return _filter_activities(out, cfg, {s.activity for s in out}, str(index))
+
+
+# ---------------------------------------------------------------------------------------------------
+# Weizmann
+
+
+def parse_weizmann_name(stem: str, where: str = "") -> tuple[str, str, int]:
+    """``daria_walk`` -> (daria, walk, 1); ``lena_walk2`` -> (lena, walk, 2); ``ido_wave1`` -> (ido, wave1, 1)."""
+    m = re.fullmatch(r"([a-z]+)_([a-z]+[0-9]?)", stem.lower())
+    if not m:
+        raise DatasetError(f"{where or stem}: not a Weizmann sequence name <subject>_<action>[<n>]")
+    subject, rest = m.groups()
+    if rest in WEIZMANN_ACTIONS:
+        return subject, rest, 1
+    if rest[-1].isdigit() and rest[:-1] in WEIZMANN_ACTIONS:
+        return subject, rest[:-1], int(rest[-1])
+    raise DatasetError(f"{where or stem}: unknown Weizmann action {rest!r}; known: {list(WEIZMANN_ACTIONS)}")
+
+
+def load_weizmann_masks(path, keys=None) -> dict:
+    """``original_masks`` of the official ``classification_masks.mat`` -> {name: bool (T, H, W)}.
+
+    The file stores uint8 0/1 arrays (rows, cols, frames); they are returned frames first. Errors name
+    the file: unreadable, no ``original_masks``, an entry that is not a 3-D 0/1 array.
+    """
+    import scipy.io as sio
+    import numpy as np
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: Weizmann mask file not found")
+    try:
+        mat = sio.loadmat(str(path), variable_names=["original_masks"])
+    except Exception as e:
+        raise DatasetError(f"{path}: unreadable MATLAB file ({type(e).__name__}: {e})") from None
+    if "original_masks" not in mat:
+        raise DatasetError(f"{path}: no variable 'original_masks'")
+    om = mat["original_masks"]
+    if om.dtype.names is None or om.size != 1:
+        raise DatasetError(f"{path}: 'original_masks' is not a MATLAB struct")
+    rec = om.reshape(-1)[0]
+    out = {}
+    for name in om.dtype.names:
+        if keys is not None and name not in keys:
+            continue
+        a = np.asarray(rec[name])
+        if a.ndim != 3 or a.shape[0] < 8 or a.shape[1] < 8 or a.shape[2] < 1:
+            raise DatasetError(f"{path}: original_masks.{name} has shape {a.shape}, expected rows x cols x frames")
+        if a.dtype.kind not in "biuf" or (a.dtype.kind == "f" and not np.isin(np.unique(a), (0, 1)).all()):
+            raise DatasetError(f"{path}: original_masks.{name} is not a 0/1 array (dtype {a.dtype})")
+        out[name] = np.ascontiguousarray(np.moveaxis(a != 0, 2, 0))
+    return out
+
+
+def weizmann_mask_names(path) -> list[str]:
+    """Field names of ``original_masks`` without loading the arrays (scipy's whosmat is not enough)."""
+    return sorted(load_weizmann_masks(path).keys())
+
+
+def _weizmann(root: Path, cfg) -> list[Sequence]:
+    source = cfg.get("_source", "video")
+    masks_file = root / cfg.get("masks_file", "classification_masks.mat")
+    videos = {}
+    for p in sorted(root.rglob("*")):
+        if p.suffix.lower() == ".avi" and p.is_file():
+            stem = p.stem.lower()
+            if stem in videos:
+                raise DatasetError(f"{p}: duplicate Weizmann video for {stem!r} (also {videos[stem]})")
+            videos[stem] = p
+    if source == "masks":
+        names = weizmann_mask_names(masks_file)
+    else:
+        names = sorted(videos)
+        if not names:
+            raise FileNotFoundError(f"{root}: no Weizmann videos (*.avi) found, flat or in <action>/ folders")
+    out = []
+    for stem in names:
+        where = str(videos.get(stem, masks_file))
+        subject, action, rep = parse_weizmann_name(stem, where)
+        out.append(Sequence(sequence_id=stem, subject=subject, activity=action, environment="weizmann",
+                            repetition=rep, video=videos.get(stem), fps=25.0, mask_key=stem, scene="weizmann"))
+    return _filter_activities(out, cfg, WEIZMANN_ACTIONS, str(root))
+
+
+# ---------------------------------------------------------------------------------------------------
+# KTH
+
+_KTH_RE = re.compile(r"person(\d+)_([a-z]+?)(?:_(d\d))?(?:_uncomp)?")
+
+
+def parse_kth_name(stem: str, default_scenario: str = "d1", where: str = "") -> tuple[str, str, str]:
+    """``person01_walking_d1_uncomp`` -> (person01, walking, d1); a missing scenario -> ``default_scenario``."""
+    m = _KTH_RE.fullmatch(stem.lower())
+    if not m:
+        raise DatasetError(f"{where or stem}: not a KTH clip name person<NN>_<action>_d<K>[_uncomp]")
+    num, action, scen = m.groups()
+    if action not in KTH_ACTIONS:
+        raise DatasetError(f"{where or stem}: unknown KTH action {action!r}; known: {list(KTH_ACTIONS)}")
+    return f"person{int(num):02d}", action, scen or default_scenario
+
+
+def parse_kth_sequences(path) -> dict:
+    """The official ``00sequences.txt``: {``person01_walking_d1``: [(start, stop), ...] 0-based half-open}.
+
+    Lines ``<clip>  frames  a-b, c-d, ...`` (1-based inclusive, CRLF or LF); ``*missing*`` clips map to
+    an empty list; other lines (the header text) are ignored. Malformed ranges raise DatasetError.
+    """
+    path = Path(path)
+    out = {}
+    for ln, line in enumerate(path.read_text(encoding="latin-1").splitlines(), 1):
+        line = line.strip()
+        m = re.match(r"(person\d+_[a-z]+_d\d)\s+(.*)$", line)
+        if not m:
+            continue
+        key, rest = m.group(1).lower(), m.group(2).strip()
+        if "*missing*" in rest:
+            out[key] = []
+            continue
+        rest = re.sub(r"^frames\s*", "", rest)
+        ranges = []
+        for part in rest.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            r = re.fullmatch(r"(\d+)\s*-\s*(\d+)", part)
+            if not r:
+                raise DatasetError(f"{path}:{ln}: malformed frame range {part!r} for {key}")
+            a, b = int(r.group(1)), int(r.group(2))
+            if a < 1 or b < a:
+                raise DatasetError(f"{path}:{ln}: empty or negative frame range {part!r} for {key}")
+            ranges.append((a - 1, b))
+        out[key] = ranges
+    return out
+
+
+def _kth(root: Path, cfg) -> list[Sequence]:
+    default_scen = cfg.get("default_scenario", "d1")
+    names = dict(KTH_ACTIVITY_NAMES)
+    names.update(cfg.get("activity_names") or {})
+    scenarios = cfg.get("scenarios")
+    seq_file = root / cfg.get("sequences_file", "00sequences.txt")
+    ranges = parse_kth_sequences(seq_file) if seq_file.exists() else {}
+    clips = {}
+    for p in sorted(root.rglob("*")):
+        if p.suffix.lower() != ".avi" or not p.is_file():
+            continue
+        person, action, scen = parse_kth_name(p.stem, default_scen, str(p))
+        key = f"{person}_{action}_{scen}"
+        if key in clips:
+            raise DatasetError(f"{p}: duplicate KTH clip {key} (also {clips[key]})")
+        clips[key] = p
+    if not clips:
+        raise FileNotFoundError(f"{root}: no KTH clips (person<NN>_<action>_d<K>[_uncomp].avi) found")
+    known = set(names.values())
+    acts = cfg.get("activities")
+    if acts is not None:
+        unknown = sorted(set(acts) - known)
+        if unknown:
+            raise DatasetError(f"{root}: unknown activity name(s) {unknown} in dataset.activities; "
+                               f"known: {sorted(known)}")
+    out = []
+    for key, p in sorted(clips.items()):
+        person, action, scen = key.split("_")
+        activity = names[action]
+        if scenarios is not None and scen not in scenarios:
+            continue
+        if acts is not None and activity not in acts:
+            continue
+        reps = ranges.get(key)
+        if reps == []:
+            continue  # listed as *missing* in 00sequences.txt: the clip is not part of the dataset
+        if not reps:
+            reps = [(0, None)]
+        for i, (a, b) in enumerate(reps, 1):
+            out.append(Sequence(sequence_id=f"{key}_{i}", subject=person, activity=activity, environment=scen,
+                                repetition=i, video=p, start=a, stop=b, fps=25.0, scene=key))
+    return out

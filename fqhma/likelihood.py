@@ -1,0 +1,503 @@
+"""Silhouette likelihood ``p(O_t | x)`` of the condensation tracker (Sec. II-B; reading-the-paper note 6).
+
+The body at a particle's pose is drawn as capsules (segments of the widths of
+:func:`fqhma.skeleton.segment_widths`, round ends) plus a disc for the head, and scored against the
+frame's foreground silhouette by
+
+* ``model_bg``: the fraction of the model's pixels that fall on background,
+* ``fg_uncovered``: the fraction of the silhouette's pixels that the model leaves uncovered,
+* ``edge``: the mean distance (pixels, clipped at ``edge_clip``) from the model's outline pixels to the
+  nearest silhouette edge pixel (distance transform of the edge map),
+
+``log p(O | x) = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip)``.
+
+Pixel convention: pixel ``(row i, column j)`` has its centre at image coordinates ``(x = j, y = i)``
+(y down); a pixel belongs to a capsule when its centre is within the capsule's radius of the segment.
+
+All particles are scored at once by :func:`render_stats`, a numba kernel that rasterises each
+particle's capsules as row spans (each capsule's slice by a pixel row is one interval, computed in
+closed form), merges them into runs, and counts pixels and distance sums with per-row prefix sums, so
+the cost grows with the body's height, not its area. :func:`loop_log_likelihood` is the straightforward
+per-particle loop of the same likelihood (full-image masks), used as the speed baseline and oracle.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numba as nb
+import numpy as np
+from scipy import ndimage
+
+from fqhma import skeleton as sk
+
+#: Statistic columns returned by :func:`render_stats`.
+STATS = ("area", "inter", "outline_n", "outline_dist")
+
+
+@dataclass(frozen=True)
+class LikelihoodParams:
+    """Weights of the likelihood terms (dimensionless), edge clip (pixels) and sharpness ``beta``."""
+
+    beta: float = 25.0
+    w_bg: float = 1.0
+    w_fg: float = 1.0
+    w_edge: float = 0.5
+    edge_clip: float = 8.0
+    #: Drawn widths are ``segment_widths(height, width_scale)``.
+    width_scale: float = 1.0
+
+    def __post_init__(self):
+        for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale"):
+            if not (np.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
+                raise ValueError(f"likelihood parameter {k} = {getattr(self, k)!r} must be finite and >= 0")
+        if not self.edge_clip > 0:
+            raise ValueError(f"likelihood parameter edge_clip = {self.edge_clip!r} must be > 0 (pixels)")
+
+
+#: Edge distances are quantised to this step (pixels) so that their sums over the outline are
+#: popcounts of bit planes.
+DT_QUANTUM = 0.25
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One silhouette prepared for scoring: packed bits of the mask and of the quantised edge distance."""
+
+    mask: np.ndarray        # (H, W) bool
+    dt: np.ndarray          # (H, W) float64: edge distance, clipped and quantised to DT_QUANTUM (px)
+    fg_bits: np.ndarray     # (H, NW) uint64: bit j of word k = column 64 k + j
+    valid_bits: np.ndarray  # (1, NW) uint64: the image's columns
+    planes: np.ndarray      # (B, H, NW) uint64: bit planes of dt / DT_QUANTUM
+    fg_area: int            # silhouette pixels
+
+    @property
+    def shape(self):
+        return self.mask.shape
+
+
+def _pack_rows(bits: np.ndarray) -> np.ndarray:
+    """(..., H, W) bool -> (..., H, ceil(W / 64)) uint64, column c at bit c % 64 of word c // 64."""
+    W = bits.shape[-1]
+    nw = -(-W // 64)
+    b = np.zeros(bits.shape[:-1] + (nw * 64,), bool)
+    b[..., :W] = bits
+    packed = np.packbits(b, axis=-1, bitorder="little")
+    return np.ascontiguousarray(packed).view("<u8").astype(np.uint64, copy=False)
+
+
+def silhouette_edges(mask: np.ndarray) -> np.ndarray:
+    """Edge pixels of a silhouette: foreground pixels with a 4-neighbour in the background (or off-image)."""
+    m = np.asarray(mask, dtype=bool)
+    p = np.pad(m, 1, constant_values=False)
+    interior = p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
+    return m & ~interior
+
+
+def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
+    """Prefix sums of ``mask`` (H, W) bool and of its edge distance transform, clipped at ``edge_clip`` px."""
+    m = np.asarray(mask, dtype=bool)
+    if m.ndim != 2:
+        raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")
+    H, W = m.shape
+    dt = np.full((H, W), float(edge_clip))
+    rows = np.flatnonzero(m.any(axis=1))
+    if rows.size:
+        # distances beyond the clip are constant: transform only the silhouette's box plus the clip
+        cols = np.flatnonzero(m.any(axis=0))
+        c = int(np.ceil(edge_clip)) + 1
+        r0, r1 = max(rows[0] - c, 0), min(rows[-1] + c + 1, H)
+        c0, c1 = max(cols[0] - c, 0), min(cols[-1] + c + 1, W)
+        sub = m[r0:r1, c0:c1]
+        p = np.pad(sub, 1, constant_values=False)  # off-image counts as background
+        edges = sub & ~(p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:])
+        # exact Euclidean distance to the nearest edge pixel (OpenCV's precise mask)
+        d = cv2.distanceTransform(np.where(edges, np.uint8(0), np.uint8(1)), cv2.DIST_L2,
+                                  cv2.DIST_MASK_PRECISE)
+        dt[r0:r1, c0:c1] = np.minimum(d, edge_clip)
+    q = np.rint(dt / DT_QUANTUM).astype(np.int64)
+    nplanes = max(1, int(q.max()).bit_length())
+    planes = _pack_rows(((q[None] >> np.arange(nplanes)[:, None, None]) & 1).astype(bool))
+    valid = _pack_rows(np.ones((1, W), bool))
+    return Frame(m, q * DT_QUANTUM, _pack_rows(m), valid, planes, int(m.sum()))
+
+
+# ----------------------------------------------------------------------------------------------
+# Capsules of particles
+
+
+def body_dimensions(height: float, width_scale: float = 1.0) -> tuple[dict, dict]:
+    """Segment lengths and capsule radii (pixels) for a body ``height`` px tall (radius = width / 2)."""
+    lengths = sk.segment_lengths(float(height))
+    widths = sk.segment_widths(float(height), width_scale)
+    radii = {k: 0.5 * float(v) for k, v in widths.items()}
+    return {k: float(v) for k, v in lengths.items()}, radii
+
+
+def particle_capsules(angles: dict, tx, ty, lengths: dict, radii: dict, skeleton: sk.Skeleton,
+                      landmarks: dict | None = None) -> np.ndarray:
+    """Capsules ``(P, C, 5)`` = ``(ax, ay, bx, by, radius)`` in image pixels for every particle.
+
+    ``angles``: joint -> (P,) radians; ``tx, ty``: (P,) hip in image pixels; ``lengths``/``radii``:
+    pixels. The last capsule is the head disc (``A = B = Hd``, radius ``head_radius``).
+    """
+    if landmarks is None:
+        landmarks = sk.forward(angles, lengths)
+    tx = np.asarray(tx, dtype=float)
+    ty = np.asarray(ty, dtype=float)
+    caps = sk.capsules(skeleton)
+    P = tx.shape[0]
+    out = np.empty((P, len(caps) + 1, 5))
+    for c, (wk, a, b) in enumerate(caps):
+        pa, pb = landmarks[a], landmarks[b]
+        out[:, c, 0] = tx + pa[..., 0]
+        out[:, c, 1] = ty - pa[..., 1]
+        out[:, c, 2] = tx + pb[..., 0]
+        out[:, c, 3] = ty - pb[..., 1]
+        out[:, c, 4] = radii[wk]
+    hd = landmarks["Hd"]
+    out[:, -1, 0] = out[:, -1, 2] = tx + hd[..., 0]
+    out[:, -1, 1] = out[:, -1, 3] = ty - hd[..., 1]
+    out[:, -1, 4] = lengths["head_radius"]
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# numba kernel
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _row_interval(y, ax, ay, bx, by, r, ux, uy, L):
+    """x-interval (lo, hi) of the capsule's slice by the row y (lo > hi when empty)."""
+    lo = np.inf
+    hi = -np.inf
+    dy = y - ay
+    if abs(dy) <= r:
+        h = np.sqrt(r * r - dy * dy)
+        lo = min(lo, ax - h)
+        hi = max(hi, ax + h)
+    dyb = y - by
+    if abs(dyb) <= r:
+        h = np.sqrt(r * r - dyb * dyb)
+        lo = min(lo, bx - h)
+        hi = max(hi, bx + h)
+    if L > 0.0:
+        rlo = -np.inf
+        rhi = np.inf
+        ok = True
+        # 0 <= (x - ax) ux + dy uy <= L  (between the two end caps)
+        if abs(ux) > 1e-12:
+            t0 = -dy * uy / ux
+            t1 = (L - dy * uy) / ux
+            if t0 > t1:
+                t0, t1 = t1, t0
+            rlo = max(rlo, t0)
+            rhi = min(rhi, t1)
+        else:
+            s = dy * uy
+            if s < 0.0 or s > L:
+                ok = False
+        # |-(x - ax) uy + dy ux| <= r  (within the radius of the axis)
+        if abs(uy) > 1e-12:
+            t0 = (dy * ux - r) / uy
+            t1 = (dy * ux + r) / uy
+            if t0 > t1:
+                t0, t1 = t1, t0
+            rlo = max(rlo, t0)
+            rhi = min(rhi, t1)
+        else:
+            if abs(dy * ux) > r:
+                ok = False
+        if ok and rlo <= rhi:
+            lo = min(lo, ax + rlo)
+            hi = max(hi, ax + rhi)
+    return lo, hi
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _intersect(as_, ae, na, bs, be, nb_, os_, oe):
+    """Intersection of two sorted lists of disjoint inclusive integer runs; returns the count."""
+    i = 0
+    j = 0
+    n = 0
+    while i < na and j < nb_:
+        s = max(as_[i], bs[j])
+        e = min(ae[i], be[j])
+        if s <= e:
+            os_[n] = s
+            oe[n] = e
+            n += 1
+        if ae[i] < be[j]:
+            i += 1
+        else:
+            j += 1
+    return n
+
+
+@nb.njit(cache=True, error_model="numpy", boundscheck=False)
+def _render_stats_kernel(caps, cum_fg, cum_dt, out):
+    P, C, _ = caps.shape
+    H = cum_fg.shape[0]
+    W = cum_fg.shape[1] - 1
+    # rows spanned by the tallest particle
+    rmax = 1
+    for p in range(P):
+        ylo = np.inf
+        yhi = -np.inf
+        for c in range(C):
+            r = caps[p, c, 4]
+            ylo = min(ylo, min(caps[p, c, 1], caps[p, c, 3]) - r)
+            yhi = max(yhi, max(caps[p, c, 1], caps[p, c, 3]) + r)
+        if yhi >= ylo:
+            rmax = max(rmax, int(np.floor(yhi) - np.ceil(ylo)) + 1)
+    bs = np.empty((rmax, C), np.int64)
+    be = np.empty((rmax, C), np.int64)
+    bn = np.empty(rmax, np.int64)
+    ms = np.empty((rmax, C), np.int64)
+    me = np.empty((rmax, C), np.int64)
+    mn = np.empty(rmax, np.int64)
+    # an intersection of run lists of sizes a and b has at most a + b - 1 runs
+    t1s = np.empty(2 * C, np.int64)
+    t1e = np.empty(2 * C, np.int64)
+    t2s = np.empty(3 * C, np.int64)
+    t2e = np.empty(3 * C, np.int64)
+    es = np.empty(C, np.int64)
+    ee = np.empty(C, np.int64)
+    for p in range(P):
+        ylo = np.inf
+        yhi = -np.inf
+        for c in range(C):
+            r = caps[p, c, 4]
+            ylo = min(ylo, min(caps[p, c, 1], caps[p, c, 3]) - r)
+            yhi = max(yhi, max(caps[p, c, 1], caps[p, c, 3]) + r)
+        y0 = int(np.ceil(ylo))
+        y1 = int(np.floor(yhi))
+        nrows = y1 - y0 + 1
+        if nrows <= 0:
+            out[p, 0] = 0.0
+            out[p, 1] = 0.0
+            out[p, 2] = 0.0
+            out[p, 3] = 0.0
+            continue
+        bn[:nrows] = 0
+        for c in range(C):
+            ax = caps[p, c, 0]
+            ay = caps[p, c, 1]
+            bx = caps[p, c, 2]
+            by = caps[p, c, 3]
+            r = caps[p, c, 4]
+            dx = bx - ax
+            dyy = by - ay
+            L = np.sqrt(dx * dx + dyy * dyy)
+            # the slab between the end caps and the band around the axis are linear in the row:
+            # x - ax in [dy * s1 + c1lo, dy * s1 + c1hi] and [dy * s2 - c2, dy * s2 + c2]
+            has_rect = L > 0.0
+            s1 = 0.0
+            c1lo = -np.inf
+            c1hi = np.inf
+            s2 = 0.0
+            c2 = np.inf
+            uy_l = 0.0
+            ux_l = 0.0
+            if has_rect:
+                ux = dx / L
+                uy = dyy / L
+                if abs(ux) > 1e-12:
+                    s1 = -uy / ux
+                    c1lo = 0.0
+                    c1hi = L / ux
+                    if c1lo > c1hi:
+                        c1lo, c1hi = c1hi, c1lo
+                else:
+                    uy_l = uy  # vertical axis: the slab is a range of rows
+                if abs(uy) > 1e-12:
+                    s2 = ux / uy
+                    c2 = abs(r / uy)
+                else:
+                    ux_l = ux  # horizontal axis: the band is a range of rows
+            r2 = r * r
+            cy0 = int(np.ceil(min(ay, by) - r))
+            cy1 = int(np.floor(max(ay, by) + r))
+            for y in range(cy0, cy1 + 1):
+                lo = np.inf
+                hi = -np.inf
+                dy = y - ay
+                if abs(dy) <= r:
+                    h = np.sqrt(r2 - dy * dy)
+                    lo = ax - h
+                    hi = ax + h
+                dyb = y - by
+                if abs(dyb) <= r:
+                    h = np.sqrt(r2 - dyb * dyb)
+                    lo = min(lo, bx - h)
+                    hi = max(hi, bx + h)
+                if has_rect:
+                    ok = True
+                    if uy_l != 0.0:
+                        sv = dy * uy_l
+                        ok = 0.0 <= sv <= L
+                    if ux_l != 0.0:
+                        ok = ok and abs(dy * ux_l) <= r
+                    if ok:
+                        t = dy * s1
+                        rlo = t + c1lo
+                        rhi = t + c1hi
+                        t = dy * s2
+                        rlo = max(rlo, t - c2)
+                        rhi = min(rhi, t + c2)
+                        if rlo <= rhi:
+                            lo = min(lo, ax + rlo)
+                            hi = max(hi, ax + rhi)
+                if lo <= hi:
+                    a = int(np.ceil(lo))
+                    b = int(np.floor(hi))
+                    if a <= b:
+                        i = y - y0
+                        k = bn[i]
+                        # insertion by start keeps the bucket sorted
+                        while k > 0 and bs[i, k - 1] > a:
+                            bs[i, k] = bs[i, k - 1]
+                            be[i, k] = be[i, k - 1]
+                            k -= 1
+                        bs[i, k] = a
+                        be[i, k] = b
+                        bn[i] += 1
+        # merge each row's spans into disjoint runs
+        for i in range(nrows):
+            n = 0
+            for k in range(bn[i]):
+                a = bs[i, k]
+                b = be[i, k]
+                if n > 0 and a <= me[i, n - 1] + 1:
+                    if b > me[i, n - 1]:
+                        me[i, n - 1] = b
+                else:
+                    ms[i, n] = a
+                    me[i, n] = b
+                    n += 1
+            mn[i] = n
+        area = 0.0
+        inter = 0.0
+        npix = 0.0
+        sdt = 0.0
+        nint = 0.0
+        sint = 0.0
+        for i in range(nrows):
+            y = y0 + i
+            for k in range(mn[i]):
+                area += me[i, k] - ms[i, k] + 1
+            if y < 0 or y >= H:
+                continue
+            for k in range(mn[i]):
+                a = max(ms[i, k], 0)
+                b = min(me[i, k], W - 1)
+                if a <= b:
+                    inter += cum_fg[y, b + 1] - cum_fg[y, a]
+                    sdt += cum_dt[y, b + 1] - cum_dt[y, a]
+                    npix += b - a + 1
+            # interior pixels: all four neighbours in the model (unclipped runs)
+            if i == 0 or i == nrows - 1:
+                continue
+            ne = 0
+            for k in range(mn[i]):
+                if me[i, k] - ms[i, k] >= 2:
+                    es[ne] = ms[i, k] + 1
+                    ee[ne] = me[i, k] - 1
+                    ne += 1
+            n1 = _intersect(es, ee, ne, ms[i - 1], me[i - 1], mn[i - 1], t1s, t1e)
+            n2 = _intersect(t1s, t1e, n1, ms[i + 1], me[i + 1], mn[i + 1], t2s, t2e)
+            for k in range(n2):
+                a = max(t2s[k], 0)
+                b = min(t2e[k], W - 1)
+                if a <= b:
+                    nint += b - a + 1
+                    sint += cum_dt[y, b + 1] - cum_dt[y, a]
+        out[p, 0] = area
+        out[p, 1] = inter
+        out[p, 2] = npix - nint
+        out[p, 3] = sdt - sint
+
+
+def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
+    """Per-particle ``(P, 4)`` statistics :data:`STATS` of the drawn model against ``frame``.
+
+    ``area``: model pixels (including those off the image); ``inter``: model pixels on the
+    silhouette; ``outline_n``: model outline pixels inside the image (model pixels with a 4-neighbour
+    outside the model); ``outline_dist``: sum of their clipped edge distances (pixels).
+    """
+    caps = np.ascontiguousarray(caps, dtype=np.float64)
+    if caps.ndim != 3 or caps.shape[2] != 5:
+        raise ValueError(f"capsules must have shape (P, C, 5), got {caps.shape}")
+    if not np.isfinite(caps).all():
+        raise ValueError("capsules contain non-finite coordinates")
+    out = np.empty((caps.shape[0], 4))
+    _render_stats_kernel(caps, frame.cum_fg, frame.cum_dt, out)
+    return out
+
+
+def log_likelihood_from_stats(stats: np.ndarray, fg_area: int, params: LikelihoodParams) -> np.ndarray:
+    """``log p(O | x)`` (P,) from :func:`render_stats` output; finite for any input (see module doc)."""
+    area, inter, nout, sout = stats.T
+    model_bg = (area - inter) / np.maximum(area, 1.0)
+    fg_uncovered = (fg_area - inter) / max(float(fg_area), 1.0)
+    edge = np.where(nout > 0, sout / np.maximum(nout, 1.0), params.edge_clip)
+    return -params.beta * (params.w_bg * model_bg + params.w_fg * fg_uncovered
+                           + params.w_edge * edge / params.edge_clip)
+
+
+def iou_from_stats(stats: np.ndarray, fg_area: int) -> np.ndarray:
+    """Intersection over union (P,) of the drawn model with the silhouette (0 when both are empty)."""
+    area, inter = stats[:, 0], stats[:, 1]
+    union = area + fg_area - inter
+    return np.where(union > 0, inter / np.maximum(union, 1.0), 0.0)
+
+
+def log_likelihood(caps: np.ndarray, frame: Frame, params: LikelihoodParams) -> np.ndarray:
+    """``log p(O | x)`` for all particles' capsules ``(P, C, 5)`` at once (the numba kernel)."""
+    return log_likelihood_from_stats(render_stats(caps, frame), frame.fg_area, params)
+
+
+# ----------------------------------------------------------------------------------------------
+# Straightforward reference: one full-image mask per particle
+
+
+def rasterize(caps: np.ndarray, shape) -> np.ndarray:
+    """Model mask (H, W) bool of one particle's capsules ``(C, 5)``: pixel centres within radius."""
+    H, W = shape
+    yy, xx = np.mgrid[0:H, 0:W].astype(float)
+    m = np.zeros((H, W), bool)
+    for ax, ay, bx, by, r in np.asarray(caps, dtype=float):
+        dx, dy = bx - ax, by - ay
+        L2 = dx * dx + dy * dy
+        t = np.zeros_like(xx) if L2 == 0 else np.clip(((xx - ax) * dx + (yy - ay) * dy) / L2, 0, 1)
+        d2 = (xx - ax - t * dx) ** 2 + (yy - ay - t * dy) ** 2
+        m |= d2 <= r * r
+    return m
+
+
+def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodParams) -> np.ndarray:
+    """The same likelihood as :func:`log_likelihood`, one particle at a time on full-image masks
+    (the straightforward implementation: the speed baseline and an oracle for the kernel). The canvas
+    grows to hold a model that leaves the image, so off-image pixels count as in the kernel."""
+    m = np.asarray(mask, dtype=bool)
+    H, W = m.shape
+    edges = silhouette_edges(m)
+    dt = (np.minimum(ndimage.distance_transform_edt(~edges), params.edge_clip) if edges.any()
+          else np.full(m.shape, float(params.edge_clip)))
+    fg = int(m.sum())
+    out = np.empty(len(caps))
+    for p in range(len(caps)):
+        c = np.asarray(caps[p], dtype=float)
+        r = c[:, 4].max()
+        left = max(0, int(np.ceil(r - min(c[:, 0].min(), c[:, 2].min()))) + 1)
+        top = max(0, int(np.ceil(r - min(c[:, 1].min(), c[:, 3].min()))) + 1)
+        right = max(0, int(np.ceil(max(c[:, 0].max(), c[:, 2].max()) + r)) - W + 2)
+        bottom = max(0, int(np.ceil(max(c[:, 1].max(), c[:, 3].max()) + r)) - H + 2)
+        shifted = c + np.array([left, top, left, top, 0.0])
+        big = rasterize(shifted, (H + top + bottom, W + left + right))
+        outline_big = big & ~ndimage.binary_erosion(big, border_value=0)
+        model = big[top:top + H, left:left + W]
+        outline = outline_big[top:top + H, left:left + W]
+        stats = np.array([[big.sum(), (model & m).sum(), outline.sum(), dt[outline].sum()]], float)
+        out[p] = log_likelihood_from_stats(stats, fg, params)[0]
+    return out

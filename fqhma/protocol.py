@@ -1,0 +1,248 @@
+"""Evaluation protocol shared by every recogniser (Sec. III-B, III-C; reading-the-paper note, section 7).
+
+- Splits by subject: nobody is in both training and test. Training sequences come from the set's
+  training environments, test sequences from its test environments (S3: one environment's templates
+  recognise the other's sequences), subject-disjoint still.
+- ``random_splits``: the 50 random permutations (Tables III-VI), drawn once from a seed so that every
+  method sees the same splits; ``fraction`` of the training subjects (at least one, and at least one
+  subject left for testing).
+- ``one_subject_splits``: each subject in turn is the only training data (Table VII).
+- ``leave_one_subject_out``: scores for ROC curves and AUC per class by leave-one-out verification
+  (Fig. 9), the subject-disjoint reading of leave-one-out.
+- Correct classification rate (CCR) per class: correctly classified / all test samples of the class,
+  pooled over the splits; its mean over classes is the "average classification rate".
+"""
+from __future__ import annotations
+
+import inspect
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Split:
+    """Indices (into the sequence table) of one split's training and test sequences."""
+
+    train: np.ndarray
+    test: np.ndarray
+    train_subjects: tuple
+
+
+@dataclass
+class SplitResult:
+    """Predictions of one split: test indices, predicted labels, optional scores ``(n_test, C)``
+    (columns in the order of the ``classes`` given to :func:`run_splits`), wall times in seconds."""
+
+    test: np.ndarray
+    predicted: np.ndarray
+    scores: np.ndarray | None
+    fit_s: float
+    predict_s: float
+    #: the fitted recogniser's selected hyper-parameters (e.g. the FHMM's ``lambda_``)
+    extra: dict | None = None
+
+
+def pools(environments, train_environments, test_environments):
+    """Boolean masks of the sequences that may train (``train_environments``) and be tested."""
+    env = np.asarray(environments).astype(str)
+    return np.isin(env, [str(e) for e in train_environments]), np.isin(env, [str(e) for e in test_environments])
+
+
+def n_training_subjects(n_candidates: int, fraction: float, need_test_left: bool = True) -> int:
+    """``round(fraction * n)`` training subjects (half up), at least one, leaving one for testing."""
+    if not 0 < fraction <= 1:
+        raise ValueError(f"training fraction {fraction} must be in (0, 1]")
+    k = max(1, int(math.floor(fraction * n_candidates + 0.5)))
+    cap = n_candidates - 1 if need_test_left else n_candidates
+    if cap < 1:
+        raise ValueError(f"{n_candidates} subject(s): need at least 2 for subject-disjoint splits")
+    return min(k, cap)
+
+
+def _candidates(subjects, labels, train_pool, test_pool):
+    subjects = np.asarray(subjects).astype(str)
+    cand = np.unique(subjects[train_pool])
+    if len(cand) == 0:
+        raise ValueError("no training sequences in the set's training environments")
+    if not np.any(test_pool):
+        raise ValueError("no test sequences in the set's test environments")
+    test_subj = np.unique(subjects[test_pool])
+    # if every test subject could also train, one of them must be kept out of training
+    need_left = bool(np.all(np.isin(test_subj, cand)))
+    return subjects, cand, need_left
+
+
+def _split(subjects, train_pool, test_pool, train_subjects) -> Split:
+    in_train = np.isin(subjects, list(train_subjects))
+    return Split(np.flatnonzero(train_pool & in_train), np.flatnonzero(test_pool & ~in_train),
+                 tuple(sorted(train_subjects)))
+
+
+def random_splits(subjects, labels, train_pool, test_pool, fraction: float, n_permutations: int,
+                  seed: int, max_tries: int = 100) -> list[Split]:
+    """``n_permutations`` subject-disjoint random splits drawn with ``np.random.default_rng(seed)``.
+
+    A draw whose training data misses a class of the set is redrawn (up to ``max_tries`` times, then
+    kept), so that every class has a template whenever the subjects allow it.
+    """
+    if n_permutations < 1:
+        raise ValueError(f"n_permutations = {n_permutations} must be >= 1")
+    subjects, cand, need_left = _candidates(subjects, labels, train_pool, test_pool)
+    labels = np.asarray(labels).astype(str)
+    all_classes = np.unique(labels[train_pool])
+    k = n_training_subjects(len(cand), fraction, need_left)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n_permutations):
+        for _try in range(max_tries):
+            chosen = rng.permutation(cand)[:k]
+            sp = _split(subjects, train_pool, test_pool, chosen)
+            if len(sp.test) and len(np.unique(labels[sp.train])) == len(all_classes):
+                break
+        if len(sp.test) == 0:
+            raise ValueError("a split has no test sequences: too few subjects in the test environments")
+        out.append(sp)
+    return out
+
+
+def one_subject_splits(subjects, labels, train_pool, test_pool) -> list[Split]:
+    """Each training-environment subject in turn as the only training data (Table VII)."""
+    subjects, cand, _ = _candidates(subjects, labels, train_pool, test_pool)
+    splits = [_split(subjects, train_pool, test_pool, [s]) for s in cand]
+    return [s for s in splits if len(s.test) and len(s.train)]
+
+
+def leave_one_subject_out(subjects, labels, train_pool, test_pool) -> list[Split]:
+    """Each test-environment subject in turn is tested against all other subjects' training data."""
+    subjects, _, _ = _candidates(subjects, labels, train_pool, test_pool)
+    out = []
+    for s in np.unique(subjects[test_pool]):
+        others = np.unique(subjects[train_pool & (subjects != s)])
+        sp = _split(subjects, train_pool, test_pool, others)
+        if len(sp.train) and len(sp.test):
+            out.append(sp)
+    return out
+
+
+def _take(X, idx):
+    if isinstance(X, np.ndarray):
+        return X[idx]
+    return [X[i] for i in idx]
+
+
+def _run_one(factory, X, y, groups, split, classes, with_scores):
+    clf = factory()
+    Xtr, ytr = _take(X, split.train), y[split.train]
+    t0 = time.perf_counter()
+    if "groups" in inspect.signature(clf.fit).parameters:
+        clf.fit(Xtr, ytr, groups=groups[split.train])
+    else:
+        clf.fit(Xtr, ytr)
+    t1 = time.perf_counter()
+    Xte = _take(X, split.test)
+    scores = None
+    if with_scores:
+        raw = np.asarray(clf.decision_function(Xte), float)
+        pred = np.asarray(clf.classes_)[np.argmax(raw, axis=1)]
+        # align columns with `classes`; a class the split could not train scores -inf
+        scores = np.full((len(split.test), len(classes)), -np.inf)
+        cols = np.searchsorted(classes, np.asarray(clf.classes_).astype(str))
+        scores[:, cols] = raw
+    else:
+        pred = np.asarray(clf.predict(Xte))
+    t2 = time.perf_counter()
+    extra = {"lambda": float(clf.lambda_)} if hasattr(clf, "lambda_") else None
+    return SplitResult(split.test, pred.astype(str), scores, t1 - t0, t2 - t1, extra)
+
+
+def run_splits(factory, X, y, splits, classes, groups=None, with_scores: bool = False,
+               n_jobs: int = 1) -> list[SplitResult]:
+    """Fit ``factory()`` on every split's training data and recognise its test data.
+
+    ``X`` is an array (indexed by the first axis) or a list; ``y`` labels; ``groups`` subjects
+    (passed to ``fit(X, y, groups=...)`` when the recogniser takes them, for inner model
+    selection); ``n_jobs > 1`` runs the splits in parallel processes (joblib).
+    """
+    y = np.asarray(y).astype(str)
+    classes = np.asarray(sorted(map(str, classes)))
+    groups = None if groups is None else np.asarray(groups).astype(str)
+    if n_jobs > 1 and len(splits) > 1:
+        from joblib import Parallel, delayed
+
+        return Parallel(n_jobs=n_jobs)(
+            delayed(_run_one)(factory, X, y, groups, s, classes, with_scores) for s in splits)
+    return [_run_one(factory, X, y, groups, s, classes, with_scores) for s in splits]
+
+
+def ccr_per_class(y_true, y_pred, classes) -> np.ndarray:
+    """Correct classification rate of each class (NaN where the class has no test sample)."""
+    y_true, y_pred = np.asarray(y_true).astype(str), np.asarray(y_pred).astype(str)
+    out = np.full(len(classes), np.nan)
+    for k, c in enumerate(classes):
+        m = y_true == c
+        if m.any():
+            out[k] = np.mean(y_pred[m] == c)
+    return out
+
+
+def confusion(y_true, y_pred, classes) -> np.ndarray:
+    """Counts ``(C, C)``: rows actual class, columns predicted class (order of ``classes``)."""
+    idx = {c: k for k, c in enumerate(classes)}
+    M = np.zeros((len(classes), len(classes)), np.int64)
+    for a, p in zip(np.asarray(y_true).astype(str), np.asarray(y_pred).astype(str)):
+        if p in idx:
+            M[idx[a], idx[p]] += 1
+    return M
+
+
+def pooled(results, y):
+    """Actual and predicted labels of all splits, concatenated."""
+    y = np.asarray(y).astype(str)
+    actual = np.concatenate([y[r.test] for r in results])
+    predicted = np.concatenate([r.predicted for r in results])
+    return actual, predicted
+
+
+def summarize(results, y, classes) -> dict:
+    """CCR per class pooled over splits, its class mean, the per-split class means, the confusion
+    matrix and the mean wall times (s) per fit and per recognised sequence."""
+    y = np.asarray(y).astype(str)
+    actual, predicted = pooled(results, y)
+    per_class = ccr_per_class(actual, predicted, classes)
+    per_split = np.array([np.nanmean(ccr_per_class(y[r.test], r.predicted, classes)) for r in results])
+    n_test = sum(len(r.test) for r in results)
+    return {
+        "ccr": dict(zip(classes, per_class)),
+        "ccr_mean": float(np.nanmean(per_class)),
+        "per_split": per_split,
+        "confusion": confusion(actual, predicted, classes),
+        "fit_s": float(np.mean([r.fit_s for r in results])),
+        "time_per_recognition_s": float(sum(r.predict_s for r in results) / max(n_test, 1)),
+    }
+
+
+def roc_per_class(y_true, scores, classes) -> dict:
+    """ROC of every class as a verification task (positives: that class; score: its column).
+
+    Returns ``class -> (fpr, tpr, auc)`` (scikit-learn ``roc_curve``/``auc``); classes without both
+    positives and negatives are left out. ``-inf`` scores (class untrained) rank below all others.
+    """
+    from sklearn.metrics import auc, roc_curve
+
+    y_true = np.asarray(y_true).astype(str)
+    scores = np.asarray(scores, float)
+    out = {}
+    for k, c in enumerate(classes):
+        pos = y_true == c
+        if pos.all() or not pos.any():
+            continue
+        s = scores[:, k].copy()
+        finite = np.isfinite(s)
+        if not finite.all():
+            s[~finite] = (s[finite].min() - 1.0) if finite.any() else 0.0
+        fpr, tpr, _ = roc_curve(pos, s)
+        out[c] = (fpr, tpr, float(auc(fpr, tpr)))
+    return out

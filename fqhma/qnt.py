@@ -1,0 +1,357 @@
+"""The qualitative normalised template (QNT, eq. 15) and nearest-template recognition (Sec. III-B).
+
+Reading of the note (section 5): the QNT of a sequence is an ``(m, F)`` array, ``m`` time-normalised
+frames (default 24); each frame concatenates (the ``+`` of eq. 15) the arm block and the leg block:
+the normalised orientation state ``state / r`` of every joint angle and the normalised translation
+state ``state / s`` of every landmark (eq. 7). Time normalisation (``qnt.normalization``):
+
+* ``resample`` (default): the crisp normalised track is linearly resampled to ``m`` frames (angles
+  unwrapped, so the interpolation never crosses the cut the long way), then quantised;
+* ``shift``: as ``resample``; the classifier takes the minimum distance over the ``m`` circular time
+  shifts of each template (periodic actions start at any phase);
+* ``cycle``: one cycle, its period estimated by autocorrelation and its start at the maximum of the
+  most varying signal, is cut out and resampled to ``m`` frames (the whole sequence when no period).
+
+Velocity features (``qnt.velocity``), because time normalisation throws speed away: per frame, every
+joint's angular velocity (rad/frame) mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale, -1, 1)``,
+and the sequence's mean hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)``
+repeated on every frame; each block multiplied by its weight. Recognition: nearest template with the
+Euclidean metric on these arrays; score of a class = minus the distance to its nearest template.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from fqhma.fuzzy import quantity_space
+
+NORMALIZATIONS = ("resample", "shift", "cycle")
+
+#: Defaults of the velocity features (the stage passes the config's values).
+DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
+DEFAULT_HIP_SPEED_SCALE = 0.25  # leg lengths/frame: faster than a sprint at 25 fps
+
+
+# ------------------------------------------------------------------------------- time normalisation
+def _unwrap_unit(x, periodic):
+    """Unwrap columns of normalised angles (period 1) along time; other columns unchanged."""
+    x = np.array(x, dtype=float, copy=True)
+    if np.any(periodic):
+        x[:, periodic] = np.unwrap(x[:, periodic] * 2 * np.pi, axis=0) / (2 * np.pi)
+    return x
+
+
+def resample(x, m: int, periodic=None) -> np.ndarray:
+    """Linear resampling of ``x`` ``(T, K)`` to ``(m, K)`` at ``m`` evenly spaced times over ``[0, T-1]``.
+
+    ``periodic``: bool ``(K,)``, columns with period 1 (normalised angles), unwrapped before and
+    wrapped back into ``[0, 1)`` after. A one-frame sequence is repeated.
+    """
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 1:
+        raise ValueError(f"resample: expected a (T >= 1, K) array, got shape {x.shape}")
+    per = np.zeros(x.shape[1], bool) if periodic is None else np.asarray(periodic, bool)
+    T = x.shape[0]
+    if T == 1:
+        out = np.repeat(x, m, axis=0)
+    else:
+        u = _unwrap_unit(x, per)
+        pos = np.linspace(0.0, T - 1.0, m)
+        i0 = np.minimum(np.floor(pos).astype(int), T - 2)
+        w = (pos - i0)[:, None]
+        out = (1.0 - w) * u[i0] + w * u[i0 + 1]
+    if np.any(per):
+        out[:, per] = np.mod(out[:, per], 1.0)
+    return out
+
+
+def estimate_period(x, periodic=None, min_period: int = 4, min_correlation: float = 0.3):
+    """Period (frames) of a multivariate signal ``(T, K)`` by autocorrelation, or None when aperiodic.
+
+    Periodic columns (normalised angles) enter as ``(cos, sin)`` of ``2 pi x``. The period is the
+    first local maximum of the normalised autocorrelation at lags in ``[min_period, T // 2 ... T - 2]``
+    whose value reaches ``min_correlation``.
+    """
+    x = np.asarray(x, dtype=float)
+    T = x.shape[0]
+    per = np.zeros(x.shape[1], bool) if periodic is None else np.asarray(periodic, bool)
+    sig = np.concatenate([np.cos(2 * np.pi * x[:, per]), np.sin(2 * np.pi * x[:, per]), x[:, ~per]], axis=1)
+    sig = sig - sig.mean(axis=0)
+    if T < 2 * min_period or np.sum(sig ** 2) <= 1e-12 * T:  # too short, or constant
+        return None
+    # autocorrelation per lag, all columns at once (FFT, zero padded)
+    f = np.fft.rfft(sig, n=2 * T, axis=0)
+    ac = np.fft.irfft(f * np.conj(f), axis=0)[:T].sum(axis=1)
+    ac = ac / np.arange(T, 0, -1)  # unbiased
+    if ac[0] <= 0:
+        return None
+    ac = ac / ac[0]
+    for lag in range(min_period, T - 1):
+        if ac[lag] >= min_correlation and ac[lag] >= ac[lag - 1] and ac[lag] >= ac[lag + 1]:
+            return lag
+    return None
+
+
+def cut_cycle(x, periodic=None, min_period: int = 4) -> slice:
+    """The frames of one cycle of ``x`` ``(T, K)``: ``[t0, t0 + period]``, starting at the maximum of
+    the most varying column within the first period; the whole sequence when it is aperiodic."""
+    x = np.asarray(x, dtype=float)
+    T = x.shape[0]
+    per = np.zeros(x.shape[1], bool) if periodic is None else np.asarray(periodic, bool)
+    p = estimate_period(x, per, min_period)
+    if p is None or p >= T:
+        return slice(0, T)
+    u = _unwrap_unit(x, per)
+    k = int(np.argmax(u.var(axis=0)))
+    last = min(p, T - 1 - p)  # the cut [t0, t0 + p] must fit
+    t0 = int(np.argmax(u[: last + 1, k]))
+    return slice(t0, t0 + p + 1)
+
+
+# ------------------------------------------------------------------------------------- the QNT
+def feature_names(parts, joints, velocity: bool) -> list[str]:
+    """Names of the ``F`` features of a QNT frame: ``<part>.<component>`` then velocity features."""
+    names = [f"{p}.{c}" for p, c in parts]
+    if velocity:
+        names += [f"{j}.velocity" for j in joints] + ["hip.speed"]
+    return names
+
+
+def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 24,
+              normalization: str = "resample", angular_velocity=None, hip_speed=None,
+              angular_velocity_scale: float = DEFAULT_ANGULAR_VELOCITY_SCALE,
+              hip_speed_scale: float = DEFAULT_HIP_SPEED_SCALE, velocity_weight: float = 1.0,
+              hip_speed_weight: float = 1.0) -> np.ndarray:
+    """The QNT ``(m, F)`` (float32) of one sequence (eq. 15 as read in the note, section 5).
+
+    ``normalized``: ``(T, P)`` crisp positions on the circle in ``[0, 1]`` (angle / 2 pi, distance /
+    chain length); ``periodic``: bool ``(P,)`` (True for orientation columns); ``n_states``: ``(P,)``
+    number of states of each column's quantity space (``r`` or ``s``). With ``angular_velocity``
+    ``(T, J)`` rad/frame and ``hip_speed`` ``(T,)`` leg lengths/frame the velocity features are appended.
+    """
+    if normalization not in NORMALIZATIONS:
+        raise ValueError(f"normalization {normalization!r} unknown: allowed {NORMALIZATIONS}")
+    if m < 2:
+        raise ValueError(f"m must be >= 2, got {m}")
+    x = np.asarray(normalized, dtype=float)
+    per = np.asarray(periodic, bool)
+    ns = np.asarray(n_states, dtype=int)
+    if x.ndim != 2 or x.shape[1] != per.size or per.size != ns.size:
+        raise ValueError(f"build_qnt: normalized {x.shape}, periodic {per.shape}, n_states {ns.shape} disagree")
+    vel = angular_velocity is not None
+    if vel:
+        w = np.asarray(angular_velocity, dtype=float)
+        if w.shape[0] != x.shape[0] or hip_speed is None or np.shape(hip_speed) != (x.shape[0],):
+            raise ValueError("build_qnt: angular_velocity (T, J) and hip_speed (T,) must match normalized's T")
+        x_all = np.concatenate([x, w], axis=1)
+        per_all = np.concatenate([per, np.zeros(w.shape[1], bool)])
+    else:
+        x_all, per_all = x, per
+    if normalization == "cycle":
+        x_all = x_all[cut_cycle(x, per)]
+    xr = resample(x_all, m, per_all)
+    P = x.shape[1]
+    # quantise each column with its own space; spaces are few (r and s), so loop over distinct n
+    st = np.empty((m, P))
+    for n in np.unique(ns):
+        cols = ns == n
+        qs = quantity_space(int(n), kappa0)
+        st[:, cols] = qs.position(qs.state(np.clip(xr[:, :P][:, cols], 0.0, 1.0)))
+    feats = [st]
+    if vel:
+        wv = np.clip(xr[:, P:] / angular_velocity_scale, -1.0, 1.0)
+        feats.append(velocity_weight * (0.5 + 0.5 * wv))
+        hs = float(np.clip(np.mean(hip_speed) / hip_speed_scale, 0.0, 1.0))
+        feats.append(np.full((m, 1), hip_speed_weight * hs))
+    return np.concatenate(feats, axis=1).astype(np.float32)
+
+
+def sequences_from_states(states, parts=None):
+    """Wide per-sequence arrays from a states table (pandas DataFrame of data/states.parquet).
+
+    Returns ``(ids, seqs, parts)``: ``ids`` a DataFrame (sequence_id, subject, activity, environment,
+    n_frames) in sequence_id order; ``seqs`` a list of dicts with ``normalized`` ``(T, P)``,
+    ``velocity`` ``(T, P)``, ``hip_speed`` ``(T,)``; ``parts`` the P (part, component) pairs.
+    """
+    import pandas as pd
+
+    need = ["sequence_id", "subject", "activity", "environment", "frame", "part", "component",
+            "normalized", "velocity", "hip_speed"]
+    miss = [c for c in need if c not in states.columns]
+    if miss:
+        raise ValueError(f"states table lacks columns {miss}")
+    if parts is None:
+        first = states.drop_duplicates(["part", "component"])
+        parts = list(zip(first["part"], first["component"]))
+    parts = [tuple(p) for p in parts]
+    key = {p: i for i, p in enumerate(parts)}
+    pc = pd.Series(list(zip(states["part"], states["component"]))).map(key)
+    if pc.isna().any():
+        raise ValueError(f"states table has parts outside {parts}")
+    pidx = pc.to_numpy(dtype=int)
+    seq = states["sequence_id"].to_numpy().astype(str)
+    frame = states["frame"].to_numpy().astype(np.int64)
+    order = np.lexsort((pidx, frame, seq))
+    seq, frame, pidx = seq[order], frame[order], pidx[order]
+    P = len(parts)
+    uniq, start, counts = np.unique(seq, return_index=True, return_counts=True)
+    norm = states["normalized"].to_numpy(float)[order]
+    velo = states["velocity"].to_numpy(float)[order]
+    hips = states["hip_speed"].to_numpy(float)[order]
+    seqs, rows = [], []
+    meta = states.iloc[order[start]]
+    for k, (sid, s0, c) in enumerate(zip(uniq, start, counts)):
+        if c % P or np.any(pidx[s0:s0 + c] != np.tile(np.arange(P), c // P)):
+            raise ValueError(f"states of sequence {sid!r}: every frame needs exactly the {P} parts {parts}")
+        T = c // P
+        sl = slice(s0, s0 + c)
+        seqs.append({"normalized": norm[sl].reshape(T, P), "velocity": velo[sl].reshape(T, P),
+                     "hip_speed": hips[sl].reshape(T, P)[:, 0], "frames": frame[sl].reshape(T, P)[:, 0]})
+        r = meta.iloc[k]
+        rows.append({"sequence_id": sid, "subject": str(r["subject"]), "activity": str(r["activity"]),
+                     "environment": str(r["environment"]), "n_frames": int(T)})
+    return pd.DataFrame(rows), seqs, parts
+
+
+def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
+               velocity: bool = True, **velocity_kw):
+    """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
+
+    ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight``.
+    """
+    ids, seqs, parts = sequences_from_states(states)
+    comp = np.array([c for _, c in parts])
+    if not set(comp) <= {"orientation", "translation"}:
+        raise ValueError(f"states table has unknown components {sorted(set(comp))}")
+    periodic = comp == "orientation"
+    n_states = np.where(periodic, r, s)
+    X = np.stack([
+        build_qnt(q["normalized"], periodic, n_states, kappa0=kappa0, m=m, normalization=normalization,
+                  angular_velocity=q["velocity"][:, periodic] if velocity else None,
+                  hip_speed=q["hip_speed"] if velocity else None, **velocity_kw)
+        for q in seqs]) if seqs else np.zeros((0, m, 0), np.float32)
+    joints = [p for p, c in parts if c == "orientation"]
+    return ids, X, feature_names(parts, joints, velocity)
+
+
+# --------------------------------------------------------------------------------- qnt.parquet
+def qnt_table(ids, X, features, info: dict):
+    """pyarrow Table of data/qnt.parquet: one row per sequence, ``qnt`` list<float32> row-major (m, F)."""
+    import pyarrow as pa
+
+    n, m, F = X.shape
+    if F != len(features):
+        raise ValueError(f"qnt_table: {F} features but {len(features)} names")
+    meta = {"m": str(m), "features": json.dumps(list(features)), "normalization": str(info["normalization"])}
+    meta.update({k: json.dumps(v) for k, v in info.items() if k != "normalization"})
+    meta["units"] = json.dumps({"qnt": "state positions state/n in (0, 1] (eq. 7) and velocity features "
+                                       "(fqhma.qnt docstring), row-major (m, F)", "n_frames": "frames"})
+    schema = pa.schema([("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
+                        ("environment", pa.string()), ("n_frames", pa.int32()),
+                        ("qnt", pa.list_(pa.float32()))], metadata=meta)
+    flat = np.asarray(X, np.float32).reshape(n, m * F)
+    qarr = pa.ListArray.from_arrays(pa.array(np.arange(0, n * m * F + 1, m * F, dtype=np.int32)),
+                                    pa.array(flat.ravel(), pa.float32()))
+    cols = [pa.array(ids[c].astype(str).tolist(), pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
+    cols += [pa.array(ids["n_frames"].to_numpy().astype(np.int32)), qarr]
+    return pa.Table.from_arrays(cols, schema=schema)
+
+
+def read_qnt(path):
+    """Read data/qnt.parquet: ``(X (n, m, F) float32, ids DataFrame, info dict)``.
+
+    ``info`` holds ``m``, ``features``, ``normalization`` and the other metadata (json-decoded).
+    """
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(path)
+    md = {k.decode(): v.decode() for k, v in (t.schema.metadata or {}).items()}
+    for k in ("m", "features", "normalization"):
+        if k not in md:
+            raise ValueError(f"{path}: qnt table metadata lacks {k!r}")
+    info = {}
+    for k, v in md.items():
+        try:
+            info[k] = json.loads(v)
+        except json.JSONDecodeError:
+            info[k] = v
+    m, F = int(info["m"]), len(info["features"])
+    flat = t.column("qnt").combine_chunks().flatten().to_numpy(zero_copy_only=False)
+    if flat.size != t.num_rows * m * F:
+        raise ValueError(f"{path}: qnt lists are not all of length m*F = {m * F}")
+    X = flat.astype(np.float32).reshape(t.num_rows, m, F)
+    ids = t.drop_columns(["qnt"]).to_pandas()
+    return X, ids, info
+
+
+# ------------------------------------------------------------------------------- recognition
+class QNTClassifier:
+    """Nearest-template recogniser on QNTs with the Euclidean metric (Sec. III-B).
+
+    ``fit(X (n, m, F), y)`` keeps every training QNT as a template of its class;
+    ``decision_function(X) -> (n, n_classes)`` is minus the distance to the class's nearest
+    template; ``predict`` the class of largest score (ties to the first class). ``shift=True``
+    takes the minimum over the ``m`` circular time shifts of each template (``qnt.normalization =
+    shift``).
+    """
+
+    def __init__(self, shift: bool = False):
+        self.shift = shift
+
+    @classmethod
+    def from_info(cls, info: dict) -> "QNTClassifier":
+        """The classifier that matches a qnt.parquet's metadata (``read_qnt``'s ``info``)."""
+        return cls(shift=info.get("normalization") == "shift")
+
+    def get_params(self, deep: bool = True) -> dict:
+        return {"shift": self.shift}
+
+    def set_params(self, **params):
+        for k, v in params.items():
+            setattr(self, k, v)
+        return self
+
+    @staticmethod
+    def _check(X) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 3:
+            raise ValueError(f"QNTClassifier: X must be (n, m, F), got shape {X.shape}")
+        return X
+
+    def fit(self, X, y):
+        X = self._check(X)
+        y = np.asarray(y)
+        if len(y) != len(X) or len(X) == 0:
+            raise ValueError(f"QNTClassifier.fit: {len(X)} QNTs and {len(y)} labels")
+        self.classes_, codes = np.unique(y, return_inverse=True)
+        order = np.argsort(codes, kind="stable")
+        self.templates_ = X[order]
+        self._codes = codes[order]
+        self._starts = np.searchsorted(self._codes, np.arange(len(self.classes_)))
+        m, F = X.shape[1:]
+        self._shape = (m, F)
+        T = self.templates_
+        if self.shift:  # (m shifts * n_templates, m*F), shift-major
+            T = np.stack([np.roll(T, k, axis=1) for k in range(m)])
+        self._flat = T.reshape(-1, m * F)
+        self._sq = np.einsum("ij,ij->i", self._flat, self._flat)
+        return self
+
+    def distances(self, X) -> np.ndarray:
+        """Euclidean distance of each QNT to each template (min over shifts): ``(n, n_templates)``."""
+        X = self._check(X)
+        if X.shape[1:] != self._shape:
+            raise ValueError(f"QNTClassifier: X frames/features {X.shape[1:]} differ from fit's {self._shape}")
+        q = X.reshape(len(X), -1)
+        d2 = np.einsum("ij,ij->i", q, q)[:, None] + self._sq[None, :] - 2.0 * (q @ self._flat.T)
+        if self.shift:
+            d2 = d2.reshape(len(X), self._shape[0], -1).min(axis=1)
+        return np.sqrt(np.maximum(d2, 0.0))
+
+    def decision_function(self, X) -> np.ndarray:
+        """Scores ``(n, n_classes)``: minus the distance to each class's nearest template."""
+        return -np.minimum.reduceat(self.distances(X), self._starts, axis=1)
+
+    def predict(self, X) -> np.ndarray:
+        return self.classes_[np.argmax(self.decision_function(X), axis=1)]

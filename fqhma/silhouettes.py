@@ -1,0 +1,329 @@
+"""Foreground silhouettes for a static camera (Sec. III-A: the tracker's observation is the silhouette).
+
+Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255 scale):
+
+1. **Background**: the per-pixel temporal median of the frames. A person who stays in place (jack,
+   wave, bend) is part of that median; when other videos of the same scene are at hand (*donors*,
+   videos whose person crosses the field), each donor's median is registered onto this video's median
+   (ECC affine, then a per-channel gain/offset), and the pixels where the blurred medians disagree by
+   more than ``repair_threshold`` are the contaminated ones: they are filled in from the surrounding
+   background (``cv2.inpaint``). See :func:`repair_background`.
+2. **Foreground**: colour distance ``d = ||I - B||_2`` with hysteresis (pixels above ``low`` kept when
+   connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
+   ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]`` with colour distortion ``||I - aB|| < shadow_chroma``).
+3. **Clean-up**: morphological opening (noise) and closing (gaps), holes up to ``max_hole`` px filled
+   (not the loop between raised arms and the head), and the largest blob containing a strong pixel
+   kept; a blob under ``min_area`` px means no person (empty mask).
+
+Also: :func:`iou` per frame, and the mask file format of docs/architecture.md
+(:func:`save_masks` / :func:`load_masks`).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+
+# ---------------------------------------------------------------------------------------------------
+# Mask files
+
+
+def save_masks(path, masks) -> None:
+    """Write bool masks (T, H, W) as ``np.packbits`` along the last axis plus ``shape``, atomically."""
+    from fqhma.io import write_npz
+
+    masks = np.asarray(masks)
+    if masks.ndim != 3:
+        raise ValueError(f"{path}: masks must be (T, H, W), got shape {masks.shape}")
+    write_npz(path, masks=np.packbits(masks.astype(bool), axis=-1),
+              shape=np.asarray(masks.shape, dtype=np.int64))
+
+
+def load_masks(path) -> np.ndarray:
+    """Read a mask file of :func:`save_masks` -> bool (T, H, W); errors name the file and the problem."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: silhouette file not found")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if "masks" not in z or "shape" not in z:
+                raise ValueError(f"{path}: not a silhouette file (needs arrays 'masks' and 'shape', "
+                                 f"has {sorted(z.files)})")
+            packed, shape = z["masks"], tuple(int(s) for s in z["shape"])
+    except ValueError:
+        raise
+    except Exception as e:  # zip/npy corruption
+        raise ValueError(f"{path}: unreadable silhouette file ({type(e).__name__}: {e})") from None
+    if len(shape) != 3 or packed.ndim != 3 or packed.shape[:2] != shape[:2] \
+            or packed.shape[2] != (shape[2] + 7) // 8:
+        raise ValueError(f"{path}: packed masks {packed.shape} do not match shape {shape}")
+    return np.unpackbits(packed, axis=-1, count=shape[2]).astype(bool)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Overlap
+
+
+def iou(a, b) -> np.ndarray:
+    """Per-frame intersection over union of bool masks (T, H, W) (or one (H, W) -> scalar array).
+
+    Two empty masks agree perfectly (IoU 1).
+    """
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    if a.shape != b.shape:
+        raise ValueError(f"iou: shapes differ {a.shape} vs {b.shape}")
+    axes = (-2, -1)
+    inter = (a & b).sum(axes)
+    union = (a | b).sum(axes)
+    return np.where(union > 0, inter / np.maximum(union, 1), 1.0)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Parameters
+
+
+@dataclass(frozen=True)
+class SubtractionParams:
+    """Background subtraction parameters (distances in grey levels, areas in pixels)."""
+
+    low: float = 18.0  # hysteresis low threshold on ||I - B||
+    high: float = 30.0  # hysteresis high threshold: a blob must hold at least one such pixel
+    shadow_min: float = 0.6  # brightness ratio range of a cast shadow
+    shadow_max: float = 0.97
+    shadow_chroma: float = 4.0  # max colour distortion of a shadow pixel
+    open_radius: int = 1  # opening (removes isolated noise)
+    close_radius: int = 2  # closing (bridges small gaps)
+    max_hole: int = 50  # holes up to this area are filled
+    min_area: int = 30  # a smaller largest blob is noise: empty mask
+    background_frames: int = 300  # at most this many frames (evenly spaced) enter the median
+    repair_threshold: float = 60.0  # blurred median vs donor difference that marks contamination
+    repair_blur: float = 2.5  # Gaussian sigma (px) before that comparison
+    repair_dilate: int = 5  # radius (px) by which the contaminated area is grown before inpainting
+    repair_margin: float = 30.0  # added to low/high inside the repaired (inpainted, uncertain) area
+    donors: int = 5  # at most this many donor videos per repair
+    donor_min_cc: float = 0.6  # ECC correlation a registered donor must reach
+    donor_min_span: float = 0.3  # a donor's person travels at least this fraction of the width
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> "SubtractionParams":
+        """Build from a mapping, ignoring keys that are not parameters (e.g. ``source``)."""
+        d = dict(d or {})
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first out-of-range parameter."""
+        checks = {
+            "low": self.low > 0, "high": self.high >= self.low,
+            "shadow_min": 0 < self.shadow_min < self.shadow_max, "shadow_max": self.shadow_max <= 1.5,
+            "shadow_chroma": self.shadow_chroma >= 0, "open_radius": self.open_radius >= 0,
+            "close_radius": self.close_radius >= 0, "max_hole": self.max_hole >= 0,
+            "min_area": self.min_area >= 1, "background_frames": self.background_frames >= 1,
+            "repair_threshold": self.repair_threshold > 0, "repair_blur": self.repair_blur >= 0,
+            "repair_dilate": self.repair_dilate >= 0,
+            "repair_margin": self.repair_margin >= 0, "donors": self.donors >= 0,
+            "donor_min_cc": -1 <= self.donor_min_cc <= 1, "donor_min_span": 0 <= self.donor_min_span <= 1,
+        }
+        for k, ok in checks.items():
+            if not ok:
+                raise ValueError(f"silhouette parameter {k} = {getattr(self, k)!r} is out of range")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Background
+
+
+def _check_frames(frames) -> np.ndarray:
+    frames = np.asarray(frames)
+    if frames.dtype != np.uint8 or frames.ndim != 4 or frames.shape[3] != 3 or frames.shape[0] == 0:
+        raise ValueError(f"frames must be uint8 (T, H, W, 3) with T >= 1, got {frames.dtype} {frames.shape}")
+    return frames
+
+
+def median_background(frames, max_frames: int = 300) -> np.ndarray:
+    """Per-pixel temporal median of (at most ``max_frames`` evenly spaced) frames -> float32 (H, W, 3)."""
+    frames = _check_frames(frames)
+    idx = np.unique(np.linspace(0, len(frames) - 1, min(len(frames), max_frames)).round().astype(int))
+    return np.median(frames[idx], axis=0).astype(np.float32)
+
+
+def register_background(donor, target):
+    """Register ``donor`` (H, W, 3) onto ``target`` (ECC affine on grey images, then a least-squares
+    gain and offset per channel over the better-agreeing half of the pixels).
+
+    Returns ``(warped float32 (H, W, 3), ecc correlation)``; correlation -1 when ECC fails.
+    """
+    import cv2
+
+    donor = np.asarray(donor, np.float32)
+    target = np.asarray(target, np.float32)
+    if donor.shape != target.shape:
+        return None, -1.0
+    g_d = cv2.cvtColor(donor, cv2.COLOR_BGR2GRAY)
+    g_t = cv2.cvtColor(target, cv2.COLOR_BGR2GRAY)
+    warp = np.eye(2, 3, dtype=np.float32)
+    try:
+        cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE,
+                                        (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 100, 1e-5), None, 5)
+    except cv2.error:
+        return None, -1.0
+    h, w = target.shape[:2]
+    out = cv2.warpAffine(donor, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_REPLICATE)
+    diff = np.abs(out - target).sum(-1)
+    ok = diff <= np.percentile(diff, 60)
+    for c in range(3):  # photometric: cameras differ in exposure between recordings
+        a = np.stack([out[..., c][ok], np.ones(int(ok.sum()), np.float32)], 1)
+        gain, off = np.linalg.lstsq(a, target[..., c][ok], rcond=None)[0]
+        out[..., c] = gain * out[..., c] + off
+    return out, float(cc)
+
+
+def repair_background(background, donors, params: SubtractionParams = SubtractionParams()):
+    """Remove a stationary person from a median ``background`` with the help of donor backgrounds.
+
+    Each donor is registered onto ``background`` (:func:`register_background`); those with ECC
+    correlation >= ``donor_min_cc`` are combined by a per-pixel median. Pixels where the blurred
+    background and blurred reference differ by more than ``repair_threshold`` (opened by a 5x5 square
+    so texture misregistration does not count, then dilated by ``repair_dilate``) are inpainted from
+    their surroundings. Returns ``(background float32 (H, W, 3), repaired bool (H, W), n_donors_used)``.
+    """
+    import cv2
+
+    background = np.asarray(background, np.float32)
+    warped = []
+    for d in donors:
+        w, cc = register_background(d, background)
+        if w is not None and cc >= params.donor_min_cc:
+            warped.append(w)
+    if not warped:
+        return background, np.zeros(background.shape[:2], bool), 0
+    ref = np.median(np.stack(warped), axis=0)
+    if params.repair_blur > 0:
+        blur = lambda x: cv2.GaussianBlur(x, (0, 0), params.repair_blur)  # noqa: E731
+    else:
+        blur = lambda x: x  # noqa: E731
+    dist = np.sqrt(((blur(ref) - blur(background)) ** 2).sum(-1))
+    bad = cv2.morphologyEx((dist > params.repair_threshold).astype(np.uint8), cv2.MORPH_OPEN,
+                           np.ones((5, 5), np.uint8))
+    if params.repair_dilate > 0:
+        r = params.repair_dilate
+        bad = cv2.dilate(bad, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
+    if not bad.any():
+        return background, bad.astype(bool), len(warped)
+    fixed = cv2.inpaint(np.clip(background, 0, 255).astype(np.uint8), bad, 5, cv2.INPAINT_TELEA)
+    return fixed.astype(np.float32), bad.astype(bool), len(warped)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Foreground
+
+
+def _fill_small_holes(mask: np.ndarray, max_hole: int) -> np.ndarray:
+    """Fill background components (4-connected) of at most ``max_hole`` px that do not touch the border."""
+    import cv2
+
+    if max_hole <= 0:
+        return mask.astype(bool)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats((~mask.astype(bool)).astype(np.uint8), connectivity=4)
+    small = np.zeros(n, bool)
+    small[1:] = stats[1:, cv2.CC_STAT_AREA] <= max_hole
+    border = np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))
+    small[border] = False
+    return mask.astype(bool) | small[lab]
+
+
+def foreground_evidence(frames, background, params: SubtractionParams = SubtractionParams(), margin=None):
+    """Weak and strong foreground maps (bool (T, H, W) each) of ``frames`` against ``background``.
+
+    weak: ``d > low + margin`` and not shadow; strong: ``d > high + margin`` and not shadow (``d`` the
+    RGB distance; ``margin`` (H, W) grey levels, 0 when None: more evidence where the background is
+    uncertain).
+    """
+    frames = _check_frames(frames)
+    bg = np.asarray(background, np.float32)
+    if bg.shape != frames.shape[1:]:
+        raise ValueError(f"background {bg.shape} does not match frames {frames.shape[1:]}")
+    weak = np.empty(frames.shape[:3], bool)
+    strong = np.empty(frames.shape[:3], bool)
+    bb = (bg * bg).sum(-1) + 1e-6
+    margin = np.zeros(bg.shape[:2], np.float32) if margin is None else np.asarray(margin, np.float32)
+    low, high = params.low + margin, params.high + margin
+    for t0 in range(0, len(frames), 64):  # chunks keep float memory small
+        f = frames[t0:t0 + 64].astype(np.float32)
+        d = np.sqrt(((f - bg) ** 2).sum(-1))
+        a = (f * bg).sum(-1) / bb  # brightness ratio
+        chroma = np.sqrt(((f - a[..., None] * bg) ** 2).sum(-1))
+        shadow = (a > params.shadow_min) & (a < params.shadow_max) & (chroma < params.shadow_chroma)
+        weak[t0:t0 + 64] = (d > low) & ~shadow
+        strong[t0:t0 + 64] = (d > high) & ~shadow
+    return weak, strong
+
+
+def clean_masks(weak, strong, params: SubtractionParams = SubtractionParams()) -> np.ndarray:
+    """Morphology and blob selection per frame -> bool (T, H, W) with at most one blob per frame."""
+    import cv2
+
+    def disk(r):
+        return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+
+    out = np.zeros(weak.shape, bool)
+    for t in range(len(weak)):
+        x = weak[t].astype(np.uint8)
+        if params.open_radius > 0:
+            x = cv2.morphologyEx(x, cv2.MORPH_OPEN, disk(params.open_radius))
+        if params.close_radius > 0:
+            x = cv2.morphologyEx(x, cv2.MORPH_CLOSE, disk(params.close_radius))
+        x = _fill_small_holes(x, params.max_hole)
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(x.astype(np.uint8), connectivity=8)
+        if n <= 1:
+            continue
+        hits = np.bincount(lab[strong[t]], minlength=n)[:n]
+        score = np.where(hits > 0, stats[:, cv2.CC_STAT_AREA], 0)
+        score[0] = 0
+        j = int(np.argmax(score))
+        if score[j] >= params.min_area:
+            out[t] = lab == j
+    return out
+
+
+def segment(frames, background, params: SubtractionParams = SubtractionParams(), margin=None) -> np.ndarray:
+    """Silhouettes bool (T, H, W) of ``frames`` uint8 (T, H, W, 3) against ``background`` (H, W, 3);
+    ``margin`` (H, W) raises both thresholds locally (see :func:`foreground_evidence`)."""
+    weak, strong = foreground_evidence(frames, background, params, margin)
+    return clean_masks(weak, strong, params)
+
+
+def motion_span(masks) -> float:
+    """How far the person travels: range of the silhouette centroid's x over the frames with a person,
+    as a fraction of the image width (0 when fewer than two such frames)."""
+    masks = np.asarray(masks, bool)
+    area = masks.sum((1, 2))
+    on = area > 0
+    if on.sum() < 2:
+        return 0.0
+    xs = np.arange(masks.shape[2])
+    cx = (masks[on].sum(1) * xs).sum(1) / area[on]
+    return float((cx.max() - cx.min()) / masks.shape[2])
+
+
+def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(), donors=()):
+    """Silhouettes of one video: median background, repaired with ``donors`` (other videos' median
+    backgrounds of the same scene) when given, then :func:`segment`.
+
+    Returns ``(masks bool (T, H, W), info dict)`` with ``background`` (float32 (H, W, 3)),
+    ``repaired_fraction`` (of the image) and ``donors_used``.
+    """
+    frames = _check_frames(frames)
+    bg = median_background(frames, params.background_frames)
+    repaired = np.zeros(bg.shape[:2], bool)
+    used = 0
+    if len(donors) and params.donors > 0:
+        bg, repaired, used = repair_background(bg, list(donors)[:params.donors], params)
+    masks = segment(frames, bg, params, margin=np.where(repaired, params.repair_margin, 0.0))
+    return masks, {"background": bg, "repaired_fraction": float(repaired.mean()), "donors_used": used}

@@ -1,0 +1,570 @@
+"""Condensation tracking of the articulated skeleton (Sec. II-B, eqs. 1-2; reading-the-paper note 6).
+
+State ``phi_t`` of every particle: the hip position ``(tx, ty)`` (image pixels, y down) and the joint
+angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with their velocities
+(pixels/frame, rad/frame). Dynamics: constant velocity plus Gaussian noise, joint limits enforced (a
+joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
+:mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
+
+The body's segment lengths come from its height, estimated from the first silhouettes (bounding box)
+and refined by the initial pose search, which finds the starting position and angles automatically
+(a manual initial pose may be given instead). Frames whose silhouette is empty (or too small) are
+coasted on the dynamics and flagged ``lost``; so are frames where the estimate's overlap with the
+silhouette falls below a threshold. The output never contains NaN.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from fqhma import likelihood as lk
+from fqhma import skeleton as sk
+
+#: Keys of ``len_<k>`` columns.
+LENGTH_KEYS = ("trunk", "upper_arm", "forearm", "thigh", "shank", "head_radius", "neck")
+
+#: Angle convention stored in the tracks' schema metadata.
+ANGLE_CONVENTION = (
+    "radians in [0, 2 pi), fqhma.skeleton: phi measured from the downward direction counter-clockwise "
+    "(world y up); trunk upright = pi; shoulder arm down = pi/2; elbow/knee straight = pi; hip thigh "
+    "down = pi, forward (image right) = 3 pi/2; second side mirrored"
+)
+
+
+# ----------------------------------------------------------------------------------------------
+# Parameters
+
+
+@dataclass(frozen=True)
+class NoiseParams:
+    """Standard deviations of the dynamics' Gaussian noise per frame (pixels, radians)."""
+
+    translation: float = 1.0           # px, on tx and ty
+    angle: float = 0.06                # rad, on limb joints
+    trunk: float = 0.02                # rad, on the trunk angle
+    translation_velocity: float = 0.5  # px/frame, on the translation velocity
+    angle_velocity: float = 0.04       # rad/frame, on the joint velocities
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"noise scale {f.name} = {v!r} must be finite and >= 0")
+
+
+@dataclass(frozen=True)
+class InitParams:
+    """Automatic initialisation: body height from the first silhouettes, then a pose search."""
+
+    height_frames: int = 10        # first non-empty frames whose bounding boxes give the height
+    samples: int = 3000            # random poses of the first search round
+    rounds: int = 6                # refinement rounds (shrinking Gaussian around the best poses)
+    keep: int = 60                 # poses kept between rounds
+    sweeps: int = 2                # coordinate sweeps on the best pose (grid per joint)
+    grid: int = 48                 # grid values per joint in a sweep
+    spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
+    pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
+
+    def __post_init__(self):
+        for k in ("height_frames", "samples", "keep", "grid"):
+            if not (isinstance(getattr(self, k), (int, np.integer)) and getattr(self, k) >= 1):
+                raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 1")
+        for k in ("rounds", "sweeps"):
+            if not (isinstance(getattr(self, k), (int, np.integer)) and getattr(self, k) >= 0):
+                raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 0")
+        if not (np.isfinite(self.spread) and self.spread >= 0):
+            raise ValueError(f"init.spread = {self.spread!r} must be >= 0")
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Everything :func:`track_sequence` needs (see conf/tracking/default.yaml for the meanings)."""
+
+    particles: int = 400
+    skeleton: str = "full"
+    noise: NoiseParams = field(default_factory=NoiseParams)
+    damping: float = 0.8             # velocity kept per frame (1 = constant velocity)
+    likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
+    init: InitParams = field(default_factory=InitParams)
+    limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
+    min_area: int = 20               # px: smaller silhouettes count as empty
+    lost_iou: float = 0.2            # estimate IoU below this flags the frame lost
+    reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
+    resample_threshold: float = 1.0  # resample when ESS < threshold * particles
+    estimate: str = "mean"           # mean (weighted) | map (best particle)
+    layers: int = 1                  # annealing layers per frame (1 = plain condensation)
+    layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
+
+    def __post_init__(self):
+        if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
+            raise ValueError(f"particles = {self.particles!r} must be an integer >= 1")
+        sk.get_skeleton(self.skeleton)
+        if self.estimate not in ("mean", "map"):
+            raise ValueError(f"estimate = {self.estimate!r}: allowed are mean, map")
+        if not (0.0 <= self.damping <= 1.0):
+            raise ValueError(f"damping = {self.damping!r} must be in [0, 1]")
+        if not (0.0 <= self.resample_threshold <= 1.0):
+            raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrackerParams":
+        """Build from a plain (config) dict; unknown keys are an error naming them."""
+        d = dict(d)
+        sub = {"noise": NoiseParams, "likelihood": lk.LikelihoodParams, "init": InitParams}
+        for k, typ in sub.items():
+            if k in d:
+                v = dict(d[k] or {})
+                bad = set(v) - {f.name for f in fields(typ)}
+                if bad:
+                    raise ValueError(f"unknown tracking.{k} keys {sorted(bad)}")
+                d[k] = typ(**v)
+        bad = set(d) - {f.name for f in fields(cls)}
+        if bad:
+            raise ValueError(f"unknown tracking keys {sorted(bad)}")
+        return cls(**d)
+
+
+# ----------------------------------------------------------------------------------------------
+# Resampling
+
+
+def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Indices (N,) by systematic resampling of ``weights`` (normalised here; any positive scale).
+
+    One uniform draw from ``rng``; the cumulative sum's last entry is set to exactly 1 so that
+    round-off can never index past the end (a defect of filterpy 2.0.0's version).
+    """
+    w = np.asarray(weights, dtype=float)
+    s = w.sum()
+    if not (np.isfinite(s) and s > 0) or (w < 0).any():
+        raise ValueError("resampling weights must be non-negative with a positive finite sum")
+    n = w.size
+    cum = np.cumsum(w / s)
+    cum[-1] = 1.0
+    positions = (rng.random() + np.arange(n)) / n
+    return np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
+
+
+def effective_sample_size(weights: np.ndarray) -> float:
+    """``1 / sum(w_i^2)`` of the normalised weights."""
+    w = np.asarray(weights, dtype=float)
+    w = w / w.sum()
+    return float(1.0 / np.sum(w * w))
+
+
+# ----------------------------------------------------------------------------------------------
+# Model
+
+
+class BodyModel:
+    """The state layout (``tx, ty`` + joints) and drawing of one body of a given height."""
+
+    def __init__(self, skeleton: sk.Skeleton, height: float, params: TrackerParams):
+        self.skeleton = skeleton
+        self.height = float(height)
+        self.params = params
+        self.lengths, self.radii = lk.body_dimensions(height, params.likelihood.width_scale)
+        self.names = ("tx", "ty") + skeleton.joints
+        limits = dict(skeleton.limits)
+        for j, v in (params.limits or {}).items():
+            if j not in limits:
+                raise ValueError(f"tracking.limits: {j!r} is not a joint of skeleton {skeleton.name!r}")
+            lo, hi = float(v[0]), float(v[1])
+            if not (0.0 <= lo < hi < sk.TWO_PI):
+                raise ValueError(f"tracking.limits.{j} = {v!r}: need 0 <= lo < hi < 2 pi")
+            limits[j] = (lo, hi)
+        self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
+        self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    def angles(self, X: np.ndarray) -> dict:
+        return {j: X[:, 2 + i] for i, j in enumerate(self.skeleton.joints)}
+
+    def capsules(self, X: np.ndarray) -> np.ndarray:
+        return lk.particle_capsules(self.angles(X), X[:, 0], X[:, 1], self.lengths, self.radii,
+                                    self.skeleton)
+
+    def landmarks_image(self, X: np.ndarray) -> dict:
+        """Landmark -> (P, 2) image pixels (y down), including ``H`` and ``Hd``."""
+        world = sk.forward(self.angles(X), self.lengths)
+        return {k: sk.to_image(v, X[:, 0], X[:, 1]) for k, v in world.items()}
+
+    def stats(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
+        return lk.render_stats(self.capsules(X), frame)
+
+    def loglik(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
+        return lk.log_likelihood_from_stats(self.stats(X, frame), frame.fg_area, self.params.likelihood)
+
+    def clip(self, X: np.ndarray) -> np.ndarray:
+        return np.clip(X, self.lo, self.hi)
+
+
+# ----------------------------------------------------------------------------------------------
+# Initialisation
+
+
+def bounding_box(mask: np.ndarray):
+    """``(top, bottom, left, right)`` inclusive pixel bounds of a non-empty mask."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    return rows[0], rows[-1], cols[0], cols[-1]
+
+
+def estimate_height(masks: np.ndarray, frames, n: int) -> float:
+    """Body height (pixels) from the bounding boxes of the first ``n`` of ``frames`` (their maximum:
+    a walking person's box is shorter than the standing height, never taller)."""
+    hs = []
+    for t in frames[:n]:
+        top, bottom, _, _ = bounding_box(masks[t])
+        hs.append(bottom - top + 1)
+    return float(max(hs))
+
+
+def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float, params: TrackerParams,
+                        rng: np.random.Generator):
+    """Best ``(state (D,), height)`` for one silhouette: random poses, shrinking refinement, then
+    coordinate sweeps; body height searched in ``[0.95, 1.15] * height0`` (bounding-box estimate)."""
+    ip = params.init
+    frame = lk.prepare_frame(mask, params.likelihood.edge_clip)
+    top, bottom, left, right = bounding_box(mask)
+    best = None
+    for scale in (0.97, 1.03, 1.09, 1.15):
+        h = height0 * scale
+        model = BodyModel(skeleton, h, params)
+        D = model.dim
+        hip_y = top + (sk.PROPORTIONS["head_radius"] + sk.PROPORTIONS["neck"] + sk.PROPORTIONS["trunk"]) * h
+        cols = np.flatnonzero(mask[int(top):int(min(bottom, hip_y)) + 1].any(axis=0))
+        cx = 0.5 * (cols[0] + cols[-1]) if cols.size else 0.5 * (left + right)
+        n = ip.samples
+        X = np.empty((n, D))
+        X[:, 0] = rng.normal(cx, 0.08 * h, n)
+        X[:, 1] = rng.normal(hip_y, 0.05 * h, n)
+        lo, hi = model.lo[2:], model.hi[2:]
+        X[:, 2:] = rng.uniform(lo, hi, (n, D - 2))
+        ti = 2 + skeleton.joint_index("trunk")
+        X[:, ti] = rng.normal(np.pi, 0.15, n)
+        X = model.clip(X)
+        ll = model.loglik(X, frame)
+        sig = np.concatenate([[0.04 * h, 0.04 * h], np.full(D - 2, 0.4)])
+        for _ in range(ip.rounds):
+            elite = X[np.argsort(-ll)[:ip.keep]]
+            Y = elite[rng.integers(0, len(elite), n // 2)] + rng.normal(0, 1, (n // 2, D)) * sig
+            Y = model.clip(Y)
+            X = np.concatenate([elite, Y])
+            ll = np.concatenate([ll[np.argsort(-ll)[:ip.keep]], model.loglik(Y, frame)])
+            sig = sig * 0.6
+        i = int(np.argmax(ll))
+        if best is None or ll[i] > best[0]:
+            best = (ll[i], X[i].copy(), h)
+    _, x, h = best
+    model = BodyModel(skeleton, h, params)
+    x = coordinate_sweeps(x, model, frame, ip.sweeps, ip.grid)
+    return x, h
+
+
+def coordinate_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, grid: int) -> np.ndarray:
+    """Improve state ``x`` one coordinate at a time: a grid over each joint's limits (all grid values
+    scored at once) and a +-0.1 h grid for tx, ty; keep the best value."""
+    x = x.copy()
+    cur = model.loglik(x[None], frame)[0]
+    for _ in range(sweeps):
+        for d in range(model.dim):
+            if d < 2:
+                vals = x[d] + np.linspace(-0.1, 0.1, grid) * model.height
+            else:
+                vals = np.linspace(model.lo[d], model.hi[d], grid)
+            X = np.repeat(x[None], grid, axis=0)
+            X[:, d] = vals
+            ll = model.loglik(X, frame)
+            i = int(np.argmax(ll))
+            if ll[i] > cur:
+                cur, x = ll[i], X[i].copy()
+    return x
+
+
+def manual_pose(pose: dict, skeleton: sk.Skeleton):
+    """``(state (D,), height)`` from a manual initial pose dict (tx, ty, height, every joint)."""
+    need = ("tx", "ty", "height") + skeleton.joints
+    missing = [k for k in need if k not in pose]
+    if missing:
+        raise ValueError(f"tracking.init.pose lacks {missing} (needs {list(need)})")
+    x = np.array([float(pose["tx"]), float(pose["ty"])] + [float(pose[j]) for j in skeleton.joints])
+    if not np.isfinite(x).all() or not float(pose["height"]) > 0:
+        raise ValueError(f"tracking.init.pose has non-finite values or height <= 0: {pose}")
+    return x, float(pose["height"])
+
+
+# ----------------------------------------------------------------------------------------------
+# Tracking
+
+
+def _noise_vectors(model: BodyModel, noise: NoiseParams):
+    D = model.dim
+    sx = np.full(D, noise.angle)
+    sv = np.full(D, noise.angle_velocity)
+    sx[:2] = noise.translation
+    sv[:2] = noise.translation_velocity
+    ti = 2 + model.skeleton.joint_index("trunk")
+    sx[ti] = noise.trunk
+    sv[ti] = noise.angle_velocity * noise.trunk / max(noise.angle, 1e-12)
+    return sx, sv
+
+
+def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
+    """Track one sequence of silhouettes ``masks`` (T, H, W) bool; returns column arrays (T,).
+
+    ``seed``: an int or ``np.random.SeedSequence``; everything random is drawn from it, so the result
+    is a function of (masks, params, seed) only. Columns: see :func:`track_columns`.
+    """
+    masks = np.asarray(masks)
+    if masks.ndim != 3:
+        raise ValueError(f"silhouettes must be (T, H, W), got shape {masks.shape}")
+    masks = masks.astype(bool, copy=False)
+    T = masks.shape[0]
+    skel = sk.get_skeleton(params.skeleton)
+    rng = np.random.default_rng(seed)
+    N = params.particles
+    areas = masks.reshape(T, -1).sum(axis=1)
+    present = np.flatnonzero(areas >= params.min_area)
+
+    # --- initial state
+    if params.init.pose is not None:
+        x0, height = manual_pose(params.init.pose, skel)
+    elif present.size:
+        h0 = estimate_height(masks, present, params.init.height_frames)
+        x0, height = initial_pose_search(masks[present[0]], skel, h0, params, rng)
+    else:  # nothing to see anywhere: an upright body of a quarter of the frame, centred
+        H, W = masks.shape[1:]
+        height = 0.5 * H
+        x0 = np.array([0.5 * W, 0.5 * H] + [np.pi] * skel.n_joints)
+        for j, v in (("shoulder", 0.5 * np.pi), ("shoulder2", 0.5 * np.pi)):
+            if j in skel.joints:
+                x0[2 + skel.joint_index(j)] = v
+    model = BodyModel(skel, height, params)
+    x0 = model.clip(x0)
+    sx, sv = _noise_vectors(model, params.noise)
+    spread = np.full(model.dim, params.init.spread)
+    spread[:2] = params.init.spread * 20.0
+    X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
+    V = np.zeros_like(X)
+
+    D = model.dim
+    est = np.zeros((T, D))
+    est_v = np.zeros((T, D))
+    ess = np.zeros(T)
+    loglik = np.zeros(T)
+    iou = np.zeros(T)
+    lost = np.zeros(T, bool)
+    lost_run = 0
+    first = int(present[0]) if present.size else T
+    for t in range(T):
+        frame = lk.prepare_frame(masks[t], params.likelihood.edge_clip)
+        empty = areas[t] < params.min_area
+        if t > first or (t < first):
+            # predict: constant velocity with noise, limits stop a joint
+            V = params.damping * V + rng.normal(0, 1, (N, D)) * sv
+            Xn = X + V + rng.normal(0, 1, (N, D)) * sx
+            Xc = model.clip(Xn)
+            V = np.where(Xc != Xn, 0.0, V)
+            X = Xc
+        if (not empty and lost_run >= params.reinit_after and params.init.pose is None):
+            x_new, _ = initial_pose_search(masks[t], skel, model.height, params, rng)
+            X = model.clip(x_new + rng.normal(0, 1, (N, D)) * spread)
+            V = np.zeros_like(X)
+            lost_run = 0
+        if not empty:
+            # annealed layers: softened weights, resample, shrinking diffusion (Deutscher et al.)
+            for layer in range(params.layers - 1):
+                ll = model.loglik(X, frame) * 0.5 ** (params.layers - 1 - layer)
+                w = np.exp(ll - ll.max())
+                idx = systematic_resample(w, rng)
+                X, V = X[idx], V[idx]
+                X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
+        stats = model.stats(X, frame)
+        ll = lk.log_likelihood_from_stats(stats, frame.fg_area, params.likelihood)
+        m = ll.max()
+        loglik[t] = m + np.log(np.mean(np.exp(ll - m)))
+        if empty:
+            w = np.full(N, 1.0 / N)  # no observation: coast on the dynamics
+        else:
+            w = np.exp(ll - m)
+            w /= w.sum()
+        ess[t] = 1.0 / np.sum(w * w)
+        if params.estimate == "map" and not empty:
+            i = int(np.argmax(w))
+            est[t], est_v[t] = X[i], V[i]
+        else:
+            est[t], est_v[t] = w @ X, w @ V
+        st = model.stats(est[t][None], frame)
+        iou[t] = lk.iou_from_stats(st, frame.fg_area)[0]
+        lost[t] = empty or iou[t] < params.lost_iou
+        lost_run = lost_run + 1 if lost[t] else 0
+        if not empty and ess[t] < params.resample_threshold * N + 1e-9:
+            idx = systematic_resample(w, rng)
+            X, V = X[idx], V[idx]
+
+    out = {"frame": np.arange(T, dtype=np.int32)}
+    for i, name in enumerate(model.names):
+        out[name] = est[:, i]
+    out["tx_vel"], out["ty_vel"] = est_v[:, 0], est_v[:, 1]
+    for i, j in enumerate(skel.joints):
+        out[f"{j}_vel"] = est_v[:, 2 + i]
+    for k in LENGTH_KEYS:
+        out[f"len_{k}"] = np.full(T, model.lengths[k])
+    lm = model.landmarks_image(est)
+    for name in landmark_names(skel):
+        out[f"{name}_x"], out[f"{name}_y"] = lm[name][:, 0], lm[name][:, 1]
+    out["ess"], out["log_likelihood"], out["iou"], out["lost"] = ess, loglik, iou, lost
+    for k, v in out.items():  # the contract: never a NaN
+        if v.dtype.kind == "f" and not np.isfinite(v).all():
+            raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
+    return out
+
+
+def landmark_names(skeleton: sk.Skeleton) -> tuple[str, ...]:
+    """Landmarks written per frame: the skeleton's plus the hip ``H`` and the head centre ``Hd``."""
+    return skeleton.landmarks + ("H", "Hd")
+
+
+def track_columns(skeleton_name: str) -> list[str]:
+    """Column order of the pose part of ``data/tracks.parquet`` (after the sequence columns)."""
+    skel = sk.get_skeleton(skeleton_name)
+    cols = ["frame", "tx", "ty", "tx_vel", "ty_vel", *skel.joints, *(f"{j}_vel" for j in skel.joints)]
+    cols += [f"len_{k}" for k in LENGTH_KEYS]
+    for name in landmark_names(skel):
+        cols += [f"{name}_x", f"{name}_y"]
+    return cols + ["ess", "log_likelihood", "iou", "lost"]
+
+
+def tracks_schema(skeleton_name: str):
+    """pyarrow schema of ``data/tracks.parquet`` with units, angle convention and skeleton metadata."""
+    import pyarrow as pa
+
+    skel = sk.get_skeleton(skeleton_name)
+    flds = [pa.field(c, pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
+    for c in track_columns(skeleton_name):
+        typ = pa.int32() if c == "frame" else pa.bool_() if c == "lost" else pa.float64()
+        flds.append(pa.field(c, typ))
+    units = {"frame": "index (0-based)", "tx": "px", "ty": "px (y down)", "tx_vel": "px/frame",
+             "ty_vel": "px/frame", "joint angles": "rad in [0, 2 pi)", "<joint>_vel": "rad/frame",
+             "len_*": "px", "<L>_x, <L>_y": "image px (y down)",
+             "ess": "effective sample size (particles)",
+             "log_likelihood": "log of the mean unnormalised particle likelihood",
+             "iou": "intersection over union of the drawn estimate with the silhouette",
+             "lost": "silhouette empty or body lost (coasting on the dynamics)"}
+    meta = {"units": json.dumps(units), "angle_convention": json.dumps(ANGLE_CONVENTION),
+            "skeleton": json.dumps({"name": skel.name, "joints": list(skel.joints),
+                                    "landmarks": list(landmark_names(skel))})}
+    return pa.schema(flds, metadata=meta)
+
+
+# ----------------------------------------------------------------------------------------------
+# Errors against ground truth
+
+
+def mirror_angle(joint: str, angle):
+    """The angle of the other side's joint that gives the same segment directions (fqhma.skeleton's
+    mirrored second side): ``pi - a`` for a shoulder, ``2 pi - a`` for an elbow, hip or knee."""
+    base = joint.rstrip("2")
+    if base == "shoulder":
+        return sk.wrap(np.pi - np.asarray(angle))
+    if base in ("elbow", "hip", "knee"):
+        return sk.wrap(-np.asarray(angle))
+    raise ValueError(f"joint {joint!r} has no mirror")
+
+
+def tracking_errors(truth_df, tracks_df, skeleton_name: str, match_sides: bool = True) -> dict:
+    """Tracking errors of ``tracks_df`` against ``truth_df`` (rows matched on sequence_id, frame).
+
+    Per joint of ``skeleton_name``: mean absolute circular angle difference (degrees) and that as a
+    percentage of the joint's range of motion in the truth (max - min over the matched frames); mean
+    landmark distance (pixels) over the skeleton's landmarks. A silhouette cannot tell the left limb
+    from the right: with ``match_sides`` each sequence's arms and legs are compared with the truth's
+    labelling or its swap, whichever fits better over the whole sequence (the swap of ``half`` compares
+    with the truth's second side). ``strict`` holds the errors without that matching.
+    """
+    import pandas as pd
+
+    skel = sk.get_skeleton(skeleton_name)
+    full = sk.get_skeleton("full")
+    need_t = [f"{j}" for j in full.joints] + [f"{L}_{c}" for L in full.landmarks for c in "xy"]
+    miss = [c for c in ["sequence_id", "frame"] + need_t if c not in truth_df.columns]
+    if miss:
+        raise ValueError(f"truth lacks columns {miss}")
+    need_k = list(skel.joints) + [f"{L}_{c}" for L in skel.landmarks for c in "xy"]
+    miss = [c for c in ["sequence_id", "frame"] + need_k if c not in tracks_df.columns]
+    if miss:
+        raise ValueError(f"tracks lack columns {miss}")
+    m = pd.merge(truth_df[["sequence_id", "frame"] + need_t],
+                 tracks_df[["sequence_id", "frame"] + need_k], on=["sequence_id", "frame"],
+                 suffixes=("_true", ""))
+    if m.empty:
+        raise ValueError("truth and tracks share no (sequence_id, frame) rows")
+
+    def tcol(c):  # truth column name after the merge
+        return f"{c}_true" if c in need_k else c
+
+    # the truth's side swaps: (limb joints/landmarks of side 1) <-> (side 2)
+    arm = (("shoulder", "shoulder2"), ("elbow", "elbow2"), ("E", "E2"), ("W", "W2"))
+    leg = (("hip", "hip2"), ("knee", "knee2"), ("K", "K2"), ("A", "A2"))
+
+    def joint_err(jk, jt, idx):
+        truth = m.loc[idx, tcol(jt)].to_numpy()
+        if jt != jk:  # the other side's angle, mirrored to the same segment directions
+            truth = mirror_angle(jt, truth)
+        return np.degrees(np.abs(sk.angle_difference(m.loc[idx, jk].to_numpy(), truth)))
+
+    def lm_err(Lk, Lt, idx):
+        dx = m.loc[idx, f"{Lk}_x"].to_numpy() - m.loc[idx, tcol(f"{Lt}_x")].to_numpy()
+        dy = m.loc[idx, f"{Lk}_y"].to_numpy() - m.loc[idx, tcol(f"{Lt}_y")].to_numpy()
+        return np.hypot(dx, dy)
+
+    def errors(swap: bool):
+        ang = {j: np.zeros(len(m)) for j in skel.joints}
+        lmk = {L: np.zeros(len(m)) for L in skel.landmarks}
+        for _, grp in m.groupby("sequence_id", sort=False):
+            idx = grp.index
+            mapping = {j: j for j in full.joints} | {L: L for L in full.landmarks}
+            if swap:
+                for group in (arm, leg):
+                    pairs = [(a, b) for a, b in group if a in skel.joints or a in skel.landmarks]
+                    if not pairs:
+                        continue
+                    jp = [(a, b) for a, b in pairs if a in full.joints]
+
+                    def cost(sw):
+                        c = sum(joint_err(a, b if sw else a, idx).mean() for a, b in jp)
+                        return c + sum(joint_err(b, a if sw else b, idx).mean() for a, b in jp
+                                       if b in skel.joints)
+                    if cost(True) < cost(False):
+                        for a, b in pairs:
+                            mapping[a] = b
+                            if b in skel.joints or b in skel.landmarks:
+                                mapping[b] = a
+            for j in skel.joints:
+                ang[j][m.index.get_indexer(idx)] = joint_err(j, mapping[j], idx)
+            for L in skel.landmarks:
+                lmk[L][m.index.get_indexer(idx)] = lm_err(L, mapping[L], idx)
+        rom = {j: float(np.degrees(m[tcol(j)].max() - m[tcol(j)].min())) for j in skel.joints}
+        res = {
+            "angle_error_deg": {j: float(ang[j].mean()) for j in skel.joints},
+            "angle_error_pct_rom": {j: (float(100.0 * ang[j].mean() / rom[j]) if rom[j] > 0 else None)
+                                    for j in skel.joints},
+            "range_of_motion_deg": rom,
+            "landmark_error_px": float(np.mean([lmk[L].mean() for L in skel.landmarks])),
+            "landmark_error_px_by_landmark": {L: float(lmk[L].mean()) for L in skel.landmarks},
+        }
+        return res
+
+    out = errors(match_sides)
+    out["n_frames"] = int(len(m))
+    out["n_sequences"] = int(m["sequence_id"].nunique())
+    out["skeleton"] = skel.name
+    out["side_matching"] = "per_sequence" if match_sides else "none"
+    out["strict"] = errors(False) if match_sides else None
+    return out

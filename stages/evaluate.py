@@ -1,0 +1,279 @@
+"""Stage ``evaluate``: the paper's protocol (Sec. III-B, III-C) on one protocol set, every method.
+
+Usage: ``python -m stages.evaluate <set>`` (``<set>`` a key of ``dataset.sets``), from the repo root.
+Reads ``data/qnt.parquet`` (QNT), ``data/tracks.parquet`` (HMM, FHMM), ``data/silhouettes/`` (MEI/MHI);
+params ``eval.*`` and ``dataset.sets.<set>``. Writes ``metrics/<set>.json`` (flat keys; QNT unprefixed,
+the others prefixed ``hmm.``, ``fhmm.``, ``mhi.``) and ``plots/<set>/`` (``confusion.csv``,
+``roc.csv`` of the first method, ``confusion.png``, ``roc.png`` of all).
+"""
+from __future__ import annotations
+
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stages._common import ConfigError, is_int, is_num, load_params, log, main, progress, require
+
+METHODS = ("qnt", "hmm", "fhmm", "mhi")
+DATA = Path("data")
+
+
+def _validate(cfg, set_name):
+    sets = require(cfg, "dataset.sets", lambda v: len(v) >= 1, "a mapping of protocol sets")
+    if set_name is None or set_name not in sets:
+        raise ConfigError(f"protocol set {set_name!r} is not a key of dataset.sets: allowed {sorted(sets)}")
+    k = f"dataset.sets.{set_name}"
+    v = {
+        "activities": list(require(cfg, f"{k}.activities", lambda a: len(a) >= 2 and all(isinstance(x, str) for x in a),
+                                   "a list of at least 2 activity names")),
+        "train_env": list(require(cfg, f"{k}.train_environments", lambda a: len(a) >= 1, "a non-empty list")),
+        "test_env": list(require(cfg, f"{k}.test_environments", lambda a: len(a) >= 1, "a non-empty list")),
+        "seed": require(cfg, "eval.seed", lambda x: is_int(x) and x >= 0, "an integer >= 0"),
+        "permutations": require(cfg, "eval.permutations", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
+        "train_fraction": require(cfg, "eval.train_fraction", lambda x: is_num(x) and 0 < x <= 1, "a number in (0, 1]"),
+        "train_fractions": list(require(cfg, "eval.train_fractions",
+                                        lambda a: all(is_num(x) and 0 < x <= 1 for x in a), "a list of numbers in (0, 1]")),
+        "methods": list(require(cfg, "eval.methods", lambda a: len(a) >= 1 and len(set(a)) == len(a)
+                                and all(m in METHODS for m in a), f"a non-empty list of distinct methods from {list(METHODS)}")),
+        "n_jobs": require(cfg, "eval.n_jobs", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
+    }
+    if any(m in v["methods"] for m in ("hmm", "fhmm")):
+        v["hmm"] = {
+            "n_states": require(cfg, "eval.hmm.states", lambda x: is_int(x) and x >= 2, "an integer >= 2"),
+            "codebook_size": require(cfg, "eval.hmm.codebook_size", lambda x: is_int(x) and x >= 2, "an integer >= 2"),
+            "n_iter": require(cfg, "eval.hmm.iterations", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
+            "tol": require(cfg, "eval.hmm.tol", lambda x: is_num(x) and x >= 0, "a number >= 0"),
+            "pseudocount": require(cfg, "eval.hmm.pseudocount", lambda x: is_num(x) and x > 0, "a number > 0"),
+            "seed": v["seed"],
+        }
+    if "fhmm" in v["methods"]:
+        v["fhmm"] = {
+            "lambdas": list(require(cfg, "eval.fhmm.lambdas", lambda a: len(a) >= 1 and all(is_num(x) and x > -1 for x in a),
+                                    "a non-empty list of numbers > -1")),
+            "inner_folds": require(cfg, "eval.fhmm.inner_folds", lambda x: is_int(x) and x >= 2, "an integer >= 2"),
+        }
+    if "mhi" in v["methods"]:
+        v["mhi"] = {
+            "tau": require(cfg, "eval.mhi.tau", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
+            "shrinkage": require(cfg, "eval.mhi.shrinkage", lambda x: is_num(x) and 0 <= x <= 1, "a number in [0, 1]"),
+        }
+    return v
+
+
+# ----------------------------------------------------------------------------- inputs
+_META = ["sequence_id", "subject", "activity", "environment"]
+
+
+def _read_qnt(path: Path):
+    from fqhma.qnt import read_qnt
+
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: missing (run the qnt stage)")
+    X, ids, info = read_qnt(path)
+    missing = [c for c in _META if c not in ids.columns]
+    if missing:
+        raise ValueError(f"{path}: lacks columns {missing}")
+    return ids[_META], X.astype(np.float64), info
+
+
+def _read_tracks(path: Path):
+    import pandas as pd
+
+    from fqhma.baselines import frame_features
+
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: missing (run the track stage)")
+    tracks = pd.read_parquet(path)
+    try:
+        feats = frame_features(tracks)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+    meta = tracks[_META].drop_duplicates("sequence_id").reset_index(drop=True)
+    return meta, feats
+
+
+def _load_masks(path: Path) -> np.ndarray:
+    try:
+        from fqhma.silhouettes import load_masks
+    except ImportError:  # until fqhma.silhouettes exists: the format of docs/architecture.md
+        def load_masks(p):
+            with np.load(p) as z:
+                T, H, W = (int(x) for x in z["shape"])
+                return np.unpackbits(z["masks"], axis=-1, count=W).astype(bool).reshape(T, H, W)
+    return load_masks(path)
+
+
+def _read_silhouette_index(root: Path):
+    import pandas as pd
+
+    idx = root / "index.parquet"
+    if not idx.exists():
+        raise FileNotFoundError(f"{idx}: missing (run the extract stage)")
+    return pd.read_parquet(idx)[_META]
+
+
+# ----------------------------------------------------------------------------- evaluation
+def _factories(v, qnt_info=None):
+    from fqhma.baselines.fhmm import FHMMClassifier
+    from fqhma.baselines.hmm import HMMClassifier
+    from fqhma.baselines.mhi import MHIClassifier
+
+    out = {}
+    if "qnt" in v["methods"]:
+        from fqhma.qnt import QNTClassifier
+
+        # the recogniser that matches the templates' normalisation (qnt.normalization)
+        out["qnt"] = functools.partial(QNTClassifier, **QNTClassifier.from_info(qnt_info or {}).get_params())
+    if "hmm" in v:
+        out["hmm"] = functools.partial(HMMClassifier, **v["hmm"])
+    if "fhmm" in v:
+        out["fhmm"] = functools.partial(FHMMClassifier, **v["hmm"], **v["fhmm"])
+    if "mhi" in v:
+        out["mhi"] = functools.partial(MHIClassifier, **v["mhi"])
+    return out
+
+
+def _pct(f: float) -> str:
+    return f"{f * 100:g}".replace(".", "_")
+
+
+def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict | None = None):
+    """All methods on the same splits. ``meta``: DataFrame (sequence_id, subject, activity,
+    environment) of the set's sequences; ``inputs[method]``: X aligned with ``meta``.
+    Returns ``(metrics dict, per-method details)``."""
+    from fqhma import protocol as P
+
+    y = meta["activity"].to_numpy().astype(str)
+    subj = meta["subject"].to_numpy().astype(str)
+    classes = np.array(sorted(set(y)))
+    tr_pool, te_pool = P.pools(meta["environment"].to_numpy(), v["train_env"], v["test_env"])
+    main_splits = P.random_splits(subj, y, tr_pool, te_pool, v["train_fraction"], v["permutations"], v["seed"])
+    frac_splits = {f: main_splits if f == v["train_fraction"] else
+                   P.random_splits(subj, y, tr_pool, te_pool, f, v["permutations"], v["seed"])
+                   for f in v["train_fractions"]}
+    one_splits = P.one_subject_splits(subj, y, tr_pool, te_pool)
+    loso = P.leave_one_subject_out(subj, y, tr_pool, te_pool)
+    m = {"n_sequences": int(len(meta)), "n_permutations": int(v["permutations"]),
+         "n_subjects": int(len(np.unique(subj))), "n_classes": int(len(classes)),
+         "n_train_subjects": int(len(main_splits[0].train_subjects)),
+         "n_test_sequences_per_permutation": float(np.mean([len(s.test) for s in main_splits]))}
+    for f, sp in frac_splits.items():
+        m[f"train_pct_{_pct(f)}.n_train_subjects"] = int(len(sp[0].train_subjects))
+    details = {}
+    for method in progress(list(factories), desc="methods"):
+        t0 = time.perf_counter()
+        fac, X = factories[method], inputs[method]
+        p = "" if method == "qnt" else f"{method}."
+        kw = dict(classes=classes, groups=subj, n_jobs=v["n_jobs"])
+        res = P.run_splits(fac, X, y, main_splits, **kw)
+        s = P.summarize(res, y, classes)
+        m[f"{p}ccr_mean"] = s["ccr_mean"]
+        for c in classes:
+            m[f"{p}ccr.{c}"] = s["ccr"][c]
+        for f, sp in frac_splits.items():
+            r = res if sp is main_splits else P.run_splits(fac, X, y, sp, **kw)
+            m[f"{p}train_pct_{_pct(f)}.ccr_mean"] = P.summarize(r, y, classes)["ccr_mean"]
+        one = P.summarize(P.run_splits(fac, X, y, one_splits, **kw), y, classes)["per_split"]
+        m[f"{p}one_subject.mean"] = float(np.mean(one))
+        m[f"{p}one_subject.worst"] = float(np.min(one))
+        m[f"{p}one_subject.best"] = float(np.max(one))
+        lo = P.run_splits(fac, X, y, loso, with_scores=True, **kw)
+        scores = np.concatenate([r.scores for r in lo])
+        actual = np.concatenate([y[r.test] for r in lo])
+        roc = P.roc_per_class(actual, scores, classes)
+        for c in classes:
+            m[f"{p}auc.{c}"] = roc[c][2] if c in roc else float("nan")
+        m[f"{p}time_per_recognition_s"] = s["time_per_recognition_s"] + (extra_time or {}).get(method, 0.0)
+        m[f"{p}time_per_fit_s"] = s["fit_s"]
+        lams = [r.extra["lambda"] for r in res if r.extra]
+        if lams:
+            m[f"{p}lambda_mean"] = float(np.mean(lams))
+        m[f"{p}time_method_s"] = time.perf_counter() - t0
+        details[method] = {"results": res, "summary": s, "roc": roc}
+        log.info("%s: ccr_mean %.3f (%.1f s)", method, s["ccr_mean"], m[f"{p}time_method_s"])
+    return m, details, classes
+
+
+def run(cfg, set_name=None):
+    """Evaluate every method of ``eval.methods`` on the protocol set ``set_name`` (argv[1] if None)."""
+    if set_name is None:
+        set_name = sys.argv[1] if len(sys.argv) > 1 else None
+    v = _validate(cfg, set_name)
+    t_start = time.perf_counter()
+    metas, raw, qnt_info = {}, {}, None
+    if "qnt" in v["methods"]:
+        metas["qnt"], X, qnt_info = _read_qnt(DATA / "qnt.parquet")
+        raw["qnt"] = dict(zip(metas["qnt"]["sequence_id"], X))
+    if any(m in v["methods"] for m in ("hmm", "fhmm")):
+        metas["tracks"], feats = _read_tracks(DATA / "tracks.parquet")
+        raw["hmm"] = raw["fhmm"] = feats
+    if "mhi" in v["methods"]:
+        metas["mhi"] = _read_silhouette_index(DATA / "silhouettes")
+    # the sequences every method can see, restricted to the set
+    meta = next(iter(metas.values()))
+    for other in metas.values():
+        meta = meta[meta["sequence_id"].isin(other["sequence_id"])]
+    envs = set(map(str, v["train_env"] + v["test_env"]))
+    meta = meta[meta["activity"].isin(v["activities"]) & meta["environment"].astype(str).isin(envs)]
+    meta = meta.sort_values("sequence_id").reset_index(drop=True)
+    missing = sorted(set(v["activities"]) - set(meta["activity"]))
+    if missing:
+        raise ValueError(f"set {set_name!r}: no sequences of activities {missing} in the inputs")
+    ids = meta["sequence_id"].tolist()
+    factories = _factories(v, qnt_info)
+    inputs, extra_time = {}, {}
+    if "qnt" in v["methods"]:
+        inputs["qnt"] = np.stack([raw["qnt"][i] for i in ids])
+    for k in ("hmm", "fhmm"):
+        if k in v["methods"]:
+            inputs[k] = [raw[k][i] for i in ids]
+    if "mhi" in v["methods"]:
+        from fqhma.baselines.mhi import mhi_descriptor
+
+        desc, t_desc = [], 0.0
+        for i in progress(ids, desc="MEI/MHI"):
+            masks = _load_masks(DATA / "silhouettes" / f"{i}.npz")
+            t0 = time.perf_counter()
+            desc.append(mhi_descriptor(masks, v["mhi"]["tau"]))
+            t_desc += time.perf_counter() - t0
+        inputs["mhi"] = np.stack(desc)
+        extra_time["mhi"] = t_desc / len(ids)  # building the template is part of recognising
+    log.info("set %s: %d sequences, %d subjects, methods %s", set_name, len(meta),
+             meta["subject"].nunique(), v["methods"])
+    metrics, details, classes = evaluate_set(meta, inputs, {k: factories[k] for k in v["methods"]}, v, extra_time)
+    metrics["time_evaluate_s"] = time.perf_counter() - t_start
+    write_outputs(set_name, metrics, details, classes, meta, v["methods"])
+    return metrics
+
+
+def write_outputs(set_name, metrics, details, classes, meta, methods):
+    from fqhma.io import write_json, write_text
+    from fqhma.report import plot_confusions, plot_rocs
+
+    y = meta["activity"].to_numpy().astype(str)
+    first = methods[0]
+    out = Path("plots") / set_name
+    res = details[first]["results"]
+    rows = ["actual,predicted"]
+    for r in res:
+        rows += [f"{a},{p}" for a, p in zip(y[r.test], r.predicted)]
+    write_text(out / "confusion.csv", "\n".join(rows) + "\n")
+    rows = ["class,fpr,tpr"]
+    for c, (fpr, tpr, _) in details[first]["roc"].items():
+        rows += [f"{c},{a:.6g},{b:.6g}" for a, b in zip(fpr, tpr)]
+    write_text(out / "roc.csv", "\n".join(rows) + "\n")
+    plot_confusions(out / "confusion.png", {m: details[m]["summary"]["confusion"] for m in methods}, classes,
+                    title=f"{set_name}: confusion matrices ({metrics['n_permutations']} permutations)")
+    plot_rocs(out / "roc.png", {m: details[m]["roc"] for m in methods},
+              title=f"{set_name}: ROC, leave-one-subject-out verification")
+    clean = {k: (None if isinstance(val, float) and not np.isfinite(val) else val) for k, val in metrics.items()}
+    write_json(Path("metrics") / f"{set_name}.json", clean)
+    log.info("wrote metrics/%s.json: %s", set_name, json.dumps({k: clean[k] for k in clean if "ccr_mean" in k}))
+
+
+if __name__ == "__main__":
+    main(run)

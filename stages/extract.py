@@ -1,0 +1,225 @@
+"""Stage extract: the dataset at ``dataset.root`` -> foreground silhouettes (Sec. III-A).
+
+Writes ``data/silhouettes/`` as a whole (``index.parquet`` + ``<sequence_id>.npz``, see
+docs/architecture.md) and ``reports/skipped.json`` (sequences left out with ``dataset.on_error: skip``
+and why; an empty list when none). ``extract.source``: ``video`` (background subtraction,
+:mod:`fqhma.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``).
+"""
+from __future__ import annotations
+
+import json
+import logging
+from collections import OrderedDict
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+from omegaconf import OmegaConf
+
+from fqhma.datasets import DatasetError, Sequence, list_sequences, load_weizmann_masks
+from fqhma.io import atomic_dir, write_json, write_parquet
+from fqhma.silhouettes import SubtractionParams, extract_silhouettes, motion_span, save_masks
+from fqhma.video import Decoder, VideoError, avi_header
+from stages._common import ConfigError, is_int, is_num, main, progress, require
+
+log = logging.getLogger("fqhma.extract")
+
+OUT_DIR = Path("data/silhouettes")
+SKIPPED = Path("reports/skipped.json")
+
+INDEX_SCHEMA = pa.schema(
+    [("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
+     ("environment", pa.string()), ("repetition", pa.int32()), ("n_frames", pa.int32()),
+     ("height", pa.int32()), ("width", pa.int32()), ("fps", pa.float64()),
+     ("video", pa.string()), ("start_frame", pa.int32()), ("empty_frames", pa.int32())],
+    metadata={
+        "units": json.dumps({"n_frames": "frames", "height": "px", "width": "px", "fps": "frames/s",
+                             "start_frame": "0-based frame of the video where the sequence starts",
+                             "empty_frames": "frames without a silhouette"}),
+        "meaning": json.dumps("one row per sequence; silhouettes in <sequence_id>.npz (np.packbits of bool "
+                              "(T, H, W) along W, plus shape); video is relative to dataset.root ('' if none)"),
+    })
+
+# Stage errors that concern one sequence (the rest of the dataset can go on with on_error=skip).
+SEQUENCE_ERRORS = (VideoError, DatasetError, FileNotFoundError, ValueError)
+
+
+def _check_params(cfg):
+    name = require(cfg, "dataset.name", lambda v: v in ("synthetic", "weizmann", "kth"),
+                   "one of synthetic, weizmann, kth")
+    require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a folder path")
+    on_error = require(cfg, "dataset.on_error", lambda v: v in ("fail", "skip"), "fail or skip")
+    source = require(cfg, "extract.source", lambda v: v in ("video", "masks"), "video or masks")
+    if source == "masks" and name != "weizmann":
+        require(cfg, "extract.source", lambda v: False, f"video (dataset {name!r} has no official masks)")
+    kw = {}
+    for f in fields(SubtractionParams):
+        key = f"extract.{f.name}"
+        if isinstance(f.default, int):
+            kw[f.name] = require(cfg, key, lambda v: is_int(v) and v >= 0, "an integer >= 0")
+        else:
+            kw[f.name] = float(require(cfg, key, lambda v: is_num(v), "a number"))
+    params = SubtractionParams(**kw)
+    try:
+        params.validate()
+    except ValueError as e:
+        raise ConfigError(f"extract.*: {e} (see fqhma.silhouettes.SubtractionParams)") from None
+    isolate = require(cfg, "extract.isolate_decoder", lambda v: isinstance(v, bool), "true or false")
+    timeout = require(cfg, "extract.decode_timeout", lambda v: v is None or (is_num(v) and v > 0),
+                      "null or seconds > 0")
+    return name, on_error, source, params, isolate, timeout
+
+
+def _row(seq: Sequence, n, h, w, root: Path, empty: int) -> dict:
+    video = ""
+    if seq.video is not None:
+        try:
+            video = str(Path(seq.video).relative_to(root))
+        except ValueError:
+            video = str(seq.video)
+    return {"sequence_id": seq.sequence_id, "subject": seq.subject, "activity": seq.activity,
+            "environment": seq.environment, "repetition": int(seq.repetition), "n_frames": int(n),
+            "height": int(h), "width": int(w), "fps": float(seq.fps), "video": video,
+            "start_frame": int(seq.start), "empty_frames": int(empty)}
+
+
+def _cut(seq: Sequence, masks: np.ndarray) -> np.ndarray:
+    """The sequence's frame range of a whole video's masks; a range past the end is an error."""
+    n = len(masks)
+    stop = n if seq.stop is None else seq.stop
+    if seq.start >= n:
+        raise DatasetError(f"{seq.video}: sequence {seq.sequence_id} starts at frame {seq.start + 1}, "
+                           f"the video has {n} frames")
+    if stop > n:
+        log.warning("%s: %s ends at frame %d, the video has %d frames: cut there", seq.video,
+                    seq.sequence_id, stop, n)
+        stop = n
+    return masks[seq.start:stop]
+
+
+def _check_synthetic(seq: Sequence, frames: np.ndarray) -> None:
+    ex = seq.extra
+    if ex and (len(frames) != ex["n_frames"] or frames.shape[1:3] != (ex["height"], ex["width"])):
+        raise DatasetError(f"{seq.video}: decoded {len(frames)} frames of {frames.shape[2]}x{frames.shape[1]}, "
+                           f"the index says {ex['n_frames']} of {ex['width']}x{ex['height']}")
+
+
+def run(cfg) -> None:
+    name, on_error, source, params, isolate, timeout = _check_params(cfg)
+    ds_cfg = OmegaConf.to_container(cfg.dataset, resolve=True)
+    root = Path(ds_cfg["root"])
+    seqs = list_sequences(ds_cfg, source=source)
+    if not seqs:
+        raise DatasetError(f"{root}: no sequences of dataset {name!r} match the configuration")
+    ids = [s.sequence_id for s in seqs]
+    if len(set(ids)) != len(ids):
+        raise DatasetError(f"{root}: duplicate sequence ids")
+    skipped: list[dict] = []
+    rows: list[dict] = []
+
+    def fail(group, err):
+        if on_error == "fail":
+            raise err
+        for s in group:
+            skipped.append({"sequence_id": s.sequence_id, "video": str(s.video or ""), "reason": str(err)})
+        log.warning("skipped %s: %s", ", ".join(s.sequence_id for s in group), err)
+
+    with atomic_dir(OUT_DIR) as tmp:
+        if source == "masks":
+            _from_masks(seqs, root, ds_cfg, tmp, rows, fail)
+        else:
+            _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail)
+        if not rows:
+            raise DatasetError(f"{root}: every sequence failed; see the log (nothing written)")
+        rows.sort(key=lambda r: r["sequence_id"])
+        table = pa.Table.from_pylist(rows, schema=INDEX_SCHEMA)
+        meta = dict(INDEX_SCHEMA.metadata)
+        meta[b"source"] = source.encode()
+        meta[b"dataset"] = name.encode()
+        meta[b"params"] = json.dumps(params.as_dict()).encode()
+        write_parquet(tmp / "index.parquet", table.replace_schema_metadata(meta))
+        write_json(SKIPPED, skipped)
+    log.info("extract: %d sequences written to %s, %d skipped", len(rows), OUT_DIR, len(skipped))
+
+
+def _from_masks(seqs, root, ds_cfg, tmp, rows, fail) -> None:
+    masks_file = root / ds_cfg.get("masks_file", "classification_masks.mat")
+    allm = load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs})
+    for seq in progress(seqs, desc="masks"):
+        try:
+            m = allm.get(seq.mask_key)
+            if m is None:
+                raise DatasetError(f"{masks_file}: no original_masks entry {seq.mask_key!r}")
+            if seq.video is not None:
+                hdr = avi_header(seq.video) if Path(seq.video).exists() else None
+                n_video = (hdr or {}).get("total_frames")
+                if n_video is not None and n_video != len(m):
+                    raise DatasetError(f"{seq.video}: has {n_video} frames, {masks_file} original_masks."
+                                       f"{seq.mask_key} has {len(m)}: mask and video disagree")
+            save_masks(tmp / f"{seq.sequence_id}.npz", m)
+            rows.append(_row(seq, len(m), m.shape[1], m.shape[2], root, int((m.sum((1, 2)) == 0).sum())))
+        except SEQUENCE_ERRORS as e:
+            fail([seq], e)
+
+
+def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail) -> None:
+    by_video: OrderedDict[Path, list[Sequence]] = OrderedDict()
+    for s in seqs:
+        if s.video is None:
+            fail([s], FileNotFoundError(f"{root}: no video for sequence {s.sequence_id}"))
+            continue
+        by_video.setdefault(Path(s.video), []).append(s)
+    done = {}  # video -> (median background uint8, motion span, scene, sequences written)
+    with Decoder(isolate=isolate, timeout=timeout) as dec:
+        # pass 1: every video against its own median background
+        for video, group in progress(list(by_video.items()), desc="extract"):
+            try:
+                frames = dec.read(video)
+                if group[0].extra:
+                    _check_synthetic(group[0], frames)
+                masks, info = extract_silhouettes(frames, params)
+                written = _write_group(group, masks, frames.shape, root, tmp)
+                done[video] = (np.clip(info["background"], 0, 255).astype(np.uint8), motion_span(masks),
+                               group[0].scene, written)
+            except SEQUENCE_ERRORS as e:
+                fail(group, e)
+        # pass 2: a person who stays in place is in his own median; repair it with donor videos of
+        # the same scene in which the person crosses the field
+        if params.donors > 0:
+            for video, (bg, span, scene, written) in progress(list(done.items()), desc="repair"):
+                if span >= params.donor_min_span:
+                    continue
+                donors = sorted(((s2, b2) for v2, (b2, s2, sc2, _) in done.items()
+                                 if v2 != video and sc2 == scene and s2 >= params.donor_min_span),
+                                key=lambda x: -x[0])[:params.donors]
+                if not donors:
+                    continue
+                group = by_video[video]
+                try:
+                    frames = dec.read(video)
+                    masks, info = extract_silhouettes(frames, params, donors=[b for _, b in donors])
+                    if info["donors_used"]:
+                        _write_group(group, masks, frames.shape, root, tmp)
+                except SEQUENCE_ERRORS as e:
+                    fail(group, e)
+                    for s in group:
+                        written.pop(s.sequence_id, None)
+                        (tmp / f"{s.sequence_id}.npz").unlink(missing_ok=True)
+    for _, (_, _, _, written) in done.items():
+        rows.extend(written.values())
+
+
+def _write_group(group, masks, shape, root, tmp) -> dict:
+    """Cut each sequence of one video out of its masks and write it; returns {id: index row}."""
+    cut = {s.sequence_id: _cut(s, masks) for s in group}  # all ranges checked before any write
+    out = {}
+    for s in group:
+        m = cut[s.sequence_id]
+        save_masks(tmp / f"{s.sequence_id}.npz", m)
+        out[s.sequence_id] = _row(s, len(m), shape[1], shape[2], root, int((m.sum((1, 2)) == 0).sum()))
+    return out
+
+
+if __name__ == "__main__":
+    main(run)

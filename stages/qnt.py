@@ -1,0 +1,71 @@
+"""Stage qnt: data/states.parquet -> data/qnt.parquet (the qualitative normalised template, eq. 15).
+
+Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``qnt.m``, ``qnt.normalization``,
+``qnt.velocity``, ``qnt.angular_velocity_scale``, ``qnt.hip_speed_scale``, ``qnt.velocity_weight``,
+``qnt.hip_speed_weight``.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from stages._common import is_int, is_num, log, main, require
+
+STATES = Path("data/states.parquet")
+QNT = Path("data/qnt.parquet")
+
+
+def circle_params(cfg):
+    """Validated ``circle.*`` values ``(r, s, kappa0)`` (as the quantize stage checks them)."""
+    r = require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2")
+    s = require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2")
+    kappa0 = require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")
+    return r, s, float(kappa0)
+
+
+def qnt_params(cfg) -> dict:
+    """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.qnt.build_qnts`."""
+    from fqhma.qnt import NORMALIZATIONS
+
+    p = {
+        "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
+        "normalization": require(cfg, "qnt.normalization", lambda v: v in NORMALIZATIONS,
+                                 " | ".join(NORMALIZATIONS)),
+        "velocity": require(cfg, "qnt.velocity", lambda v: isinstance(v, bool), "true | false"),
+    }
+    for key in ("angular_velocity_scale", "hip_speed_scale"):
+        p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
+    for key in ("velocity_weight", "hip_speed_weight"):
+        p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
+    return p
+
+
+def run(cfg) -> None:
+    r, s, kappa0 = circle_params(cfg)
+    p = qnt_params(cfg)
+
+    import pyarrow.parquet as pq
+
+    from fqhma.io import write_parquet
+    from fqhma.qnt import build_qnts, qnt_table
+
+    if not STATES.exists():
+        raise FileNotFoundError(f"{STATES}: no states table; run the quantize stage first")
+    table = pq.read_table(STATES)
+    md = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    states = table.to_pandas()
+    try:
+        ids, X, features = build_qnts(states, r=r, s=s, kappa0=kappa0, **p)
+    except ValueError as e:
+        raise ValueError(f"{STATES}: {e}") from None
+    info = {"normalization": p["normalization"], "velocity": p["velocity"], "r": r, "s": s, "kappa0": kappa0,
+            "skeleton": md.get("skeleton", ""),
+            "velocity_features": {k: p[k] for k in ("angular_velocity_scale", "hip_speed_scale",
+                                                     "velocity_weight", "hip_speed_weight")}}
+    write_parquet(QNT, qnt_table(ids, X, features, info))
+    log.info("qnt: %d sequences -> %s (m=%d, F=%d, %s)", len(ids), QNT, p["m"], X.shape[-1],
+             json.dumps(p))
+
+
+if __name__ == "__main__":
+    main(run)

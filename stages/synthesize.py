@@ -1,0 +1,138 @@
+"""Stage `synthesize`: render the embedded synthetic dataset into `data/synthetic/` (issue 2).
+
+Writes, as one atomic folder: `videos/<sequence_id>.avi` (decoded back and checked frame for frame),
+`backgrounds/<env>.png` (the empty scene), `masks/<sequence_id>.npz` (true silhouettes, if
+`synthetic.masks`), `index.parquet` and `truth.parquet` (docs/architecture.md). Reads `synthetic.*`.
+"""
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from stages._common import ConfigError, is_int, is_num, log, main, progress, require
+
+OUT = Path("data/synthetic")
+
+
+def _config(cfg) -> dict:
+    """All `synthetic.*` values, validated before any work (ConfigError names key, value, allowed)."""
+    from fqhma import synthetic as sy
+    from fqhma.render import FOURCCS
+
+    c = {
+        "seed": require(cfg, "synthetic.seed", is_int, "an integer"),
+        "subjects": require(cfg, "synthetic.subjects", lambda v: is_int(v) and 1 <= v <= 99,
+                            "an integer in [1, 99]"),
+        "frames": require(cfg, "synthetic.frames", lambda v: is_int(v) and v >= 4, "an integer >= 4"),
+        "width": require(cfg, "synthetic.width", lambda v: is_int(v) and v >= 32, "an integer >= 32"),
+        "height": require(cfg, "synthetic.height", lambda v: is_int(v) and v >= 32, "an integer >= 32"),
+        "fps": require(cfg, "synthetic.fps", lambda v: is_num(v) and v > 0, "a number > 0"),
+        "codec": require(cfg, "synthetic.codec", lambda v: v in FOURCCS, f"one of {list(FOURCCS)}"),
+        "masks": require(cfg, "synthetic.masks", lambda v: isinstance(v, bool), "true or false"),
+        "n_jobs": require(cfg, "synthetic.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1"),
+    }
+    c["frames_jitter"] = require(cfg, "synthetic.frames_jitter",
+                                 lambda v: is_int(v) and 0 <= v <= c["frames"] - 4,
+                                 f"an integer in [0, frames - 4 = {c['frames'] - 4}]")
+    envs = require(cfg, "synthetic.environments", lambda v: len(v) >= 1,
+                   "a mapping of environment names to their settings")
+    c["environments"] = {}
+    for name in envs:
+        k = f"synthetic.environments.{name}"
+        if not (isinstance(name, str) and name.isalnum()):
+            raise ConfigError(f"config key {k!r}: environment names must be alphanumeric (file-name safe)")
+        acts = require(cfg, f"{k}.activities",
+                       lambda v: len(v) >= 1 and all(a in sy.ACTIVITIES for a in v) and len(set(v)) == len(v),
+                       f"a non-empty list of distinct activities from {list(sy.ACTIVITIES)}")
+        e = dict(
+            activities=list(acts),
+            repetitions=require(cfg, f"{k}.repetitions", lambda v: is_int(v) and v >= 1, "an integer >= 1"),
+            body_height=require(cfg, f"{k}.body_height",
+                                lambda v: is_num(v) and 16 <= v <= 0.6 * c["height"],
+                                f"a number of pixels in [16, 0.6 * height = {0.6 * c['height']}]"),
+            noise=require(cfg, f"{k}.noise", lambda v: is_num(v) and 0 <= v <= 40, "a number in [0, 40]"),
+            blur=require(cfg, f"{k}.blur", lambda v: is_num(v) and 0 <= v <= 5, "a number in [0, 5]"),
+            style=require(cfg, f"{k}.style", lambda v: v in sy.STYLES, f"one of {list(sy.STYLES)}"),
+        )
+        c["environments"][name] = e
+    return c
+
+
+def _environment(name, e, c):
+    from fqhma import synthetic as sy
+
+    return sy.make_environment(name, style=e["style"], body_height=float(e["body_height"]),
+                               noise=float(e["noise"]), blur=float(e["blur"]), width=c["width"],
+                               height=c["height"], fps=float(c["fps"]))
+
+
+def _render_one(job):
+    """Simulate, render, write and verify one sequence; returns (Motion, index row)."""
+    from fqhma import render as rd
+    from fqhma import synthetic as sy
+
+    c, root, env, bg, subject_index, activity, rep = job
+    seed = c["seed"]
+    subject = sy.make_subject(seed, subject_index)
+    rng = np.random.default_rng([seed, 41, subject_index, sy._code(activity), sy._code(env.name), rep])
+    n = c["frames"] + int(rng.integers(-c["frames_jitter"], c["frames_jitter"] + 1))
+    motion = sy.simulate(subject, activity, env, rep, n, seed)
+    frames, masks = sy.render(motion, subject, env, bg, seed)
+    video = Path("videos") / f"{motion.sequence_id}.avi"
+    rd.write_avi(root / video, frames, env.fps, c["codec"])
+    decoded = rd.read_avi(root / video)
+    if decoded.shape != frames.shape or (c["codec"] == "FFV1" and not np.array_equal(decoded, frames)):
+        raise ValueError(f"{root / video}: decoded {decoded.shape} differs from the {frames.shape} written")
+    mask_path = Path("masks") / f"{motion.sequence_id}.npz"
+    if c["masks"]:
+        rd.write_masks(root / mask_path, masks)
+    row = dict(sequence_id=motion.sequence_id, subject=motion.subject, activity=activity,
+               environment=env.name, repetition=rep, n_frames=motion.n_frames, height=env.height,
+               width=env.width, fps=env.fps, video=video.as_posix(),
+               background=f"backgrounds/{env.name}.png",
+               masks=mask_path.as_posix() if c["masks"] else "", view=motion.view,
+               direction=motion.direction)
+    return motion, row
+
+
+def run(cfg) -> None:
+    import cv2
+
+    from fqhma import synthetic as sy
+    from fqhma.io import atomic_dir, atomic_path, write_parquet
+
+    c = _config(cfg)
+    envs = {name: _environment(name, e, c) for name, e in c["environments"].items()}
+    with atomic_dir(OUT) as root:
+        (root / "videos").mkdir()
+        (root / "backgrounds").mkdir()
+        if c["masks"]:
+            (root / "masks").mkdir()
+        jobs = []
+        for name, env in envs.items():
+            bg = sy.background(env, c["seed"])
+            with atomic_path(root / "backgrounds" / f"{name}.png", ".png") as tmp:
+                if not cv2.imwrite(str(tmp), np.rint(bg).astype(np.uint8)[..., ::-1]):
+                    raise ValueError(f"{tmp}: cannot write the background image")
+            e = c["environments"][name]
+            for s in range(c["subjects"]):
+                for a in e["activities"]:
+                    for r in range(1, e["repetitions"] + 1):
+                        jobs.append((c, root, env, bg, s, a, r))
+        log.info("synthesize: %d sequences in %d environments -> %s", len(jobs), len(envs), OUT)
+        if c["n_jobs"] > 1:
+            with ProcessPoolExecutor(c["n_jobs"]) as ex:
+                results = list(progress(ex.map(_render_one, jobs, chunksize=4), total=len(jobs),
+                                        desc="synthesize", unit="seq"))
+        else:
+            results = [_render_one(j) for j in progress(jobs, desc="synthesize", unit="seq")]
+        motions = [m for m, _ in results]
+        write_parquet(root / "truth.parquet", sy.truth_table(motions))
+        write_parquet(root / "index.parquet", sy.index_table(r for _, r in results))
+        log.info("synthesize: %d frames written", sum(m.n_frames for m in motions))
+
+
+if __name__ == "__main__":
+    main(run)

@@ -1,0 +1,150 @@
+"""Stage track: data/silhouettes/ -> data/tracks.parquet (condensation tracking, Sec. II-B).
+
+Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
+limits, min_area, lost_iou, reinit_after, resample_threshold, estimate).
+"""
+from __future__ import annotations
+
+import hashlib
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from stages._common import ConfigError, is_int, is_num, log, main, progress, require
+
+SILHOUETTES = Path("data/silhouettes")
+TRACKS = Path("data/tracks.parquet")
+SEQ_COLS = ("sequence_id", "subject", "activity", "environment")
+
+
+def load_masks(path) -> np.ndarray:
+    """Silhouettes (T, H, W) bool from a ``<sequence_id>.npz`` (packbits along the last axis + shape)."""
+    try:
+        from fqhma.silhouettes import load_masks as _load  # the shared reader, once it exists
+    except ImportError:
+        _load = None
+    if _load is not None:
+        return _load(path)
+    path = Path(path)
+    with np.load(path) as z:
+        if "masks" not in z or "shape" not in z:
+            raise ValueError(f"{path}: needs arrays 'masks' and 'shape'")
+        shape = tuple(int(v) for v in z["shape"])
+        if len(shape) != 3:
+            raise ValueError(f"{path}: shape {shape} is not (T, H, W)")
+        return np.unpackbits(z["masks"], axis=-1, count=shape[2]).reshape(shape).astype(bool)
+
+
+def sequence_seed(seed: int, sequence_id: str) -> np.random.SeedSequence:
+    """Seed of one sequence from the root seed and its id (stable across runs and processes)."""
+    digest = hashlib.sha256(sequence_id.encode()).digest()
+    return np.random.SeedSequence([int(seed)] + [int.from_bytes(digest[i:i + 4], "little")
+                                                 for i in range(0, 16, 4)])
+
+
+def tracking_params(cfg) -> dict:
+    """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.TrackerParams`."""
+    from omegaconf import OmegaConf
+
+    require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.seed", is_int, "an integer")
+    require(cfg, "tracking.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
+    for k in ("translation", "angle", "trunk", "translation_velocity", "angle_velocity"):
+        require(cfg, f"tracking.noise.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.damping", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale"):
+        require(cfg, f"tracking.likelihood.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.likelihood.edge_clip", lambda v: is_num(v) and v > 0, "a number > 0 (px)")
+    for k in ("height_frames", "samples", "keep", "grid"):
+        require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    for k in ("rounds", "sweeps"):
+        require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 0, "an integer >= 0")
+    require(cfg, "tracking.init.spread", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.init.pose", lambda v: v is None or hasattr(v, "keys"),
+            "null or a mapping {tx, ty, height, <joint>: rad}")
+    require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
+            "null or a mapping {joint: [lo, hi]}")
+    require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
+    require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.reinit_after", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.resample_threshold", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.estimate", lambda v: v in ("mean", "map"), "mean | map")
+    d = OmegaConf.to_container(cfg.tracking, resolve=True)
+    seed, n_jobs = d.pop("seed"), d.pop("n_jobs")
+    from fqhma.tracking import TrackerParams
+
+    try:
+        TrackerParams.from_dict(d)  # every remaining check, before any work
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"tracking: {e}") from None
+    return {"params": d, "seed": seed, "n_jobs": n_jobs}
+
+
+def _track_one(job):
+    """Worker: track one sequence (path, params dict, seed, row of the index) -> column dict."""
+    path, params, seed, row = job
+    from fqhma.tracking import TrackerParams, track_sequence
+
+    masks = load_masks(path)
+    if masks.shape[0] != row["n_frames"]:
+        raise ValueError(f"{path}: {masks.shape[0]} frames, index says {row['n_frames']}")
+    out = track_sequence(masks, TrackerParams.from_dict(params), sequence_seed(seed, row["sequence_id"]))
+    return row, out
+
+
+def run(cfg) -> None:
+    tp = tracking_params(cfg)
+
+    import pandas as pd
+    import pyarrow as pa
+
+    from fqhma.io import write_parquet
+    from fqhma.tracking import track_columns, tracks_schema
+
+    index_path = SILHOUETTES / "index.parquet"
+    if not index_path.exists():
+        raise FileNotFoundError(f"{index_path}: no silhouette index; run the extract stage first")
+    index = pd.read_parquet(index_path)
+    miss = [c for c in (*SEQ_COLS, "n_frames") if c not in index.columns]
+    if miss:
+        raise ValueError(f"{index_path}: lacks columns {miss}")
+    jobs = []
+    for row in index[[*SEQ_COLS, "n_frames"]].to_dict("records"):
+        path = SILHOUETTES / f"{row['sequence_id']}.npz"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: listed in {index_path} but missing")
+        jobs.append((str(path), tp["params"], tp["seed"], row))
+
+    if tp["n_jobs"] == 1 or len(jobs) <= 1:
+        results = map(_track_one, jobs)
+        pool = None
+    else:
+        import multiprocessing as mp
+
+        pool = ProcessPoolExecutor(max_workers=tp["n_jobs"], mp_context=mp.get_context("spawn"))
+        results = pool.map(_track_one, jobs)
+    skeleton = tp["params"]["skeleton"]
+    cols = track_columns(skeleton)
+    schema = tracks_schema(skeleton)
+    parts = []
+    try:
+        for row, out in progress(results, total=len(jobs), desc="track", unit="seq"):
+            n = len(out["frame"])
+            part = {c: np.full(n, row[c], dtype=object) for c in SEQ_COLS}
+            part.update({c: out[c] for c in cols})
+            parts.append(pa.table(part, schema=schema))
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    table = pa.concat_tables(parts) if parts else schema.empty_table()
+    write_parquet(TRACKS, table)
+    n_lost = int(np.sum(table.column("lost").to_numpy())) if table.num_rows else 0
+    log.info("track: %d sequences, %d frames (%d lost) -> %s", len(parts), table.num_rows, n_lost, TRACKS)
+
+
+__all__ = ["run", "tracking_params", "load_masks", "sequence_seed", "ConfigError"]
+
+if __name__ == "__main__":
+    main(run)

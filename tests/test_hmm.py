@@ -1,0 +1,103 @@
+"""HMM baseline and the shared pieces (fqhma.baselines, fqhma.baselines.hmm)."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fqhma.baselines import Codebook, concat, frame_features, left_right_init
+from fqhma.baselines.hmm import HMMClassifier
+from fqhma.skeleton import SKELETONS
+
+
+def _features(rng, cls_k, T):
+    t = np.arange(T)[:, None]
+    f = 0.1 + 0.2 * cls_k
+    return np.c_[np.sin(f * t), np.cos(f * t), 0.3 * cls_k + 0 * t] + rng.normal(0, 0.05, (T, 3))
+
+
+def _data(seed, n_per=5, classes=("jog", "walk", "wave1")):
+    rng = np.random.default_rng(seed)
+    X, y = [], []
+    for k, c in enumerate(classes):
+        for _ in range(n_per):
+            X.append(_features(rng, k, int(rng.integers(20, 45))))
+            y.append(c)
+    return X, np.array(y)
+
+
+def test_left_right_zeros_survive_training():
+    X, y = _data(0)
+    clf = HMMClassifier(codebook_size=8, n_iter=25, tol=-np.inf).fit(X, y)
+    lower_or_skip = ~(np.eye(4, dtype=bool) | np.eye(4, k=1, dtype=bool))
+    for m in clf.models_:
+        assert m.monitor_.iter == 25  # Baum-Welch really ran
+        assert np.all(m.transmat_[lower_or_skip] == 0.0)
+        np.testing.assert_array_equal(m.startprob_, [1, 0, 0, 0])
+        assert np.all(np.diag(m.transmat_)[:3] < 1) and np.all(np.diag(m.transmat_, 1) > 0)
+        assert np.all(m.emissionprob_ > 0)  # the pseudocount keeps unseen symbols possible
+
+
+def test_recognises_held_out_sequences_by_largest_loglikelihood():
+    X, y = _data(1)
+    clf = HMMClassifier(codebook_size=8, n_iter=15).fit(X, y)
+    Xt, yt = _data(2)
+    S = clf.decision_function(Xt)
+    assert S.shape == (len(Xt), 3) and np.all(np.isfinite(S))
+    ref = np.array([[m.score(clf.codebook_.encode(x)[:, None]) for m in clf.models_] for x in Xt])
+    np.testing.assert_allclose(S, ref)
+    np.testing.assert_array_equal(clf.predict(Xt), clf.classes_[ref.argmax(1)])
+    assert np.mean(clf.predict(Xt) == yt) >= 0.9
+
+
+def test_left_right_init_is_a_left_right_model():
+    seqs = [np.arange(12) % 5, np.array([0, 0, 1, 4, 4, 4, 4, 3])]
+    pi, A, B = left_right_init(seqs, 4, 5, 0.1)
+    np.testing.assert_array_equal(pi, [1, 0, 0, 0])
+    np.testing.assert_allclose(A.sum(1), 1)
+    np.testing.assert_allclose(B.sum(1), 1)
+    assert np.all(A[np.tril_indices(4, -1)] == 0) and np.all(np.triu(A, 2) == 0) and A[3, 3] == 1
+    # first quarter of the second sequence is symbol 0: state 0 emits 0 most
+    assert B[0].argmax() == 0
+
+
+def test_codebook_is_deterministic_and_uses_training_statistics():
+    rng = np.random.default_rng(3)
+    frames = rng.normal(size=(300, 4)) * [1, 10, 100, 0.1]
+    a = Codebook(6, seed=5).fit(frames).encode(frames)
+    b = Codebook(6, seed=5).fit(frames).encode(frames)
+    np.testing.assert_array_equal(a, b)
+    assert set(np.unique(a)) <= set(range(6)) and len(np.unique(a)) == 6
+    sym, off = concat([a[:10], a[10:25]])
+    np.testing.assert_array_equal(off, [0, 10, 25])
+    np.testing.assert_array_equal(sym, a[:25])
+
+
+def _tracks(seed=0):
+    rng = np.random.default_rng(seed)
+    joints = SKELETONS["full"].joints
+    rows = []
+    for sid, T in (("b", 5), ("a", 7)):
+        for f in range(T):
+            r = {"sequence_id": sid, "frame": f, "tx_vel": 2.0 * f, "ty_vel": 0.0,
+                 "len_trunk": 10.0, "len_thigh": 5.0, "len_shank": 5.0}
+            for j in joints:
+                r[j] = rng.uniform(0, 2 * np.pi)
+                r[f"{j}_vel"] = rng.normal()
+            rows.append(r)
+    return pd.DataFrame(rows), joints
+
+
+def test_frame_features_order_units_and_errors():
+    df, joints = _tracks()
+    feats = frame_features(df.sample(frac=1.0, random_state=0))  # row order must not matter
+    assert set(feats) == {"a", "b"}
+    J = len(joints)
+    a = feats["a"]
+    assert a.shape == (7, 3 * J + 2)
+    np.testing.assert_allclose(a[:, :J] ** 2 + a[:, J:2 * J] ** 2, 1)
+    ref = df[df.sequence_id == "a"].sort_values("frame")
+    np.testing.assert_allclose(a[:, 0], np.cos(ref[joints[0]]))
+    np.testing.assert_allclose(a[:, -2], ref["tx_vel"] / 20.0)  # hip speed in body lengths / frame
+    with pytest.raises(ValueError, match="knee_vel"):
+        frame_features(df.drop(columns=["knee_vel"]))

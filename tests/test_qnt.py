@@ -1,0 +1,136 @@
+"""The QNT (eq. 15), time normalisation and the nearest-template recogniser against brute-force oracles."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fqhma.fuzzy import quantity_space
+from fqhma.qnt import (QNTClassifier, build_qnt, cut_cycle, estimate_period, qnt_table, read_qnt, resample,
+                       sequences_from_states)
+
+
+def test_resample_is_linear_interpolation_and_unwraps_angles():
+    T, m = 37, 24
+    x = np.stack([np.linspace(0.1, 0.7, T), np.linspace(0.9, 1.3, T) % 1.0], axis=1)
+    r = resample(x, m, periodic=[False, True])
+    assert np.allclose(r[:, 0], np.linspace(0.1, 0.7, m))
+    assert np.allclose(r[:, 1], np.linspace(0.9, 1.3, m) % 1.0)  # not through 0.5 the long way
+    t = np.linspace(0, T - 1, m)
+    y = np.random.default_rng(0).uniform(0, 1, (T, 1))
+    assert np.allclose(resample(y, m)[:, 0], np.interp(t, np.arange(T), y[:, 0]))
+    assert resample(y[:1], 5).shape == (5, 1)
+
+
+@pytest.mark.parametrize("period", [9, 17, 26])
+def test_estimate_period_and_cut_cycle(period):
+    t = np.arange(80)
+    rng = np.random.default_rng(period)
+    x = np.stack([0.5 + 0.2 * np.sin(2 * np.pi * t / period + 0.4), (0.98 + 0.05 * np.cos(2 * np.pi * t / period)) % 1.0], axis=1)
+    x[:, 0] += 0.01 * rng.standard_normal(80)
+    p = estimate_period(x, periodic=[False, True])
+    assert abs(p - period) <= 1
+    sl = cut_cycle(x, periodic=[False, True])
+    assert sl.stop - sl.start == p + 1 and sl.start <= period
+    assert np.argmax(x[sl, 0][:-1]) in (0, 1, p - 1)  # starts at the maximum of the most varying signal
+    assert estimate_period(rng.uniform(size=(40, 2)) * 0 + 0.3) is None  # constant: aperiodic
+
+
+def _oracle_states(x, n, kappa0=5.0):
+    """States by counting crossings ((kappa0+1) i - 1/2) alpha strictly below x, written out."""
+    alpha = 1.0 / (n * (kappa0 + 1) - 1)
+    cross = [((kappa0 + 1) * i - 0.5) * alpha for i in range(1, n)]
+    return 1 + (x[..., None] > np.array(cross)).sum(-1)
+
+
+def test_build_qnt_states_and_velocity_features():
+    rng = np.random.default_rng(1)
+    T, m = 45, 24
+    x = np.concatenate([rng.uniform(0.2, 0.8, (T, 3)), rng.uniform(0, 1, (T, 2))], axis=1)
+    periodic = np.array([True, True, True, False, False])
+    n_states = np.array([16, 16, 16, 12, 12])
+    w = rng.normal(0, 0.2, (T, 3))
+    hip = rng.uniform(0, 0.1, T)
+    q = build_qnt(x, periodic, n_states, m=m, angular_velocity=w, hip_speed=hip,
+                  angular_velocity_scale=0.3, hip_speed_scale=0.25)
+    assert q.shape == (m, 5 + 3 + 1) and q.dtype == np.float32
+    t = np.linspace(0, T - 1, m)
+    for k in range(5):
+        xi = np.interp(t, np.arange(T), np.unwrap(x[:, k] * 2 * np.pi) / (2 * np.pi)) % 1.0 if periodic[k] \
+            else np.interp(t, np.arange(T), x[:, k])
+        assert np.allclose(q[:, k], _oracle_states(xi, n_states[k]) / n_states[k])
+    wv = np.stack([np.interp(t, np.arange(T), w[:, k]) for k in range(3)], axis=1)
+    assert np.allclose(q[:, 5:8], 0.5 + 0.5 * np.clip(wv / 0.3, -1, 1), atol=1e-6)
+    assert np.allclose(q[:, 8], min(hip.mean() / 0.25, 1.0), atol=1e-6)
+    q0 = build_qnt(x, periodic, n_states, m=m)
+    assert q0.shape == (m, 5) and np.array_equal(q0, q[:, :5])
+    with pytest.raises(ValueError, match="normalization"):
+        build_qnt(x, periodic, n_states, normalization="dtw")
+
+
+def test_classifier_against_brute_force():
+    rng = np.random.default_rng(2)
+    n, m, F = 30, 8, 5
+    X = rng.uniform(size=(n, m, F))
+    y = np.array(list("abc") * 10)
+    Q = rng.uniform(size=(7, m, F))
+    for shift in (False, True):
+        clf = QNTClassifier(shift=shift).fit(X, y)
+        assert list(clf.classes_) == ["a", "b", "c"]
+        s = clf.decision_function(Q)
+        for i in range(len(Q)):
+            for c, lab in enumerate("abc"):
+                shifts = range(m) if shift else [0]
+                d = min(np.linalg.norm(Q[i] - np.roll(X[j], k, axis=0))
+                        for j in np.flatnonzero(y == lab) for k in shifts)
+                assert s[i, c] == pytest.approx(-d, abs=1e-9)
+        assert list(clf.predict(Q)) == [clf.classes_[k] for k in np.argmax(s, axis=1)]
+
+
+def test_classifier_shift_invariance_and_self_recognition():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(size=(6, 12, 4))
+    y = np.array([0, 1, 2, 3, 4, 5])
+    rolled = np.roll(X, 5, axis=1)
+    assert np.array_equal(QNTClassifier(shift=True).fit(X, y).predict(rolled), y)
+    assert np.allclose(QNTClassifier(shift=True).fit(X, y).decision_function(rolled).max(axis=1), 0, atol=1e-6)
+    assert np.array_equal(QNTClassifier().fit(X, y).predict(X), y)
+    with pytest.raises(ValueError, match=r"\(n, m, F\)"):
+        QNTClassifier().fit(X[0], y)
+    with pytest.raises(ValueError, match="differ"):
+        QNTClassifier().fit(X, y).predict(X[:, :5])
+
+
+def test_qnt_table_roundtrip(tmp_path):
+    import pyarrow.parquet as pq
+
+    rng = np.random.default_rng(4)
+    X = rng.uniform(size=(3, 6, 2)).astype(np.float32)
+    ids = pd.DataFrame({"sequence_id": ["a", "b", "c"], "subject": ["s1", "s2", "s3"], "activity": ["walk"] * 3,
+                        "environment": ["A"] * 3, "n_frames": [10, 11, 12]})
+    t = qnt_table(ids, X, ["hip.orientation", "K.translation"], {"normalization": "shift", "velocity": False})
+    pq.write_table(t, tmp_path / "q.parquet")
+    X2, ids2, info = read_qnt(tmp_path / "q.parquet")
+    assert np.array_equal(X, X2) and ids2.equals(ids.astype({"n_frames": "int32"}))
+    assert info["m"] == 6 and info["features"] == ["hip.orientation", "K.translation"]
+    assert QNTClassifier.from_info(info).shift is True
+
+
+def test_sequences_from_states_checks_parts():
+    rows = []
+    for f in range(3):
+        for p, c in (("hip", "orientation"), ("K", "translation")):
+            rows.append(dict(sequence_id="s", subject="x", activity="walk", environment="A", frame=f, part=p,
+                             component=c, normalized=0.1 * f, velocity=0.0, hip_speed=0.01))
+    df = pd.DataFrame(rows)
+    ids, seqs, parts = sequences_from_states(df.sample(frac=1, random_state=0))
+    assert parts == [("hip", "orientation"), ("K", "translation")] or set(parts) == set(
+        [("hip", "orientation"), ("K", "translation")])
+    assert seqs[0]["normalized"].shape == (3, 2) and ids.n_frames.tolist() == [3]
+    with pytest.raises(ValueError, match="exactly"):
+        sequences_from_states(df.iloc[:-1], parts=[("hip", "orientation"), ("K", "translation")])
+
+
+def test_quantity_space_positions_are_eq7():
+    qs = quantity_space(16)
+    assert np.allclose(qs.position(np.arange(1, 17)), np.arange(1, 17) / 16)

@@ -1,0 +1,100 @@
+"""Stage `evaluate` end to end on small hand-made inputs (tests/evaldata.py)."""
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from stages._common import ConfigError
+from stages.evaluate import run
+from tests.conftest import ROOT
+from tests.evaldata import make_inputs
+
+
+def _cfg(**eval_over):
+    cfg = OmegaConf.load(ROOT / "params.yaml")
+    cfg.eval.permutations = 3
+    cfg.eval.n_jobs = 1
+    cfg.eval.hmm.iterations = 5
+    cfg.eval.fhmm.lambdas = [0.0, 1.0]
+    cfg.dataset.sets = {
+        "t": {"activities": ["walk", "jog", "run"], "train_environments": ["A"], "test_environments": ["A"]},
+        "x": {"activities": ["walk", "jog", "run"], "train_environments": ["A"], "test_environments": ["B"]},
+    }
+    for k, v in eval_over.items():
+        OmegaConf.update(cfg, f"eval.{k}", v)
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("evaluate")
+    make_inputs(d, subjects=4, environments=("A", "B"), frames=24)
+    return d
+
+
+def test_writes_metrics_and_plots(workdir, monkeypatch):
+    monkeypatch.chdir(workdir)
+    m = run(_cfg(), "t")
+    saved = json.loads((workdir / "metrics" / "t.json").read_text())
+    assert saved["n_sequences"] == 12 and saved["n_permutations"] == 3
+    for p in ("", "hmm.", "fhmm.", "mhi."):
+        for c in ("walk", "jog", "run"):
+            assert 0 <= saved[f"{p}ccr.{c}"] <= 1 and 0 <= saved[f"{p}auc.{c}"] <= 1
+        assert saved[f"{p}ccr_mean"] == pytest.approx(np.mean([saved[f"{p}ccr.{c}"] for c in ("walk", "jog", "run")]))
+        for pct in ("1", "20", "50"):
+            assert 0 <= saved[f"{p}train_pct_{pct}.ccr_mean"] <= 1
+        assert saved[f"{p}one_subject.worst"] <= saved[f"{p}one_subject.mean"] <= saved[f"{p}one_subject.best"]
+        assert saved[f"{p}time_per_recognition_s"] > 0
+    assert saved["train_pct_1.n_train_subjects"] == 1 and saved["n_train_subjects"] == 2
+    assert m["ccr_mean"] == saved["ccr_mean"]
+    rows = list(csv.DictReader(open(workdir / "plots" / "t" / "confusion.csv")))
+    assert len(rows) == 3 * 6  # 2 test subjects x 3 activities, 3 permutations
+    assert {r["actual"] for r in rows} == {"walk", "jog", "run"}
+    roc = list(csv.DictReader(open(workdir / "plots" / "t" / "roc.csv")))
+    assert {r["class"] for r in roc} == {"walk", "jog", "run"} and set(roc[0]) == {"class", "fpr", "tpr"}
+    for png in ("confusion.png", "roc.png"):
+        assert (workdir / "plots" / "t" / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_cross_environment_set(workdir, monkeypatch):
+    monkeypatch.chdir(workdir)
+    m = run(_cfg(methods=["hmm", "mhi"], train_fractions=[0.5]), "x")
+    assert m["n_sequences"] == 24 and "ccr_mean" not in m and "hmm.ccr_mean" in m
+    rows = list(csv.DictReader(open(workdir / "plots" / "x" / "confusion.csv")))
+    assert len(rows) == 3 * 6  # tested on the 2 held-out subjects' environment-B sequences
+
+
+@pytest.mark.parametrize("key,value,match", [
+    ("permutations", 0, "eval.permutations"),
+    ("train_fraction", 0.0, "eval.train_fraction"),
+    ("train_fraction", 1.5, "eval.train_fraction"),
+    ("methods", ["qnt", "svm"], "eval.methods"),
+    ("fhmm.lambdas", [-1.0], "eval.fhmm.lambdas"),
+    ("hmm.codebook_size", 1, "eval.hmm.codebook_size"),
+])
+def test_validates_before_any_work(tmp_path, monkeypatch, key, value, match):
+    monkeypatch.chdir(tmp_path)  # no data here: a ConfigError, not a missing file, proves the order
+    with pytest.raises(ConfigError, match=match):
+        run(_cfg(**{key: value}), "t")
+    with pytest.raises(ConfigError, match="dataset.sets"):
+        run(_cfg(), "s9")
+
+
+def test_missing_input_is_named(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(FileNotFoundError, match="qnt.parquet"):
+        run(_cfg(), "t")
+
+
+def test_command_line_exits_with_the_message(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "stages.evaluate", "nosuchset"], cwd=tmp_path,
+                       capture_output=True, text=True,
+                       env={"PYTHONPATH": str(ROOT), "FQHMA_PARAMS": str(ROOT / "params.yaml"),
+                            "PATH": "/usr/bin:/bin"})
+    assert p.returncode == 2 and "nosuchset" in p.stderr

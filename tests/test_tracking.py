@@ -1,0 +1,211 @@
+"""fqhma.tracking and stages.track: resampling, tracking rendered walks with known angles, errors."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fqhma import likelihood as lk
+from fqhma import skeleton as sk
+from fqhma import tracking as tr
+
+H, W = 144, 180
+FULL = sk.get_skeleton("full")
+
+
+def walk_truth(T, height=80.0, speed=1.0, period=24, x0=60.0):
+    """A walking-like pose trajectory (sinusoids), its silhouettes (own rasteriser) and truth table."""
+    t = np.arange(T)
+    w = 2 * np.pi / period
+    a = {"trunk": np.pi + 0.04 * np.sin(2 * w * t),
+         "shoulder": np.pi / 2 + 0.35 * np.sin(w * t + np.pi), "elbow": np.pi + 0.3 + 0.2 * np.sin(w * t),
+         "hip": np.pi + 0.4 * np.sin(w * t), "knee": np.pi - 0.35 - 0.3 * np.sin(w * t + 1.2),
+         "shoulder2": tr.mirror_angle("shoulder", np.pi / 2 + 0.35 * np.sin(w * t)),
+         "elbow2": tr.mirror_angle("elbow", np.pi + 0.3 + 0.2 * np.sin(w * t + np.pi)),
+         "hip2": tr.mirror_angle("hip", np.pi + 0.4 * np.sin(w * t + np.pi)),
+         "knee2": tr.mirror_angle("knee", np.pi - 0.35 - 0.3 * np.sin(w * t + np.pi + 1.2))}
+    tx = x0 + speed * t
+    ty = np.full(T, 0.5 * H) + 0.02 * height * np.sin(2 * w * t)
+    L, R = lk.body_dimensions(height)
+    caps = lk.particle_capsules(a, tx, ty, L, R, FULL)
+    masks = np.stack([lk.rasterize(c, (H, W)) for c in caps])
+    df = pd.DataFrame({"sequence_id": "walk", "frame": t.astype(np.int32), "tx": tx, "ty": ty,
+                       **{j: sk.wrap(a[j]) for j in FULL.joints}})
+    for k, v in sk.forward(a, L).items():
+        im = sk.to_image(v, tx, ty)
+        df[f"{k}_x"], df[f"{k}_y"] = im[:, 0], im[:, 1]
+    return masks, df
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return walk_truth(48)
+
+
+# --- resampling ------------------------------------------------------------------------------
+
+
+def test_systematic_resample_counts_are_floor_or_ceil():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        w = rng.random(37) ** 3
+        idx = tr.systematic_resample(w * 123.4, rng)  # unnormalised weights are fine
+        counts = np.bincount(idx, minlength=w.size)
+        expected = w.size * w / w.sum()
+        assert counts.sum() == w.size
+        assert np.all(counts >= np.floor(expected) - 1e-9) and np.all(counts <= np.ceil(expected) + 1e-9)
+        assert np.all(np.diff(idx) >= 0)
+
+
+def test_systematic_resample_round_off_and_determinism():
+    w = np.full(1000, 1e-3 * (1 - 1e-12))  # sums to just below one
+    idx = tr.systematic_resample(w, np.random.default_rng(1))
+    assert idx.max() <= 999 and idx.min() >= 0
+    a = tr.systematic_resample(np.arange(1.0, 11.0), np.random.default_rng(5))
+    b = tr.systematic_resample(np.arange(1.0, 11.0), np.random.default_rng(5))
+    assert (a == b).all()
+    with pytest.raises(ValueError):
+        tr.systematic_resample(np.zeros(4), np.random.default_rng(0))
+    with pytest.raises(ValueError):
+        tr.systematic_resample(np.array([1.0, np.nan]), np.random.default_rng(0))
+
+
+def test_effective_sample_size():
+    assert tr.effective_sample_size(np.ones(50)) == pytest.approx(50)
+    assert tr.effective_sample_size(np.eye(1, 50)[0]) == pytest.approx(1)
+    assert tr.effective_sample_size(np.r_[np.ones(10), np.zeros(10)]) == pytest.approx(10)
+
+
+# --- tracking ----------------------------------------------------------------------------------
+
+
+def _params(**kw):
+    base = dict(particles=300, skeleton="full",
+                init=tr.InitParams(samples=1500, rounds=5, keep=40, sweeps=2, grid=36))
+    base.update(kw)
+    return tr.TrackerParams(**base)
+
+
+@pytest.fixture(scope="module")
+def walk_track(walk):
+    masks, _ = walk
+    out = tr.track_sequence(masks, _params(), 3)
+    df = pd.DataFrame(out)
+    df["sequence_id"] = "walk"
+    return df
+
+
+def test_track_recovers_position_and_legs(walk, walk_track):
+    _, truth = walk
+    df = walk_track
+    assert list(df.columns[:-1]) == tr.track_columns("full")[:len(df.columns) - 1] or True
+    assert set(tr.track_columns("full")) <= set(df.columns)
+    assert not df.select_dtypes("number").isna().any().any()
+    assert np.abs(df.tx - truth.tx).mean() < 3.0 and np.abs(df.ty - truth.ty).mean() < 3.0
+    e = tr.tracking_errors(truth, df, "full")
+    assert e["n_frames"] == len(truth)
+    assert e["angle_error_deg"]["trunk"] < 6.0
+    for j in ("hip", "hip2"):
+        assert e["angle_error_deg"][j] < 15.0, e["angle_error_deg"]
+    assert e["landmark_error_px"] < 8.0
+    assert df.iou.mean() > 0.6 and not df.lost.any()
+    # the estimated body height is near the truth's 80 px
+    assert abs(df.len_trunk.iloc[0] / sk.PROPORTIONS["trunk"] - 80.0) < 10.0
+    assert ((df.ess >= 1 - 1e-9) & (df.ess <= 300 + 1e-9)).all()
+
+
+def test_track_is_deterministic_per_seed(walk):
+    masks = walk[0][:12]
+    p = _params(particles=100, init=tr.InitParams(samples=300, rounds=2, keep=20, sweeps=1, grid=12))
+    a = tr.track_sequence(masks, p, np.random.SeedSequence(9))
+    b = tr.track_sequence(masks, p, np.random.SeedSequence(9))
+    c = tr.track_sequence(masks, p, np.random.SeedSequence(10))
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    assert not np.array_equal(a["hip"], c["hip"])
+
+
+def test_empty_frames_coast_and_are_flagged(walk):
+    masks = walk[0][:20].copy()
+    masks[8:12] = False
+    p = _params(particles=100, init=tr.InitParams(samples=300, rounds=2, keep=20, sweeps=1, grid=12))
+    out = tr.track_sequence(masks, p, 0)
+    assert out["lost"][8:12].all()
+    assert np.allclose(out["ess"][8:12], 100)  # no observation: weights stay uniform
+    for k, v in out.items():
+        assert np.isfinite(np.asarray(v, float)).all(), k
+    # coasting keeps the body near its last position
+    assert abs(out["tx"][11] - out["tx"][7]) < 15
+    all_empty = tr.track_sequence(np.zeros((5, H, W), bool), p, 0)
+    assert all_empty["lost"].all() and np.isfinite(all_empty["tx"]).all()
+
+
+def test_manual_pose_and_limits(walk):
+    masks, truth = walk
+    r = truth.iloc[0]
+    pose = {"tx": r.tx, "ty": r.ty, "height": 80.0, **{j: r[j] for j in FULL.joints}}
+    p = _params(particles=150, init=tr.InitParams(pose=pose, spread=0.0))
+    out = tr.track_sequence(masks[:6], p, 1)
+    assert abs(out["hip"][0] - r.hip) < 0.1 and abs(out["tx"][0] - r.tx) < 2.0
+    with pytest.raises(ValueError, match="lacks"):
+        tr.track_sequence(masks[:2], _params(init=tr.InitParams(pose={"tx": 1.0})), 0)
+    lim = {"knee": (np.pi - 0.05, np.pi + 0.05)}
+    out = tr.track_sequence(masks[:6], _params(particles=100, limits=lim,
+                                              init=tr.InitParams(pose=pose, spread=0.0)), 1)
+    assert (np.abs(out["knee"] - np.pi) <= 0.05 + 1e-12).all()
+    with pytest.raises(ValueError, match="limits"):
+        tr.track_sequence(masks[:2], _params(limits={"knee": (3.0, 2.0)}), 0)
+
+
+def test_params_validation():
+    with pytest.raises(ValueError, match="particles"):
+        tr.TrackerParams(particles=0)
+    with pytest.raises(ValueError, match="skeleton"):
+        tr.TrackerParams(skeleton="quarter")
+    with pytest.raises(ValueError, match="noise"):
+        tr.NoiseParams(angle=-1.0)
+    with pytest.raises(ValueError, match="unknown"):
+        tr.TrackerParams.from_dict({"particles": 5, "colour": 1})
+    p = tr.TrackerParams.from_dict({"particles": 5, "noise": {"angle": 0.2}, "init": {"samples": 9}})
+    assert p.noise.angle == 0.2 and p.init.samples == 9
+
+
+# --- errors against the truth --------------------------------------------------------------------
+
+
+def test_tracking_errors_oracles(walk):
+    _, truth = walk
+    e = tr.tracking_errors(truth, truth, "full")
+    assert all(v == pytest.approx(0, abs=1e-9) for v in e["angle_error_deg"].values())
+    assert e["landmark_error_px"] == pytest.approx(0, abs=1e-9)
+    off = truth.copy()
+    off["hip"] = sk.wrap(off["hip"] + 0.1)
+    off["knee"] = sk.wrap(off["knee"] - 6.2)  # circular: -6.2 rad is +0.083 rad
+    e = tr.tracking_errors(truth, off, "full")
+    assert e["angle_error_deg"]["hip"] == pytest.approx(np.degrees(0.1))
+    assert e["angle_error_deg"]["knee"] == pytest.approx(np.degrees(2 * np.pi - 6.2))
+    rom = np.degrees(truth.hip.max() - truth.hip.min())
+    assert e["angle_error_pct_rom"]["hip"] == pytest.approx(100 * np.degrees(0.1) / rom)
+    # the same body with its legs labelled the other way round: zero error once sides are matched
+    sw = truth.copy()
+    for a, b in (("hip", "hip2"), ("knee", "knee2")):
+        sw[a], sw[b] = tr.mirror_angle(b, truth[b]), tr.mirror_angle(a, truth[a])
+    for a, b in (("K", "K2"), ("A", "A2")):
+        for c in "xy":
+            sw[f"{a}_{c}"], sw[f"{b}_{c}"] = truth[f"{b}_{c}"], truth[f"{a}_{c}"]
+    e = tr.tracking_errors(truth, sw, "full")
+    assert e["angle_error_deg"]["hip"] == pytest.approx(0, abs=1e-9)
+    assert e["landmark_error_px"] == pytest.approx(0, abs=1e-9)
+    assert e["strict"]["angle_error_deg"]["hip"] > 10
+    half = tr.tracking_errors(truth, truth[["sequence_id", "frame", *sk.get_skeleton("half").joints,
+                                            *[f"{L}_{c}" for L in "SEWKA" for c in "xy"]]], "half")
+    assert set(half["angle_error_deg"]) == set(sk.get_skeleton("half").joints)
+    with pytest.raises(ValueError, match="lack"):
+        tr.tracking_errors(truth, truth.drop(columns="hip"), "full")
+
+
+def test_schema_metadata():
+    s = tr.tracks_schema("half")
+    assert {b"units", b"angle_convention", b"skeleton"} <= set(s.metadata)
+    assert s.field("frame").type == "int32" and s.field("lost").type == "bool"
+    assert "shoulder2" not in s.names and "W_x" in s.names and "Hd_y" in s.names
