@@ -8,6 +8,7 @@ stages:
       - stages/synthesize.py
       - stages/_common.py
       - fqhma/synthetic.py
+      - fqhma/render.py
       - fqhma/skeleton.py
       - fqhma/io.py
     params:

@@ -86,7 +86,11 @@ extract:
   max_hole: 50
   min_area: 30
   background_frames: 300
+  illumination_window: 51
   repair_threshold: 60.0
+  repair_threshold_min: 12.0
+  repair_k: 5.0
+  repair_copy_residual: 3.0
   repair_blur: 2.5
   repair_dilate: 5
   repair_margin: 30.0
@@ -119,28 +123,34 @@ tracking:
     samples: 3000
     rounds: 6
     keep: 60
-    sweeps: 2
-    grid: 48
+    sweeps: 3
+    grid: 24
     spread: 0.05
     pose: null
+    facing: auto
+    facing_slack: 0.1
+    shape: true
   limits: null
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5
   resample_threshold: 1.0
   estimate: mean
+  layers: 1
+  layer_noise: 0.5
 circle:
   r: 16
   s: 12
   kappa0: 5.0
 qnt:
   m: 24
-  normalization: resample
+  normalization: shift
   velocity: true
+  angular_velocity: mean
   angular_velocity_scale: 0.3
   hip_speed_scale: 0.25
   velocity_weight: 1.0
-  hip_speed_weight: 1.0
+  hip_speed_weight: 2.0
 eval:
   seed: 0
   permutations: 50

@@ -1,4 +1,4 @@
-"""Recognition rate of the QNT options (qnt.normalization x qnt.velocity x skeleton) on a track table.
+"""Recognition rate of the QNT options (qnt.normalization x velocity features x skeleton) on a track table.
 
 Quantises a tracks (or ground-truth) parquet with ``fqhma.circle.quantize_track``, builds the QNTs
 with every option and scores leave-one-subject-out nearest-template recognition on the protocol sets
@@ -6,7 +6,11 @@ with every option and scores leave-one-subject-out nearest-template recognition 
 correct classification rate (%) of each option. A development aid for choosing the defaults; the
 pipeline's own figures come from the evaluate stage.
 
-Usage: ``python benchmarks/bench_qnt_options.py data/synthetic/truth.parquet [--m 24]``
+Velocity features: ``off`` (qnt.velocity false), ``frame`` / ``mean`` (qnt.angular_velocity) with the
+weights given (defaults: conf/qnt/default.yaml's).
+
+Usage: ``python benchmarks/bench_qnt_options.py data/synthetic/truth.parquet [--m 24]
+[--velocity-weight 1] [--hip-speed-weight 2]``
 """
 from __future__ import annotations
 
@@ -48,6 +52,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("tracks")
     ap.add_argument("--m", type=int, default=24)
+    ap.add_argument("--velocity-weight", type=float, default=1.0)
+    ap.add_argument("--hip-speed-weight", type=float, default=2.0)
     ap.add_argument("--per-class", action="store_true", help="print the per-class rates too")
     args = ap.parse_args(argv)
 
@@ -59,11 +65,13 @@ def main(argv=None):
     print(f"{'skeleton':8s} {'normalization':13s} {'velocity':8s} " + " ".join(f"{k:>6s}" for k in SETS))
     for skel in ("half", "full"):
         states = quantize_track(tracks, skel, circ).to_pandas()
-        for norm, vel in itertools.product(("resample", "shift", "cycle"), (False, True)):
+        for norm, vel in itertools.product(("resample", "shift", "cycle"), ("off", "frame", "mean")):
             ids, X, _ = build_qnts(states, r=circ.r, s=circ.s, kappa0=circ.kappa0, m=args.m,
-                                   normalization=norm, velocity=vel)
+                                   normalization=norm, velocity=vel != "off", angular_velocity_mode=(
+                                       "frame" if vel == "off" else vel), velocity_weight=args.velocity_weight,
+                                   hip_speed_weight=args.hip_speed_weight)
             res = {k: loso_ccr(X, ids, *v, shift=norm == "shift") for k, v in SETS.items()}
-            print(f"{skel:8s} {norm:13s} {str(vel):8s} " + " ".join(f"{res[k][0]:6.1f}" for k in SETS))
+            print(f"{skel:8s} {norm:13s} {vel:8s} " + " ".join(f"{res[k][0]:6.1f}" for k in SETS))
             if args.per_class:
                 for k, (_, per) in res.items():
                     print("    ", k, {a: round(v) for a, v in per.items()})

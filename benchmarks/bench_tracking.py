@@ -5,7 +5,9 @@ Usage: ``python benchmarks/bench_tracking.py [--frames 60] [--loop-particles 40]
 
 The silhouettes are a rendered walk (80 px tall body). The tracker starts from a manual pose, so the
 figures are per-frame costs (prediction, likelihood, weights, resampling, estimate), not the initial
-search. The loop's frame rate at N particles is 1 / (N x its measured time per particle).
+search. The loop's frame rate at N particles is 1 / (N x its measured time per particle). Rates are
+from the process's CPU time (one thread: the figure for one core even on a shared machine); the
+tracker's wall-clock rate is in parentheses.
 """
 from __future__ import annotations
 
@@ -58,28 +60,29 @@ def main():
     x0 = np.array([pose["tx"], pose["ty"]] + [pose[j] for j in sk.get_skeleton("full").joints])
     X = model.clip(x0 + rng.normal(0, 0.05, (args.loop_particles, model.dim)))
     caps = model.capsules(X)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     ll_loop = lk.loop_log_likelihood(caps, masks[0], params)
-    loop_per_particle = (time.perf_counter() - t0) / len(caps)
+    loop_per_particle = (time.process_time() - t0) / len(caps)
     ll_vec = lk.log_likelihood(caps, lk.prepare_frame(masks[0], params.edge_clip), params)
     assert np.allclose(ll_loop, ll_vec), "loop and kernel disagree"
 
     print(f"# one core; {args.frames} frames of 180 x 144; loop measured on {len(caps)} particles "
           f"({loop_per_particle * 1e3:.3f} ms per particle)")
-    print("| particles | tracker frames/s | likelihood-only frames/s | loop frames/s | tracker / loop |")
+    print("| particles | tracker frames/s (wall) | likelihood-only frames/s | loop frames/s | tracker / loop |")
     print("|---|---|---|---|---|")
     for n in (400, 800, 2000):
         p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose))
-        t0 = time.perf_counter()
+        t0, w0 = time.process_time(), time.perf_counter()
         tr.track_sequence(masks, p, 0)
-        fps = args.frames / (time.perf_counter() - t0)
+        fps = args.frames / (time.process_time() - t0)
+        fps_wall = args.frames / (time.perf_counter() - w0)
         Xn = model.clip(x0 + rng.normal(0, 0.05, (n, model.dim)))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for m in masks:
             lk.log_likelihood(model.capsules(Xn), lk.prepare_frame(m, params.edge_clip), params)
-        fps_ll = args.frames / (time.perf_counter() - t0)
+        fps_ll = args.frames / (time.process_time() - t0)
         fps_loop = 1.0 / (n * loop_per_particle)
-        print(f"| {n} | {fps:.0f} | {fps_ll:.0f} | {fps_loop:.2f} | {fps / fps_loop:.0f}x |")
+        print(f"| {n} | {fps:.0f} ({fps_wall:.0f}) | {fps_ll:.0f} | {fps_loop:.2f} | {fps / fps_loop:.0f}x |")
 
 
 if __name__ == "__main__":

@@ -314,3 +314,40 @@ def quantization_table(angles, circle: UnitCircle) -> list[dict]:
     st, mu, _ = circle.quantize_orientation(a)
     return [{"degrees": float(np.degrees(wrap(x))), "state": int(s), "membership": float(u)}
             for x, s, u in zip(a, st, mu)]
+
+
+def quantization_report(truth, tracks, skeleton, circle: UnitCircle, ranges: dict | None = None) -> dict:
+    """Table II for every part: the crisp error before quantisation and the state disagreement after it.
+
+    ``truth`` and ``tracks``: track tables (docs/architecture.md) matched on (sequence_id, frame).
+    Per joint: ``mae_deg``, ``before_pct`` (mean absolute angle error as a percentage of the joint's
+    range, :func:`joint_ranges` by default), ``after_pct`` (frames whose orientation state differs
+    from the truth's, %), ``after_far_pct`` (frames whose state is more than one circular step away,
+    %). Per landmark: ``mae_normalized`` (mean absolute error of the normalised distance from the
+    hip), ``after_pct`` (translation-state disagreement, %). Plus ``n_frames``.
+    """
+    sk = get_skeleton(skeleton) if isinstance(skeleton, str) else skeleton
+    qt = quantize_arrays(truth, sk, circle)
+    qk = quantize_arrays(tracks, sk, circle)
+    kt = truth.iloc[qt["frame_index"]][["sequence_id", "frame"]].astype({"sequence_id": str}).reset_index(drop=True)
+    kk = tracks.iloc[qk["frame_index"]][["sequence_id", "frame"]].astype({"sequence_id": str}).reset_index(drop=True)
+    kt["i_truth"] = np.arange(len(kt))
+    kk["i_track"] = np.arange(len(kk))
+    m = kt.merge(kk, on=["sequence_id", "frame"])
+    if len(m) == 0:
+        raise ValueError("truth and tracks share no (sequence_id, frame)")
+    it, ik = m["i_truth"].to_numpy(), m["i_track"].to_numpy()
+    rng = ranges or joint_ranges(sk)
+    J = sk.n_joints
+    out = {"n_frames": int(len(m))}
+    err = np.abs(angle_difference(qk["value"][ik, :J], qt["value"][it, :J])).mean(axis=0)
+    st_t, st_k = qt["state"][it], qk["state"][ik]
+    for k, j in enumerate(sk.joints):
+        far = circular_state_distance(st_t[:, k], st_k[:, k], circle.r) > 1
+        out[j] = {"mae_deg": float(np.degrees(err[k])), "before_pct": float(100 * err[k] / rng[j]),
+                  "after_pct": float(100 * np.mean(st_t[:, k] != st_k[:, k])),
+                  "after_far_pct": float(100 * np.mean(far))}
+    for k, lm in enumerate(sk.landmarks, start=J):
+        out[lm] = {"mae_normalized": float(np.mean(np.abs(qk["normalized"][ik, k] - qt["normalized"][it, k]))),
+                   "after_pct": float(100 * np.mean(st_t[:, k] != st_k[:, k]))}
+    return out

@@ -12,6 +12,7 @@ Activity names: Weizmann's own (``bend``, ``jack``, ``jump``, ``pjump``, ``run``
 """
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,21 +146,13 @@ def load_weizmann_masks(path, keys=None) -> dict:
     The file stores uint8 0/1 arrays (rows, cols, frames); they are returned frames first. Errors name
     the file: unreadable, no ``original_masks``, an entry that is not a 3-D 0/1 array.
     """
-    import scipy.io as sio
     import numpy as np
 
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: Weizmann mask file not found")
-    try:
-        mat = sio.loadmat(str(path), variable_names=["original_masks"])
-    except Exception as e:
-        raise DatasetError(f"{path}: unreadable MATLAB file ({type(e).__name__}: {e})") from None
-    if "original_masks" not in mat:
-        raise DatasetError(f"{path}: no variable 'original_masks'")
-    om = mat["original_masks"]
-    if om.dtype.names is None or om.size != 1:
-        raise DatasetError(f"{path}: 'original_masks' is not a MATLAB struct")
+    st = path.stat()
+    om = _read_original_masks(str(path), st.st_mtime_ns, st.st_size)
     rec = om.reshape(-1)[0]
     out = {}
     for name in om.dtype.names:
@@ -175,8 +168,31 @@ def load_weizmann_masks(path, keys=None) -> dict:
 
 
 def weizmann_mask_names(path) -> list[str]:
-    """Field names of ``original_masks`` without loading the arrays (scipy's whosmat is not enough)."""
+    """Field names of ``original_masks`` (validated as :func:`load_weizmann_masks` does)."""
     return sorted(load_weizmann_masks(path).keys())
+
+
+@functools.lru_cache(maxsize=2)
+def _read_original_masks(path: str, mtime_ns: int, size: int):
+    """The raw ``original_masks`` struct (cached per file version: listing and loading read it once)."""
+    import scipy.io as sio
+
+    try:
+        mat = sio.loadmat(path, variable_names=["original_masks"])
+    except Exception as e:
+        raise DatasetError(f"{path}: unreadable MATLAB file ({type(e).__name__}: {e})") from None
+    if "original_masks" not in mat:
+        try:
+            found = [v[0] for v in sio.whosmat(path)]
+        except Exception:
+            found = []
+        raise DatasetError(f"{path}: unreadable or not the official file: no variable 'original_masks' "
+                           f"(variables readable: {found}; truncated or a different file?)")
+    om = mat["original_masks"]
+    if om.dtype.names is None or om.size != 1:
+        raise DatasetError(f"{path}: 'original_masks' is not a MATLAB struct")
+    om.setflags(write=False)
+    return om
 
 
 def _weizmann(root: Path, cfg) -> list[Sequence]:

@@ -24,9 +24,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numba as nb
 import numpy as np
+from numba import types
+from numba.extending import intrinsic
 from scipy import ndimage
 
 from fqhma import skeleton as sk
@@ -55,20 +56,14 @@ class LikelihoodParams:
             raise ValueError(f"likelihood parameter edge_clip = {self.edge_clip!r} must be > 0 (pixels)")
 
 
-#: Edge distances are quantised to this step (pixels) so that their sums over the outline are
-#: popcounts of bit planes.
-DT_QUANTUM = 0.25
-
-
 @dataclass(frozen=True)
 class Frame:
-    """One silhouette prepared for scoring: packed bits of the mask and of the quantised edge distance."""
+    """One silhouette prepared for scoring: the mask packed in 64-bit words, and the edge distance."""
 
     mask: np.ndarray        # (H, W) bool
-    dt: np.ndarray          # (H, W) float64: edge distance, clipped and quantised to DT_QUANTUM (px)
+    dt: np.ndarray          # (H, W) float64: distance to the nearest edge pixel, clipped (px)
     fg_bits: np.ndarray     # (H, NW) uint64: bit j of word k = column 64 k + j
     valid_bits: np.ndarray  # (1, NW) uint64: the image's columns
-    planes: np.ndarray      # (B, H, NW) uint64: bit planes of dt / DT_QUANTUM
     fg_area: int            # silhouette pixels
 
     @property
@@ -111,15 +106,12 @@ def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
         sub = m[r0:r1, c0:c1]
         p = np.pad(sub, 1, constant_values=False)  # off-image counts as background
         edges = sub & ~(p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:])
-        # exact Euclidean distance to the nearest edge pixel (OpenCV's precise mask)
-        d = cv2.distanceTransform(np.where(edges, np.uint8(0), np.uint8(1)), cv2.DIST_L2,
-                                  cv2.DIST_MASK_PRECISE)
+        # exact Euclidean distance to the nearest edge pixel (scipy: exact and deterministic;
+        # OpenCV's precise transform is multi-threaded float32 and differs between processes)
+        d = ndimage.distance_transform_edt(~edges) if edges.any() else np.full(sub.shape, np.inf)
         dt[r0:r1, c0:c1] = np.minimum(d, edge_clip)
-    q = np.rint(dt / DT_QUANTUM).astype(np.int64)
-    nplanes = max(1, int(q.max()).bit_length())
-    planes = _pack_rows(((q[None] >> np.arange(nplanes)[:, None, None]) & 1).astype(bool))
     valid = _pack_rows(np.ones((1, W), bool))
-    return Frame(m, q * DT_QUANTUM, _pack_rows(m), valid, planes, int(m.sum()))
+    return Frame(m, dt, _pack_rows(m), valid, int(m.sum()))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -166,120 +158,86 @@ def particle_capsules(angles: dict, tx, ty, lengths: dict, radii: dict, skeleton
 # numba kernel
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _row_interval(y, ax, ay, bx, by, r, ux, uy, L):
-    """x-interval (lo, hi) of the capsule's slice by the row y (lo > hi when empty)."""
-    lo = np.inf
-    hi = -np.inf
-    dy = y - ay
-    if abs(dy) <= r:
-        h = np.sqrt(r * r - dy * dy)
-        lo = min(lo, ax - h)
-        hi = max(hi, ax + h)
-    dyb = y - by
-    if abs(dyb) <= r:
-        h = np.sqrt(r * r - dyb * dyb)
-        lo = min(lo, bx - h)
-        hi = max(hi, bx + h)
-    if L > 0.0:
-        rlo = -np.inf
-        rhi = np.inf
-        ok = True
-        # 0 <= (x - ax) ux + dy uy <= L  (between the two end caps)
-        if abs(ux) > 1e-12:
-            t0 = -dy * uy / ux
-            t1 = (L - dy * uy) / ux
-            if t0 > t1:
-                t0, t1 = t1, t0
-            rlo = max(rlo, t0)
-            rhi = min(rhi, t1)
-        else:
-            s = dy * uy
-            if s < 0.0 or s > L:
-                ok = False
-        # |-(x - ax) uy + dy ux| <= r  (within the radius of the axis)
-        if abs(uy) > 1e-12:
-            t0 = (dy * ux - r) / uy
-            t1 = (dy * ux + r) / uy
-            if t0 > t1:
-                t0, t1 = t1, t0
-            rlo = max(rlo, t0)
-            rhi = min(rhi, t1)
-        else:
-            if abs(dy * ux) > r:
-                ok = False
-        if ok and rlo <= rhi:
-            lo = min(lo, ax + rlo)
-            hi = max(hi, ax + rhi)
-    return lo, hi
+@intrinsic
+def _popcount(typingctx, x):
+    """Number of set bits of a uint64 (LLVM ctpop: one instruction on CPUs with POPCNT)."""
+    sig = types.uint64(types.uint64)
+
+    def codegen(context, builder, signature, args):
+        return builder.ctpop(args[0])
+
+    return sig, codegen
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _intersect(as_, ae, na, bs, be, nb_, os_, oe):
-    """Intersection of two sorted lists of disjoint inclusive integer runs; returns the count."""
-    i = 0
-    j = 0
-    n = 0
-    while i < na and j < nb_:
-        s = max(as_[i], bs[j])
-        e = min(ae[i], be[j])
-        if s <= e:
-            os_[n] = s
-            oe[n] = e
-            n += 1
-        if ae[i] < be[j]:
-            i += 1
-        else:
-            j += 1
-    return n
+@intrinsic
+def _trailing_zeros(typingctx, x):
+    """Index of the lowest set bit of a non-zero uint64 (LLVM cttz)."""
+    sig = types.uint64(types.uint64)
+
+    def codegen(context, builder, signature, args):
+        from llvmlite import ir
+
+        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
+
+    return sig, codegen
+
+
+_ZERO = np.uint64(0)
+_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+@nb.njit(cache=True, inline="always")
+def _extent(caps, p):
+    C = caps.shape[1]
+    ylo = np.inf
+    yhi = -np.inf
+    xlo = np.inf
+    xhi = -np.inf
+    for c in range(C):
+        r = caps[p, c, 4]
+        ylo = min(ylo, min(caps[p, c, 1], caps[p, c, 3]) - r)
+        yhi = max(yhi, max(caps[p, c, 1], caps[p, c, 3]) + r)
+        xlo = min(xlo, min(caps[p, c, 0], caps[p, c, 2]) - r)
+        xhi = max(xhi, max(caps[p, c, 0], caps[p, c, 2]) + r)
+    return ylo, yhi, xlo, xhi
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
-def _render_stats_kernel(caps, cum_fg, cum_dt, out):
+def _render_stats_kernel(caps, fg, valid, dt, out):
     P, C, _ = caps.shape
-    H = cum_fg.shape[0]
-    W = cum_fg.shape[1] - 1
-    # rows spanned by the tallest particle
+    H = fg.shape[0]
+    nwi = fg.shape[1]
+    # buffer for the tallest and widest particle: rows with an empty row above and below, words
+    # of the particle's own columns starting one empty column left of it
     rmax = 1
+    wmax = 1
     for p in range(P):
-        ylo = np.inf
-        yhi = -np.inf
-        for c in range(C):
-            r = caps[p, c, 4]
-            ylo = min(ylo, min(caps[p, c, 1], caps[p, c, 3]) - r)
-            yhi = max(yhi, max(caps[p, c, 1], caps[p, c, 3]) + r)
+        ylo, yhi, xlo, xhi = _extent(caps, p)
         if yhi >= ylo:
-            rmax = max(rmax, int(np.floor(yhi) - np.ceil(ylo)) + 1)
-    bs = np.empty((rmax, C), np.int64)
-    be = np.empty((rmax, C), np.int64)
-    bn = np.empty(rmax, np.int64)
-    ms = np.empty((rmax, C), np.int64)
-    me = np.empty((rmax, C), np.int64)
-    mn = np.empty(rmax, np.int64)
-    # an intersection of run lists of sizes a and b has at most a + b - 1 runs
-    t1s = np.empty(2 * C, np.int64)
-    t1e = np.empty(2 * C, np.int64)
-    t2s = np.empty(3 * C, np.int64)
-    t2e = np.empty(3 * C, np.int64)
-    es = np.empty(C, np.int64)
-    ee = np.empty(C, np.int64)
+            rmax = max(rmax, int(np.floor(yhi)) - int(np.ceil(ylo)) + 1)
+            x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
+            wmax = max(wmax, ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1)
+    bits = np.zeros((rmax + 2, wmax), np.uint64)
     for p in range(P):
-        ylo = np.inf
-        yhi = -np.inf
-        for c in range(C):
-            r = caps[p, c, 4]
-            ylo = min(ylo, min(caps[p, c, 1], caps[p, c, 3]) - r)
-            yhi = max(yhi, max(caps[p, c, 1], caps[p, c, 3]) + r)
+        ylo, yhi, xlo, xhi = _extent(caps, p)
         y0 = int(np.ceil(ylo))
-        y1 = int(np.floor(yhi))
-        nrows = y1 - y0 + 1
+        nrows = int(np.floor(yhi)) - y0 + 1
         if nrows <= 0:
             out[p, 0] = 0.0
             out[p, 1] = 0.0
             out[p, 2] = 0.0
             out[p, 3] = 0.0
             continue
-        bn[:nrows] = 0
+        # the particle's columns in whole image words (from one empty column left of it): image
+        # words are then read without shifts
+        x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
+        nw = ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1
+        q0 = x0 >> 6
+        xa = int(np.ceil(xlo))
+        xb = int(np.floor(xhi))
+        for i in range(nrows + 2):
+            for k in range(nw):
+                bits[i, k] = _ZERO
         for c in range(C):
             ax = caps[p, c, 0]
             ay = caps[p, c, 1]
@@ -349,73 +307,51 @@ def _render_stats_kernel(caps, cum_fg, cum_dt, out):
                             lo = min(lo, ax + rlo)
                             hi = max(hi, ax + rhi)
                 if lo <= hi:
-                    a = int(np.ceil(lo))
-                    b = int(np.floor(hi))
+                    # clamped to the particle's extent: round-off must never write past the buffer
+                    a = max(int(np.ceil(lo)), xa) - x0
+                    b = min(int(np.floor(hi)), xb) - x0
                     if a <= b:
-                        i = y - y0
-                        k = bn[i]
-                        # insertion by start keeps the bucket sorted
-                        while k > 0 and bs[i, k - 1] > a:
-                            bs[i, k] = bs[i, k - 1]
-                            be[i, k] = be[i, k - 1]
-                            k -= 1
-                        bs[i, k] = a
-                        be[i, k] = b
-                        bn[i] += 1
-        # merge each row's spans into disjoint runs
-        for i in range(nrows):
-            n = 0
-            for k in range(bn[i]):
-                a = bs[i, k]
-                b = be[i, k]
-                if n > 0 and a <= me[i, n - 1] + 1:
-                    if b > me[i, n - 1]:
-                        me[i, n - 1] = b
-                else:
-                    ms[i, n] = a
-                    me[i, n] = b
-                    n += 1
-            mn[i] = n
-        area = 0.0
-        inter = 0.0
-        npix = 0.0
-        sdt = 0.0
-        nint = 0.0
-        sint = 0.0
-        for i in range(nrows):
-            y = y0 + i
-            for k in range(mn[i]):
-                area += me[i, k] - ms[i, k] + 1
-            if y < 0 or y >= H:
-                continue
-            for k in range(mn[i]):
-                a = max(ms[i, k], 0)
-                b = min(me[i, k], W - 1)
-                if a <= b:
-                    inter += cum_fg[y, b + 1] - cum_fg[y, a]
-                    sdt += cum_dt[y, b + 1] - cum_dt[y, a]
-                    npix += b - a + 1
-            # interior pixels: all four neighbours in the model (unclipped runs)
-            if i == 0 or i == nrows - 1:
-                continue
-            ne = 0
-            for k in range(mn[i]):
-                if me[i, k] - ms[i, k] >= 2:
-                    es[ne] = ms[i, k] + 1
-                    ee[ne] = me[i, k] - 1
-                    ne += 1
-            n1 = _intersect(es, ee, ne, ms[i - 1], me[i - 1], mn[i - 1], t1s, t1e)
-            n2 = _intersect(t1s, t1e, n1, ms[i + 1], me[i + 1], mn[i + 1], t2s, t2e)
-            for k in range(n2):
-                a = max(t2s[k], 0)
-                b = min(t2e[k], W - 1)
-                if a <= b:
-                    nint += b - a + 1
-                    sint += cum_dt[y, b + 1] - cum_dt[y, a]
-        out[p, 0] = area
-        out[p, 1] = inter
-        out[p, 2] = npix - nint
-        out[p, 3] = sdt - sint
+                        i = y - y0 + 1
+                        for k in range(a >> 6, (b >> 6) + 1):
+                            lo_b = max(a, 64 * k) - 64 * k
+                            hi_b = min(b, 64 * k + 63) - 64 * k
+                            bits[i, k] |= (_ONES >> np.uint64(63 - (hi_b - lo_b))) << np.uint64(lo_b)
+        area = _ZERO
+        inter = _ZERO
+        nout = _ZERO
+        sout = 0.0
+        for i in range(1, nrows + 1):
+            y = y0 + i - 1
+            inimg = 0 <= y < H
+            for k in range(nw):
+                m = bits[i, k]
+                if m == _ZERO:
+                    continue
+                area += _popcount(m)
+                if not inimg:
+                    continue
+                q = q0 + k
+                if q < 0 or q >= nwi:
+                    continue  # off the image: no silhouette, no outline counted
+                c = 64 * q
+                inter += _popcount(m & fg[y, q])
+                # outline: model pixels with a 4-neighbour outside the model
+                left = m << np.uint64(1)
+                if k > 0:
+                    left |= bits[i, k - 1] >> np.uint64(63)
+                right = m >> np.uint64(1)
+                if k + 1 < nw:
+                    right |= bits[i, k + 1] << np.uint64(63)
+                o = m & ~(bits[i - 1, k] & bits[i + 1, k] & left & right) & valid[0, q]
+                if o != _ZERO:
+                    nout += _popcount(o)
+                    while o != _ZERO:  # the outline's few pixels: add their edge distances
+                        sout += dt[y, c + np.int64(_trailing_zeros(o))]
+                        o &= o - np.uint64(1)
+        out[p, 0] = float(area)
+        out[p, 1] = float(inter)
+        out[p, 2] = float(nout)
+        out[p, 3] = sout
 
 
 def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
@@ -431,7 +367,7 @@ def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
     if not np.isfinite(caps).all():
         raise ValueError("capsules contain non-finite coordinates")
     out = np.empty((caps.shape[0], 4))
-    _render_stats_kernel(caps, frame.cum_fg, frame.cum_dt, out)
+    _render_stats_kernel(caps, frame.fg_bits, frame.valid_bits, frame.dt, out)
     return out
 
 

@@ -12,9 +12,10 @@ state ``state / s`` of every landmark (eq. 7). Time normalisation (``qnt.normali
 * ``cycle``: one cycle, its period estimated by autocorrelation and its start at the maximum of the
   most varying signal, is cut out and resampled to ``m`` frames (the whole sequence when no period).
 
-Velocity features (``qnt.velocity``), because time normalisation throws speed away: per frame, every
-joint's angular velocity (rad/frame) mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale, -1, 1)``,
-and the sequence's mean hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)``
+Velocity features (``qnt.velocity``), because time normalisation throws speed away: every joint's
+angular velocity (rad/frame), per frame mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale, -1,
+1)`` (``qnt.angular_velocity = frame``) or as the sequence's mean absolute value ``clip(mean |omega| /
+angular_velocity_scale, 0, 1)`` repeated on every frame (``mean``), and the sequence's mean hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)``
 repeated on every frame; each block multiplied by its weight. Recognition: nearest template with the
 Euclidean metric on these arrays; score of a class = minus the distance to its nearest template.
 """
@@ -27,6 +28,7 @@ import numpy as np
 from fqhma.fuzzy import quantity_space
 
 NORMALIZATIONS = ("resample", "shift", "cycle")
+ANGULAR_VELOCITY_MODES = ("frame", "mean")
 
 #: Defaults of the velocity features (the stage passes the config's values).
 DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
@@ -122,14 +124,19 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
               normalization: str = "resample", angular_velocity=None, hip_speed=None,
               angular_velocity_scale: float = DEFAULT_ANGULAR_VELOCITY_SCALE,
               hip_speed_scale: float = DEFAULT_HIP_SPEED_SCALE, velocity_weight: float = 1.0,
-              hip_speed_weight: float = 1.0) -> np.ndarray:
+              hip_speed_weight: float = 1.0, angular_velocity_mode: str = "frame") -> np.ndarray:
     """The QNT ``(m, F)`` (float32) of one sequence (eq. 15 as read in the note, section 5).
 
     ``normalized``: ``(T, P)`` crisp positions on the circle in ``[0, 1]`` (angle / 2 pi, distance /
     chain length); ``periodic``: bool ``(P,)`` (True for orientation columns); ``n_states``: ``(P,)``
     number of states of each column's quantity space (``r`` or ``s``). With ``angular_velocity``
-    ``(T, J)`` rad/frame and ``hip_speed`` ``(T,)`` leg lengths/frame the velocity features are appended.
+    ``(T, J)`` rad/frame and ``hip_speed`` ``(T,)`` leg lengths/frame the velocity features are appended:
+    ``angular_velocity_mode = frame`` the signed per-frame velocities (time-normalised with the states),
+    ``mean`` each joint's mean absolute velocity over the sequence, ``clip(mean / scale, 0, 1)``,
+    repeated on every frame (a phase-free cadence).
     """
+    if angular_velocity_mode not in ANGULAR_VELOCITY_MODES:
+        raise ValueError(f"angular_velocity_mode {angular_velocity_mode!r} unknown: allowed {ANGULAR_VELOCITY_MODES}")
     if normalization not in NORMALIZATIONS:
         raise ValueError(f"normalization {normalization!r} unknown: allowed {NORMALIZATIONS}")
     if m < 2:
@@ -160,8 +167,11 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
         st[:, cols] = qs.position(qs.state(np.clip(xr[:, :P][:, cols], 0.0, 1.0)))
     feats = [st]
     if vel:
-        wv = np.clip(xr[:, P:] / angular_velocity_scale, -1.0, 1.0)
-        feats.append(velocity_weight * (0.5 + 0.5 * wv))
+        if angular_velocity_mode == "frame":
+            wv = 0.5 + 0.5 * np.clip(xr[:, P:] / angular_velocity_scale, -1.0, 1.0)
+        else:
+            wv = np.broadcast_to(np.clip(np.abs(w).mean(axis=0) / angular_velocity_scale, 0.0, 1.0), (m, w.shape[1]))
+        feats.append(velocity_weight * wv)
         hs = float(np.clip(np.mean(hip_speed) / hip_speed_scale, 0.0, 1.0))
         feats.append(np.full((m, 1), hip_speed_weight * hs))
     return np.concatenate(feats, axis=1).astype(np.float32)
@@ -218,7 +228,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                velocity: bool = True, **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
-    ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight``.
+    ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
+    angular_velocity_mode``.
     """
     ids, seqs, parts = sequences_from_states(states)
     comp = np.array([c for _, c in parts])

@@ -69,3 +69,270 @@ def plot_rocs(path, rocs: dict, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     _save(plt, fig, path)
+
+
+# ----------------------------------------------------------------------------- the paper's numbers
+#: Paper's figures (reading-the-paper note, section 8), percent unless said otherwise.
+PAPER = {
+    "III": {400: {"walk": 80, "run": 81, "jog": 92}, 800: {"walk": 82, "run": 81, "jog": 92},
+            2000: {"walk": 80, "run": 81, "jog": 93}},
+    "IV": {n: {c: 100 for c in ("bend", "walk", "jack", "jump", "wave1", "wave2")} for n in (400, 800, 2000)},
+    "V": {n: {"walk": 86, "run": 81, "jog": 92, "wave1": 100, "wave2": 100} for n in (400, 800, 2000)},
+    "auc": {"jog": 0.966026, "run": 0.923142, "walk": 0.957291},
+    "VI": {"s1": {"hmm": (54, 75, 77), "fhmm": (58, 77, 78), "qnt": 85},
+           "s2": {"hmm": (62, 88, 91), "fhmm": (70, 91, 100), "qnt": 100},
+           "s3": {"hmm": (68, 72, 72), "fhmm": (75, 78, 82), "qnt": 88}},
+    "VII": {"s1": {"hmm": (54, 38, 88), "fhmm": (62, 45, 88), "qnt": (85, 84, 86)},
+            "s2": {"hmm": (75, 64, 98), "fhmm": (84, 72, 100), "qnt": (100, 100, 100)},
+            "s3": {"hmm": (67, 32, 80), "fhmm": (69, 36, 84), "qnt": (88, 88, 88)}},
+    "VIII": {"s1": {"hmm": (38, 78, 82), "fhmm": (39, 81, 83), "qnt": 85},
+             "s2": {"hmm": (61, 80, 88), "fhmm": (72, 93, 100), "qnt": 100},
+             "s3": {"hmm": (54, 83, 88), "fhmm": (51, 84, 88), "qnt": 88}},
+    "X": {"s1": {"T": 3, "hmm": 82, "fhmm": 83, "qnt": 85}, "s2": {"T": 6, "hmm": 88, "fhmm": 100, "qnt": 100},
+          "s3": {"T": 3, "hmm": 88, "fhmm": 88, "qnt": 88}},
+    "time_per_recognition_s": 0.010591,
+}
+TABLE_SETS = {"III": ("s1", ("walk", "run", "jog")), "IV": ("s2", ("bend", "walk", "jack", "jump", "wave1", "wave2")),
+              "V": ("s3", ("walk", "run", "jog", "wave1", "wave2"))}
+HEADERS = {"walk": "Walking", "run": "Running", "jog": "Jogging", "bend": "Bending", "jack": "Jacking",
+           "jump": "Jumping", "wave1": "Wave1", "wave2": "Wave2"}
+#: Our class names that stand for the paper's (synthetic names first, then real datasets').
+ALIASES = {"walk": ("walk", "walking"), "run": ("run", "running"), "jog": ("jog", "jogging"),
+           "bend": ("bend", "bending"), "jack": ("jack", "jacking"), "jump": ("jump", "jumping"),
+           "wave1": ("wave1", "handwaving"), "wave2": ("wave2",)}
+PARTICLES = (400, 800, 2000)
+FRACTIONS = ("1", "20", "50")
+
+
+def _prefix(method: str) -> str:
+    return "" if method == "qnt" else f"{method}."
+
+
+def _num(metrics: dict | None, key: str):
+    v = None if metrics is None else metrics.get(key)
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
+
+
+def _pct(v) -> str:
+    return "–" if v is None else f"{100 * v:.1f}"
+
+
+def _cell(paper, ours) -> str:
+    """``paper / ours`` (percent); ``–`` where a side has no figure."""
+    p = "–" if paper is None else f"{paper:g}"
+    return f"{p} / {_pct(ours)}"
+
+
+def _class_key(metrics: dict | None, canonical: str, prefix: str = "") -> str | None:
+    for name in ALIASES.get(canonical, (canonical,)):
+        if metrics is not None and f"{prefix}ccr.{name}" in metrics:
+            return name
+    return None
+
+
+def _row(cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def _table(header, rows) -> list[str]:
+    return [_row(header), _row(["---"] * len(header)), *(_row(r) for r in rows)]
+
+
+def parse_experiments(exp_show: list) -> list[dict]:
+    """Flatten ``dvc exp show --json`` into ``{name, rev, params, metrics: {set: {...}}}`` records
+    (the workspace, each commit and each experiment; params from params.yaml, metrics by file stem)."""
+    out = []
+
+    def visit(node):
+        if isinstance(node, list):
+            for n in node:
+                visit(n)
+            return
+        if not isinstance(node, dict):
+            return
+        data = node.get("data")
+        if isinstance(data, dict) and "metrics" in data:
+            params = ((data.get("params") or {}).get("params.yaml") or {}).get("data") or {}
+            metrics = {Path(path).stem: (m or {}).get("data") or {}
+                       for path, m in (data.get("metrics") or {}).items()}
+            out.append({"name": node.get("name") or node.get("rev"), "rev": node.get("rev"),
+                        "params": params, "metrics": metrics})
+        for key in ("experiments", "revs"):
+            if node.get(key):
+                visit(node[key])
+
+    visit(exp_show)
+    return out
+
+
+def _by_particles(experiments, params, metrics_by_set) -> dict:
+    """Particle count -> {set: metrics}, from the runs whose dataset and circle/qnt/eval config are
+    this run's (only ``tracking.particles`` may differ); the current run wins at its own count."""
+    runs = {}
+    for e in experiments or []:
+        p = e.get("params") or {}
+        if any(k in p and p[k] != params.get(k) for k in ("circle", "qnt", "eval")) or \
+                (p.get("dataset") or {}).get("name", params.get("dataset", {}).get("name")) != \
+                params.get("dataset", {}).get("name"):
+            continue
+        n = (p.get("tracking") or {}).get("particles")
+        if isinstance(n, int):
+            for s, m in (e.get("metrics") or {}).items():
+                if m and s not in runs.get(n, {}):
+                    runs.setdefault(n, {})[s] = m
+    current = (params.get("tracking") or {}).get("particles")
+    if current is not None:
+        runs.setdefault(int(current), {}).update(metrics_by_set)
+    return runs
+
+
+def render_results(metrics_by_set: dict, params: dict, experiments: list | None = None,
+                   figures: dict | None = None) -> str:
+    """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
+    in every cell (percent), the AUCs of Fig. 9, the figures, and the data and config behind ours.
+
+    ``metrics_by_set``: set name (``s1, s2, s3``) -> the flat metrics of ``stages.evaluate``;
+    ``params``: the composed configuration (dict); ``experiments``: :func:`parse_experiments` records
+    (other particle counts, Table VIII); ``figures``: set -> list of (caption, relative image path).
+    """
+    ds = params.get("dataset", {})
+    tr = params.get("tracking", {})
+    ev = params.get("eval", {})
+    N = tr.get("particles")
+    runs = _by_particles(experiments, params, metrics_by_set)
+    methods = list(ev.get("methods", ["qnt", "hmm", "fhmm", "mhi"]))
+    L = ["# Results: the paper's tables beside ours", "",
+         "Every cell reads **paper / ours**, in percent (the paper: Chan & Liu, IEEE TFS 2009; its numbers "
+         "as read in the project's notes). `–`: no figure (the paper has none, or this run did not produce one).", "",
+         "## Data and configuration behind our figures", "",
+         f"- dataset `{ds.get('name')}` (root `{ds.get('root')}`), tracking with N = {N} particles "
+         f"(skeleton `{tr.get('skeleton')}`), circle r = {params.get('circle', {}).get('r')}, "
+         f"s = {params.get('circle', {}).get('s')}, kappa0 = {params.get('circle', {}).get('kappa0')}; "
+         f"QNT m = {params.get('qnt', {}).get('m')}, normalization `{params.get('qnt', {}).get('normalization')}`",
+         f"- protocol: {ev.get('permutations')} subject-disjoint random permutations (seed {ev.get('seed')}), "
+         f"training fraction {ev.get('train_fraction')} for Tables III-V, {ev.get('train_fractions')} for "
+         f"Table VI; methods {methods}"]
+    for s, m in sorted(metrics_by_set.items()):
+        sd = ds.get("sets", {}).get(s, {})
+        L.append(f"- set `{s}`: {m.get('n_sequences')} sequences of {m.get('n_subjects')} subjects, "
+                 f"activities {sd.get('activities')}, trained on environments {sd.get('train_environments')}, "
+                 f"tested on {sd.get('test_environments')}; {m.get('n_train_subjects')} training subjects per "
+                 f"permutation; whole evaluation {m.get('time_evaluate_s', float('nan')):.1f} s")
+    if experiments:
+        L.append(f"- Table VIII and the particle rows of Tables III-V also use {len(experiments)} runs from "
+                 "`dvc exp show` (reports/experiments.json)")
+    L.append("")
+
+    # Tables III-V
+    for tab, title in (("III", "S1"), ("IV", "S2"), ("V", "S3")):
+        s, classes = TABLE_SETS[tab]
+        L += [f"## Table {tab}: recognition rate for {title} (QNT; CCR per class)", ""]
+        rows = []
+        for n in sorted(set(PARTICLES) | set(runs)):
+            m = runs.get(n, {}).get(s)
+            rows.append([f"({n})"] + [_cell(PAPER[tab].get(n, {}).get(c),
+                                             _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
+        for meth in methods:
+            if meth == "qnt":
+                continue
+            m = metrics_by_set.get(s)
+            p = _prefix(meth)
+            rows.append([f"{METHOD_NAMES[meth]} ({N}), not in the paper"]
+                        + [_cell(None, _num(m, f"{p}ccr.{_class_key(m, c, p)}")) for c in classes])
+        L += _table(["Particles"] + [HEADERS[c] for c in classes], rows) + [""]
+
+    # Fig. 9 AUC
+    s1 = metrics_by_set.get("s1")
+    L += ["## Fig. 9: area under the ROC curve, S1 (leave-one-subject-out verification)", ""]
+    rows = []
+    for c in ("jog", "run", "walk"):
+        rows.append([HEADERS[c], f"{PAPER['auc'][c]:.3f}"]
+                    + [("–" if (v := _num(s1, f"{_prefix(meth)}auc.{_class_key(s1, c, _prefix(meth))}")) is None
+                        else f"{v:.3f}") for meth in methods])
+    L += _table(["Activity", "paper (QNT)"] + [f"ours {METHOD_NAMES[m]}" for m in methods], rows) + [""]
+
+    # Table VI
+    L += ["## Table VI: comparison with the HMM and FHMM (average classification rate by training-data size)", ""]
+    head = ([f"HMM {f} %" for f in FRACTIONS] + [f"FHMM {f} %" for f in FRACTIONS] + ["QNT 1 %"]
+            + ["QNT 20 % (not in the paper)", "QNT 50 % (not in the paper)"]
+            + [f"MEI/MHI {f} % (not in the paper)" for f in FRACTIONS])
+    rows = []
+    for s in ("s1", "s2", "s3"):
+        m, P = metrics_by_set.get(s), PAPER["VI"][s]
+        cells = [_cell(P["hmm"][k], _num(m, f"hmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
+        cells += [_cell(P["fhmm"][k], _num(m, f"fhmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
+        cells += [_cell(P["qnt"], _num(m, "train_pct_1.ccr_mean"))]
+        cells += [_cell(None, _num(m, f"train_pct_{f}.ccr_mean")) for f in FRACTIONS[1:]]
+        cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
+        rows.append([s.upper()] + cells)
+    L += _table([""] + head, rows) + [""]
+
+    # Table VII
+    L += ["## Table VII: each subject as the only training data in turn: mean (worst) [best]", ""]
+
+    def trio(v):
+        return "–" if v is None or None in v else f"{v[0]:g} ({v[1]:g}) [{v[2]:g}]"
+
+    rows = []
+    for s in ("s1", "s2", "s3"):
+        m = metrics_by_set.get(s)
+        cells = []
+        for meth in ("hmm", "fhmm", "qnt", "mhi"):
+            p = _prefix(meth)
+            ours = [_num(m, f"{p}one_subject.{k}") for k in ("mean", "worst", "best")]
+            ours = None if None in ours else tuple(round(100 * x, 1) for x in ours)
+            cells.append(f"{trio(PAPER['VII'][s].get(meth))} / {trio(ours)}")
+        rows.append([s.upper()] + cells)
+    L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
+
+    # Table VIII
+    L += ["## Table VIII: classification rate by tracking resolution (particles N)", ""]
+    if len(runs) <= 1:
+        L += ["Only this run's N is available; sweep with `dvc exp run --queue -S 'tracking.particles=400,800,2000'`, "
+              "`dvc queue start -j 2`, then `python -m stages.report --collect`.", ""]
+    rows = []
+    for s in ("s1", "s2", "s3"):
+        P = PAPER["VIII"][s]
+        cells = [_cell(P[meth][k], _num(runs.get(n, {}).get(s), f"{meth}.ccr_mean"))
+                 for meth in ("hmm", "fhmm") for k, n in enumerate(PARTICLES)]
+        cells.append(_cell(P["qnt"], _num(runs.get(400, {}).get(s), "ccr_mean")))
+        rows.append([s.upper()] + cells)
+    L += _table([""] + [f"{M} N={n}" for M in ("HMM", "FHMM") for n in PARTICLES] + ["QNT N=400"], rows) + [""]
+
+    # Tables IX-X
+    M_states = ev.get("hmm", {}).get("states", 4)
+    L += ["## Table IX: computational complexity, with our measured time per recognition", "",
+          f"The paper's time per recognition (QNT): {PAPER['time_per_recognition_s']} s. Ours below is the wall "
+          "time of the recogniser on one test sequence given its representation (QNT, codebook symbols of the "
+          "track features, MEI/MHI descriptors built from the silhouettes, whose cost is included), averaged "
+          "over the permutations; tracking is a separate stage.", ""]
+    rows = [["Particle Filtering + Standard HMM", "O(2N) + O(M^2 T)", "hmm"],
+            ["Particle Filtering + FHMM", "O(2N) + O(M^2 T)", "fhmm"], ["QNT", "O(2N)", "qnt"],
+            ["MEI/MHI (not in the paper)", "O(H W T)", "mhi"]]
+    L += _table(["Algorithm", "Complexity (paper)"] + [f"ours: s / recognition, {s.upper()}" for s in ("s1", "s2", "s3")],
+                [[a, c] + [("–" if (v := _num(metrics_by_set.get(s), f"{_prefix(k)}time_per_recognition_s")) is None
+                            else f"{v:.2e}") for s in ("s1", "s2", "s3")] for a, c, k in rows]) + [""]
+    L += ["## Table X: complexity versus recognition rate", "",
+          f"Operation counts as the paper computes them, 2N + M^2 T with T the number of classes; ours with "
+          f"N = {N}, M = {M_states}.", ""]
+    rows = []
+    for s in ("s1", "s2", "s3"):
+        m, P = metrics_by_set.get(s), PAPER["X"][s]
+        T_ours = int(m["n_classes"]) if m and "n_classes" in m else None
+        for k, (name, meth) in enumerate((("Particle Filtering + Standard HMM", "hmm"),
+                                          ("Particle Filtering + FHMM", "fhmm"), ("QNT", "qnt"))):
+            paper_ops = 2 * 400 if meth == "qnt" else 2 * 2000 + 16 * P["T"]
+            ours_ops = None if N is None else (2 * N if meth == "qnt" else
+                                               (None if T_ours is None else 2 * N + M_states ** 2 * T_ours))
+            rows.append([s.upper() if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
+                         _cell(P[meth], _num(m, f"{_prefix(meth)}ccr_mean")),
+                         "–" if (v := _num(m, f"{_prefix(meth)}time_per_recognition_s")) is None else f"{v:.2e}"])
+    L += _table(["", "Algorithm", "Complexity paper / ours", "Recognition rate", "ours: s / recognition"], rows) + [""]
+
+    # figures
+    if figures:
+        L += ["## Figures (Fig. 8 confusion matrices, Fig. 9 ROC curves; ours)", ""]
+        for s, figs in sorted(figures.items()):
+            for caption, rel in figs:
+                L += [f"![{caption}]({rel})", ""]
+    return "\n".join(L).rstrip() + "\n"

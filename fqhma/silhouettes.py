@@ -98,10 +98,15 @@ class SubtractionParams:
     max_hole: int = 50  # holes up to this area are filled
     min_area: int = 30  # a smaller largest blob is noise: empty mask
     background_frames: int = 300  # at most this many frames (evenly spaced) enter the median
-    repair_threshold: float = 60.0  # blurred median vs donor difference that marks contamination
+    illumination_window: int = 51  # px; odd: the background is rescaled per frame by the median-filtered
+    #                                brightness ratio over this window (auto exposure, lights); 0 = off
+    repair_threshold: float = 60.0  # at most this blurred median-vs-donors difference marks contamination
+    repair_threshold_min: float = 12.0  # at least this
+    repair_k: float = 5.0  # in between: this many times the typical (median) residual
+    repair_copy_residual: float = 3.0  # residual up to which contaminated pixels are copied from donors
     repair_blur: float = 2.5  # Gaussian sigma (px) before that comparison
     repair_dilate: int = 5  # radius (px) by which the contaminated area is grown before inpainting
-    repair_margin: float = 30.0  # added to low/high inside the repaired (inpainted, uncertain) area
+    repair_margin: float = 30.0  # added to low/high inside an inpainted (uncertain) repaired area
     donors: int = 5  # at most this many donor videos per repair
     donor_min_cc: float = 0.6  # ECC correlation a registered donor must reach
     donor_min_span: float = 0.3  # a donor's person travels at least this fraction of the width
@@ -113,22 +118,29 @@ class SubtractionParams:
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in d.items() if k in names})
 
-    def validate(self) -> None:
-        """Raise ValueError naming the first out-of-range parameter."""
+    def invalid(self) -> list[str]:
+        """Names of the out-of-range parameters (empty when all are valid)."""
         checks = {
             "low": self.low > 0, "high": self.high >= self.low,
             "shadow_min": 0 < self.shadow_min < self.shadow_max, "shadow_max": self.shadow_max <= 1.5,
             "shadow_chroma": self.shadow_chroma >= 0, "open_radius": self.open_radius >= 0,
             "close_radius": self.close_radius >= 0, "max_hole": self.max_hole >= 0,
             "min_area": self.min_area >= 1, "background_frames": self.background_frames >= 1,
-            "repair_threshold": self.repair_threshold > 0, "repair_blur": self.repair_blur >= 0,
+            "illumination_window": self.illumination_window == 0 or (self.illumination_window >= 3
+                                                                     and self.illumination_window % 2 == 1),
+            "repair_threshold": self.repair_threshold > 0,
+            "repair_threshold_min": 0 < self.repair_threshold_min <= self.repair_threshold,
+            "repair_k": self.repair_k > 0, "repair_copy_residual": self.repair_copy_residual >= 0, "repair_blur": self.repair_blur >= 0,
             "repair_dilate": self.repair_dilate >= 0,
             "repair_margin": self.repair_margin >= 0, "donors": self.donors >= 0,
             "donor_min_cc": -1 <= self.donor_min_cc <= 1, "donor_min_span": 0 <= self.donor_min_span <= 1,
         }
-        for k, ok in checks.items():
-            if not ok:
-                raise ValueError(f"silhouette parameter {k} = {getattr(self, k)!r} is out of range")
+        return [k for k, ok in checks.items() if not ok]
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first out-of-range parameter."""
+        for k in self.invalid():
+            raise ValueError(f"silhouette parameter {k} = {getattr(self, k)!r} is out of range")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -153,8 +165,10 @@ def median_background(frames, max_frames: int = 300) -> np.ndarray:
 
 
 def register_background(donor, target):
-    """Register ``donor`` (H, W, 3) onto ``target`` (ECC affine on grey images, then a least-squares
-    gain and offset per channel over the better-agreeing half of the pixels).
+    """Register ``donor`` (H, W, 3) onto ``target``: identity when the grey images already agree
+    (median difference < 2 grey levels), else ECC affine at half resolution refined at full resolution
+    without the 15 % of pixels that disagree most; then a least-squares gain and offset per channel over
+    the better-agreeing 60 % of the pixels.
 
     Returns ``(warped float32 (H, W, 3), ecc correlation)``; correlation -1 when ECC fails.
     """
@@ -166,15 +180,14 @@ def register_background(donor, target):
         return None, -1.0
     g_d = cv2.cvtColor(donor, cv2.COLOR_BGR2GRAY)
     g_t = cv2.cvtColor(target, cv2.COLOR_BGR2GRAY)
-    warp = np.eye(2, 3, dtype=np.float32)
-    try:
-        cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE,
-                                        (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 100, 1e-5), None, 5)
-    except cv2.error:
-        return None, -1.0
     h, w = target.shape[:2]
-    out = cv2.warpAffine(donor, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
-                         borderMode=cv2.BORDER_REPLICATE)
+    warp = np.eye(2, 3, dtype=np.float32)
+    if np.median(np.abs((g_d - g_d.mean()) - (g_t - g_t.mean()))) < 2.0:
+        out, cc = donor.copy(), float(np.corrcoef(g_d.ravel(), g_t.ravel())[0, 1])  # same camera already
+    else:
+        out, cc = _ecc(donor, g_d, g_t, warp)
+        if out is None:
+            return None, -1.0
     diff = np.abs(out - target).sum(-1)
     ok = diff <= np.percentile(diff, 60)
     for c in range(3):  # photometric: cameras differ in exposure between recordings
@@ -184,14 +197,47 @@ def register_background(donor, target):
     return out, float(cc)
 
 
+def _ecc(donor, g_d, g_t, warp):
+    """ECC affine registration of grey ``g_d`` onto ``g_t``; returns (warped donor, correlation)."""
+    import cv2
+
+    h, w = g_t.shape
+    try:
+        # coarse at half resolution (ECC costs per pixel and iteration), then refined at full resolution
+        # without the 15 % of pixels that disagree most (the target's own person)
+        small = (max(w // 2, 8), max(h // 2, 8))
+        cc, warp = cv2.findTransformECC(cv2.resize(g_t, small, interpolation=cv2.INTER_AREA),
+                                        cv2.resize(g_d, small, interpolation=cv2.INTER_AREA), warp,
+                                        cv2.MOTION_AFFINE,
+                                        (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-4), None, 3)
+        warp[:, 2] *= 2.0
+        g_w = cv2.warpAffine(g_d, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
+                             borderMode=cv2.BORDER_REPLICATE)
+        res = cv2.GaussianBlur(np.abs(g_w - g_t), (0, 0), 2.0)
+        mask = (res <= np.percentile(res, 85)).astype(np.uint8)
+        cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE,
+                                        (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 25, 1e-4), mask, 5)
+    except cv2.error:
+        return None, -1.0
+    out = cv2.warpAffine(donor, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_REPLICATE)
+    return out, float(cc)
+
+
 def repair_background(background, donors, params: SubtractionParams = SubtractionParams()):
     """Remove a stationary person from a median ``background`` with the help of donor backgrounds.
 
     Each donor is registered onto ``background`` (:func:`register_background`); those with ECC
-    correlation >= ``donor_min_cc`` are combined by a per-pixel median. Pixels where the blurred
-    background and blurred reference differ by more than ``repair_threshold`` (opened by a 5x5 square
-    so texture misregistration does not count, then dilated by ``repair_dilate``) are inpainted from
-    their surroundings. Returns ``(background float32 (H, W, 3), repaired bool (H, W), n_donors_used)``.
+    correlation >= ``donor_min_cc`` are combined by a per-pixel median (the reference). The residual
+    ``dist`` between blurred background and blurred reference has a typical level ``r`` (its median:
+    most pixels are not covered by the person); contaminated pixels are those with
+    ``dist > clip(repair_k * r, repair_threshold_min, repair_threshold)``, opened by a 5x5 square (texture
+    misregistration does not count) and dilated by ``repair_dilate``. They are copied from the reference
+    when it matches well (``r <= repair_copy_residual``: same camera, e.g. a rendered scene), else
+    inpainted from their surroundings (the background there stays uncertain).
+
+    Returns ``(background float32 (H, W, 3), repaired bool (H, W), info)`` with info ``donors_used``,
+    ``residual`` (r, grey levels), ``threshold`` and ``fill`` (``copy`` | ``inpaint`` | ``none``).
     """
     import cv2
 
@@ -201,23 +247,31 @@ def repair_background(background, donors, params: SubtractionParams = Subtractio
         w, cc = register_background(d, background)
         if w is not None and cc >= params.donor_min_cc:
             warped.append(w)
+    info = {"donors_used": len(warped), "residual": float("nan"), "threshold": float("nan"), "fill": "none"}
+    none = np.zeros(background.shape[:2], bool)
     if not warped:
-        return background, np.zeros(background.shape[:2], bool), 0
+        return background, none, info
     ref = np.median(np.stack(warped), axis=0)
     if params.repair_blur > 0:
         blur = lambda x: cv2.GaussianBlur(x, (0, 0), params.repair_blur)  # noqa: E731
     else:
         blur = lambda x: x  # noqa: E731
     dist = np.sqrt(((blur(ref) - blur(background)) ** 2).sum(-1))
-    bad = cv2.morphologyEx((dist > params.repair_threshold).astype(np.uint8), cv2.MORPH_OPEN,
-                           np.ones((5, 5), np.uint8))
+    r = float(np.median(dist))
+    thr = float(np.clip(params.repair_k * r, params.repair_threshold_min, params.repair_threshold))
+    info.update(residual=r, threshold=thr)
+    bad = cv2.morphologyEx((dist > thr).astype(np.uint8), cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     if params.repair_dilate > 0:
-        r = params.repair_dilate
-        bad = cv2.dilate(bad, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
+        k = params.repair_dilate
+        bad = cv2.dilate(bad, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)))
     if not bad.any():
-        return background, bad.astype(bool), len(warped)
+        return background, none, info
+    if r <= params.repair_copy_residual:
+        info["fill"] = "copy"
+        return np.where(bad[..., None] > 0, ref, background).astype(np.float32), bad.astype(bool), info
+    info["fill"] = "inpaint"
     fixed = cv2.inpaint(np.clip(background, 0, 255).astype(np.uint8), bad, 5, cv2.INPAINT_TELEA)
-    return fixed.astype(np.float32), bad.astype(bool), len(warped)
+    return fixed.astype(np.float32), bad.astype(bool), info
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -238,6 +292,15 @@ def _fill_small_holes(mask: np.ndarray, max_hole: int) -> np.ndarray:
     return mask.astype(bool) | small[lab]
 
 
+def illumination_gain(ratio, window: int) -> np.ndarray:
+    """Slowly varying illumination change per frame: the median filter (``window`` px) of the brightness
+    ratio ``ratio`` (T, H, W) = <I, B>/<B, B>. A person narrower than half the window does not move it."""
+    import cv2
+
+    q = np.clip(np.round(np.asarray(ratio) * 64.0), 0, 255).astype(np.uint8)  # ratio 0..4 in 1/64 steps
+    return np.stack([cv2.medianBlur(x, window) for x in q]).astype(np.float32).clip(1.0) / 64.0
+
+
 def foreground_evidence(frames, background, params: SubtractionParams = SubtractionParams(), margin=None):
     """Weak and strong foreground maps (bool (T, H, W) each) of ``frames`` against ``background``.
 
@@ -256,9 +319,15 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     low, high = params.low + margin, params.high + margin
     for t0 in range(0, len(frames), 64):  # chunks keep float memory small
         f = frames[t0:t0 + 64].astype(np.float32)
-        d = np.sqrt(((f - bg) ** 2).sum(-1))
-        a = (f * bg).sum(-1) / bb  # brightness ratio
-        chroma = np.sqrt(((f - a[..., None] * bg) ** 2).sum(-1))
+        a = (f * bg).sum(-1) / bb  # brightness ratio against the static background
+        if params.illumination_window:
+            gain = illumination_gain(a, params.illumination_window)
+            b = bg * gain[..., None]
+            a = a / gain
+        else:
+            b = bg
+        d = np.sqrt(((f - b) ** 2).sum(-1))
+        chroma = np.sqrt(((f - a[..., None] * b) ** 2).sum(-1))
         shadow = (a > params.shadow_min) & (a < params.shadow_max) & (chroma < params.shadow_chroma)
         weak[t0:t0 + 64] = (d > low) & ~shadow
         strong[t0:t0 + 64] = (d > high) & ~shadow
@@ -317,13 +386,14 @@ def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(),
     backgrounds of the same scene) when given, then :func:`segment`.
 
     Returns ``(masks bool (T, H, W), info dict)`` with ``background`` (float32 (H, W, 3)),
-    ``repaired_fraction`` (of the image) and ``donors_used``.
+    ``repaired_fraction`` (of the image) and the keys of :func:`repair_background`'s info.
     """
     frames = _check_frames(frames)
     bg = median_background(frames, params.background_frames)
     repaired = np.zeros(bg.shape[:2], bool)
-    used = 0
+    info = {"donors_used": 0, "fill": "none"}
     if len(donors) and params.donors > 0:
-        bg, repaired, used = repair_background(bg, list(donors)[:params.donors], params)
-    masks = segment(frames, bg, params, margin=np.where(repaired, params.repair_margin, 0.0))
-    return masks, {"background": bg, "repaired_fraction": float(repaired.mean()), "donors_used": used}
+        bg, repaired, info = repair_background(bg, list(donors)[:params.donors], params)
+    margin = np.where(repaired, params.repair_margin, 0.0) if info["fill"] == "inpaint" else None
+    masks = segment(frames, bg, params, margin=margin)
+    return masks, {**info, "background": bg, "repaired_fraction": float(repaired.mean())}

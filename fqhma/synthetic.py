@@ -11,11 +11,13 @@ Each generator returns the absolute *segment directions* (``phi``, :mod:`fqhma.s
 seen from the side facing image-right (or from the front), as functions of the activity's phase; a
 person walking right-to-left is the mirror image (``phi -> -phi``); :func:`joint_angles` inverts
 :func:`fqhma.skeleton.segment_directions`. The hip height comes from ground contact (the lowest ankle
-touches the ground); in flight phases (run, jog, jump, jack) it moves from the take-off height to the
-touch-down height plus a ballistic lift ``g tau (t_f - tau) / 2``, ``g`` scaled to pixels by the body
-height (1.75 m), so that both feet leave the ground. In gaits the speed is not drawn
-but follows from the legs: the ankle's sweep under the hip during stance plus the foot's roll, over the
-stance time, so that stride = speed / cadence and the stance foot does not skate on average.
+touches the ground). In gaits and jumps the feet are planted: a leg is in stance for a fixed part of
+the cycle (the duty factor), the hip stands on its stance legs, and in flight phases (jog, run, jump; the
+little hop of jack) it moves from the take-off height to the touch-down height plus a ballistic lift
+``g tau (t_f - tau) / 2`` (``g`` scaled to pixels by the body height, 1.75 m); a swing leg whose ankle
+would touch the ground bends (or reaches) at the knee to clear it. The speed is not drawn but follows
+from the legs: the hip moves over the planted ankle, plus the roll over the (undrawn) foot, and in
+flight at the mean stance speed; stride = speed / cadence.
 
 Walk, jog and run differ as people's do (gait literature: Novacheck 1998, "The biomechanics of
 running", Gait & Posture 7): cadence, duty factor (walk > 0.5, double support; jog and run < 0.5, a
@@ -24,11 +26,16 @@ Each style parameter has a range per activity (:data:`STYLE`) and adjacent activ
 a subject has one quantile per parameter, shared across activities (a brisk walker is a brisk runner),
 mixed 3:1 with a per-repetition draw, so that the classes overlap across subjects.
 
+Frontal views draw the trunk 1.45 times as wide as :data:`fqhma.skeleton.WIDTHS` (shoulders seen
+from the front are wider than deep); the joint angles themselves never depart from the skeleton's limits
+(:func:`clamp_to_limits`; only the mirrored arm of a deep bend needs it).
+
 Visibility (the brief's choice to document): the camera is static, and a clip of a travelling activity
 (walk, jog, run, jump) lasts while the whole body is in view: its length is the configured number of
 frames, shortened when needed so that the body, widths included, stays inside the frame in every frame,
-and its start position is drawn inside the feasible range. A fast runner's clip is therefore shorter
-(about 25 frames at 66 px body height) than a walker's.
+and its start position is drawn inside the feasible range. A runner's clip is therefore shorter than a
+walker's: in the default config, run 19-32 frames (mean 26) at 66 px body height (environment A),
+29-44 at 54 px (B); jog 25-43 in A; walk 37-57; jump and the stationary activities keep their 42-58.
 """
 from __future__ import annotations
 
@@ -53,15 +60,18 @@ FULL = sk.get_skeleton("full")
 #: Style parameter ranges ``(low, high)`` per activity: degrees, Hz, fractions of the cycle or of the
 #: body height. Adjacent gaits overlap on purpose.
 STYLE = {
-    "walk": dict(freq=(0.80, 1.10), duty=(0.57, 0.64), thigh_mean=(4, 9), thigh_amp=(18, 27),
-                 knee_stance=(8, 18), knee_swing=(52, 70), arm_mean=(-4, 4), arm_swing=(10, 30),
-                 elbow=(10, 48), elbow_swing=(4, 12), lean=(0, 6), foot_roll=(0.12, 0.20)),
-    "jog": dict(freq=(1.00, 1.36), duty=(0.35, 0.46), thigh_mean=(7, 13), thigh_amp=(16, 30),
-                knee_stance=(22, 38), knee_swing=(64, 96), arm_mean=(-8, 2), arm_swing=(12, 36),
-                elbow=(34, 86), elbow_swing=(6, 16), lean=(3, 10), foot_roll=(0.04, 0.16)),
-    "run": dict(freq=(1.20, 1.56), duty=(0.27, 0.38), thigh_mean=(10, 17), thigh_amp=(22, 40),
-                knee_stance=(28, 44), knee_swing=(84, 124), arm_mean=(-12, 0), arm_swing=(16, 46),
-                elbow=(66, 100), elbow_swing=(8, 20), lean=(6, 15), foot_roll=(0.04, 0.16)),
+    "walk": dict(freq=(0.80, 1.10), duty=(0.57, 0.64), thigh_mean=(4, 9), thigh_amp=(18, 29),
+                 knee_base=(2, 6), knee_stance=(8, 18), knee_swing=(52, 74), arm_mean=(-4, 4),
+                 arm_swing=(10, 30), elbow=(10, 48), elbow_swing=(4, 12), lean=(0, 6),
+                 foot_roll=(0.12, 0.26)),
+    "jog": dict(freq=(1.00, 1.36), duty=(0.35, 0.46), thigh_mean=(7, 13), thigh_amp=(14, 33),
+                knee_base=(6, 12), knee_stance=(16, 28), knee_swing=(54, 92), arm_mean=(-8, 2),
+                arm_swing=(12, 38), elbow=(34, 86), elbow_swing=(6, 16), lean=(3, 10),
+                foot_roll=(0.04, 0.22)),
+    "run": dict(freq=(1.20, 1.56), duty=(0.27, 0.38), thigh_mean=(10, 17), thigh_amp=(19, 38),
+                knee_base=(8, 16), knee_stance=(18, 30), knee_swing=(78, 124), arm_mean=(-12, 0),
+                arm_swing=(10, 46), elbow=(66, 100), elbow_swing=(8, 20), lean=(6, 15),
+                foot_roll=(0.0, 0.14)),
     # forward two-footed hops (Weizmann `jump`)
     "jump": dict(freq=(1.5, 2.1), duty=(0.50, 0.64), hop=(0.22, 0.40), crouch_knee=(45, 75),
                  crouch_hip=(30, 50), tuck_knee=(15, 40), tuck_hip=(15, 35), lean=(8, 16),
@@ -280,54 +290,120 @@ _R = np.deg2rad
 
 def _gait_legs(p, s):
     """Thigh and shank directions (rad, facing right) of one leg at phases ``p`` (cycles, 0 =
-    touch-down)."""
+    touch-down): the thigh swings sinusoidally, most backward near toe-off; the knee flexes a little
+    in stance (loading) and much in swing."""
     duty = s["duty"]
     p_back = 0.75 * duty + 0.05           # phase of the thigh's most backward position
     thigh = _R(s["thigh_mean"]) + _R(s["thigh_amp"]) * np.cos(2 * np.pi * (p - p_back - 0.5))
-    knee = _R(4.0 + s["knee_stance"] * _bump(p, 0.4 * duty, 0.12 * duty + 0.03)
-              + s["knee_swing"] * _bump(p, duty + 0.3 * (1 - duty), 0.2 * (1 - duty)))
+    knee = _R(s["knee_base"] + s["knee_stance"] * _bump(p, 0.4 * duty, 0.12 * duty + 0.03)
+              + s["knee_swing"] * _bump(p, duty + 0.35 * (1 - duty), 0.22 * (1 - duty)))
     return thigh, thigh - knee
 
 
 def _gait(p, s, lengths, height, g_px):
-    """Walk, jog, run: segment directions (rad), flight spec (:func:`_flight_windows`; none while
-    duty >= 0.5) and speed (px/s)."""
-    duty, f = s["duty"], s["freq"]
+    """Walk, jog, run: segment directions (rad, facing right) and the contact spec: leg 1 in stance
+    for phases ``[0, duty)``, leg 2 half a cycle later (double support if duty > 0.5, else flight)."""
     d = {}
     d["thigh"], d["shank"] = _gait_legs(p, s)
     d["thigh2"], d["shank2"] = _gait_legs(p + 0.5, s)
-    p_back = 0.75 * duty + 0.05
+    p_back = 0.75 * s["duty"] + 0.05
     for arm, pp in (("", p + 0.5), ("2", p)):        # each arm swings with the opposite leg
         c = np.cos(2 * np.pi * (pp - p_back - 0.5))
         d["upper_arm" + arm] = _R(s["arm_mean"]) + _R(s["arm_swing"]) * c
         d["forearm" + arm] = d["upper_arm" + arm] + _R(s["elbow"]) + _R(s["elbow_swing"]) * c
     d["trunk"] = np.pi - _R(s["lean"]) - _R(1.0) * np.cos(4 * np.pi * p)
-    # speed from the stance sweep of the ankle under the hip plus the roll over the foot
-    th, sh = _gait_legs(np.array([0.0, duty]), s)
-    ax = lengths["thigh"] * np.sin(th) + lengths["shank"] * np.sin(sh)
-    speed = (ax[0] - ax[1] + s["foot_roll"] * height) * f / duty
-    return d, ((0.5, duty, 0.5) if duty < 0.5 else None), speed
+    return d, ("stance", (0.0, 0.5), s["duty"], s["foot_roll"])
 
 
 def _jump(p, s, lengths, height, g_px):
-    """Forward two-footed hops: crouch in stance ``[0, duty)``, tuck in flight."""
+    """Forward two-footed hops: crouch in stance ``[0, duty)`` while the legs sweep back under the
+    body (``hop`` body heights per cycle), tuck and swing forward in flight."""
     duty = s["duty"]
     q = np.mod(p, 1.0)
     crouch = np.where(q < duty, np.sin(np.pi * q / duty), 0.0)
     tuck = np.where(q >= duty, np.sin(np.pi * (q - duty) / (1 - duty)), 0.0)
+    # stance sweep (rad) so that the hip advances about hop * duty heights over the planted feet
+    sweep = s["hop"] * duty * height / (lengths["thigh"] + lengths["shank"])
+    fwd = np.where(q < duty, 0.5 - q / duty, -0.5 + (q - duty) / (1 - duty)) * sweep
     # arms swing back while crouching, forward at take-off and in flight
     swing = np.where(q < duty, -np.sin(np.pi * q / duty) ** 2, np.sin(np.pi * (q - duty) / (1 - duty)))
     d = {}
     for side, off in (("", 1.0), ("2", -1.0)):
         knee = _R(8.0 + s["crouch_knee"] * crouch + s["tuck_knee"] * tuck)
-        thigh = _R(4.0 + 2.0 * off + s["crouch_hip"] * crouch + s["tuck_hip"] * tuck)
+        thigh = _R(4.0 + 2.0 * off + s["crouch_hip"] * crouch + s["tuck_hip"] * tuck) + fwd
         d["thigh" + side], d["shank" + side] = thigh, thigh - knee
         ua = np.where(swing < 0, _R(s["arm_back"]) * swing, _R(s["arm_fwd"]) * swing) + _R(3.0 * off)
         d["upper_arm" + side] = ua
         d["forearm" + side] = ua + _R(s["elbow"])
     d["trunk"] = np.pi - _R(s["lean"] + s["crouch_lean"] * crouch)
-    speed = s["hop"] * height * s["freq"]
-    return d, (1.0, duty, 1.0), speed
+    return d, ("stance", (0.0, 0.0), duty, 0.0)
+
+
+def _leg_depth(d, lengths, side=""):
+    """Height (px) of the hip over the ankle of one leg, from segment directions (rad)."""
+    return lengths["thigh"] * np.cos(d["thigh" + side]) + lengths["shank"] * np.cos(d["shank" + side])
+
+
+def _leg_reach(d, lengths, side=""):
+    """Horizontal position (px, forward positive) of one ankle relative to the hip."""
+    return lengths["thigh"] * np.sin(d["thigh" + side]) + lengths["shank"] * np.sin(d["shank" + side])
+
+
+def _stance_kinematics(gen, p, t, s, spec, lengths, height, g_px, fps, clearance):
+    """Hip height (px) and forward travel (px) of a gait with planted feet, and the swing legs
+    lifted clear of the ground.
+
+    ``spec = ("stance", offsets, duty, roll)``: leg ``i`` is in stance while ``(p + offset_i) mod 1``
+    is in ``[0, duty)``. Stance: the hip stands on its stance legs (the lowest ankle of those on the
+    ground). Flight: a ballistic arc from the take-off height to the touch-down height. Swing legs
+    whose ankle would go below the ground flex (or reach) at the knee to clear it by ``clearance`` px.
+    Travel: the hip moves over the planted ankle (minus the ankle's dip under the hip) plus the roll
+    over the foot (``roll`` heights per stance), and in flight at the mean stance speed.
+    Returns ``(hip_height (T,), travel (T,), dirs)`` with the swing legs corrected in ``dirs``.
+    """
+    _, offsets, duty, roll = spec
+    f = s["freq"]
+    dirs = gen(p)
+    sides = ("", "2")
+    q = [np.mod(p + o, 1.0) for o in offsets]
+    stance = np.stack([qi < duty for qi in q])
+    dep = np.stack([_leg_depth(dirs, lengths, k) for k in sides])
+    any_st = stance.any(0)
+    h_st = np.where(stance, dep, -np.inf).max(0)
+    since = np.stack([np.where(qi >= duty, qi - duty, np.inf) for qi in q])   # cycles since take-off
+    until = np.stack([1.0 - qi for qi in q])                                    # cycles to touch-down
+    i_off, i_on = since.argmin(0), until.argmin(0)
+    p_off = p - np.where(any_st, 0.0, since.min(0))
+    p_on = p + np.where(any_st, 1.0, until.min(0))
+    d_off = np.choose(i_off, [_leg_depth(gen(p_off), lengths, k) for k in sides])
+    d_on = np.choose(i_on, [_leg_depth(gen(p_on), lengths, k) for k in sides])
+    t_f, tau = (p_on - p_off) / f, (p - p_off) / f
+    arc = d_off + (d_on - d_off) * tau / t_f + 0.5 * g_px * tau * (t_f - tau)
+    h = np.where(any_st, h_st, arc)
+    # swing legs clear the ground: the solution of depth = h - clearance nearest to the current shank
+    for i, k in enumerate(sides):
+        th, sh = dirs["thigh" + k], dirs["shank" + k]
+        low = ~stance[i] & (dep[i] > h - clearance)
+        if not low.any():
+            continue
+        r = np.clip((h - clearance - lengths["thigh"] * np.cos(th)) / lengths["shank"], -1, 1)
+        flex, reach = -np.arccos(r), np.arccos(r)
+        ok_reach = th - reach >= 0                       # no hyper-extension
+        use = np.where(ok_reach & (sh > 0.5 * th), reach, flex)
+        dirs["shank" + k] = np.where(low, use, sh)
+    # forward travel on a fine time grid over at least one cycle
+    K = 8
+    n_fine = max(len(t), int(np.ceil(fps / f)) + 2) * K
+    tf = np.arange(n_fine) / (fps * K)
+    pf = p[0] + f * tf
+    df = gen(pf)
+    st_f = np.stack([np.mod(pf + o, 1.0) < duty for o in offsets])
+    v_leg = np.stack([-np.gradient(_leg_reach(df, lengths, k), tf) for k in sides])
+    n_st = st_f.sum(0)
+    v = np.where(st_f, v_leg, 0.0).sum(0) / np.maximum(n_st, 1) + roll * height * f / duty
+    v = np.where(n_st > 0, v, v[n_st > 0].mean())
+    travel = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(tf))])
+    return h, np.interp(t, tf, travel), dirs
 
 
 def _bend(p, s, lengths, height, g_px):
@@ -341,7 +417,7 @@ def _bend(p, s, lengths, height, g_px):
         d["upper_arm" + side] = _R(s["arm_fwd"]) * b + _R(2.0 * off)
         d["forearm" + side] = d["upper_arm" + side] + _R(s["elbow"])
     d["trunk"] = np.pi - _R(s["lean"]) * b - _R(2.0)
-    return d, None, 0.0
+    return d, None
 
 
 def _frontal_legs(d, spread, knee):
@@ -351,7 +427,7 @@ def _frontal_legs(d, spread, knee):
     d["thigh2"], d["shank2"] = -d["thigh"], -d["shank"]
 
 
-def _jack(p, s, lengths, height, g_px):  # noqa: ARG001 (common signature)
+def _jack(p, s, lengths, height, g_px):
     """Jumping jack, frontal: arms from the sides to overhead while the legs spread, a hop per half."""
     o = 0.5 * (1 - np.cos(2 * np.pi * p))              # 0 closed, 1 open
     d = {}
@@ -361,7 +437,7 @@ def _jack(p, s, lengths, height, g_px):  # noqa: ARG001 (common signature)
     _frontal_legs(d, _R(s["leg_low"] + (s["leg_high"] - s["leg_low"]) * o), _R(s["knee"]) * o)
     d["trunk"] = np.full_like(p, np.pi)
     # a little hop at each half cycle: flight in the last 40 % of every half
-    return d, (0.5, 0.3, 0.5), 0.0
+    return d, ("flight", (0.5, 0.3, 0.5))
 
 
 def _wave1(p, s, lengths, height, g_px, side=1):
@@ -380,7 +456,7 @@ def _wave1(p, s, lengths, height, g_px, side=1):
         d["upper_arm2"], d["forearm2"] = -wave_u, -wave_f
     _frontal_legs(d, np.full_like(p, _R(4.0)), np.full_like(p, _R(3.0)))
     d["trunk"] = np.pi + _R(1.5) * np.sin(2 * np.pi * p) * side
-    return d, None, 0.0
+    return d, None
 
 
 def _wave2(p, s, lengths, height, g_px):
@@ -394,7 +470,7 @@ def _wave2(p, s, lengths, height, g_px):
         d["upper_arm" + side], d["forearm" + side] = sign * ua, sign * fa
     _frontal_legs(d, np.full_like(p, _R(4.0)), np.full_like(p, _R(3.0)))
     d["trunk"] = np.full_like(p, np.pi)
-    return d, None, 0.0
+    return d, None
 
 
 _GENERATORS = {"walk": _gait, "jog": _gait, "run": _gait, "jump": _jump, "bend": _bend,
@@ -447,26 +523,34 @@ def simulate(subject: Subject, activity: str, env: Environment, repetition: int,
     t = np.arange(n_frames) / env.fps
     phase0 = rng.random() if activity != "bend" else rng.uniform(-0.12, 0.05)
     p = phase0 + s["freq"] * t
-    gen = _GENERATORS[activity]
     kw = {"side": subject.wave_side} if activity == "wave1" else {}
-    dirs, flight, speed = gen(p, s, lengths, height, g_px, **kw)
+
+    def gen(pp):
+        return _GENERATORS[activity](pp, s, lengths, height, g_px, **kw)[0]
+
+    dirs, spec = _GENERATORS[activity](p, s, lengths, height, g_px, **kw)
+    travel = None
+    if spec is not None and spec[0] == "stance":
+        hip_height, travel, dirs = _stance_kinematics(gen, p, t, s, spec, lengths, height, g_px,
+                                                      env.fps, clearance=0.01 * height)
     if view == "side" and direction < 0:
         dirs = {k: -v for k, v in dirs.items()}   # the mirror image walks right-to-left
     angles = clamp_to_limits(joint_angles(dirs))
     world = sk.forward(angles, lengths)
-    depth = np.maximum(-world["A"][:, 1], -world["A2"][:, 1])   # stance: the lowest ankle on the ground
-    hip_height = depth
-    if flight is not None:
-        # flight: the hip leaves the take-off height for the touch-down height on a ballistic arc
-        inside, p_off, p_on = _flight_windows(p, flight)
-        d_off = _depth(gen(p_off, s, lengths, height, g_px, **kw)[0], lengths)
-        d_on = _depth(gen(p_on, s, lengths, height, g_px, **kw)[0], lengths)
+    depth = np.maximum(-world["A"][:, 1], -world["A2"][:, 1])   # the lowest ankle on the ground
+    if travel is None:
+        hip_height = depth
+    if spec is not None and spec[0] == "flight":
+        # a hop: the hip leaves the take-off height for the touch-down height on a ballistic arc
+        inside, p_off, p_on = _flight_windows(p, spec[1])
+        d_off = _depth(gen(p_off), lengths)
+        d_on = _depth(gen(p_on), lengths)
         t_f = (p_on - p_off) / s["freq"]
         tau = (p - p_off) / s["freq"]
         arc = d_off + (d_on - d_off) * tau / t_f + 0.5 * g_px * tau * (t_f - tau)
         hip_height = np.where(inside, np.maximum(arc, depth), depth)
     feet_x = 0.5 * (world["A"][:, 0] + world["A2"][:, 0])
-    offset = direction * speed * t if activity in TRAVELLING else -(feet_x - feet_x[0])
+    offset = direction * travel if travel is not None else -(feet_x - feet_x[0])
     lo, hi = _extent(world, lengths, widths)
     lo, hi = lo + offset, hi + offset
     # longest prefix of the clip in which the body fits between the margins
@@ -481,7 +565,8 @@ def simulate(subject: Subject, activity: str, env: Environment, repetition: int,
     ty = env.ground_y - hip_height[:T]
     angles = {k: v[:T] for k, v in angles.items()}
     sid = sequence_id(subject.name, activity, env.name, repetition)
-    style = dict(s, speed_px_s=float(speed), height_px=float(height))
+    speed = float(travel[T - 1] / max(t[T - 1], 1e-9)) if travel is not None else 0.0
+    style = dict(s, speed_px_s=speed, height_px=float(height))
     return Motion(sid, subject.name, activity, env.name, repetition, env.fps, angles, lengths, widths,
                   tx, ty, direction, view, style)
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, fields, replace
 
+import numba as nb
 import numpy as np
 
 from fqhma import likelihood as lk
@@ -54,6 +55,11 @@ class NoiseParams:
                 raise ValueError(f"noise scale {f.name} = {v!r} must be finite and >= 0")
 
 
+#: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
+#: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees).
+FACINGS = {"auto": None, "right": 1, "left": -1, "none": 0}
+
+
 @dataclass(frozen=True)
 class InitParams:
     """Automatic initialisation: body height from the first silhouettes, then a pose search."""
@@ -62,10 +68,13 @@ class InitParams:
     samples: int = 3000            # random poses of the first search round
     rounds: int = 6                # refinement rounds (shrinking Gaussian around the best poses)
     keep: int = 60                 # poses kept between rounds
-    sweeps: int = 2                # coordinate sweeps on the best pose (grid per joint)
-    grid: int = 48                 # grid values per joint in a sweep
+    sweeps: int = 3                # shape, limb and coordinate sweeps on the best pose
+    grid: int = 24                 # grid values per joint in a sweep (limbs: grid x grid)
     spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
     pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
+    facing: str = "auto"           # auto (search both) | right | left | none: knees bend one way
+    shape: bool = True             # also search the body's height and limb/trunk width scales
+    facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
 
     def __post_init__(self):
         for k in ("height_frames", "samples", "keep", "grid"):
@@ -76,6 +85,10 @@ class InitParams:
                 raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 0")
         if not (np.isfinite(self.spread) and self.spread >= 0):
             raise ValueError(f"init.spread = {self.spread!r} must be >= 0")
+        if self.facing not in FACINGS:
+            raise ValueError(f"init.facing = {self.facing!r}: allowed are {', '.join(FACINGS)}")
+        if not (np.isfinite(self.facing_slack) and 0 <= self.facing_slack < np.pi):
+            raise ValueError(f"init.facing_slack = {self.facing_slack!r} must be in [0, pi)")
 
 
 @dataclass(frozen=True)
@@ -85,7 +98,7 @@ class TrackerParams:
     particles: int = 400
     skeleton: str = "full"
     noise: NoiseParams = field(default_factory=NoiseParams)
-    damping: float = 0.8             # velocity kept per frame (1 = constant velocity)
+    damping: float = 0.8             # joint velocity kept per frame (1 = constant velocity)
     likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
     init: InitParams = field(default_factory=InitParams)
     limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
@@ -147,6 +160,17 @@ def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.nda
     return np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
 
 
+@nb.njit(cache=True)
+def weighted_mean(w: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``sum_i w_i X_i`` (D,) summed in particle order: BLAS's result can depend on the arrays'
+    memory alignment, which would make runs differ in the last bits."""
+    out = np.zeros(X.shape[1])
+    for i in range(X.shape[0]):
+        for d in range(X.shape[1]):
+            out[d] += w[i] * X[i, d]
+    return out
+
+
 def effective_sample_size(weights: np.ndarray) -> float:
     """``1 / sum(w_i^2)`` of the normalised weights."""
     w = np.asarray(weights, dtype=float)
@@ -158,14 +182,30 @@ def effective_sample_size(weights: np.ndarray) -> float:
 # Model
 
 
-class BodyModel:
-    """The state layout (``tx, ty`` + joints) and drawing of one body of a given height."""
+@dataclass(frozen=True)
+class BodyShape:
+    """A body's size: height (px; segment lengths from fqhma.skeleton.PROPORTIONS) and the scales of
+    the drawn widths (limbs: ``width_scale`` x fqhma.skeleton.WIDTHS; trunk: times ``trunk_scale`` too,
+    as a trunk seen from the front is wider than from the side)."""
 
-    def __init__(self, skeleton: sk.Skeleton, height: float, params: TrackerParams):
+    height: float
+    width_scale: float = 1.0
+    trunk_scale: float = 1.0
+
+
+class BodyModel:
+    """The state layout (``tx, ty`` + joints) and drawing of one body of a given shape."""
+
+    def __init__(self, skeleton: sk.Skeleton, shape, params: TrackerParams, facing: int = 0):
+        if not isinstance(shape, BodyShape):
+            shape = BodyShape(float(shape), params.likelihood.width_scale)
         self.skeleton = skeleton
-        self.height = float(height)
+        self.facing = facing
+        self.shape = shape
+        self.height = float(shape.height)
         self.params = params
-        self.lengths, self.radii = lk.body_dimensions(height, params.likelihood.width_scale)
+        self.lengths, self.radii = lk.body_dimensions(shape.height, shape.width_scale)
+        self.radii["trunk"] *= shape.trunk_scale
         self.names = ("tx", "ty") + skeleton.joints
         limits = dict(skeleton.limits)
         for j, v in (params.limits or {}).items():
@@ -175,6 +215,16 @@ class BodyModel:
             if not (0.0 <= lo < hi < sk.TWO_PI):
                 raise ValueError(f"tracking.limits.{j} = {v!r}: need 0 <= lo < hi < 2 pi")
             limits[j] = (lo, hi)
+        if facing:
+            # knees bend one way: facing right, knee <= pi and knee2 >= pi (up to the slack)
+            slack = params.init.facing_slack
+            for j, sign in (("knee", 1), ("knee2", -1)):
+                if j in limits:
+                    lo, hi = limits[j]
+                    if sign * facing > 0:
+                        limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
+                    else:
+                        limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
 
@@ -226,16 +276,22 @@ def estimate_height(masks: np.ndarray, frames, n: int) -> float:
 
 
 def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float, params: TrackerParams,
-                        rng: np.random.Generator):
-    """Best ``(state (D,), height)`` for one silhouette: random poses, shrinking refinement, then
-    coordinate sweeps; body height searched in ``[0.95, 1.15] * height0`` (bounding-box estimate)."""
+                        rng: np.random.Generator, facing: int = 0):
+    """Best ``(state (D,), BodyShape, log-likelihood)`` for one silhouette.
+
+    For each of several body heights around ``height0`` (the bounding-box estimate, which raised arms
+    inflate): random poses refined by a shrinking search around the best ones, then sweeps of the
+    body shape (:func:`shape_sweep`) and of the limbs and coordinates (:func:`coordinate_sweeps`);
+    the best final pose wins. Knees bend as ``facing`` allows (see :class:`BodyModel`).
+    """
     ip = params.init
     frame = lk.prepare_frame(mask, params.likelihood.edge_clip)
     top, bottom, left, right = bounding_box(mask)
     best = None
-    for scale in (0.97, 1.03, 1.09, 1.15):
+    for scale in (0.8, 0.9, 1.0, 1.1):
         h = height0 * scale
-        model = BodyModel(skeleton, h, params)
+        shape = BodyShape(h, params.likelihood.width_scale)
+        model = BodyModel(skeleton, shape, params, facing)
         D = model.dim
         hip_y = top + (sk.PROPORTIONS["head_radius"] + sk.PROPORTIONS["neck"] + sk.PROPORTIONS["trunk"]) * h
         cols = np.flatnonzero(mask[int(top):int(min(bottom, hip_y)) + 1].any(axis=0))
@@ -252,43 +308,93 @@ def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float,
         ll = model.loglik(X, frame)
         sig = np.concatenate([[0.04 * h, 0.04 * h], np.full(D - 2, 0.4)])
         for _ in range(ip.rounds):
-            elite = X[np.argsort(-ll)[:ip.keep]]
-            Y = elite[rng.integers(0, len(elite), n // 2)] + rng.normal(0, 1, (n // 2, D)) * sig
-            Y = model.clip(Y)
+            order = np.argsort(-ll)[:ip.keep]
+            elite = X[order]
+            Y = model.clip(elite[rng.integers(0, len(elite), n // 2)] + rng.normal(0, 1, (n // 2, D)) * sig)
             X = np.concatenate([elite, Y])
-            ll = np.concatenate([ll[np.argsort(-ll)[:ip.keep]], model.loglik(Y, frame)])
+            ll = np.concatenate([ll[order], model.loglik(Y, frame)])
             sig = sig * 0.6
-        i = int(np.argmax(ll))
-        if best is None or ll[i] > best[0]:
-            best = (ll[i], X[i].copy(), h)
-    _, x, h = best
-    model = BodyModel(skeleton, h, params)
-    x = coordinate_sweeps(x, model, frame, ip.sweeps, ip.grid)
-    return x, h
+        x = X[int(np.argmax(ll))].copy()
+        for _ in range(ip.sweeps):
+            if ip.shape:
+                x, shape = shape_sweep(x, shape, skeleton, params, facing, frame)
+                model = BodyModel(skeleton, shape, params, facing)
+            x = coordinate_sweeps(x, model, frame, 1, ip.grid)
+        score = float(model.loglik(x[None], frame)[0])
+        if best is None or score > best[2]:
+            best = (x, shape, score)
+    return best
+
+
+def shape_sweep(x: np.ndarray, shape: BodyShape, skeleton: sk.Skeleton, params: TrackerParams, facing: int,
+                frame: lk.Frame, grid: int = 13):
+    """Improve the body shape for pose ``x`` one scale at a time (height +-20 %, limb widths 0.7-1.6,
+    trunk 0.8-1.9 times the limbs'); the hip height follows a height change so the feet stay put."""
+    cur = BodyModel(skeleton, shape, params, facing).loglik(x[None], frame)[0]
+    for field_name, vals in (("height", shape.height * np.linspace(0.8, 1.2, grid)),
+                             ("width_scale", np.linspace(0.7, 1.6, grid)),
+                             ("trunk_scale", np.linspace(0.8, 1.9, grid))):
+        for v in vals:
+            cand = replace(shape, **{field_name: float(v)})
+            y = x.copy()
+            if field_name == "height":  # legs scale with the height: keep the feet on the ground
+                y[1] = x[1] - (sk.PROPORTIONS["thigh"] + sk.PROPORTIONS["shank"]) * (v - shape.height) * 0.95
+            ll = BodyModel(skeleton, cand, params, facing).loglik(y[None], frame)[0]
+            if ll > cur:
+                cur, best = ll, (y, cand)
+                x, shape = best
+    return x, shape
 
 
 def coordinate_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, grid: int) -> np.ndarray:
-    """Improve state ``x`` one coordinate at a time: a grid over each joint's limits (all grid values
-    scored at once) and a +-0.1 h grid for tx, ty; keep the best value."""
+    """Improve state ``x`` block by block: each limb's two joints on a ``grid`` x ``grid`` grid over
+    their limits (a whole arm or leg can move), then each coordinate alone (joints over their limits,
+    tx and ty over +-0.1 height); all values of a block are scored at once; the best is kept."""
     x = x.copy()
     cur = model.loglik(x[None], frame)[0]
+    names = model.names
+    limbs = [(names.index(a), names.index(b)) for a, b in
+             (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
+             if a in names]
     for _ in range(sweeps):
+        blocks = []
+        for i, j in limbs:
+            gi, gj = np.meshgrid(np.linspace(model.lo[i], model.hi[i], grid),
+                                 np.linspace(model.lo[j], model.hi[j], grid), indexing="ij")
+            blocks.append(((i, j), np.stack([gi.ravel(), gj.ravel()], axis=1)))
         for d in range(model.dim):
             if d < 2:
                 vals = x[d] + np.linspace(-0.1, 0.1, grid) * model.height
             else:
                 vals = np.linspace(model.lo[d], model.hi[d], grid)
-            X = np.repeat(x[None], grid, axis=0)
-            X[:, d] = vals
+            blocks.append(((d,), vals[:, None]))
+        for dims, vals in blocks:
+            X = np.repeat(x[None], len(vals), axis=0)
+            X[:, list(dims)] = vals
             ll = model.loglik(X, frame)
-            i = int(np.argmax(ll))
-            if ll[i] > cur:
-                cur, x = ll[i], X[i].copy()
+            k = int(np.argmax(ll))
+            if ll[k] > cur:
+                cur, x = ll[k], X[k].copy()
     return x
 
 
+def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
+    """Initial translation velocity (px/frame): median frame-to-frame motion of the silhouette's
+    centroid over the first ``n`` consecutive non-empty ``frames`` (zero with fewer than two)."""
+    f = np.asarray(frames[:n])
+    if f.size < 2:
+        return np.zeros(2)
+    c = np.array([[np.mean(np.nonzero(masks[t])[1]), np.mean(np.nonzero(masks[t])[0])] for t in f])
+    step = np.diff(f)
+    ok = step == 1
+    if not ok.any():
+        return np.zeros(2)
+    return np.median(np.diff(c, axis=0)[ok], axis=0)
+
+
 def manual_pose(pose: dict, skeleton: sk.Skeleton):
-    """``(state (D,), height)`` from a manual initial pose dict (tx, ty, height, every joint)."""
+    """``(state (D,), BodyShape)`` from a manual initial pose dict (tx, ty, height, every joint;
+    optionally width_scale and trunk_scale, default 1)."""
     need = ("tx", "ty", "height") + skeleton.joints
     missing = [k for k in need if k not in pose]
     if missing:
@@ -296,7 +402,11 @@ def manual_pose(pose: dict, skeleton: sk.Skeleton):
     x = np.array([float(pose["tx"]), float(pose["ty"])] + [float(pose[j]) for j in skeleton.joints])
     if not np.isfinite(x).all() or not float(pose["height"]) > 0:
         raise ValueError(f"tracking.init.pose has non-finite values or height <= 0: {pose}")
-    return x, float(pose["height"])
+    shape = BodyShape(float(pose["height"]), float(pose.get("width_scale", 1.0)),
+                      float(pose.get("trunk_scale", 1.0)))
+    if not (shape.width_scale > 0 and shape.trunk_scale > 0):
+        raise ValueError(f"tracking.init.pose: width_scale and trunk_scale must be > 0: {pose}")
+    return x, shape
 
 
 # ----------------------------------------------------------------------------------------------
@@ -333,25 +443,37 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     present = np.flatnonzero(areas >= params.min_area)
 
     # --- initial state
+    facing = FACINGS[params.init.facing]
     if params.init.pose is not None:
         x0, height = manual_pose(params.init.pose, skel)
+        facing = facing or 0
     elif present.size:
         h0 = estimate_height(masks, present, params.init.height_frames)
-        x0, height = initial_pose_search(masks[present[0]], skel, h0, params, rng)
-    else:  # nothing to see anywhere: an upright body of a quarter of the frame, centred
+        best = None
+        for f in ((1, -1) if facing is None else (facing,)):
+            x, h, score = initial_pose_search(masks[present[0]], skel, h0, params, rng, f)
+            if best is None or score > best[2]:
+                best = (x, h, score, f)
+        x0, height, _, facing = best
+    else:  # nothing to see anywhere: an upright body of half the frame's height, centred
+        facing = facing or 0
         H, W = masks.shape[1:]
-        height = 0.5 * H
+        height = BodyShape(0.5 * H, params.likelihood.width_scale)
         x0 = np.array([0.5 * W, 0.5 * H] + [np.pi] * skel.n_joints)
         for j, v in (("shoulder", 0.5 * np.pi), ("shoulder2", 0.5 * np.pi)):
             if j in skel.joints:
                 x0[2 + skel.joint_index(j)] = v
-    model = BodyModel(skel, height, params)
+    model = BodyModel(skel, height, params, facing)
     x0 = model.clip(x0)
     sx, sv = _noise_vectors(model, params.noise)
     spread = np.full(model.dim, params.init.spread)
     spread[:2] = params.init.spread * 20.0
     X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
     V = np.zeros_like(X)
+    V[:, :2] = centroid_velocity(masks, present, params.init.height_frames)
+    # damping applies to the joints only: a body's translation keeps its speed
+    damp = np.full(model.dim, params.damping)
+    damp[:2] = 1.0
 
     D = model.dim
     est = np.zeros((T, D))
@@ -367,13 +489,14 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         empty = areas[t] < params.min_area
         if t > first or (t < first):
             # predict: constant velocity with noise, limits stop a joint
-            V = params.damping * V + rng.normal(0, 1, (N, D)) * sv
+            V = V * damp + rng.normal(0, 1, (N, D)) * sv
             Xn = X + V + rng.normal(0, 1, (N, D)) * sx
             Xc = model.clip(Xn)
             V = np.where(Xc != Xn, 0.0, V)
             X = Xc
         if (not empty and lost_run >= params.reinit_after and params.init.pose is None):
-            x_new, _ = initial_pose_search(masks[t], skel, model.height, params, rng)
+            x_new, _, _ = initial_pose_search(masks[t], skel, model.height, params, rng, model.facing)
+            x_new = model.clip(x_new)
             X = model.clip(x_new + rng.normal(0, 1, (N, D)) * spread)
             V = np.zeros_like(X)
             lost_run = 0
@@ -399,7 +522,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             i = int(np.argmax(w))
             est[t], est_v[t] = X[i], V[i]
         else:
-            est[t], est_v[t] = w @ X, w @ V
+            est[t], est_v[t] = weighted_mean(w, X), weighted_mean(w, V)
         st = model.stats(est[t][None], frame)
         iou[t] = lk.iou_from_stats(st, frame.fg_area)[0]
         lost[t] = empty or iou[t] < params.lost_iou

@@ -96,17 +96,6 @@ def _read_tracks(path: Path):
     return meta, feats
 
 
-def _load_masks(path: Path) -> np.ndarray:
-    try:
-        from fqhma.silhouettes import load_masks
-    except ImportError:  # until fqhma.silhouettes exists: the format of docs/architecture.md
-        def load_masks(p):
-            with np.load(p) as z:
-                T, H, W = (int(x) for x in z["shape"])
-                return np.unpackbits(z["masks"], axis=-1, count=W).astype(bool).reshape(T, H, W)
-    return load_masks(path)
-
-
 def _read_silhouette_index(root: Path):
     import pandas as pd
 
@@ -233,10 +222,11 @@ def run(cfg, set_name=None):
             inputs[k] = [raw[k][i] for i in ids]
     if "mhi" in v["methods"]:
         from fqhma.baselines.mhi import mhi_descriptor
+        from fqhma.silhouettes import load_masks
 
         desc, t_desc = [], 0.0
         for i in progress(ids, desc="MEI/MHI"):
-            masks = _load_masks(DATA / "silhouettes" / f"{i}.npz")
+            masks = load_masks(DATA / "silhouettes" / f"{i}.npz")
             t0 = time.perf_counter()
             desc.append(mhi_descriptor(masks, v["mhi"]["tau"]))
             t_desc += time.perf_counter() - t0

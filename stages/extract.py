@@ -61,10 +61,9 @@ def _check_params(cfg):
         else:
             kw[f.name] = float(require(cfg, key, lambda v: is_num(v), "a number"))
     params = SubtractionParams(**kw)
-    try:
-        params.validate()
-    except ValueError as e:
-        raise ConfigError(f"extract.*: {e} (see fqhma.silhouettes.SubtractionParams)") from None
+    for k in params.invalid():
+        raise ConfigError(f"config key 'extract.{k}' = {getattr(params, k)!r} is invalid: out of the range "
+                          "documented in conf/extract/default.yaml (see fqhma.silhouettes.SubtractionParams)")
     isolate = require(cfg, "extract.isolate_decoder", lambda v: isinstance(v, bool), "true or false")
     timeout = require(cfg, "extract.decode_timeout", lambda v: v is None or (is_num(v) and v > 0),
                       "null or seconds > 0")

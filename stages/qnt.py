@@ -1,7 +1,7 @@
 """Stage qnt: data/states.parquet -> data/qnt.parquet (the qualitative normalised template, eq. 15).
 
 Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``qnt.m``, ``qnt.normalization``,
-``qnt.velocity``, ``qnt.angular_velocity_scale``, ``qnt.hip_speed_scale``, ``qnt.velocity_weight``,
+``qnt.velocity``, ``qnt.angular_velocity``, ``qnt.angular_velocity_scale``, ``qnt.hip_speed_scale``, ``qnt.velocity_weight``,
 ``qnt.hip_speed_weight``.
 """
 from __future__ import annotations
@@ -25,13 +25,15 @@ def circle_params(cfg):
 
 def qnt_params(cfg) -> dict:
     """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.qnt.build_qnts`."""
-    from fqhma.qnt import NORMALIZATIONS
+    from fqhma.qnt import ANGULAR_VELOCITY_MODES, NORMALIZATIONS
 
     p = {
         "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
         "normalization": require(cfg, "qnt.normalization", lambda v: v in NORMALIZATIONS,
                                  " | ".join(NORMALIZATIONS)),
         "velocity": require(cfg, "qnt.velocity", lambda v: isinstance(v, bool), "true | false"),
+        "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
+                                         " | ".join(ANGULAR_VELOCITY_MODES)),
     }
     for key in ("angular_velocity_scale", "hip_speed_scale"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
@@ -60,8 +62,8 @@ def run(cfg) -> None:
         raise ValueError(f"{STATES}: {e}") from None
     info = {"normalization": p["normalization"], "velocity": p["velocity"], "r": r, "s": s, "kappa0": kappa0,
             "skeleton": md.get("skeleton", ""),
-            "velocity_features": {k: p[k] for k in ("angular_velocity_scale", "hip_speed_scale",
-                                                     "velocity_weight", "hip_speed_weight")}}
+            "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
+                                                     "hip_speed_scale", "velocity_weight", "hip_speed_weight")}}
     write_parquet(QNT, qnt_table(ids, X, features, info))
     log.info("qnt: %d sequences -> %s (m=%d, F=%d, %s)", len(ids), QNT, p["m"], X.shape[-1],
              json.dumps(p))

@@ -1,7 +1,7 @@
 """Stage track: data/silhouettes/ -> data/tracks.parquet (condensation tracking, Sec. II-B).
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
-limits, min_area, lost_iou, reinit_after, resample_threshold, estimate).
+limits, min_area, lost_iou, reinit_after, resample_threshold, estimate, layers, layer_noise).
 """
 from __future__ import annotations
 
@@ -64,6 +64,13 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.init.spread", lambda v: is_num(v) and v >= 0, "a number >= 0")
     require(cfg, "tracking.init.pose", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {tx, ty, height, <joint>: rad}")
+    require(cfg, "tracking.init.facing", lambda v: v in ("auto", "right", "left", "none"),
+            "auto | right | left | none")
+    require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
+            "a number in [0, pi) (rad)")
+    require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")
+    require(cfg, "tracking.layers", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {joint: [lo, hi]}")
     require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")

@@ -110,11 +110,11 @@ def test_membership_shape_and_edges():
 
 def test_possibility_closed_form_matches_dense_grid():
     rng = np.random.default_rng(3)
-    x = np.linspace(-30, 80, 400001)
     for _ in range(30):
-        a, c = rng.uniform(0, 40, 2)
+        a, c = rng.uniform(0, 20, 2)
         m = FuzzyNumber(a, a + rng.uniform(0, 5), *rng.choice([0.0, 1.0, 3.0], 2))
         n = FuzzyNumber(c, c + rng.uniform(0, 5), *rng.choice([0.0, 2.0, 7.0], 2))
+        x = np.linspace(-10, 40, 50001)  # spacing 1e-3, slopes <= 1: grid error <= 1e-3
         grid = np.max(np.minimum(m.membership(x), n.membership(x)))
         assert float(m.possibility(n)) == pytest.approx(grid, abs=1e-3)
 

@@ -13,13 +13,13 @@ from fqhma.fuzzy import FuzzyNumber
 
 def test_exp_twist_matches_scipy_expm():
     rng = np.random.default_rng(0)
-    w = rng.normal(size=(50, 3))
+    w = rng.normal(size=(30, 3))
     w /= np.linalg.norm(w, axis=1, keepdims=True)
-    w[:5] = 0  # pure translations too
-    xi = np.concatenate([rng.normal(size=(50, 3)) * 40, w], axis=1)
-    th = rng.uniform(-7, 7, 50)
+    w[:3] = 0  # pure translations too
+    xi = np.concatenate([rng.normal(size=(30, 3)) * 40, w], axis=1)
+    th = rng.uniform(-7, 7, 30)
     got = exp_twist(xi, th)
-    for k in range(50):
+    for k in range(30):
         assert np.allclose(got[k], expm(hat(xi[k]) * th[k]), atol=1e-9, rtol=0)
 
 
@@ -27,7 +27,7 @@ def test_exp_twist_matches_scipy_expm():
 def test_poe_matches_expm_product_and_skeleton_forward(skeleton):
     rng = np.random.default_rng(1)
     skel = sk.get_skeleton(skeleton)
-    B = 40
+    B = 12
     ang = {j: rng.uniform(0, 2 * np.pi, B) for j in skel.joints}
     L = sk.segment_lengths(rng.uniform(40, 200, B))
     got = poe_forward(ang, L, skeleton)

@@ -74,11 +74,12 @@ def test_prepare_frame_prefix_sums():
     mask = _blob_mask(rng)
     f = lk.prepare_frame(mask, 5.0)
     assert f.fg_area == mask.sum()
-    assert (np.diff(f.cum_fg, axis=1) == mask).all()
+    unpacked = np.unpackbits(f.fg_bits.view(np.uint8), axis=1, bitorder="little")[:, :W]
+    assert (unpacked == mask).all()
     dt = np.minimum(ndimage.distance_transform_edt(~lk.silhouette_edges(mask)), 5.0)
-    np.testing.assert_allclose(np.diff(f.cum_dt, axis=1), dt, atol=1e-4)
+    np.testing.assert_allclose(f.dt, dt, atol=1e-4)
     empty = lk.prepare_frame(np.zeros((H, W), bool), 5.0)
-    assert empty.fg_area == 0 and np.allclose(np.diff(empty.cum_dt, axis=1), 5.0)
+    assert empty.fg_area == 0 and np.allclose(empty.dt, 5.0)
 
 
 def test_loop_equals_vectorised_likelihood():

@@ -62,6 +62,10 @@ def test_build_qnt_states_and_velocity_features():
     wv = np.stack([np.interp(t, np.arange(T), w[:, k]) for k in range(3)], axis=1)
     assert np.allclose(q[:, 5:8], 0.5 + 0.5 * np.clip(wv / 0.3, -1, 1), atol=1e-6)
     assert np.allclose(q[:, 8], min(hip.mean() / 0.25, 1.0), atol=1e-6)
+    qm = build_qnt(x, periodic, n_states, m=m, angular_velocity=w, hip_speed=hip, angular_velocity_scale=0.3,
+                   angular_velocity_mode="mean", velocity_weight=2.0)
+    assert np.allclose(qm[:, 5:8], 2.0 * np.clip(np.abs(w).mean(axis=0) / 0.3, 0, 1), atol=1e-6)
+    assert np.array_equal(qm[:, :5], q[:, :5])
     q0 = build_qnt(x, periodic, n_states, m=m)
     assert q0.shape == (m, 5) and np.array_equal(q0, q[:, :5])
     with pytest.raises(ValueError, match="normalization"):

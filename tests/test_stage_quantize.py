@@ -59,7 +59,8 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
 
 def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0},
-           "qnt": {"m": 24, "normalization": "resample", "velocity": True, "angular_velocity_scale": 0.3,
+           "qnt": {"m": 24, "normalization": "resample", "velocity": True, "angular_velocity": "frame",
+                   "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "hip_speed_weight": 1.0}}
     c = OmegaConf.create(cfg)
     for k, v in over.items():
@@ -121,7 +122,8 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     n_frames = tracks.groupby("sequence_id").size()
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
     # circular shifts align the random phases: leave-one-out recognition of the toy activities is perfect
-    qnt_stage.run(_write_cfg(workdir, **{"tracking.skeleton": skeleton, "qnt.normalization": "shift"}))
+    qnt_stage.run(_write_cfg(workdir, **{"tracking.skeleton": skeleton, "qnt.normalization": "shift",
+                                         "qnt.angular_velocity": "mean"}))
     X, ids, info = read_qnt("data/qnt.parquet")
     assert info["normalization"] == "shift"
     y = ids["activity"].to_numpy()
@@ -143,6 +145,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 
 
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
+                                       ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
                                        ("qnt.hip_speed_scale", 0), ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage

@@ -200,20 +200,18 @@ def test_draw_capsule_matches_distance_oracle():
     assert np.all(canvas[dist >= r + 0.5] == 0)
 
 
-def test_noise_level_matches_environment(tmp_path):
-    """Away from the body, decoded frame minus background is the configured sensor noise."""
+def test_noise_level_matches_environment():
+    """Away from the body, frame minus (blurred) background is the configured sensor noise."""
+    import cv2
+
     for name in ("A", "B"):
         env = _env(name)
         bg = sy.background(env, SEED)
         s = sy.make_subject(SEED, 0)
         m = sy.simulate(s, "wave1", env, 1, 4, SEED)
         frames, masks = sy.render(m, s, env, bg, SEED)
-        ref = bg
-        if env.blur > 0:
-            import cv2
-            ref = cv2.GaussianBlur(bg.astype(np.float64), (0, 0), env.blur)
+        ref = cv2.GaussianBlur(bg.astype(np.float64), (0, 0), env.blur) if env.blur > 0 else bg
         far = ~np.any(masks, 0)
-        import cv2
         far = cv2.erode(far.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
         resid = frames.astype(float) - ref[None]
         sd = resid[:, far].std()
@@ -336,10 +334,11 @@ def test_stage_is_deterministic(tmp_path, monkeypatch):
                                                 "body_height": 60.0, "noise": 2.0, "blur": 0.0,
                                                 "style": "wall"}})
     tables, videos = [], []
-    for k in range(2):
+    for k in range(2):      # the second run in two worker processes: same output
         d = tmp_path / str(k)
         d.mkdir()
         monkeypatch.chdir(d)
+        cfg.synthetic.n_jobs = 1 + k
         synthesize.run(cfg)
         tables.append(pq.read_table(d / "data/synthetic/truth.parquet"))
         videos.append(rd.read_avi(d / "data/synthetic/videos/s01_jump_A_2.avi"))
@@ -372,3 +371,21 @@ def test_clamp_to_limits():
     v = np.array([0.02, 0.05, lo, 3.0, hi, 6.25])
     out = sy.clamp_to_limits({"shoulder2": v})["shoulder2"]
     np.testing.assert_allclose(out, [lo, lo, lo, 3.0, hi, hi])
+
+
+@pytest.mark.parametrize("activity", ["walk", "jog", "run", "jump"])
+def test_planted_feet_do_not_skate(activity):
+    """A foot on the ground in two consecutive frames moves at most by the roll over the foot
+    (a few hundredths of the body height per frame), while the body travels several times that."""
+    env = _env(width=4000)
+    for i in range(4):
+        m = _motion(activity, i=i, n=60, env=env)
+        H = m.style["height_px"]
+        lm = m.landmarks()
+        for k in ("A", "A2"):
+            on = env.ground_y - lm[k][:, 1] < 0.3
+            both = on[1:] & on[:-1]
+            assert both.any()
+            slip = np.abs(np.diff(lm[k][:, 0]))[both]
+            assert slip.max() < 0.035 * H, (activity, i, k, slip.max() / H)
+        assert np.abs(np.diff(m.tx)).mean() > 0.015 * H

@@ -11,12 +11,16 @@ close_radius: 2         # closing radius (px): bridges small gaps in limbs
 max_hole: 50            # holes up to this area (px) are filled (not the loop of raised arms)
 min_area: 30            # a largest blob smaller than this (px) is noise: empty frame
 background_frames: 300  # at most this many evenly spaced frames enter the median background
+illumination_window: 51  # px, odd: per-frame illumination gain = median filter of the brightness ratio (0: off)
 # Repair of the median background when the person stays in place (jack, wave, bend), from donor
 # videos of the same scene (dataset-defined) in which the person crosses the field.
-repair_threshold: 60.0  # blurred median vs registered donors: larger differences are the person
+repair_threshold: 60.0  # blurred median vs registered donors: a larger difference is always the person
+repair_threshold_min: 12.0  # ... a smaller one never; in between repair_k x the typical residual
+repair_k: 5.0
+repair_copy_residual: 3.0  # typical residual up to which the person's area is copied from the donors
 repair_blur: 2.5        # Gaussian sigma (px) before that comparison
 repair_dilate: 5        # grow the repaired area by this radius (px) before inpainting
-repair_margin: 30.0     # added to low/high inside the repaired area (its background is uncertain)
+repair_margin: 30.0     # added to low/high inside an inpainted repaired area (its background is uncertain)
 donors: 5               # at most this many donors; 0 disables the repair
 donor_min_cc: 0.6       # ECC correlation a registered donor must reach to be used
 donor_min_span: 0.3     # a donor's silhouette centroid travels at least this fraction of the width

@@ -9,7 +9,7 @@ noise:                    # dynamics: constant velocity + Gaussian noise (std pe
   trunk: 0.02             # rad, on the trunk angle
   translation_velocity: 0.5  # px/frame, on the translation velocities
   angle_velocity: 0.04    # rad/frame, on the joint velocities (trunk: scaled by trunk/angle)
-damping: 0.8              # fraction of the velocity kept per frame (1 = constant velocity)
+damping: 0.8              # fraction of the joint velocities kept per frame (1 = constant velocity; translation is never damped)
 likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovered + w_edge edge/edge_clip)
   beta: 25.0              # sharpness (inverse temperature)
   w_bg: 1.0               # weight of the model's fraction on background
@@ -22,13 +22,18 @@ init:                     # automatic initialisation (unless pose is given)
   samples: 3000           # random poses in the first search round
   rounds: 6               # refinement rounds around the best poses
   keep: 60                # poses kept between rounds
-  sweeps: 2               # coordinate sweeps (grid per joint) on the best pose
-  grid: 48                # grid values per joint and sweep
+  sweeps: 3               # sweeps of shape, limb (2-D grid) and coordinate searches on the best pose
+  grid: 24                # grid values per joint and sweep (a limb's two joints: grid x grid)
   spread: 0.05            # rad (x20 px for tx, ty): spread of the initial particles
   pose: null              # manual initial pose {tx, ty, height (px), <joint>: rad for every joint}
+  facing: auto            # auto (search both) | right | left | none: knees bend one way only
+  facing_slack: 0.1       # rad a knee may bend the wrong way past straight
+  shape: true             # search the body height and the limb and trunk width scales too
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # estimate IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
 estimate: mean            # mean (weighted particle mean) | map (best particle)
+layers: 1                 # annealing layers per frame (1 = plain condensation; each adds a likelihood pass)
+layer_noise: 0.5          # noise of annealing layer l = layer_noise^l x the dynamics' noise

@@ -250,9 +250,9 @@ class FHMMClassifier:
             raise ValueError(f"lambdas {lambdas} must be non-empty and > -1")
         self.inner_folds = int(inner_folds)
 
-    def _train(self, symbol_lists, y, lam):
+    def _train(self, symbol_lists, y, lam, classes):
         models = []
-        for cls in self.classes_:
+        for cls in classes:
             seqs = [s for s, lab in zip(symbol_lists, y) if lab == cls]
             if not seqs:  # absent from an inner training fold: this class cannot win there
                 models.append(None)
@@ -285,10 +285,7 @@ class FHMMClassifier:
         for lam in self.lambdas:
             hits = 0
             for tr, te in splits:
-                inner = FHMMClassifier.__new__(FHMMClassifier)
-                inner.__dict__.update(self.__dict__)
-                inner.classes_ = self.classes_
-                models = inner._train([symbol_lists[i] for i in tr], y[tr], lam)
+                models = self._train([symbol_lists[i] for i in tr], y[tr], lam, self.classes_)
                 pred = self.classes_[np.argmax(self._scores(models, [symbol_lists[i] for i in te], lam), 1)]
                 hits += int(np.sum(pred == y[te]))
             acc.append(hits)
@@ -301,12 +298,15 @@ class FHMMClassifier:
         self.codebook_ = Codebook(self.codebook_size, self.seed).fit(np.concatenate(list(X)))
         symbols = [self.codebook_.encode(x) for x in X]
         self.lambda_ = self._select_lambda(symbols, y, groups)
-        self.models_ = self._train(symbols, y, self.lambda_)
+        self.models_ = self._train(symbols, y, self.lambda_, self.classes_)
         return self
 
     def decision_function(self, X) -> np.ndarray:
-        """Fuzzy log-likelihood of every sequence under every class model, ``(n, n_classes)``."""
-        return self._scores(self.models_, [self.codebook_.encode(x) for x in X], self.lambda_)
+        """Fuzzy log-likelihood per frame (natural log / frame) of every sequence under every class
+        model, ``(n, n_classes)`` (per frame so that sequences of different lengths compare in ROC)."""
+        symbols = [self.codebook_.encode(x) for x in X]
+        lengths = np.array([len(s) for s in symbols], float)[:, None]
+        return self._scores(self.models_, symbols, self.lambda_) / lengths
 
     def predict(self, X) -> np.ndarray:
         return self.classes_[np.argmax(self.decision_function(X), axis=1)]

@@ -61,9 +61,12 @@ class HMMClassifier:
         return self
 
     def decision_function(self, X) -> np.ndarray:
-        """Log-likelihood (natural log) of every sequence under every class's HMM, ``(n, n_classes)``."""
+        """Log-likelihood per frame (natural log / frame) of every sequence under every class's HMM,
+        ``(n, n_classes)``: the argmax is the largest-likelihood class, and dividing by the length
+        makes scores of sequences of different lengths comparable (ROC, Fig. 9)."""
         symbols = [self.codebook_.encode(x)[:, None] for x in X]
-        return np.array([[m.score(s) for m in self.models_] for s in symbols]).reshape(len(symbols), -1)
+        ll = np.array([[m.score(s) for m in self.models_] for s in symbols]).reshape(len(symbols), -1)
+        return ll / np.array([len(s) for s in symbols], float)[:, None]
 
     def predict(self, X) -> np.ndarray:
         return self.classes_[np.argmax(self.decision_function(X), axis=1)]

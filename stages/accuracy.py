@@ -1,0 +1,88 @@
+"""Stage accuracy: Tables I-II of the paper on ground truth (synthetic data): tracking error before
+quantisation and state disagreement after it, per joint (Sec. II-C, Table II).
+
+Reads ``data/tracks.parquet`` and ``${dataset.root}/truth.parquet`` (absent for real datasets: the
+metrics then say so). Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``tracking.skeleton``,
+``tracking.particles``, ``dataset.root``. Writes ``metrics/tracking.json`` and
+``metrics/quantization.json`` (flat keys, the paper's Table II figures beside ours as ``paper.*``).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from stages._common import is_int, is_num, log, main, require
+
+TRACKS = Path("data/tracks.parquet")
+METRICS = Path("metrics")
+
+#: Table II of the paper (error rate %, before -> after quantisation); the paper's thigh is our hip.
+PAPER_TABLE_II = {800: {"thigh": (6.5, 0.0), "knee": (15.6, 0.0)}, 2000: {"thigh": (5.1, 0.0), "knee": (7.5, 0.0)}}
+
+
+def run(cfg) -> None:
+    r = require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2")
+    s = require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2")
+    kappa0 = require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")
+    skeleton = require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
+    particles = require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    root = Path(require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a path"))
+
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    from fqhma.circle import UnitCircle, quantization_report
+    from fqhma.io import write_json
+
+    if not TRACKS.exists():
+        raise FileNotFoundError(f"{TRACKS}: no track table; run the track stage first")
+    truth_path = root / "truth.parquet"
+    tracks = pq.read_table(TRACKS).to_pandas()
+    base = {"particles": particles, "skeleton": skeleton, "n_sequences": int(tracks["sequence_id"].nunique())}
+    tracking = dict(base, mean_iou=float(tracks["iou"].mean()) if "iou" in tracks else None,
+                    lost_pct=float(100 * tracks["lost"].mean()) if "lost" in tracks else None)
+    if not truth_path.exists():
+        log.info("accuracy: %s absent (a real dataset): no ground-truth figures", truth_path)
+        write_json(METRICS / "tracking.json", dict(tracking, ground_truth=False))
+        write_json(METRICS / "quantization.json", dict(base, ground_truth=False))
+        return
+    truth = pq.read_table(truth_path).to_pandas()
+    try:
+        rep = quantization_report(truth, tracks, skeleton, UnitCircle(r=r, s=s, kappa0=kappa0))
+    except ValueError as e:
+        raise ValueError(f"{TRACKS} vs {truth_path}: {e}") from None
+
+    # landmark error in the image (pixels), matched on (sequence_id, frame)
+    from fqhma.skeleton import get_skeleton
+
+    lms = list(get_skeleton(skeleton).landmarks)
+    cols = ["sequence_id", "frame"] + [f"{lm}_{a}" for lm in lms + ["H"] for a in "xy"]
+    m = truth[cols].merge(tracks[cols], on=["sequence_id", "frame"], suffixes=("_t", "_k"))
+    px = {lm: float(np.mean(np.hypot(m[f"{lm}_x_t"] - m[f"{lm}_x_k"], m[f"{lm}_y_t"] - m[f"{lm}_y_k"])))
+          for lm in lms + ["H"]}
+
+    tracking.update(ground_truth=True, n_frames=rep["n_frames"],
+                    landmark_error_px=float(np.mean([px[lm] for lm in lms])))
+    quant = dict(base, ground_truth=True, n_frames=rep["n_frames"], r=r, s=s, kappa0=float(kappa0))
+    for part, v in rep.items():
+        if part == "n_frames":
+            continue
+        if "mae_deg" in v:
+            tracking[f"{part}.mae_deg"] = v["mae_deg"]
+            tracking[f"{part}.mae_pct_range"] = v["before_pct"]
+            for k in ("before_pct", "after_pct", "after_far_pct"):
+                quant[f"{part}.{k}"] = v[k]
+        else:
+            tracking[f"{part}.error_px"] = px[part]
+            quant[f"{part}.translation_after_pct"] = v["after_pct"]
+            quant[f"{part}.translation_mae_normalized"] = v["mae_normalized"]
+    for n, rows in PAPER_TABLE_II.items():
+        for joint, (before, after) in rows.items():
+            quant[f"paper.N{n}.{joint}.before_pct"], quant[f"paper.N{n}.{joint}.after_pct"] = before, after
+    write_json(METRICS / "tracking.json", tracking)
+    write_json(METRICS / "quantization.json", quant)
+    log.info("accuracy: %d frames; hip %.1f%% -> %.1f%%, knee %.1f%% -> %.1f%% (before -> after)", rep["n_frames"],
+             rep["hip"]["before_pct"], rep["hip"]["after_pct"], rep["knee"]["before_pct"], rep["knee"]["after_pct"])
+
+
+if __name__ == "__main__":
+    main(run)

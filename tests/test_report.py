@@ -1,0 +1,106 @@
+"""Results report (fqhma.report, stages.report): the paper's numbers beside ours in every cell."""
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from fqhma.report import PAPER, parse_experiments, plot_confusions, plot_rocs, render_results
+from stages.report import run
+from tests.conftest import ROOT
+
+SETS = {"s1": ("walk", "jog", "run"), "s2": ("bend", "walk", "jack", "jump", "wave1", "wave2"),
+        "s3": ("walk", "jog", "run", "wave1", "wave2")}
+
+
+def _metrics(offset=0.0):
+    out = {}
+    for k, (s, classes) in enumerate(SETS.items()):
+        m = {"n_sequences": 50, "n_subjects": 9, "n_classes": len(classes), "n_train_subjects": 4,
+             "time_evaluate_s": 12.5}
+        for j, meth in enumerate(("", "hmm.", "fhmm.", "mhi.")):
+            base = 0.5 + 0.1 * j + 0.01 * k + offset
+            m[f"{meth}ccr_mean"] = base
+            for i, c in enumerate(classes):
+                m[f"{meth}ccr.{c}"] = base + 0.001 * i
+                m[f"{meth}auc.{c}"] = 0.9 + 0.01 * i
+            for f in ("1", "20", "50"):
+                m[f"{meth}train_pct_{f}.ccr_mean"] = base + 0.02 * int(f) / 50
+            m[f"{meth}one_subject.mean"], m[f"{meth}one_subject.worst"], m[f"{meth}one_subject.best"] = base, base - 0.1, base + 0.1
+            m[f"{meth}time_per_recognition_s"] = 1e-4 * (j + 1)
+        out[s] = m
+    return out
+
+
+def _params(particles=400, name="synthetic"):
+    p = OmegaConf.to_container(OmegaConf.load(ROOT / "params.yaml"), resolve=True)
+    p["tracking"]["particles"] = particles
+    p["dataset"]["name"] = name
+    return p
+
+
+def _table(text, title):
+    block = text.split(f"## Table {title}")[1].split("\n## ")[0]
+    return [line for line in block.splitlines() if line.startswith("| ")]
+
+
+def test_every_cell_has_the_papers_number_beside_ours():
+    text = render_results(_metrics(), _params())
+    t3 = _table(text, "III")
+    assert t3[2] == "| (400) | 80 / 50.0 | 81 / 50.2 | 92 / 50.1 |"  # walk, run, jog columns; our jog is index 1
+    assert t3[3].startswith("| (800) | 82 / – |")
+    t4 = _table(text, "IV")
+    assert t4[2] == "| (400) | " + " | ".join(f"100 / {50 + 1 + 0.1 * i:.1f}" for i in (0, 1, 2, 3, 4, 5)) + " |"
+    t6 = _table(text, "VI")
+    s2 = t6[3].split(" | ")
+    assert s2[1:8] == ["62 / 61.0", "88 / 61.8", "91 / 63.0", "70 / 71.0", "91 / 71.8", "100 / 73.0", "100 / 51.0"]
+    t7 = _table(text, "VII")
+    assert "54 (38) [88] / 60 (50) [70]" in t7[2]
+    t8 = _table(text, "VIII")
+    assert t8[2].split(" | ")[1:3] == ["38 / 60.0", "78 / –"]
+    for tab, rows in PAPER["VI"].items():
+        assert all(f"{v:g} / " in text for v in rows["hmm"])
+    assert "0.966" in text and "0.010591" in text
+    t10 = _table(text, "X")
+    assert "O(4048) / O(848)" in t10[2] and "82 / 60.0" in t10[2]
+
+
+def test_particle_sweeps_from_dvc_exp_show_fill_table_viii():
+    def node(name, particles, offset, dataset="synthetic"):
+        return {"rev": name, "name": name, "data": {
+            "params": {"params.yaml": {"data": {"tracking": {"particles": particles}, "dataset": {"name": dataset}}}},
+            "metrics": {f"metrics/{s}.json": {"data": m} for s, m in _metrics(offset).items()}}}
+    show = [{"rev": "workspace", "name": None, **node("workspace", 400, 0.0), "experiments": None},
+            {**node("main", 400, 0.0), "experiments": [
+                {"revs": [node("exp-a", 800, 0.2)], "name": "exp-a"},
+                {"revs": [node("exp-b", 2000, 0.3, dataset="weizmann")], "name": "exp-b"}]}]
+    recs = parse_experiments(json.loads(json.dumps(show)))
+    assert [r["name"] for r in recs] == ["workspace", "main", "exp-a", "exp-b"]
+    assert recs[2]["params"]["tracking"]["particles"] == 800 and set(recs[2]["metrics"]) == set(SETS)
+    text = render_results(_metrics(), _params(), recs)
+    t8 = _table(text, "VIII")
+    assert t8[2].split(" | ")[1:4] == ["38 / 60.0", "78 / 80.0", "82 / –"]  # the weizmann run is not mixed in
+    t3 = _table(text, "III")
+    assert t3[3] == "| (800) | 82 / 70.0 | 81 / 70.2 | 92 / 70.1 |"
+
+
+def test_stage_writes_results_with_figures(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cfg = OmegaConf.load(ROOT / "params.yaml")
+    with pytest.raises(FileNotFoundError, match="metrics"):
+        run(cfg, [])
+    (tmp_path / "metrics").mkdir()
+    (tmp_path / "metrics" / "s2.json").write_text(json.dumps(_metrics()["s2"]))
+    classes = list(SETS["s2"])
+    plot_confusions(tmp_path / "plots" / "s2" / "confusion.png",
+                    {"qnt": np.eye(6, dtype=int) * 5, "hmm": np.ones((6, 6), int)}, classes)
+    plot_rocs(tmp_path / "plots" / "s2" / "roc.png",
+              {"qnt": {c: (np.array([0, 0, 1]), np.array([0, 1, 1]), 1.0) for c in classes}})
+    run(cfg, [])
+    text = (tmp_path / "reports" / "results.md").read_text()
+    assert "![s2: confusion](../plots/s2/confusion.png)" in text and "![s2: roc](../plots/s2/roc.png)" in text
+    assert re.search(r"\| S2 \| 62 / 61\.0 \|", text) and "| S1 | 54 / – |" in text
+    assert (tmp_path / "plots" / "s2" / "roc.png").read_bytes()[:4] == b"\x89PNG"

@@ -1,0 +1,87 @@
+"""The track stage end to end: silhouettes on disk -> data/tracks.parquet, any n_jobs, bad config."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from omegaconf import OmegaConf
+
+from stages import track
+from stages.compose import composed
+from tests.test_tracking import walk_truth
+
+SMALL = ["tracking.particles=60", "tracking.init.samples=200", "tracking.init.rounds=1",
+         "tracking.init.sweeps=1", "tracking.init.grid=6"]
+
+
+def _silhouettes(root, n_seq=3, T=10):
+    d = root / "data" / "silhouettes"
+    d.mkdir(parents=True)
+    masks, _ = walk_truth(T + n_seq)
+    rows = []
+    for i in range(n_seq):
+        m = masks[i:i + T]
+        sid = f"s{i}_walk_A_1"
+        np.savez_compressed(d / f"{sid}.npz", masks=np.packbits(m, axis=-1), shape=np.array(m.shape))
+        rows.append(dict(sequence_id=sid, subject=f"s{i}", activity="walk", environment="A",
+                         repetition=1, n_frames=T, height=m.shape[1], width=m.shape[2], fps=25.0))
+    pd.DataFrame(rows).astype({"repetition": "int32", "n_frames": "int32", "height": "int32",
+                               "width": "int32"}).to_parquet(d / "index.parquet")
+    return rows
+
+
+def _cfg(*overrides):
+    return OmegaConf.create(composed([*SMALL, *overrides]))
+
+
+def test_track_stage_same_for_any_n_jobs(tmp_path, monkeypatch):
+    rows = _silhouettes(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    track.run(_cfg("tracking.n_jobs=1"))
+    one = pq.read_table("data/tracks.parquet")
+    track.run(_cfg("tracking.n_jobs=2"))
+    two = pq.read_table("data/tracks.parquet")
+    assert one.equals(two)
+    df = one.to_pandas()
+    assert len(df) == sum(r["n_frames"] for r in rows)
+    assert list(df.columns[:4]) == ["sequence_id", "subject", "activity", "environment"]
+    assert not df.isna().any().any()
+    assert {b"units", b"angle_convention", b"skeleton"} <= set(one.schema.metadata)
+    # per-sequence seeds: the same silhouettes under another id track differently
+    assert track.sequence_seed(0, "a").entropy != track.sequence_seed(0, "b").entropy
+
+
+def test_track_stage_half_skeleton(tmp_path, monkeypatch):
+    _silhouettes(tmp_path, n_seq=1, T=6)
+    monkeypatch.chdir(tmp_path)
+    track.run(_cfg("tracking.n_jobs=1", "tracking.skeleton=half"))
+    df = pd.read_parquet("data/tracks.parquet")
+    assert "hip" in df and "hip2" not in df and "K2_x" not in df
+
+
+@pytest.mark.parametrize("override,key", [
+    ("tracking.particles=0", "tracking.particles"),
+    ("tracking.n_jobs=0", "tracking.n_jobs"),
+    ("tracking.skeleton=quarter", "tracking.skeleton"),
+    ("tracking.noise.angle=-0.1", "tracking.noise.angle"),
+    ("tracking.likelihood.edge_clip=0", "tracking.likelihood.edge_clip"),
+    ("tracking.estimate=median", "tracking.estimate"),
+    ("++tracking.init.facing=up", "facing"),
+])
+def test_track_stage_rejects_bad_config_before_work(tmp_path, monkeypatch, override, key):
+    monkeypatch.chdir(tmp_path)  # no silhouettes at all: the config must fail first
+    with pytest.raises(track.ConfigError, match=key):
+        track.run(_cfg(override))
+
+
+def test_track_stage_reports_missing_input(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(FileNotFoundError, match="index.parquet"):
+        track.run(_cfg())
+
+
+def test_load_masks_roundtrip(tmp_path):
+    m = np.random.default_rng(0).random((3, 7, 13)) > 0.5
+    np.savez_compressed(tmp_path / "x.npz", masks=np.packbits(m, axis=-1), shape=np.array(m.shape))
+    assert (track.load_masks(tmp_path / "x.npz") == m).all()
