@@ -118,3 +118,45 @@ stages:
             template: simple
             x: fpr
             y: tpr
+
+  accuracy:
+    cmd: python -m stages.accuracy
+    deps:
+      - ${dataset.root}
+      - data/tracks.parquet
+      - stages/accuracy.py
+      - stages/_common.py
+      - fqhma/tracking.py
+      - fqhma/circle.py
+      - fqhma/fuzzy.py
+      - fqhma/skeleton.py
+      - fqhma/io.py
+    params:
+      - dataset.root
+      - tracking.skeleton
+      - tracking.particles
+      - circle
+    metrics:
+      - metrics/tracking.json:
+          cache: false
+      - metrics/quantization.json:
+          cache: false
+
+  report:
+    cmd: python -m stages.report
+    deps:
+      - metrics
+      - plots
+      - stages/report.py
+      - stages/_common.py
+      - fqhma/report.py
+      - fqhma/io.py
+    params:
+      - dataset
+      - tracking
+      - circle
+      - qnt
+      - eval
+    outs:
+      - reports/results.md:
+          cache: false

@@ -110,6 +110,8 @@ tracking:
     trunk: 0.02
     translation_velocity: 0.5
     angle_velocity: 0.04
+    wide_fraction: 0.0
+    wide_factor: 4.0
   damping: 0.8
   likelihood:
     beta: 25.0

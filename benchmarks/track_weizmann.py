@@ -43,7 +43,8 @@ def _job(args):
     subject, action = name.split("_", 1)
     df.insert(0, "sequence_id", name)
     df.insert(1, "subject", subject)
-    df.insert(2, "activity", action.rstrip("0123456789") if action.startswith("walk") else action)
+    # lena_walk1, lena_run2, ... are repetitions; wave1 and wave2 are two actions
+    df.insert(2, "activity", action if action.startswith("wave") else action.rstrip("0123456789"))
     return df
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+import numba
 import numpy as np
 
 
@@ -305,33 +306,64 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     """Weak and strong foreground maps (bool (T, H, W) each) of ``frames`` against ``background``.
 
     weak: ``d > low + margin`` and not shadow; strong: ``d > high + margin`` and not shadow (``d`` the
-    RGB distance; ``margin`` (H, W) grey levels, 0 when None: more evidence where the background is
-    uncertain).
+    RGB distance to the background rescaled by :func:`illumination_gain`; ``margin`` (H, W) grey
+    levels, 0 when None: more evidence where the background is uncertain).
     """
     frames = _check_frames(frames)
-    bg = np.asarray(background, np.float32)
+    bg = np.ascontiguousarray(background, np.float32)
     if bg.shape != frames.shape[1:]:
         raise ValueError(f"background {bg.shape} does not match frames {frames.shape[1:]}")
-    weak = np.empty(frames.shape[:3], bool)
-    strong = np.empty(frames.shape[:3], bool)
-    bb = (bg * bg).sum(-1) + 1e-6
-    margin = np.zeros(bg.shape[:2], np.float32) if margin is None else np.asarray(margin, np.float32)
-    low, high = params.low + margin, params.high + margin
-    for t0 in range(0, len(frames), 64):  # chunks keep float memory small
-        f = frames[t0:t0 + 64].astype(np.float32)
-        a = (f * bg).sum(-1) / bb  # brightness ratio against the static background
-        if params.illumination_window:
-            gain = illumination_gain(a, params.illumination_window)
-            b = bg * gain[..., None]
-            a = a / gain
-        else:
-            b = bg
-        d = np.sqrt(((f - b) ** 2).sum(-1))
-        chroma = np.sqrt(((f - a[..., None] * b) ** 2).sum(-1))
-        shadow = (a > params.shadow_min) & (a < params.shadow_max) & (chroma < params.shadow_chroma)
-        weak[t0:t0 + 64] = (d > low) & ~shadow
-        strong[t0:t0 + 64] = (d > high) & ~shadow
+    t, h, w, _ = frames.shape
+    margin = np.zeros((h, w), np.float32) if margin is None else np.ascontiguousarray(margin, np.float32)
+    frames = np.ascontiguousarray(frames)
+    ratio = _brightness_ratio(frames, bg)
+    if params.illumination_window:
+        gain = illumination_gain(ratio, params.illumination_window)
+    else:
+        gain = np.ones((t, h, w), np.float32)
+    weak = np.empty((t, h, w), np.bool_)
+    strong = np.empty((t, h, w), np.bool_)
+    _evidence(frames, bg, ratio, gain, margin, np.float32(params.low), np.float32(params.high),
+              np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
+              weak, strong)
     return weak, strong
+
+
+@numba.njit(cache=True, parallel=False, fastmath=True)
+def _brightness_ratio(frames, bg):
+    """<I, B> / <B, B> per pixel and frame (Horprasert's brightness distortion)."""
+    t, h, w, _ = frames.shape
+    out = np.empty((t, h, w), np.float32)
+    for y in range(h):
+        for x in range(w):
+            b0, b1, b2 = bg[y, x, 0], bg[y, x, 1], bg[y, x, 2]
+            inv = 1.0 / (b0 * b0 + b1 * b1 + b2 * b2 + 1e-6)
+            for k in range(t):
+                out[k, y, x] = (frames[k, y, x, 0] * b0 + frames[k, y, x, 1] * b1 + frames[k, y, x, 2] * b2) * inv
+    return out
+
+
+@numba.njit(cache=True, fastmath=True)
+def _evidence(frames, bg, ratio, gain, margin, low, high, shadow_min, shadow_max, shadow_chroma, weak, strong):
+    t, h, w, _ = frames.shape
+    for k in range(t):
+        for y in range(h):
+            for x in range(w):
+                g = gain[k, y, x]
+                a = ratio[k, y, x] / g  # brightness ratio against the rescaled background
+                d2 = 0.0
+                c2 = 0.0
+                for c in range(3):
+                    b = bg[y, x, c] * g
+                    f = np.float32(frames[k, y, x, c])
+                    d2 += (f - b) * (f - b)
+                    c2 += (f - a * b) * (f - a * b)
+                shadow = (a > shadow_min) and (a < shadow_max) and (c2 < shadow_chroma * shadow_chroma)
+                m = margin[y, x]
+                lo = low + m
+                hi = high + m
+                weak[k, y, x] = (not shadow) and d2 > lo * lo
+                strong[k, y, x] = (not shadow) and d2 > hi * hi
 
 
 def clean_masks(weak, strong, params: SubtractionParams = SubtractionParams()) -> np.ndarray:

@@ -47,12 +47,16 @@ class NoiseParams:
     trunk: float = 0.02                # rad, on the trunk angle
     translation_velocity: float = 0.5  # px/frame, on the translation velocity
     angle_velocity: float = 0.04       # rad/frame, on the joint velocities
+    wide_fraction: float = 0.0         # fraction of particles whose noise is wide_factor times wider
+    wide_factor: float = 4.0
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"noise scale {f.name} = {v!r} must be finite and >= 0")
+        if self.wide_fraction > 1:
+            raise ValueError(f"noise wide_fraction = {self.wide_fraction!r} must be in [0, 1]")
 
 
 #: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
@@ -487,10 +491,13 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     for t in range(T):
         frame = lk.prepare_frame(masks[t], params.likelihood.edge_clip)
         empty = areas[t] < params.min_area
-        if t > first or (t < first):
+        if t > first:  # up to the first seen frame the particles stay where initialised
             # predict: constant velocity with noise, limits stop a joint
-            V = V * damp + rng.normal(0, 1, (N, D)) * sv
-            Xn = X + V + rng.normal(0, 1, (N, D)) * sx
+            # a fraction of the particles draws wider noise (a two-component Gaussian mixture):
+            # they catch fast limb motions that the narrow noise cannot follow
+            scale = np.where(rng.random(N) < params.noise.wide_fraction, params.noise.wide_factor, 1.0)[:, None]
+            V = V * damp + rng.normal(0, 1, (N, D)) * sv * scale
+            Xn = X + V + rng.normal(0, 1, (N, D)) * sx * scale
             Xc = model.clip(Xn)
             V = np.where(Xc != Xn, 0.0, V)
             X = Xc

@@ -83,9 +83,9 @@ def _row(seq: Sequence, n, h, w, root: Path, empty: int) -> dict:
             "start_frame": int(seq.start), "empty_frames": int(empty)}
 
 
-def _cut(seq: Sequence, masks: np.ndarray) -> np.ndarray:
-    """The sequence's frame range of a whole video's masks; a range past the end is an error."""
-    n = len(masks)
+def _cut(seq: Sequence, frames: np.ndarray) -> np.ndarray:
+    """The sequence's frame range of a whole video's frames; a range starting past the end is an error."""
+    n = len(frames)
     stop = n if seq.stop is None else seq.stop
     if seq.start >= n:
         raise DatasetError(f"{seq.video}: sequence {seq.sequence_id} starts at frame {seq.start + 1}, "
@@ -94,7 +94,7 @@ def _cut(seq: Sequence, masks: np.ndarray) -> np.ndarray:
         log.warning("%s: %s ends at frame %d, the video has %d frames: cut there", seq.video,
                     seq.sequence_id, stop, n)
         stop = n
-    return masks[seq.start:stop]
+    return frames[seq.start:stop]
 
 
 def _check_synthetic(seq: Sequence, frames: np.ndarray) -> None:
@@ -163,61 +163,69 @@ def _from_masks(seqs, root, ds_cfg, tmp, rows, fail) -> None:
 
 
 def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail) -> None:
+    """Background subtraction per sequence (its own frame range: KTH's camera moves between the
+    repetitions of a clip), then a second pass that repairs the backgrounds of people who stay in place
+    with donors of the same scene."""
     by_video: OrderedDict[Path, list[Sequence]] = OrderedDict()
     for s in seqs:
         if s.video is None:
             fail([s], FileNotFoundError(f"{root}: no video for sequence {s.sequence_id}"))
             continue
         by_video.setdefault(Path(s.video), []).append(s)
-    done = {}  # video -> (median background uint8, motion span, scene, sequences written)
+    done: dict[str, tuple] = {}  # sequence_id -> (median background uint8, motion span, scene, index row)
     with Decoder(isolate=isolate, timeout=timeout) as dec:
-        # pass 1: every video against its own median background
+        # pass 1: every sequence against its own median background
         for video, group in progress(list(by_video.items()), desc="extract"):
             try:
                 frames = dec.read(video)
                 if group[0].extra:
                     _check_synthetic(group[0], frames)
-                masks, info = extract_silhouettes(frames, params)
-                written = _write_group(group, masks, frames.shape, root, tmp)
-                done[video] = (np.clip(info["background"], 0, 255).astype(np.uint8), motion_span(masks),
-                               group[0].scene, written)
+                parts = {s.sequence_id: _cut(s, frames) for s in group}  # all ranges checked first
             except SEQUENCE_ERRORS as e:
                 fail(group, e)
-        # pass 2: a person who stays in place is in his own median; repair it with donor videos of
-        # the same scene in which the person crosses the field
-        if params.donors > 0:
-            for video, (bg, span, scene, written) in progress(list(done.items()), desc="repair"):
-                if span >= params.donor_min_span:
-                    continue
-                donors = sorted(((s2, b2) for v2, (b2, s2, sc2, _) in done.items()
-                                 if v2 != video and sc2 == scene and s2 >= params.donor_min_span),
-                                key=lambda x: -x[0])[:params.donors]
-                if not donors:
-                    continue
-                group = by_video[video]
+                continue
+            for s in group:
                 try:
-                    frames = dec.read(video)
-                    masks, info = extract_silhouettes(frames, params, donors=[b for _, b in donors])
-                    if info["donors_used"]:
-                        _write_group(group, masks, frames.shape, root, tmp)
+                    masks, info = extract_silhouettes(parts[s.sequence_id], params)
+                    row = _write(s, masks, frames.shape, root, tmp)
+                    done[s.sequence_id] = (np.clip(info["background"], 0, 255).astype(np.uint8),
+                                           motion_span(masks), s.scene, row)
                 except SEQUENCE_ERRORS as e:
-                    fail(group, e)
-                    for s in group:
-                        written.pop(s.sequence_id, None)
+                    fail([s], e)
+        # pass 2: a person who stays in place is part of his own median; repair it with the backgrounds
+        # of donor sequences of the same scene in which the person crosses the field
+        need = {sid for sid, (_, span, _, _) in done.items() if span < params.donor_min_span}
+        if params.donors > 0 and need:
+            for video, group in progress(list(by_video.items()), desc="repair"):
+                todo = [s for s in group if s.sequence_id in need]
+                if not todo:
+                    continue
+                frames = None
+                for s in todo:
+                    donors = sorted(((d[1], d[0]) for sid2, d in done.items()
+                                     if sid2 != s.sequence_id and d[2] == s.scene
+                                     and d[1] >= params.donor_min_span), key=lambda x: -x[0])
+                    if not donors:
+                        continue
+                    try:
+                        if frames is None:
+                            frames = dec.read(video)
+                        masks, info = extract_silhouettes(_cut(s, frames), params,
+                                                          donors=[b for _, b in donors[:params.donors]])
+                        if info["donors_used"]:
+                            row = _write(s, masks, frames.shape, root, tmp)
+                            done[s.sequence_id] = done[s.sequence_id][:3] + (row,)
+                    except SEQUENCE_ERRORS as e:
+                        fail([s], e)
+                        done.pop(s.sequence_id, None)
                         (tmp / f"{s.sequence_id}.npz").unlink(missing_ok=True)
-    for _, (_, _, _, written) in done.items():
-        rows.extend(written.values())
+    rows.extend(d[3] for d in done.values())
 
 
-def _write_group(group, masks, shape, root, tmp) -> dict:
-    """Cut each sequence of one video out of its masks and write it; returns {id: index row}."""
-    cut = {s.sequence_id: _cut(s, masks) for s in group}  # all ranges checked before any write
-    out = {}
-    for s in group:
-        m = cut[s.sequence_id]
-        save_masks(tmp / f"{s.sequence_id}.npz", m)
-        out[s.sequence_id] = _row(s, len(m), shape[1], shape[2], root, int((m.sum((1, 2)) == 0).sum()))
-    return out
+def _write(s: Sequence, masks, shape, root, tmp) -> dict:
+    """Write one sequence's masks; returns its index row."""
+    save_masks(tmp / f"{s.sequence_id}.npz", masks)
+    return _row(s, len(masks), shape[1], shape[2], root, int((masks.sum((1, 2)) == 0).sum()))
 
 
 if __name__ == "__main__":

@@ -53,6 +53,8 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
     for k in ("translation", "angle", "trunk", "translation_velocity", "angle_velocity"):
         require(cfg, f"tracking.noise.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.noise.wide_fraction", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.noise.wide_factor", lambda v: is_num(v) and v >= 0, "a number >= 0")
     require(cfg, "tracking.damping", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale"):
         require(cfg, f"tracking.likelihood.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")

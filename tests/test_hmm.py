@@ -45,7 +45,7 @@ def test_recognises_held_out_sequences_by_largest_loglikelihood():
     S = clf.decision_function(Xt)
     assert S.shape == (len(Xt), 3) and np.all(np.isfinite(S))
     ref = np.array([[m.score(clf.codebook_.encode(x)[:, None]) / len(x) for m in clf.models_] for x in Xt])
-    np.testing.assert_allclose(S, ref)
+    np.testing.assert_allclose(S, ref, rtol=0, atol=1e-9)  # hmmlearn's own score, per frame
     np.testing.assert_array_equal(clf.predict(Xt), clf.classes_[ref.argmax(1)])
     assert np.mean(clf.predict(Xt) == yt) >= 0.9
 

@@ -9,6 +9,8 @@ noise:                    # dynamics: constant velocity + Gaussian noise (std pe
   trunk: 0.02             # rad, on the trunk angle
   translation_velocity: 0.5  # px/frame, on the translation velocities
   angle_velocity: 0.04    # rad/frame, on the joint velocities (trunk: scaled by trunk/angle)
+  wide_fraction: 0.0      # fraction of particles drawing wide_factor times wider noise (0 = one Gaussian)
+  wide_factor: 4.0        # width multiplier of those particles' noise
 damping: 0.8              # fraction of the joint velocities kept per frame (1 = constant velocity; translation is never damped)
 likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovered + w_edge edge/edge_clip)
   beta: 25.0              # sharpness (inverse temperature)

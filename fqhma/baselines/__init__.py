@@ -49,12 +49,15 @@ def frame_features(tracks, joints=None) -> dict:
 class Codebook:
     """k-means vector quantiser of standardised frame features (the HMMs' discrete symbols).
 
-    ``size`` codewords (fewer if there are fewer distinct frames), scikit-learn ``KMeans`` seeded by
-    ``seed``; features are z-scored with the training frames' mean and standard deviation.
+    ``size`` codewords (fewer if there are fewer training frames), scikit-learn ``KMeans`` seeded by
+    ``seed``; features are z-scored with the training frames' mean and standard deviation. At most
+    ``max_fit_frames`` training frames (a seeded random subset) fit the codewords, which keeps the
+    50 permutations fast without changing the codebook's meaning.
     """
 
-    def __init__(self, size: int = 16, seed: int = 0, n_init: int = 1):
+    def __init__(self, size: int = 16, seed: int = 0, n_init: int = 1, max_fit_frames: int = 3000):
         self.size, self.seed, self.n_init = int(size), int(seed), int(n_init)
+        self.max_fit_frames = int(max_fit_frames)
 
     def fit(self, frames: np.ndarray) -> "Codebook":
         from sklearn.cluster import KMeans
@@ -63,15 +66,22 @@ class Codebook:
         self.mean_ = frames.mean(axis=0)
         self.scale_ = np.maximum(frames.std(axis=0), 1e-9)
         z = (frames - self.mean_) / self.scale_
-        k = int(min(self.size, len(np.unique(z.round(9), axis=0))))
-        self.kmeans_ = KMeans(n_clusters=max(k, 1), n_init=self.n_init, random_state=self.seed).fit(z)
-        self.n_symbols_ = self.size  # symbol alphabet stays `size` so emission matrices are comparable
+        if len(z) > self.max_fit_frames:
+            z = z[np.random.default_rng(self.seed).choice(len(z), self.max_fit_frames, replace=False)]
+        k = int(min(self.size, len(z)))
+        self.kmeans_ = KMeans(n_clusters=k, n_init=self.n_init, max_iter=100,
+                              random_state=self.seed).fit(z)
         return self
 
     def encode(self, frames: np.ndarray) -> np.ndarray:
         """Symbol (codeword index, int64) of every frame."""
         z = (np.asarray(frames, float) - self.mean_) / self.scale_
         return self.kmeans_.predict(z).astype(np.int64)
+
+    def encode_all(self, sequences) -> list:
+        """Symbols of every sequence of a list of ``(T_i, D)`` arrays (one k-means call)."""
+        lengths = np.cumsum([len(x) for x in sequences])[:-1]
+        return np.split(self.encode(np.concatenate(list(sequences))), lengths)
 
 
 def concat(symbol_lists) -> tuple[np.ndarray, np.ndarray]:

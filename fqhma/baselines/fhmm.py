@@ -296,7 +296,7 @@ class FHMMClassifier:
         y = np.asarray(y)
         self.classes_ = np.unique(y)
         self.codebook_ = Codebook(self.codebook_size, self.seed).fit(np.concatenate(list(X)))
-        symbols = [self.codebook_.encode(x) for x in X]
+        symbols = self.codebook_.encode_all(X)
         self.lambda_ = self._select_lambda(symbols, y, groups)
         self.models_ = self._train(symbols, y, self.lambda_, self.classes_)
         return self
@@ -304,7 +304,7 @@ class FHMMClassifier:
     def decision_function(self, X) -> np.ndarray:
         """Fuzzy log-likelihood per frame (natural log / frame) of every sequence under every class
         model, ``(n, n_classes)`` (per frame so that sequences of different lengths compare in ROC)."""
-        symbols = [self.codebook_.encode(x) for x in X]
+        symbols = self.codebook_.encode_all(X)
         lengths = np.array([len(s) for s in symbols], float)[:, None]
         return self._scores(self.models_, symbols, self.lambda_) / lengths
 

@@ -4,6 +4,9 @@ largest log-likelihood (reading-the-paper note, section 7).
 
 Left-right: ``startprob_ = [1, 0, 0, 0]`` and an upper-bidiagonal ``transmat_`` set before training,
 ``s`` and ``t`` left out of ``init_params`` so Baum-Welch keeps their zeros (EM is multiplicative).
+Training is hmmlearn's Baum-Welch; test sequences are scored with the compiled forward recursion of
+:mod:`fqhma.baselines.fhmm` at ``lambda = 0`` on the trained parameters, which equals hmmlearn's
+``score`` to 1e-9 (tests/test_hmm.py) and is ~25 times faster than calling it per sequence.
 """
 from __future__ import annotations
 
@@ -44,7 +47,7 @@ class HMMClassifier:
         y = np.asarray(y)
         self.classes_ = np.unique(y)
         self.codebook_ = Codebook(self.codebook_size, self.seed).fit(np.concatenate(list(X)))
-        symbols = [self.codebook_.encode(x) for x in X]
+        symbols = self.codebook_.encode_all(X)
         self.models_ = []
         hl = logging.getLogger("hmmlearn")
         level, hl.level = hl.level, logging.ERROR  # "model is not converging" is expected at n_iter
@@ -64,8 +67,11 @@ class HMMClassifier:
         """Log-likelihood per frame (natural log / frame) of every sequence under every class's HMM,
         ``(n, n_classes)``: the argmax is the largest-likelihood class, and dividing by the length
         makes scores of sequences of different lengths comparable (ROC, Fig. 9)."""
-        symbols = [self.codebook_.encode(x)[:, None] for x in X]
-        ll = np.array([[m.score(s) for m in self.models_] for s in symbols]).reshape(len(symbols), -1)
+        from fqhma.baselines.fhmm import log_likelihoods
+
+        symbols = self.codebook_.encode_all(X)
+        ll = np.stack([log_likelihoods(symbols, m.startprob_, m.transmat_, m.emissionprob_, 0.0)
+                       for m in self.models_], axis=1)
         return ll / np.array([len(s) for s in symbols], float)[:, None]
 
     def predict(self, X) -> np.ndarray:
