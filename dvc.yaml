@@ -126,7 +126,6 @@ stages:
       - data/tracks.parquet
       - stages/accuracy.py
       - stages/_common.py
-      - fqhma/tracking.py
       - fqhma/circle.py
       - fqhma/fuzzy.py
       - fqhma/skeleton.py
