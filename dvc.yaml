@@ -16,10 +16,26 @@ stages:
     outs:
       - data/synthetic
 
+  download:
+    cmd: python -m stages.download
+    deps:
+      - stages/download.py
+      - stages/_common.py
+      - fqhma/download.py
+      - fqhma/io.py
+    params:
+      - dataset.name
+      - dataset.root
+      - dataset.download
+    outs:
+      - reports/download.json:
+          cache: false
+
   extract:
     cmd: python -m stages.extract
     deps:
       - ${dataset.root}
+      - reports/download.json
       - stages/extract.py
       - stages/_common.py
       - fqhma/datasets.py
@@ -30,6 +46,12 @@ stages:
       - dataset.name
       - dataset.root
       - dataset.on_error
+      - dataset.masks_file
+      - dataset.activities
+      - dataset.scenarios
+      - dataset.default_scenario
+      - dataset.sequences_file
+      - dataset.activity_names
       - extract
     outs:
       - data/silhouettes

@@ -2,6 +2,13 @@ dataset:
   name: synthetic
   root: data/synthetic
   on_error: fail
+  masks_file: null
+  activities: null
+  scenarios: null
+  default_scenario: null
+  sequences_file: null
+  activity_names: null
+  download: null
   sets:
     s1:
       activities:
@@ -78,13 +85,14 @@ extract:
   source: video
   low: 18.0
   high: 30.0
-  shadow_min: 0.6
+  shadow_min: 0.3
   shadow_max: 0.97
   shadow_chroma: 4.0
+  shadow_texture: 0.15
   open_radius: 1
   close_radius: 2
   max_hole: 50
-  min_area: 30
+  min_area: 80
   background_frames: 300
   illumination_window: 51
   repair_threshold: 60.0
@@ -140,19 +148,22 @@ tracking:
   estimate: mean
   layers: 1
   layer_noise: 0.5
+  partitioned: false
 circle:
   r: 16
   s: 12
   kappa0: 5.0
+  orientation_offset: 0.5
 qnt:
   m: 24
   normalization: shift
+  translation: tracked
   velocity: true
   angular_velocity: mean
   angular_velocity_scale: 0.3
   hip_speed_scale: 0.25
-  velocity_weight: 1.0
-  hip_speed_weight: 2.0
+  velocity_weight: 2.0
+  hip_speed_weight: 4.0
 eval:
   seed: 0
   permutations: 50
@@ -169,7 +180,7 @@ eval:
   n_jobs: 2
   hmm:
     states: 4
-    codebook_size: 16
+    codebook_size: 64
     iterations: 20
     tol: 0.01
     pseudocount: 0.1

@@ -10,7 +10,7 @@ Velocity features: ``off`` (qnt.velocity false), ``frame`` / ``mean`` (qnt.angul
 weights given (defaults: conf/qnt/default.yaml's).
 
 Usage: ``python benchmarks/bench_qnt_options.py data/synthetic/truth.parquet [--m 24]
-[--velocity-weight 1] [--hip-speed-weight 2]``
+[--orientation-offset 0.5] [--velocity-weight 2] [--hip-speed-weight 4]``
 """
 from __future__ import annotations
 
@@ -52,8 +52,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("tracks")
     ap.add_argument("--m", type=int, default=24)
-    ap.add_argument("--velocity-weight", type=float, default=1.0)
-    ap.add_argument("--hip-speed-weight", type=float, default=2.0)
+    ap.add_argument("--orientation-offset", type=float, default=0.5)
+    ap.add_argument("--velocity-weight", type=float, default=2.0)
+    ap.add_argument("--hip-speed-weight", type=float, default=4.0)
     ap.add_argument("--per-class", action="store_true", help="print the per-class rates too")
     args = ap.parse_args(argv)
 
@@ -61,12 +62,13 @@ def main(argv=None):
     from fqhma.qnt import build_qnts
 
     tracks = pd.read_parquet(args.tracks)
-    circ = UnitCircle()
+    circ = UnitCircle(orientation_offset=args.orientation_offset)
     print(f"{'skeleton':8s} {'normalization':13s} {'velocity':8s} " + " ".join(f"{k:>6s}" for k in SETS))
     for skel in ("half", "full"):
         states = quantize_track(tracks, skel, circ).to_pandas()
         for norm, vel in itertools.product(("resample", "shift", "cycle"), ("off", "frame", "mean")):
-            ids, X, _ = build_qnts(states, r=circ.r, s=circ.s, kappa0=circ.kappa0, m=args.m,
+            ids, X, _ = build_qnts(states, r=circ.r, s=circ.s, kappa0=circ.kappa0,
+                                   orientation_offset=circ.orientation_offset, m=args.m,
                                    normalization=norm, velocity=vel != "off", angular_velocity_mode=(
                                        "frame" if vel == "off" else vel), velocity_weight=args.velocity_weight,
                                    hip_speed_weight=args.hip_speed_weight)

@@ -2,7 +2,8 @@
 
 The same toy 6-class set (periodic joint-angle sequences of 40-60 frames, 9 joints and 9 landmark
 distances as in the full skeleton) is recognised by both in the same run: the QNT against the
-templates of 5 training sequences per class (``fqhma.qnt.QNTClassifier``), the HMM by one 4-state
+templates of 5 training sequences per class (``fqhma.qnt.QNTClassifier``, with the default
+``qnt.normalization = shift``, the minimum over 24 circular shifts, and without), the HMM by one 4-state
 left-right ``CategoricalHMM`` per class over a 16-word k-means codebook of the per-frame features,
 classifying by the largest log-likelihood (``model.score`` per class). Prints ms per sequence and the
 ratio; the goal (issue 3) is <= 0.1 ms and >= 10x faster. The paper's figure: 10.591 ms.
@@ -69,24 +70,25 @@ def main(argv=None):
     te = toy_set(args.test_per_class, 1)
 
     def qnts(s):
-        return np.stack([build_qnt(x, periodic, n_states, angular_velocity=v, hip_speed=h)
+        return np.stack([build_qnt(x, periodic, n_states, angular_velocity=v, hip_speed=h,
+                                   angular_velocity_mode="mean", velocity_weight=2.0, hip_speed_weight=4.0)
                          for x, v, h in zip(*s[:3])])
 
     Xtr, Xte = qnts(tr), qnts(te)
-    clf = QNTClassifier().fit(Xtr, tr[3])
     n = len(Xte)
+    res = {}
+    for shift in (True, False):
+        clf = QNTClassifier(shift=shift).fit(Xtr, tr[3])
 
-    def qnt_one_by_one():
-        for i in range(n):
-            clf.predict(Xte[i:i + 1])
+        def one_by_one(clf=clf):
+            for i in range(n):
+                clf.predict(Xte[i:i + 1])
 
-    def qnt_batch():
-        clf.predict(Xte)
-
+        res[shift] = (timeit(one_by_one, args.repeats) / n,
+                      timeit(lambda clf=clf: clf.predict(Xte), args.repeats) / n,
+                      float(np.mean(clf.predict(Xte) == te[3])))
     t_build = timeit(lambda: qnts(te), args.repeats) / n
-    t_qnt = timeit(qnt_one_by_one, args.repeats) / n
-    t_qnt_batch = timeit(qnt_batch, args.repeats) / n
-    acc_qnt = float(np.mean(clf.predict(Xte) == te[3]))
+    t_qnt = res[True][0]
 
     # HMM baseline on the same sequences
     km = KMeans(16, n_init=3, random_state=0).fit(np.concatenate(tr[0]))
@@ -109,12 +111,13 @@ def main(argv=None):
     acc_hmm = float(np.mean(np.array(hmm_one_by_one()) == te[3]))
 
     print(f"sequences: {n} test, {len(Xtr)} templates of 6 classes, QNT {Xtr.shape[1]}x{Xtr.shape[2]}")
-    print(f"QNT recognition, one call per sequence : {1e3 * t_qnt:.4f} ms/sequence (accuracy {acc_qnt:.2f})")
-    print(f"QNT recognition, batched               : {1e3 * t_qnt_batch:.4f} ms/sequence")
+    for shift, name in ((True, "shift (default)"), (False, "no shift")):
+        one, batch, acc = res[shift]
+        print(f"QNT {name:15s}: one call per sequence {1e3 * one:.4f} ms, batched {1e3 * batch:.4f} ms/sequence "
+              f"(accuracy {acc:.2f}); HMM/QNT {t_hmm / one:.1f}x (batched {t_hmm / batch:.1f}x)")
     print(f"QNT building (resample + quantise)     : {1e3 * t_build:.4f} ms/sequence")
     print(f"HMM scoring, 6 x 4-state CategoricalHMM: {1e3 * t_hmm:.4f} ms/sequence (accuracy {acc_hmm:.2f})")
-    print(f"ratio HMM / QNT (one call per sequence): {t_hmm / t_qnt:.1f}x; batched: {t_hmm / t_qnt_batch:.1f}x")
-    print(f"goal: <= 0.1 ms and >= 10x: {'met' if t_qnt <= 1e-4 and t_hmm / t_qnt >= 10 else 'NOT met'}")
+    print(f"goal (default, one call): <= 0.1 ms and >= 10x: {'met' if t_qnt <= 1e-4 and t_hmm / t_qnt >= 10 else 'NOT met'}")
     print("paper: 10.591 ms per recognition")
 
 

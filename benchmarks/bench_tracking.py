@@ -5,7 +5,9 @@ Usage: ``python benchmarks/bench_tracking.py [--frames 60] [--loop-particles 40]
 
 The silhouettes are a rendered walk (80 px tall body). The tracker starts from a manual pose, so the
 figures are per-frame costs (prediction, likelihood, weights, resampling, estimate), not the initial
-search. The loop's frame rate at N particles is 1 / (N x its measured time per particle). Rates are
+search; ``plain`` is one condensation step per frame, ``partitioned`` (the pipeline's default) moves
+and weighs the torso and then each limb in turn (5 likelihood passes per frame for the full
+skeleton). The loop's frame rate at N particles is 1 / (passes x N x its measured time per particle). Rates are
 from the process's CPU time (one thread: the figure for one core even on a shared machine); the
 tracker's wall-clock rate is in parentheses.
 """
@@ -52,6 +54,7 @@ def main():
     masks, pose, _ = rendered_walk(args.frames)
     # warm up the numba kernels
     tr.track_sequence(masks[:3], tr.TrackerParams(particles=50, init=tr.InitParams(pose=pose)), 0)
+    model = tr.BodyModel(sk.get_skeleton("full"), pose["height"], tr.TrackerParams())
 
     # the straightforward loop: time per particle of the same likelihood
     params = lk.LikelihoodParams()
@@ -68,10 +71,11 @@ def main():
 
     print(f"# one core; {args.frames} frames of 180 x 144; loop measured on {len(caps)} particles "
           f"({loop_per_particle * 1e3:.3f} ms per particle)")
-    print("| particles | tracker frames/s (wall) | likelihood-only frames/s | loop frames/s | tracker / loop |")
-    print("|---|---|---|---|---|")
-    for n in (400, 800, 2000):
-        p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose))
+    print("| particles | sampling | tracker frames/s (wall) | likelihood-only frames/s | loop frames/s "
+          "| tracker / loop |")
+    print("|---|---|---|---|---|---|")
+    for n, part in ((400, False), (800, False), (2000, False), (400, True), (800, True), (2000, True)):
+        p = tr.TrackerParams(particles=n, partitioned=part, init=tr.InitParams(pose=pose))
         t0, w0 = time.process_time(), time.perf_counter()
         tr.track_sequence(masks, p, 0)
         fps = args.frames / (time.process_time() - t0)
@@ -81,8 +85,11 @@ def main():
         for m in masks:
             lk.log_likelihood(model.capsules(Xn), lk.prepare_frame(m, params.edge_clip), params)
         fps_ll = args.frames / (time.process_time() - t0)
-        fps_loop = 1.0 / (n * loop_per_particle)
-        print(f"| {n} | {fps:.0f} ({fps_wall:.0f}) | {fps_ll:.0f} | {fps_loop:.2f} | {fps / fps_loop:.0f}x |")
+        # the loop does the same likelihood passes: one per frame, or one per body part when partitioned
+        passes = 1 + (int(tr.limb_partition(model).max()) if part else 0)
+        fps_loop = 1.0 / (passes * n * loop_per_particle)
+        print(f"| {n} | {'partitioned' if part else 'plain'} | {fps:.0f} ({fps_wall:.0f}) | {fps_ll:.0f} | "
+              f"{fps_loop:.3f} | {fps / fps_loop:.0f}x |")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ writes ``OUT_DIR/tracks.parquet``, ``OUT_DIR/iou.json`` and a contact sheet PNG 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path

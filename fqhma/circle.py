@@ -38,11 +38,18 @@ ID_COLUMNS = ("sequence_id", "subject", "activity", "environment")
 
 @dataclass(frozen=True)
 class UnitCircle:
-    """The fuzzy qualitative unit circle: ``r`` orientation and ``s`` translation states (eq. 3)."""
+    """The fuzzy qualitative unit circle: ``r`` orientation and ``s`` translation states (eq. 3).
+
+    ``orientation_offset`` (*ours*, in units of the state spacing ``(kappa0 + 1) alpha``) turns the
+    orientation quantity space on the circle: 0 puts a crossing at every multiple of ``2 pi / r``
+    starting at 0, hence at ``pi``, the upright trunk and the straight knee and hip of
+    :mod:`fqhma.skeleton`; 0.5 centres a state on ``pi`` instead.
+    """
 
     r: int = 16
     s: int = 12
     kappa0: float = 5.0
+    orientation_offset: float = 0.0
 
     @property
     def orientation(self) -> QuantitySpace:
@@ -54,11 +61,22 @@ class UnitCircle:
         """Quantity space of the translation component (``s`` states over length / chain length)."""
         return quantity_space(self.s, self.kappa0)
 
-    @staticmethod
-    def normalize_orientation(angle) -> np.ndarray:
-        """Angle (radians) to its normalised position ``wrap(angle) / 2 pi`` in ``[0, 1)`` (eq. 8)."""
-        v = wrap(np.asarray(angle, dtype=float)) / TWO_PI
-        return np.where(v >= 1.0, 0.0, v)  # wrap can round 2pi - ulp up to exactly 1
+    @property
+    def orientation_shift(self) -> float:
+        """The turn of the orientation space in normalised units: ``orientation_offset (kappa0+1) alpha_r``."""
+        return float(self.orientation_offset) * (self.kappa0 + 1.0) * self.orientation.alpha
+
+    def normalize_orientation(self, angle) -> np.ndarray:
+        """Angle (radians) to its position on the circle ``wrap(angle) / 2 pi + shift`` mod 1, in ``[0, 1)`` (eq. 8)."""
+        v = np.mod(wrap(np.asarray(angle, dtype=float)) / TWO_PI + self.orientation_shift, 1.0)
+        return np.where(v >= 1.0, 0.0, v)  # mod can round 1 - ulp up to exactly 1
+
+    def state_angles(self, states):
+        """Orientation states (1-based) as fuzzy angles in radians: ``(QS(i) - shift) * 2 pi``."""
+        from fqhma.fuzzy import FuzzyNumber
+
+        p = self.orientation.params[np.asarray(states) - 1]
+        return (FuzzyNumber(p[..., 0], p[..., 1], p[..., 2], p[..., 3]) - self.orientation_shift) * TWO_PI
 
     @staticmethod
     def normalize_translation(distance, chain_length) -> np.ndarray:
@@ -199,7 +217,8 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
         "frame": "frame index, 0-based",
         "value": "orientation: radians in [0, 2 pi) (joint angle, fqhma.skeleton conventions); "
                  "translation: pixels (landmark distance from the hip H)",
-        "normalized": "orientation: angle / 2 pi in [0, 1); translation: distance / chain length in [0, 1]",
+        "normalized": "orientation: angle / 2 pi + orientation shift, mod 1, in [0, 1); "
+                      "translation: distance / chain length in [0, 1]",
         "state": "1-based state of largest membership (r orientation states, s translation states)",
         "membership": "membership degree of the value in its state, in [0, 1]",
         "velocity": "orientation: rad/frame; translation: normalized units/frame (central difference)",
@@ -207,6 +226,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
     }
     meta = {
         "s": str(circle.s), "r": str(circle.r), "kappa0": repr(float(circle.kappa0)),
+        "orientation_offset": repr(float(circle.orientation_offset)),
         "skeleton": skeleton.name,
         "parts": json.dumps([list(p) for p in parts(skeleton)]),
         "chain_segments": json.dumps({k: list(v) for k, v in CHAIN_SEGMENTS.items()}),
@@ -250,17 +270,17 @@ def quantize_track(tracks, skeleton, circle: UnitCircle):
 
 
 # ------------------------------------------------------------------------------- Tables I and II
-def state_disagreement(truth, tracked, space: QuantitySpace | None = None, r: int = 16,
-                       kappa0: float = 5.0) -> np.ndarray:
+def state_disagreement(truth, tracked, circle: UnitCircle | None = None) -> np.ndarray:
     """Percentage of frames whose orientation state differs from the ground truth's (Table II, "after").
 
     ``truth``, ``tracked``: joint angles in radians, shape ``(T,)`` or ``(T, J)`` (frames first);
-    states of ``space`` (default: the ``r``-state orientation space) over ``angle / 2 pi``.
-    Returns a percentage per column (a scalar for 1-D input).
+    orientation states of ``circle`` (default :class:`UnitCircle`). Returns a percentage per column
+    (a scalar for 1-D input).
     """
-    qs = space or quantity_space(r, kappa0)
-    a = qs.state(UnitCircle.normalize_orientation(truth))
-    b = qs.state(UnitCircle.normalize_orientation(tracked))
+    c = circle or UnitCircle()
+    qs = c.orientation
+    a = qs.state(c.normalize_orientation(truth))
+    b = qs.state(c.normalize_orientation(tracked))
     if a.shape != b.shape:
         raise ValueError(f"state_disagreement: truth {a.shape} and tracked {b.shape} differ in shape")
     if a.shape[0] == 0:
@@ -302,7 +322,7 @@ def quantization_accuracy(truth, tracks, skeleton, circle: UnitCircle, ranges: d
     ta = m[[f"{j}_truth" for j in joints]].to_numpy(float)
     tr = m[[f"{j}_track" for j in joints]].to_numpy(float)
     mae = angle_error(ta, tr)
-    dis = state_disagreement(ta, tr, circle.orientation)
+    dis = state_disagreement(ta, tr, circle)
     return {j: {"mae_deg": float(np.degrees(mae[k])), "mae_pct_range": float(100 * mae[k] / rng[j]),
                 "state_disagreement_pct": float(dis[k]), "n_frames": int(len(m))}
             for k, j in enumerate(joints)}

@@ -40,7 +40,7 @@ class FuzzyNumber:
     """
 
     __slots__ = ("a", "b", "alpha", "beta")
-    __array_priority__ = 100  # so that ``ndarray * FuzzyNumber`` calls our __rmul__
+    __array_ufunc__ = None  # so that ``ndarray * FuzzyNumber`` defers to our __rmul__
 
     def __init__(self, a, b, alpha=0.0, beta=0.0):
         a, b, alpha, beta = np.broadcast_arrays(_arr(a), _arr(b), _arr(alpha), _arr(beta))

@@ -21,7 +21,7 @@ import numpy as np
 
 from fqhma.circle import CHAIN_SEGMENTS, UnitCircle
 from fqhma.fuzzy import FuzzyNumber, QuantitySpace
-from fqhma.skeleton import TWO_PI, Chain, Skeleton, get_skeleton
+from fqhma.skeleton import TWO_PI, Chain, get_skeleton
 
 #: Joint angles of the reference configuration g(0): the upright pose, limbs straight down (radians).
 REFERENCE_ANGLES = {"trunk": np.pi, "shoulder": 0.5 * np.pi, "elbow": np.pi, "hip": np.pi, "knee": np.pi}
@@ -220,17 +220,17 @@ def state_possibility(fz: FuzzyNumber, space: QuantitySpace, periodic: bool = Fa
     return out
 
 
-def angle_states(states, space: QuantitySpace) -> FuzzyNumber:
-    """Fuzzy joint angles (radians) of orientation states (1-based): the state's four-tuple times 2 pi."""
-    p = space.params[np.asarray(states) - 1]
-    return FuzzyNumber(p[..., 0], p[..., 1], p[..., 2], p[..., 3]) * TWO_PI
+def angle_states(states, circle: UnitCircle | None = None) -> FuzzyNumber:
+    """Fuzzy joint angles (radians) of orientation states (1-based): the state's four-tuple times 2 pi
+    (less the circle's orientation shift)."""
+    return (circle or UnitCircle()).state_angles(states)
 
 
 def fuzzy_forward(angles: dict, lengths: dict, skeleton="full", circle: UnitCircle | None = None) -> dict:
     """Fuzzy qualitative forward kinematics (Sec. II-D): four-tuples through the chains, back to states.
 
     ``angles``: joint -> :class:`FuzzyNumber` in radians, or integer orientation states (1-based,
-    converted with :func:`angle_states`); ``lengths``: segment -> pixels (crisp). Returns landmark ->
+    converted with :func:`angle_states` on ``circle``); ``lengths``: segment -> pixels (crisp). Returns landmark ->
     dict with ``x``, ``y`` (fuzzy world position relative to the hip in units of the chain's total
     length), ``distance`` (fuzzy, normalised, clipped to [0, 1]), ``direction`` (fuzzy, radians),
     ``translation`` ``(..., s)`` and ``orientation`` ``(..., r)`` state possibilities, and the
@@ -239,7 +239,7 @@ def fuzzy_forward(angles: dict, lengths: dict, skeleton="full", circle: UnitCirc
     """
     sk = get_skeleton(skeleton) if isinstance(skeleton, str) else skeleton
     circ = circle or UnitCircle()
-    fa = {j: (v if isinstance(v, FuzzyNumber) else angle_states(v, circ.orientation)) for j, v in angles.items()}
+    fa = {j: (v if isinstance(v, FuzzyNumber) else angle_states(v, circ)) for j, v in angles.items()}
     out = {}
     for ch in sk.chains:
         total = sum(np.asarray(lengths[k], dtype=float) for k in CHAIN_SEGMENTS[ch.name])
@@ -263,7 +263,7 @@ def fuzzy_forward(angles: dict, lengths: dict, skeleton="full", circle: UnitCirc
                                          (np.clip(dlo0, 0, 1), np.clip(dhi0, 0, 1)))
             direc = fuzzy_direction(xs, ys)
             tp = state_possibility(dist, circ.translation)
-            op = state_possibility(direc * (1.0 / TWO_PI), circ.orientation, periodic=True)
+            op = state_possibility(direc * (1.0 / TWO_PI) + circ.orientation_shift, circ.orientation, periodic=True)
             # back to one state each: that of the centre of the fuzzy position's core (the argmax
             # of the possibilities is often a tie over several states)
             cx, cy = 0.5 * (xs.core[0] + xs.core[1]), 0.5 * (ys.core[0] + ys.core[1])

@@ -126,30 +126,38 @@ def body_dimensions(height: float, width_scale: float = 1.0) -> tuple[dict, dict
     return {k: float(v) for k, v in lengths.items()}, radii
 
 
-def particle_capsules(angles: dict, tx, ty, lengths: dict, radii: dict, skeleton: sk.Skeleton,
-                      landmarks: dict | None = None) -> np.ndarray:
+def particle_capsules(angles: dict, tx, ty, lengths: dict, radii: dict, skeleton: sk.Skeleton) -> np.ndarray:
     """Capsules ``(P, C, 5)`` = ``(ax, ay, bx, by, radius)`` in image pixels for every particle.
 
     ``angles``: joint -> (P,) radians; ``tx, ty``: (P,) hip in image pixels; ``lengths``/``radii``:
-    pixels. The last capsule is the head disc (``A = B = Hd``, radius ``head_radius``).
+    pixels. The capsules are those of :func:`fqhma.skeleton.capsules`, in its order, each drawn from
+    its start landmark along its segment's direction (:func:`fqhma.skeleton.segment_directions`) for
+    the segment's length: the closed-form forward kinematics of :func:`fqhma.skeleton.forward`
+    without its per-landmark array stacking. The last capsule is the head disc (``A = B = Hd``,
+    radius ``head_radius``, ``neck`` above the shoulder along the trunk).
     """
-    if landmarks is None:
-        landmarks = sk.forward(angles, lengths)
     tx = np.asarray(tx, dtype=float)
     ty = np.asarray(ty, dtype=float)
+    dirs = sk.segment_directions(angles)
     caps = sk.capsules(skeleton)
     P = tx.shape[0]
     out = np.empty((P, len(caps) + 1, 5))
+    pos = {"H": (tx, ty)}  # image coordinates: x right, y down
     for c, (wk, a, b) in enumerate(caps):
-        pa, pb = landmarks[a], landmarks[b]
-        out[:, c, 0] = tx + pa[..., 0]
-        out[:, c, 1] = ty - pa[..., 1]
-        out[:, c, 2] = tx + pb[..., 0]
-        out[:, c, 3] = ty - pb[..., 1]
+        # the direction of the segment ending at b: the second side's segments carry a "2"
+        seg = wk + ("2" if b.endswith("2") else "")
+        phi = dirs[seg]
+        ax, ay = pos[a]
+        # u(phi) = (sin phi, -cos phi) in world coordinates (y up): image y = -world y
+        bx = ax + lengths[wk] * np.sin(phi)
+        by = ay + lengths[wk] * np.cos(phi)
+        pos[b] = (bx, by)
+        out[:, c, 0], out[:, c, 1], out[:, c, 2], out[:, c, 3] = ax, ay, bx, by
         out[:, c, 4] = radii[wk]
-    hd = landmarks["Hd"]
-    out[:, -1, 0] = out[:, -1, 2] = tx + hd[..., 0]
-    out[:, -1, 1] = out[:, -1, 3] = ty - hd[..., 1]
+    sx, sy = pos["S"]
+    pt = dirs["trunk"]
+    out[:, -1, 0] = out[:, -1, 2] = sx + lengths["neck"] * np.sin(pt)
+    out[:, -1, 1] = out[:, -1, 3] = sy + lengths["neck"] * np.cos(pt)
     out[:, -1, 4] = lengths["head_radius"]
     return out
 

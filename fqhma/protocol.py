@@ -138,7 +138,7 @@ def _run_one(factory, X, y, groups, split, classes, with_scores):
     Xtr, ytr = _take(X, split.train), y[split.train]
     t0 = time.perf_counter()
     if "groups" in inspect.signature(clf.fit).parameters:
-        clf.fit(Xtr, ytr, groups=groups[split.train])
+        clf.fit(Xtr, ytr, groups=None if groups is None else groups[split.train])
     else:
         clf.fit(Xtr, ytr)
     t1 = time.perf_counter()

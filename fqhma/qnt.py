@@ -3,21 +3,24 @@
 Reading of the note (section 5): the QNT of a sequence is an ``(m, F)`` array, ``m`` time-normalised
 frames (default 24); each frame concatenates (the ``+`` of eq. 15) the arm block and the leg block:
 the normalised orientation state ``state / r`` of every joint angle and the normalised translation
-state ``state / s`` of every landmark (eq. 7). Time normalisation (``qnt.normalization``):
+state ``state / s`` of every landmark (eq. 7); the landmarks' states are those of the tracked
+landmarks or (``translation = kinematics``) those the fuzzy qualitative kinematics of the orientation
+states gives. Time normalisation (``qnt.normalization``):
 
-* ``resample`` (default): the crisp normalised track is linearly resampled to ``m`` frames (angles
-  unwrapped, so the interpolation never crosses the cut the long way), then quantised;
-* ``shift``: as ``resample``; the classifier takes the minimum distance over the ``m`` circular time
-  shifts of each template (periodic actions start at any phase);
+* ``resample`` (the note's default): the crisp normalised track is linearly resampled to ``m`` frames
+  (angles unwrapped, so the interpolation never crosses the cut the long way), then quantised;
+* ``shift`` (the project's default): as ``resample``; the classifier takes the minimum distance over
+  the ``m`` circular time shifts of each template (periodic actions start at any phase);
 * ``cycle``: one cycle, its period estimated by autocorrelation and its start at the maximum of the
   most varying signal, is cut out and resampled to ``m`` frames (the whole sequence when no period).
 
 Velocity features (``qnt.velocity``), because time normalisation throws speed away: every joint's
-angular velocity (rad/frame), per frame mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale, -1,
-1)`` (``qnt.angular_velocity = frame``) or as the sequence's mean absolute value ``clip(mean |omega| /
-angular_velocity_scale, 0, 1)`` repeated on every frame (``mean``), and the sequence's mean hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)``
-repeated on every frame; each block multiplied by its weight. Recognition: nearest template with the
-Euclidean metric on these arrays; score of a class = minus the distance to its nearest template.
+angular velocity (rad/frame), per frame mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale,
+-1, 1)`` (``qnt.angular_velocity = frame``) or as the sequence's mean absolute value ``clip(mean
+|omega| / angular_velocity_scale, 0, 1)`` repeated on every frame (``mean``), and the sequence's mean
+hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)`` repeated on every frame;
+each block multiplied by its weight. Recognition: nearest template with the Euclidean metric on
+these arrays; score of a class = minus the distance to its nearest template.
 """
 from __future__ import annotations
 
@@ -29,6 +32,7 @@ from fqhma.fuzzy import quantity_space
 
 NORMALIZATIONS = ("resample", "shift", "cycle")
 ANGULAR_VELOCITY_MODES = ("frame", "mean")
+TRANSLATIONS = ("tracked", "kinematics")
 
 #: Defaults of the velocity features (the stage passes the config's values).
 DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
@@ -136,7 +140,8 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
     repeated on every frame (a phase-free cadence).
     """
     if angular_velocity_mode not in ANGULAR_VELOCITY_MODES:
-        raise ValueError(f"angular_velocity_mode {angular_velocity_mode!r} unknown: allowed {ANGULAR_VELOCITY_MODES}")
+        raise ValueError(f"angular_velocity_mode {angular_velocity_mode!r} unknown: "
+                         f"allowed {ANGULAR_VELOCITY_MODES}")
     if normalization not in NORMALIZATIONS:
         raise ValueError(f"normalization {normalization!r} unknown: allowed {NORMALIZATIONS}")
     if m < 2:
@@ -170,7 +175,8 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
         if angular_velocity_mode == "frame":
             wv = 0.5 + 0.5 * np.clip(xr[:, P:] / angular_velocity_scale, -1.0, 1.0)
         else:
-            wv = np.broadcast_to(np.clip(np.abs(w).mean(axis=0) / angular_velocity_scale, 0.0, 1.0), (m, w.shape[1]))
+            cadence = np.clip(np.abs(w).mean(axis=0) / angular_velocity_scale, 0.0, 1.0)
+            wv = np.broadcast_to(cadence, (m, w.shape[1]))
         feats.append(velocity_weight * wv)
         hs = float(np.clip(np.mean(hip_speed) / hip_speed_scale, 0.0, 1.0))
         feats.append(np.full((m, 1), hip_speed_weight * hs))
@@ -224,13 +230,39 @@ def sequences_from_states(states, parts=None):
     return pd.DataFrame(rows), seqs, parts
 
 
+def kinematic_translation_states(orientation_states: dict, landmarks, r: int, s: int, kappa0: float,
+                                 orientation_offset: float = 0.0) -> dict:
+    """Translation states of landmarks by fuzzy qualitative kinematics of orientation states (eqs. 13-15).
+
+    ``orientation_states``: joint -> 1-based states (arrays of one shape); the skeleton is ``full``
+    when the second side's joints are present, else ``half``. Segment lengths are the body model's
+    proportions (only their ratios matter once normalised by the chain length). Returns landmark ->
+    1-based translation states.
+    """
+    from fqhma.circle import UnitCircle
+    from fqhma.kinematics import fuzzy_forward
+    from fqhma.skeleton import segment_lengths
+
+    skel = "full" if "shoulder2" in orientation_states else "half"
+    circle = UnitCircle(r=r, s=s, kappa0=kappa0, orientation_offset=orientation_offset)
+    fz = fuzzy_forward(orientation_states, segment_lengths(1.0), skel, circle)
+    return {lm: fz[lm]["translation_state"] for lm in landmarks}
+
+
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
-               velocity: bool = True, **velocity_kw):
+               velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
+               **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
+    ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
+    (the landmarks' states derived from the QNT's own orientation states by fuzzy qualitative
+    kinematics, :func:`kinematic_translation_states`: eq. 15 read literally, ``g(QS(theta))``);
+    ``orientation_offset``: that of the circle the states were quantised with (``circle.orientation_offset``).
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
     angular_velocity_mode``.
     """
+    if translation not in TRANSLATIONS:
+        raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
     ids, seqs, parts = sequences_from_states(states)
     comp = np.array([c for _, c in parts])
     if not set(comp) <= {"orientation", "translation"}:
@@ -243,6 +275,13 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                   hip_speed=q["hip_speed"] if velocity else None, **velocity_kw)
         for q in seqs]) if seqs else np.zeros((0, m, 0), np.float32)
     joints = [p for p, c in parts if c == "orientation"]
+    if translation == "kinematics" and len(X):
+        ost = {p: np.rint(X[:, :, k].astype(float) * r).astype(int) for k, (p, c) in enumerate(parts) if periodic[k]}
+        lms = [p for p, c in parts if c == "translation"]
+        tst = kinematic_translation_states(ost, lms, r, s, kappa0, orientation_offset)
+        for k, (p, c) in enumerate(parts):
+            if c == "translation":
+                X[:, :, k] = tst[p] / s
     return ids, X, feature_names(parts, joints, velocity)
 
 
@@ -342,11 +381,12 @@ class QNTClassifier:
         self._starts = np.searchsorted(self._codes, np.arange(len(self.classes_)))
         m, F = X.shape[1:]
         self._shape = (m, F)
-        T = self.templates_
-        if self.shift:  # (m shifts * n_templates, m*F), shift-major
-            T = np.stack([np.roll(T, k, axis=1) for k in range(m)])
-        self._flat = T.reshape(-1, m * F)
+        self._flat = self.templates_.reshape(-1, m * F)
         self._sq = np.einsum("ij,ij->i", self._flat, self._flat)
+        if self.shift:
+            # correlations over all circular shifts at once: the spectra of the templates along time
+            # laid out (frequency, F, template) for one batched matmul per query batch
+            self._spec = np.ascontiguousarray(np.conj(np.fft.rfft(self.templates_, axis=1)).transpose(1, 2, 0))
         return self
 
     def distances(self, X) -> np.ndarray:
@@ -355,9 +395,13 @@ class QNTClassifier:
         if X.shape[1:] != self._shape:
             raise ValueError(f"QNTClassifier: X frames/features {X.shape[1:]} differ from fit's {self._shape}")
         q = X.reshape(len(X), -1)
-        d2 = np.einsum("ij,ij->i", q, q)[:, None] + self._sq[None, :] - 2.0 * (q @ self._flat.T)
         if self.shift:
-            d2 = d2.reshape(len(X), self._shape[0], -1).min(axis=1)
+            # max over shifts k of sum_t,f x[t+k, f] template[t, f], by the correlation theorem
+            prod = np.matmul(np.fft.rfft(X, axis=1).transpose(1, 0, 2), self._spec)  # (freq, n, templates)
+            cross = np.fft.irfft(prod, n=self._shape[0], axis=0).max(axis=0)
+        else:
+            cross = q @ self._flat.T
+        d2 = np.einsum("ij,ij->i", q, q)[:, None] + self._sq[None, :] - 2.0 * cross
         return np.sqrt(np.maximum(d2, 0.0))
 
     def decision_function(self, X) -> np.ndarray:

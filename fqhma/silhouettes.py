@@ -8,9 +8,12 @@ Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255
    (ECC affine, then a per-channel gain/offset), and the pixels where the blurred medians disagree by
    more than ``repair_threshold`` are the contaminated ones: they are filled in from the surrounding
    background (``cv2.inpaint``). See :func:`repair_background`.
-2. **Foreground**: colour distance ``d = ||I - B||_2`` with hysteresis (pixels above ``low`` kept when
+2. **Foreground**: colour distance ``d = ||I - gB||_2`` to the background rescaled by a slowly varying
+   illumination gain ``g`` (auto exposure, lights), with hysteresis (pixels above ``low`` kept when
    connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
-   ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]`` with colour distortion ``||I - aB|| < shadow_chroma``).
+   ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]``, colour distortion ``||I - aB|| < shadow_chroma``,
+   and the ground's texture preserved: local correlation with the background >= ``shadow_texture``,
+   which also tells grey clothes from shadows in grey-level videos such as KTH).
 3. **Clean-up**: morphological opening (noise) and closing (gaps), holes up to ``max_hole`` px filled
    (not the loop between raised arms and the head), and the largest blob containing a strong pixel
    kept; a blob under ``min_area`` px means no person (empty mask).
@@ -91,13 +94,15 @@ class SubtractionParams:
 
     low: float = 18.0  # hysteresis low threshold on ||I - B||
     high: float = 30.0  # hysteresis high threshold: a blob must hold at least one such pixel
-    shadow_min: float = 0.6  # brightness ratio range of a cast shadow
+    shadow_min: float = 0.3  # brightness ratio range of a cast shadow
     shadow_max: float = 0.97
     shadow_chroma: float = 4.0  # max colour distortion of a shadow pixel
+    shadow_texture: float = 0.15  # min local (7x7) normalised correlation frame/background of a shadow
+    #                              pixel (a shadow keeps the ground's texture; clothes do not); 0 = off
     open_radius: int = 1  # opening (removes isolated noise)
     close_radius: int = 2  # closing (bridges small gaps)
     max_hole: int = 50  # holes up to this area are filled
-    min_area: int = 30  # a smaller largest blob is noise: empty mask
+    min_area: int = 80  # a smaller largest blob is noise: empty mask
     background_frames: int = 300  # at most this many frames (evenly spaced) enter the median
     illumination_window: int = 51  # px; odd: the background is rescaled per frame by the median-filtered
     #                                brightness ratio over this window (auto exposure, lights); 0 = off
@@ -124,7 +129,8 @@ class SubtractionParams:
         checks = {
             "low": self.low > 0, "high": self.high >= self.low,
             "shadow_min": 0 < self.shadow_min < self.shadow_max, "shadow_max": self.shadow_max <= 1.5,
-            "shadow_chroma": self.shadow_chroma >= 0, "open_radius": self.open_radius >= 0,
+            "shadow_chroma": self.shadow_chroma >= 0, "shadow_texture": -1 <= self.shadow_texture < 1,
+            "open_radius": self.open_radius >= 0,
             "close_radius": self.close_radius >= 0, "max_hole": self.max_hole >= 0,
             "min_area": self.min_area >= 1, "background_frames": self.background_frames >= 1,
             "illumination_window": self.illumination_window == 0 or (self.illumination_window >= 3
@@ -293,6 +299,32 @@ def _fill_small_holes(mask: np.ndarray, max_hole: int) -> np.ndarray:
     return mask.astype(bool) | small[lab]
 
 
+def local_correlation(frames, background, window: int = 7) -> np.ndarray:
+    """Normalised cross-correlation of grey frame and background over ``window`` x ``window`` patches,
+    per pixel and frame -> float32 (T, H, W) in [-1, 1]; 0 where the texture (std) a shadow would leave
+    of the background patch is under 3 grey levels (not measurable above noise) or the frame patch has
+    less than half of it."""
+    import cv2
+
+    gb = cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY)
+    box = lambda x: cv2.boxFilter(x, -1, (window, window), borderType=cv2.BORDER_REFLECT)  # noqa: E731
+    mb = box(gb)
+    vb = box(gb * gb) - mb * mb
+    out = np.empty(frames.shape[:3], np.float32)
+    for k, f in enumerate(frames):
+        g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        mf = box(g)
+        vf = box(g * g) - mf * mf
+        cov = box(g * gb) - mf * mb
+        sf, sb = np.sqrt(np.maximum(vf, 0)), np.sqrt(np.maximum(vb, 0))
+        # a shadow keeps the texture, attenuated like the brightness; a flat patch (uniform clothes)
+        # has no texture to correlate, whatever its noise does
+        shadow_sb = sb * mf / np.maximum(mb, 1.0)  # the background's texture as a shadow would leave it
+        textured = (shadow_sb >= 2.0) & (sf >= 0.5 * shadow_sb)  # measurable above sensor noise
+        out[k] = np.where(textured, cov / np.maximum(sf * sb, 1e-6), 0.0)
+    return out
+
+
 def illumination_gain(ratio, window: int) -> np.ndarray:
     """Slowly varying illumination change per frame: the median filter (``window`` px) of the brightness
     ratio ``ratio`` (T, H, W) = <I, B>/<B, B>. A person narrower than half the window does not move it."""
@@ -321,9 +353,13 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
         gain = illumination_gain(ratio, params.illumination_window)
     else:
         gain = np.ones((t, h, w), np.float32)
+    if params.shadow_texture > 0:
+        texture = local_correlation(frames, bg)
+    else:
+        texture = np.ones((t, h, w), np.float32)
     weak = np.empty((t, h, w), np.bool_)
     strong = np.empty((t, h, w), np.bool_)
-    _evidence(frames, bg, ratio, gain, margin, np.float32(params.low), np.float32(params.high),
+    _evidence(frames, bg, ratio, gain, texture, np.float32(params.shadow_texture), margin, np.float32(params.low), np.float32(params.high),
               np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
               weak, strong)
     return weak, strong
@@ -344,7 +380,8 @@ def _brightness_ratio(frames, bg):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _evidence(frames, bg, ratio, gain, margin, low, high, shadow_min, shadow_max, shadow_chroma, weak, strong):
+def _evidence(frames, bg, ratio, gain, texture, shadow_texture, margin, low, high, shadow_min, shadow_max,
+              shadow_chroma, weak, strong):
     t, h, w, _ = frames.shape
     for k in range(t):
         for y in range(h):
@@ -358,7 +395,8 @@ def _evidence(frames, bg, ratio, gain, margin, low, high, shadow_min, shadow_max
                     f = np.float32(frames[k, y, x, c])
                     d2 += (f - b) * (f - b)
                     c2 += (f - a * b) * (f - a * b)
-                shadow = (a > shadow_min) and (a < shadow_max) and (c2 < shadow_chroma * shadow_chroma)
+                shadow = ((a > shadow_min) and (a < shadow_max) and (c2 < shadow_chroma * shadow_chroma)
+                          and texture[k, y, x] >= shadow_texture)
                 m = margin[y, x]
                 lo = low + m
                 hi = high + m

@@ -111,6 +111,7 @@ class TrackerParams:
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
     resample_threshold: float = 1.0  # resample when ESS < threshold * particles
     estimate: str = "mean"           # mean (weighted) | map (best particle)
+    partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
     layers: int = 1                  # annealing layers per frame (1 = plain condensation)
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
 
@@ -475,6 +476,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
     V = np.zeros_like(X)
     V[:, :2] = centroid_velocity(masks, present, params.init.height_frames)
+    limb_dims = limb_partition(model)
     # damping applies to the joints only: a body's translation keeps its speed
     damp = np.full(model.dim, params.damping)
     damp[:2] = 1.0
@@ -492,15 +494,29 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         frame = lk.prepare_frame(masks[t], params.likelihood.edge_clip)
         empty = areas[t] < params.min_area
         if t > first:  # up to the first seen frame the particles stay where initialised
-            # predict: constant velocity with noise, limits stop a joint
-            # a fraction of the particles draws wider noise (a two-component Gaussian mixture):
-            # they catch fast limb motions that the narrow noise cannot follow
-            scale = np.where(rng.random(N) < params.noise.wide_fraction, params.noise.wide_factor, 1.0)[:, None]
-            V = V * damp + rng.normal(0, 1, (N, D)) * sv * scale
-            Xn = X + V + rng.normal(0, 1, (N, D)) * sx * scale
-            Xc = model.clip(Xn)
-            V = np.where(Xc != Xn, 0.0, V)
-            X = Xc
+            # predict: constant velocity with noise, limits stop a joint; a fraction of the
+            # particles draws wider noise on one body part (they catch fast limb motions)
+            scale = wide_noise_scale(N, limb_dims, params.noise, rng)
+            groups = [limb_dims == k for k in range(limb_dims.max() + 1)] if params.partitioned \
+                else [np.ones(D, bool)]
+            nv = rng.normal(0, 1, (N, D)) * sv * scale
+            nx = rng.normal(0, 1, (N, D)) * sx * scale
+            # the deterministic drift first, for every part: the parts not yet sampled are then
+            # at their predicted place while an earlier part is weighed
+            V = V * damp
+            X = X + V
+            for g, dims in enumerate(groups):
+                # partitioned sampling (MacCormick & Isard): add one part's noise, weight,
+                # resample, then the next part's, so each step searches a few dimensions
+                V[:, dims] += nv[:, dims]
+                Xn = X[:, dims] + nv[:, dims] + nx[:, dims]
+                Xc = np.clip(Xn, model.lo[dims], model.hi[dims])
+                V[:, dims] = np.where(Xc != Xn, 0.0, V[:, dims])
+                X[:, dims] = Xc
+                if not empty and g < len(groups) - 1:
+                    ll = model.loglik(X, frame)
+                    idx = systematic_resample(np.exp(ll - ll.max()), rng)
+                    X, V, nv, nx = X[idx], V[idx], nv[idx], nx[idx]
         if (not empty and lost_run >= params.reinit_after and params.init.pose is None):
             x_new, _, _ = initial_pose_search(masks[t], skel, model.height, params, rng, model.facing)
             x_new = model.clip(x_new)
@@ -554,6 +570,29 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         if v.dtype.kind == "f" and not np.isfinite(v).all():
             raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
     return out
+
+
+def limb_partition(model: BodyModel) -> np.ndarray:
+    """Part index (D,) of every state dimension: 0 torso (tx, ty, trunk), then one per limb."""
+    part = np.zeros(model.dim, np.int64)
+    limbs = (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
+    k = 1
+    for limb in limbs:
+        if limb[0] in model.names:
+            for j in limb:
+                part[model.names.index(j)] = k
+            k += 1
+    return part
+
+
+def wide_noise_scale(n: int, parts: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> np.ndarray:
+    """Noise multipliers (n, D): a ``wide_fraction`` of the particles gets ``wide_factor`` on the
+    dimensions of one body part drawn at random (a limb, or the torso), the rest 1. A whole-body
+    wide step would spoil the other limbs; one part at a time lets a lost limb jump back."""
+    n_parts = int(parts.max()) + 1
+    wide = rng.random(n) < noise.wide_fraction
+    which = rng.integers(0, n_parts, n)
+    return np.where(wide[:, None] & (which[:, None] == parts[None, :]), noise.wide_factor, 1.0)
 
 
 def landmark_names(skeleton: sk.Skeleton) -> tuple[str, ...]:

@@ -267,7 +267,7 @@ class Decoder:
 
     def read(self, path, color: str = "bgr", max_frames: int | None = None) -> np.ndarray:
         """:func:`read_frames` of ``path`` in the child process (or here when ``isolate=False``)."""
-        return self.call(read_frames, str(Path(path).resolve()), color, max_frames, what=str(path))
+        return self.call(read_frames, os.path.abspath(path), color, max_frames, what=str(path))
 
     def _kill(self) -> None:
         proc, self._proc = self._proc, None

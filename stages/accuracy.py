@@ -2,7 +2,8 @@
 quantisation and state disagreement after it, per joint (Sec. II-C, Table II).
 
 Reads ``data/tracks.parquet`` and ``${dataset.root}/truth.parquet`` (absent for real datasets: the
-metrics then say so). Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``tracking.skeleton``,
+metrics then say so). Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``circle.orientation_offset``,
+``tracking.skeleton``,
 ``tracking.particles``, ``dataset.root``. Writes ``metrics/tracking.json`` and
 ``metrics/quantization.json`` (flat keys, the paper's Table II figures beside ours as ``paper.*``).
 """
@@ -20,9 +21,13 @@ PAPER_TABLE_II = {800: {"thigh": (6.5, 0.0), "knee": (15.6, 0.0)}, 2000: {"thigh
 
 
 def run(cfg) -> None:
-    r = require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2")
-    s = require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2")
-    kappa0 = require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")
+    circle = {
+        "r": require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
+        "s": require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
+        "kappa0": float(require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")),
+        "orientation_offset": float(require(cfg, "circle.orientation_offset", lambda v: is_num(v) and 0 <= v < 1,
+                                            "a number in [0, 1) (state spacings)")),
+    }
     skeleton = require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
     particles = require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     root = Path(require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a path"))
@@ -47,7 +52,7 @@ def run(cfg) -> None:
         return
     truth = pq.read_table(truth_path).to_pandas()
     try:
-        rep = quantization_report(truth, tracks, skeleton, UnitCircle(r=r, s=s, kappa0=kappa0))
+        rep = quantization_report(truth, tracks, skeleton, UnitCircle(**circle))
     except ValueError as e:
         raise ValueError(f"{TRACKS} vs {truth_path}: {e}") from None
 
@@ -62,7 +67,7 @@ def run(cfg) -> None:
 
     tracking.update(ground_truth=True, n_frames=rep["n_frames"],
                     landmark_error_px=float(np.mean([px[lm] for lm in lms])))
-    quant = dict(base, ground_truth=True, n_frames=rep["n_frames"], r=r, s=s, kappa0=float(kappa0))
+    quant = dict(base, ground_truth=True, n_frames=rep["n_frames"], **circle)
     for part, v in rep.items():
         if part == "n_frames":
             continue

@@ -9,6 +9,7 @@ Reads ``dataset.name``, ``dataset.root``, ``dataset.download.base_url``, ``datas
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 from omegaconf import OmegaConf
 
@@ -26,6 +27,14 @@ def run(cfg) -> None:
     root = require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a folder path")
     if OmegaConf.select(cfg, "dataset.download", default=None) is None:
         write_json(REPORT, {"dataset": name, "root": root, "files": [], "note": "nothing to download"})
+        return
+    rootp = Path(root)
+    manifest = rootp / ".download-manifest.json"
+    if rootp.is_dir() and not manifest.exists() and any(rootp.iterdir()):
+        # "download when absent": a dataset the user placed there by hand is used as it is, offline
+        write_json(REPORT, {"dataset": name, "root": root, "files": [],
+                            "note": "dataset present (not downloaded by fqhma): nothing fetched"})
+        log.info("download: %s already holds data; nothing fetched", root)
         return
     base = require(cfg, "dataset.download.base_url", lambda v: isinstance(v, str) and "://" in v, "a URL")
     files = require(cfg, "dataset.download.files",

@@ -1,8 +1,8 @@
 """Stage qnt: data/states.parquet -> data/qnt.parquet (the qualitative normalised template, eq. 15).
 
-Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``qnt.m``, ``qnt.normalization``,
-``qnt.velocity``, ``qnt.angular_velocity``, ``qnt.angular_velocity_scale``, ``qnt.hip_speed_scale``, ``qnt.velocity_weight``,
-``qnt.hip_speed_weight``.
+Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
+``qnt`` (``m, normalization, translation, velocity, angular_velocity, angular_velocity_scale,
+hip_speed_scale, velocity_weight, hip_speed_weight``).
 """
 from __future__ import annotations
 
@@ -15,22 +15,26 @@ STATES = Path("data/states.parquet")
 QNT = Path("data/qnt.parquet")
 
 
-def circle_params(cfg):
-    """Validated ``circle.*`` values ``(r, s, kappa0)`` (as the quantize stage checks them)."""
-    r = require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2")
-    s = require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2")
-    kappa0 = require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")
-    return r, s, float(kappa0)
+def circle_params(cfg) -> dict:
+    """Validated ``circle.*`` values (as the quantize stage checks them)."""
+    return {
+        "r": require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
+        "s": require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
+        "kappa0": float(require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")),
+        "orientation_offset": float(require(cfg, "circle.orientation_offset", lambda v: is_num(v) and 0 <= v < 1,
+                                            "a number in [0, 1) (state spacings)")),
+    }
 
 
 def qnt_params(cfg) -> dict:
     """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.qnt.build_qnts`."""
-    from fqhma.qnt import ANGULAR_VELOCITY_MODES, NORMALIZATIONS
+    from fqhma.qnt import ANGULAR_VELOCITY_MODES, NORMALIZATIONS, TRANSLATIONS
 
     p = {
         "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
         "normalization": require(cfg, "qnt.normalization", lambda v: v in NORMALIZATIONS,
                                  " | ".join(NORMALIZATIONS)),
+        "translation": require(cfg, "qnt.translation", lambda v: v in TRANSLATIONS, " | ".join(TRANSLATIONS)),
         "velocity": require(cfg, "qnt.velocity", lambda v: isinstance(v, bool), "true | false"),
         "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
                                          " | ".join(ANGULAR_VELOCITY_MODES)),
@@ -43,7 +47,7 @@ def qnt_params(cfg) -> dict:
 
 
 def run(cfg) -> None:
-    r, s, kappa0 = circle_params(cfg)
+    circle = circle_params(cfg)
     p = qnt_params(cfg)
 
     import pyarrow.parquet as pq
@@ -55,13 +59,17 @@ def run(cfg) -> None:
         raise FileNotFoundError(f"{STATES}: no states table; run the quantize stage first")
     table = pq.read_table(STATES)
     md = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    for key, want in circle.items():  # the states must come from the same circle
+        if key in md and float(md[key]) != float(want):
+            raise ValueError(f"{STATES}: quantised with {key} = {md[key]} but circle.{key} = {want}; "
+                             "rerun the quantize stage")
     states = table.to_pandas()
     try:
-        ids, X, features = build_qnts(states, r=r, s=s, kappa0=kappa0, **p)
+        ids, X, features = build_qnts(states, **circle, **p)
     except ValueError as e:
         raise ValueError(f"{STATES}: {e}") from None
-    info = {"normalization": p["normalization"], "velocity": p["velocity"], "r": r, "s": s, "kappa0": kappa0,
-            "skeleton": md.get("skeleton", ""),
+    info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
+            **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "hip_speed_weight")}}
     write_parquet(QNT, qnt_table(ids, X, features, info))

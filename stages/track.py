@@ -1,7 +1,8 @@
 """Stage track: data/silhouettes/ -> data/tracks.parquet (condensation tracking, Sec. II-B).
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
-limits, min_area, lost_iou, reinit_after, resample_threshold, estimate, layers, layer_noise).
+limits, min_area, lost_iou, reinit_after, resample_threshold, estimate, partitioned, layers,
+layer_noise).
 """
 from __future__ import annotations
 
@@ -16,24 +17,6 @@ from stages._common import ConfigError, is_int, is_num, log, main, progress, req
 SILHOUETTES = Path("data/silhouettes")
 TRACKS = Path("data/tracks.parquet")
 SEQ_COLS = ("sequence_id", "subject", "activity", "environment")
-
-
-def load_masks(path) -> np.ndarray:
-    """Silhouettes (T, H, W) bool from a ``<sequence_id>.npz`` (packbits along the last axis + shape)."""
-    try:
-        from fqhma.silhouettes import load_masks as _load  # the shared reader, once it exists
-    except ImportError:
-        _load = None
-    if _load is not None:
-        return _load(path)
-    path = Path(path)
-    with np.load(path) as z:
-        if "masks" not in z or "shape" not in z:
-            raise ValueError(f"{path}: needs arrays 'masks' and 'shape'")
-        shape = tuple(int(v) for v in z["shape"])
-        if len(shape) != 3:
-            raise ValueError(f"{path}: shape {shape} is not (T, H, W)")
-        return np.unpackbits(z["masks"], axis=-1, count=shape[2]).reshape(shape).astype(bool)
 
 
 def sequence_seed(seed: int, sequence_id: str) -> np.random.SeedSequence:
@@ -71,6 +54,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
             "a number in [0, pi) (rad)")
     require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")
+    require(cfg, "tracking.partitioned", lambda v: isinstance(v, bool), "true | false")
     require(cfg, "tracking.layers", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
@@ -94,6 +78,7 @@ def tracking_params(cfg) -> dict:
 def _track_one(job):
     """Worker: track one sequence (path, params dict, seed, row of the index) -> column dict."""
     path, params, seed, row = job
+    from fqhma.silhouettes import load_masks
     from fqhma.tracking import TrackerParams, track_sequence
 
     masks = load_masks(path)
@@ -153,7 +138,7 @@ def run(cfg) -> None:
     log.info("track: %d sequences, %d frames (%d lost) -> %s", len(parts), table.num_rows, n_lost, TRACKS)
 
 
-__all__ = ["run", "tracking_params", "load_masks", "sequence_seed", "ConfigError"]
+__all__ = ["run", "tracking_params", "sequence_seed", "ConfigError"]
 
 if __name__ == "__main__":
     main(run)

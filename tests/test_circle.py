@@ -37,7 +37,7 @@ def test_state_disagreement_against_a_counting_oracle():
     rng = np.random.default_rng(0)
     truth = rng.uniform(0, 2 * np.pi, (500, 3))
     tracked = truth + rng.normal(0, 0.1, truth.shape)
-    got = state_disagreement(truth, tracked)
+    got = state_disagreement(truth, tracked)  # the default circle: offset 0
     edges = np.radians([20.84, 43.58, 66.32, 89.05, 111.79, 134.53, 157.26, 180.00, 202.74, 225.47,
                         248.21, 270.95, 293.68, 316.42, 339.16])
 
@@ -70,3 +70,19 @@ def test_quantization_table_i():
     rows = quantization_table(np.radians([40, 65, 18, 120]), UnitCircle())
     assert [r["state"] for r in rows] == [2, 3, 1, 6]
     assert rows[0]["degrees"] == pytest.approx(40)
+
+
+def test_orientation_offset_centres_a_state_on_pi():
+    c0, c5 = UnitCircle(), UnitCircle(orientation_offset=0.5)
+    qs = c5.orientation
+    assert c0.normalize_orientation(np.pi) == pytest.approx(qs.crossings()[7])  # a crossing at pi
+    st, mu, v = c5.quantize_orientation(np.pi)
+    a, b = qs.params[st - 1, :2]
+    assert mu == 1.0 and v == pytest.approx(0.5 * (a + b))  # pi at the centre of its state's core
+    # state_angles inverts the turn: pi lies in the core of its state's fuzzy angle
+    fa = c5.state_angles(st)
+    assert fa.a <= np.pi <= fa.b
+    # the turn is a rotation: disagreements of a constant offset are the same whatever the angle's origin
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0, 2 * np.pi, 2000)
+    assert state_disagreement(x, x + 0.05, c5) == pytest.approx(state_disagreement(x, x + 0.05, c0), abs=1.5)

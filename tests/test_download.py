@@ -184,3 +184,23 @@ def test_download_stage(server, tmp_path, monkeypatch):
     assert (tmp_path / "kth" / "walking" / "person01_walking_d1_uncomp.avi").exists()
     run(OmegaConf.create(composed([f"dataset.root={tmp_path / 'syn'}"])))  # synthetic: nothing to fetch
     assert json.loads(Path("reports/download.json").read_text())["files"] == []
+
+
+def test_stage_leaves_a_dataset_placed_by_hand_alone(tmp_path, monkeypatch):
+    """'Download when absent': a root that already holds data (no manifest) is used offline as it is."""
+    import json
+
+    from omegaconf import OmegaConf
+
+    from stages import download as stage
+
+    root = tmp_path / "weizmann"
+    root.mkdir()
+    (root / "classification_masks.mat").write_bytes(b"placed by hand")
+    monkeypatch.chdir(tmp_path)
+    cfg = OmegaConf.create({"dataset": {"name": "weizmann", "root": str(root), "download": {
+        "base_url": "http://127.0.0.1:9/unreachable/", "files": ["classification_masks.mat", "walk.zip"]}}})
+    stage.run(cfg)
+    rep = json.loads((tmp_path / "reports" / "download.json").read_text())
+    assert rep["files"] == [] and "present" in rep["note"]
+    assert sorted(p.name for p in root.iterdir()) == ["classification_masks.mat"]

@@ -68,6 +68,9 @@ def test_codebook_is_deterministic_and_uses_training_statistics():
     b = Codebook(6, seed=5).fit(frames).encode(frames)
     np.testing.assert_array_equal(a, b)
     assert set(np.unique(a)) <= set(range(6)) and len(np.unique(a)) == 6
+    sub = Codebook(6, seed=5, max_fit_frames=100)
+    np.testing.assert_array_equal(sub.fit(frames).encode(frames), Codebook(6, 5, max_fit_frames=100).fit(frames).encode(frames))
+    np.testing.assert_allclose(sub.mean_, frames.mean(0))  # standardisation still uses every frame
     sym, off = concat([a[:10], a[10:25]])
     np.testing.assert_array_equal(off, [0, 10, 25])
     np.testing.assert_array_equal(sym, a[:25])

@@ -62,11 +62,11 @@ def test_fuzzy_sin_contains_sin_of_members():
         assert np.allclose(np.sin(x).min(axis=1), slo, atol=1e-5)
 
 
-@pytest.mark.parametrize("skeleton", ["half", "full"])
-def test_fuzzy_kinematics_contains_crisp_poses_drawn_inside_the_states(skeleton):
+@pytest.mark.parametrize("skeleton,offset", [("half", 0.0), ("full", 0.0), ("full", 0.5)])
+def test_fuzzy_kinematics_contains_crisp_poses_drawn_inside_the_states(skeleton, offset):
     rng = np.random.default_rng(3)
     skel = sk.get_skeleton(skeleton)
-    circ = UnitCircle()
+    circ = UnitCircle(orientation_offset=offset)
     qs = circ.orientation
     B = 3000
     states = {j: rng.integers(1, qs.n + 1, B) for j in skel.joints}
@@ -79,7 +79,7 @@ def test_fuzzy_kinematics_contains_crisp_poses_drawn_inside_the_states(skeleton)
         for j, s in states.items():
             a, b, al, be = p[s - 1].T
             lo, hi = (a - al, b + be) if where == "support" else (a, b)
-            ang[j] = rng.uniform(lo, hi) * 2 * np.pi
+            ang[j] = (rng.uniform(lo, hi) - circ.orientation_shift) * 2 * np.pi
         crisp = sk.forward(ang, L)
         for lm, res in fz.items():
             tot = chain_length(chains[lm], L)

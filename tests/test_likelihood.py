@@ -120,6 +120,16 @@ def test_true_pose_scores_best_and_iou_one():
         assert lk.log_likelihood(_body(bent, 90.0, 75.0), frame, params)[0] < ll[0]
 
 
+def test_half_skeleton_capsules_follow_forward_kinematics():
+    half = sk.get_skeleton("half")
+    caps = _body(POSE, 90.0, 75.0, skel="half")[0]
+    L, _ = lk.body_dimensions(80.0)
+    lm = sk.forward({j: np.array(POSE[j]) for j in half.joints}, L)
+    assert caps.shape == (len(sk.capsules(half)) + 1, 5)
+    for c, (_, a, b) in enumerate(sk.capsules(half)):
+        np.testing.assert_allclose(caps[c, 2:4], sk.to_image(lm[b], 90.0, 75.0), atol=1e-9)
+
+
 def test_capsules_follow_forward_kinematics():
     caps = _body(POSE, 90.0, 75.0)[0]
     L, _ = lk.body_dimensions(80.0)
@@ -128,6 +138,11 @@ def test_capsules_follow_forward_kinematics():
     np.testing.assert_allclose(caps[0, :2], [90.0, 75.0])   # trunk from the hip
     np.testing.assert_allclose(caps[0, 2:4], S)              # ... to the shoulder
     np.testing.assert_allclose(caps[-1, 4], L["head_radius"])
+    # every capsule joins its two landmarks of fqhma.skeleton.forward; the head disc sits on Hd
+    for c, (_, a, b) in enumerate(sk.capsules(sk.get_skeleton("full"))):
+        np.testing.assert_allclose(caps[c, :2], sk.to_image(lm[a], 90.0, 75.0), atol=1e-9)
+        np.testing.assert_allclose(caps[c, 2:4], sk.to_image(lm[b], 90.0, 75.0), atol=1e-9)
+    np.testing.assert_allclose(caps[-1, :2], sk.to_image(lm["Hd"], 90.0, 75.0), atol=1e-9)
     assert caps.shape == (len(sk.capsules(sk.get_skeleton("full"))) + 1, 5)
 
 

@@ -134,7 +134,7 @@ def test_groups_reach_recognisers_that_take_them():
 
     class WithGroups(NearestTemplate):
         def fit(self, X, y, groups=None):
-            seen["groups"] = set(groups)
+            seen["groups"] = {None} if groups is None else set(groups)
             return super().fit(X, y)
 
     subj, lab, env = _table(4)
@@ -142,3 +142,5 @@ def test_groups_reach_recognisers_that_take_them():
     sp = P.random_splits(subj, lab, tr, te, 0.5, 1, 0)
     P.run_splits(functools.partial(WithGroups), _qnt_like(subj, lab), lab, sp, np.unique(lab), groups=subj)
     assert seen["groups"] == set(sp[0].train_subjects)
+    P.run_splits(functools.partial(WithGroups), _qnt_like(subj, lab), lab, sp, np.unique(lab))
+    assert seen["groups"] == {None}

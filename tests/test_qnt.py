@@ -138,3 +138,22 @@ def test_sequences_from_states_checks_parts():
 def test_quantity_space_positions_are_eq7():
     qs = quantity_space(16)
     assert np.allclose(qs.position(np.arange(1, 17)), np.arange(1, 17) / 16)
+
+
+def test_kinematic_translation_states():
+    from fqhma.circle import UnitCircle
+    from fqhma.qnt import kinematic_translation_states
+    from fqhma.skeleton import PROPORTIONS
+
+    rng = np.random.default_rng(5)
+    ost = {j: rng.integers(1, 17, (4, 24)) for j in ("trunk", "shoulder", "elbow", "hip", "knee")}
+    t = kinematic_translation_states(ost, ["S", "K", "A"], 16, 12, 5.0)
+    # S and K are one segment from the hip: a fixed distance whatever the angles
+    leg = PROPORTIONS["thigh"] + PROPORTIONS["shank"]
+    arm = PROPORTIONS["trunk"] + PROPORTIONS["upper_arm"] + PROPORTIONS["forearm"]
+    tq = UnitCircle().translation
+    assert np.all(t["K"] == tq.state(PROPORTIONS["thigh"] / leg))
+    assert np.all(t["S"] == tq.state(PROPORTIONS["trunk"] / arm))
+    # a straight leg (knee state holding pi) puts the ankle at the full chain length: the last state
+    straight = dict(ost, knee=np.full((4, 24), UnitCircle().orientation.state(0.5 - 1e-6)))
+    assert np.all(kinematic_translation_states(straight, ["A"], 16, 12, 5.0)["A"] >= 11)

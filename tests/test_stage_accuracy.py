@@ -15,7 +15,7 @@ from tests.test_stage_quantize import make_tracks
 
 
 def _cfg(root="data/synthetic"):
-    return OmegaConf.create({"circle": {"r": 16, "s": 12, "kappa0": 5.0}, "dataset": {"root": root},
+    return OmegaConf.create({"circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.0}, "dataset": {"root": root},
                              "tracking": {"skeleton": "full", "particles": 400}})
 
 

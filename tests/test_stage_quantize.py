@@ -58,8 +58,8 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
 
 
 def _write_cfg(path, **over):
-    cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0},
-           "qnt": {"m": 24, "normalization": "resample", "velocity": True, "angular_velocity": "frame",
+    cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
+           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "hip_speed_weight": 1.0}}
     c = OmegaConf.create(cfg)
@@ -102,10 +102,12 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     sel = st[(st.sequence_id == row.sequence_id) & (st.frame == row.frame)]
     hip = sel[sel.part == "hip"].iloc[0]
     assert hip.value == pytest.approx(row.hip)
-    assert hip.normalized == pytest.approx(row.hip / (2 * np.pi))
+    shift = 0.5 * 6 / 95  # half a state spacing (kappa0 + 1) alpha, alpha = 1/95 for r=16, kappa0=5
+    assert hip.normalized == pytest.approx((row.hip / (2 * np.pi) + shift) % 1.0)
     crossings_deg = np.array([20.84, 43.58, 66.32, 89.05, 111.79, 134.53, 157.26, 180.00, 202.74, 225.47,
                               248.21, 270.95, 293.68, 316.42, 339.16])
-    assert hip.state == 1 + np.sum(crossings_deg < np.degrees(row.hip))
+    assert hip.state == 1 + np.sum(crossings_deg < (np.degrees(row.hip) + 360 * shift) % 360)
+    assert float(md["orientation_offset"]) == 0.5
     a = sel[sel.part == "A"].iloc[0]
     leg = row.len_thigh + row.len_shank
     dist = np.hypot(row.A_x - row.H_x, row.A_y - row.H_y)
@@ -133,8 +135,15 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
         correct += QNTClassifier.from_info(info).fit(X[tr], y[tr]).predict(X[i:i + 1])[0] == y[i]
     assert correct == len(y)
 
+    # landmarks from fuzzy qualitative kinematics: the knee, one segment from the hip, has a fixed state
+    qnt_stage.run(_write_cfg(workdir, **{"tracking.skeleton": skeleton, "qnt.translation": "kinematics"}))
+    X, ids, info = read_qnt("data/qnt.parquet")
+    k = info["features"].index("K.translation")
+    assert info["translation"] == "kinematics" and np.unique(X[:, :, k]).size == 1
+
 
 @pytest.mark.parametrize("key,value", [("circle.r", 1), ("circle.s", 1.5), ("circle.kappa0", 0),
+                                       ("circle.orientation_offset", 1.0),
                                        ("tracking.skeleton", "both")])
 def test_quantize_rejects_bad_config_before_work(workdir, key, value):
     from stages import quantize
@@ -146,6 +155,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
                                        ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
+                                       ("qnt.translation", "fuzzy"),
                                        ("qnt.hip_speed_scale", 0), ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage
@@ -175,6 +185,16 @@ def test_quantize_rejects_nan(workdir):
     pq.write_table(pa.Table.from_pandas(tracks, preserve_index=False), "data/tracks.parquet")
     with pytest.raises(ValueError, match="NaN.*hip"):
         quantize.run(_write_cfg(workdir))
+
+
+def test_qnt_refuses_states_of_another_circle(workdir):
+    from stages import qnt as qnt_stage
+    from stages import quantize
+
+    pq.write_table(pa.Table.from_pandas(make_tracks(n_per_class=1), preserve_index=False), "data/tracks.parquet")
+    quantize.run(_write_cfg(workdir))
+    with pytest.raises(ValueError, match="states.parquet.*r = 16 but circle.r = 8"):
+        qnt_stage.run(_write_cfg(workdir, **{"circle.r": 8}))
 
 
 def test_states_velocity_and_hip_speed_columns(workdir):

@@ -79,9 +79,3 @@ def test_track_stage_reports_missing_input(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(FileNotFoundError, match="index.parquet"):
         track.run(_cfg())
-
-
-def test_load_masks_roundtrip(tmp_path):
-    m = np.random.default_rng(0).random((3, 7, 13)) > 0.5
-    np.savez_compressed(tmp_path / "x.npz", masks=np.packbits(m, axis=-1), shape=np.array(m.shape))
-    assert (track.load_masks(tmp_path / "x.npz") == m).all()

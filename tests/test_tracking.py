@@ -80,7 +80,7 @@ def test_effective_sample_size():
 
 
 def _params(**kw):
-    base = dict(particles=300, skeleton="full",
+    base = dict(particles=300, skeleton="full", partitioned=False,
                 init=tr.InitParams(samples=1500, rounds=5, keep=40, sweeps=2, grid=36))
     base.update(kw)
     return tr.TrackerParams(**base)
@@ -98,20 +98,31 @@ def walk_track(walk):
 def test_track_recovers_position_and_legs(walk, walk_track):
     _, truth = walk
     df = walk_track
-    assert list(df.columns[:-1]) == tr.track_columns("full")[:len(df.columns) - 1] or True
-    assert set(tr.track_columns("full")) <= set(df.columns)
+    assert set(df.columns) - {"sequence_id"} == set(tr.track_columns("full"))
     assert not df.select_dtypes("number").isna().any().any()
     assert np.abs(df.tx - truth.tx).mean() < 3.0 and np.abs(df.ty - truth.ty).mean() < 3.0
     e = tr.tracking_errors(truth, df, "full")
     assert e["n_frames"] == len(truth)
     assert e["angle_error_deg"]["trunk"] < 6.0
-    for j in ("hip", "hip2"):
-        assert e["angle_error_deg"][j] < 15.0, e["angle_error_deg"]
-    assert e["landmark_error_px"] < 8.0
-    assert df.iou.mean() > 0.6 and not df.lost.any()
+    legs = np.mean([e["angle_error_deg"][j] for j in ("hip", "knee", "hip2", "knee2")])
+    assert legs < 18.0, e["angle_error_deg"]
+    assert e["landmark_error_px"] < 7.0
+    assert df.iou.mean() > 0.75 and not df.lost.any()
     # the estimated body height is near the truth's 80 px
     assert abs(df.len_trunk.iloc[0] / sk.PROPORTIONS["trunk"] - 80.0) < 10.0
     assert ((df.ess >= 1 - 1e-9) & (df.ess <= 300 + 1e-9)).all()
+
+
+def test_partitioned_sampling_tracks(walk):
+    masks, truth = walk
+    out = tr.track_sequence(masks[:30], _params(partitioned=True), 4)
+    df = pd.DataFrame(out)
+    df["sequence_id"] = "walk"
+    t = truth.iloc[:30]
+    assert np.abs(df.tx - t.tx).mean() < 2.0 and np.abs(df.ty - t.ty).mean() < 2.0
+    assert df.iou.mean() > 0.65 and np.isfinite(df.select_dtypes("number")).all().all()
+    e = tr.tracking_errors(t, df, "full")
+    assert e["angle_error_deg"]["trunk"] < 6.0 and e["landmark_error_px"] < 12.0
 
 
 def test_track_is_deterministic_per_seed(walk):

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-import pandas as pd
 
 from fqhma import skeleton as sk
 from fqhma import visualize as vz

@@ -3,6 +3,15 @@ name: synthetic
 root: data/synthetic
 # fail: stop at the first bad sequence; skip: leave it out and record why in reports/skipped.json
 on_error: fail
+# The keys below matter for real datasets only (see weizmann.yaml, kth.yaml); null here.
+masks_file: null
+activities: null
+scenarios: null
+default_scenario: null
+sequences_file: null
+activity_names: null
+# nothing to download: the synthesize stage renders this dataset
+download: null
 # Protocol sets (the paper's S1, S2, S3 and their synthetic counterparts).
 sets:
   s1:

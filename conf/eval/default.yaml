@@ -15,7 +15,7 @@ n_jobs: 2
 hmm:
   states: 4
   # k-means codebook size (discrete symbols of the per-frame track features),
-  codebook_size: 16
+  codebook_size: 64
   # Baum-Welch iterations at most and the log-likelihood gain that stops it earlier,
   iterations: 20
   tol: 0.01

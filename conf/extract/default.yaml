@@ -3,13 +3,14 @@ source: video
 # Background subtraction (fqhma/silhouettes.py); distances are RGB grey levels (0..255), areas pixels.
 low: 18.0               # hysteresis low threshold on ||frame - background||
 high: 30.0              # a blob must contain at least one pixel above this
-shadow_min: 0.6         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_min, shadow_max] ...
+shadow_min: 0.3         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_min, shadow_max] ...
 shadow_max: 0.97
 shadow_chroma: 4.0      # ... and colour distortion ||I - aB|| below this
+shadow_texture: 0.15    # ... and local 7x7 correlation with the background above this (0: off)
 open_radius: 1          # morphological opening radius (px): removes isolated noise
 close_radius: 2         # closing radius (px): bridges small gaps in limbs
 max_hole: 50            # holes up to this area (px) are filled (not the loop of raised arms)
-min_area: 30            # a largest blob smaller than this (px) is noise: empty frame
+min_area: 80            # a largest blob smaller than this (px) is noise: empty frame
 background_frames: 300  # at most this many evenly spaced frames enter the median background
 illumination_window: 51  # px, odd: per-frame illumination gain = median filter of the brightness ratio (0: off)
 # Repair of the median background when the person stays in place (jack, wave, bend), from donor

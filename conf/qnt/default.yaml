@@ -1,11 +1,14 @@
 # Qualitative normalised template (eq. 15). Defaults chosen by leave-one-subject-out recognition on the
-# synthetic ground truth (benchmarks/bench_qnt_options.py; report of issue 3).
+# synthetic ground truth and its N=400 tracks (benchmarks/bench_qnt_options.py; report of issue 3).
 # m: time-normalised frames per QNT (about one gait cycle at 25 fps); integer >= 2
 m: 24
 # normalization: resample (crisp tracks resampled to m frames, then quantised; the note's reading) |
 # shift (as resample, recognition takes the minimum over the m circular time shifts; best here) |
 # cycle (one cycle cut by autocorrelation, resampled to m)
 normalization: shift
+# translation: tracked (states of the tracked landmarks' distances from the hip) | kinematics (landmark
+# states by fuzzy qualitative kinematics of the QNT's orientation states: eq. 15 read literally)
+translation: tracked
 # velocity: append angular-velocity and mean hip-speed features (speed separates walk/jog/run)
 velocity: true
 # angular_velocity: mean (each joint's mean |omega| over the sequence, on every frame; best here) |
@@ -17,6 +20,6 @@ angular_velocity_scale: 0.3
 # hip_speed_scale: leg lengths/frame mapped to 1 (clip(v/scale, 0, 1)); > 0
 hip_speed_scale: 0.25
 # velocity_weight: multiplies the angular-velocity features in the Euclidean metric; >= 0
-velocity_weight: 1.0
+velocity_weight: 2.0
 # hip_speed_weight: multiplies the hip-speed feature (repeated on all m frames); >= 0
-hip_speed_weight: 2.0
+hip_speed_weight: 4.0

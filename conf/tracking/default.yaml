@@ -39,3 +39,4 @@ resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every
 estimate: mean            # mean (weighted particle mean) | map (best particle)
 layers: 1                 # annealing layers per frame (1 = plain condensation; each adds a likelihood pass)
 layer_noise: 0.5          # noise of annealing layer l = layer_noise^l x the dynamics' noise
+partitioned: false        # partitioned sampling: torso, then each limb, noise+weight+resample in turn (1 + limbs likelihood passes per frame); false = plain condensation, one pass

@@ -10,6 +10,8 @@ section 7).
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from fqhma.skeleton import SKELETONS
@@ -46,6 +48,17 @@ def frame_features(tracks, joints=None) -> dict:
     return {ids[s]: f for s, f in zip(starts, np.split(feats, starts[1:]))}
 
 
+@functools.lru_cache(maxsize=1)
+def _controller():
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()  # scanning the loaded libraries is slow: once per process
+
+
+def _one_thread():
+    return _controller().limit(limits=1)
+
+
 class Codebook:
     """k-means vector quantiser of standardised frame features (the HMMs' discrete symbols).
 
@@ -69,14 +82,17 @@ class Codebook:
         if len(z) > self.max_fit_frames:
             z = z[np.random.default_rng(self.seed).choice(len(z), self.max_fit_frames, replace=False)]
         k = int(min(self.size, len(z)))
-        self.kmeans_ = KMeans(n_clusters=k, n_init=self.n_init, max_iter=100,
-                              random_state=self.seed).fit(z)
+        # one thread: on a few thousand frames OpenMP's start-up costs more than it saves (~4x)
+        with _one_thread():
+            self.kmeans_ = KMeans(n_clusters=k, n_init=self.n_init, max_iter=100,
+                                  random_state=self.seed).fit(z)
         return self
 
     def encode(self, frames: np.ndarray) -> np.ndarray:
         """Symbol (codeword index, int64) of every frame."""
         z = (np.asarray(frames, float) - self.mean_) / self.scale_
-        return self.kmeans_.predict(z).astype(np.int64)
+        with _one_thread():
+            return self.kmeans_.predict(z).astype(np.int64)
 
     def encode_all(self, sequences) -> list:
         """Symbols of every sequence of a list of ``(T_i, D)`` arrays (one k-means call)."""

@@ -170,6 +170,33 @@ def log_likelihoods(symbol_lists, pi, A, B, lam: float) -> np.ndarray:
                             np.asarray(B, float), float(lam))
 
 
+@njit(cache=True)
+def _baum_welch(symbols, offsets, pi, A, B, lam, n_iter, tol, pseudocount, history):
+    """Re-estimation loop in place on copies of pi, A, B; returns the number of iterations run."""
+    M, K = B.shape
+    n_done = 0
+    for it in range(n_iter):
+        start = np.zeros(M)
+        trans = np.zeros((M, M))
+        emis = np.zeros((M, K))
+        history[it] = _estep(symbols, offsets, pi, A, B, lam, start, trans, emis)
+        n_done = it + 1
+        s = start.sum()
+        if s > 0:
+            pi[:] = start / s
+        for i in range(M):
+            r = trans[i].sum()
+            if r > 0:
+                A[i] = trans[i] / r
+            e = emis[i] + pseudocount
+            r = e.sum()
+            if r > 0:
+                B[i] = e / r
+        if it >= 1 and history[it] - history[it - 1] < tol:
+            break
+    return n_done
+
+
 def baum_welch(symbol_lists, pi, A, B, lam: float, n_iter: int = 20, tol: float = 1e-2,
                pseudocount: float = 0.0):
     """Baum-Welch-style re-estimation of ``(pi, A, B)`` with the fuzzy forward-backward (note, sec. 7).
@@ -181,21 +208,11 @@ def baum_welch(symbol_lists, pi, A, B, lam: float, n_iter: int = 20, tol: float 
     Returns ``pi, A, B, history`` (summed log-likelihood before each update).
     """
     symbols, offsets = concat(symbol_lists)
-    pi, A, B = (np.array(x, float) for x in (pi, A, B))
-    history = []
-    for _ in range(int(n_iter)):
-        start, trans, emis = np.zeros_like(pi), np.zeros_like(A), np.zeros_like(B)
-        ll = _estep(symbols, offsets, pi, A, B, float(lam), start, trans, emis)
-        history.append(float(ll))
-        pi = start / start.sum()
-        rows = trans.sum(axis=1, keepdims=True)
-        A = np.where(rows > 0, trans / np.where(rows > 0, rows, 1.0), A)
-        emis += pseudocount
-        erows = emis.sum(axis=1, keepdims=True)
-        B = np.where(erows > 0, emis / np.where(erows > 0, erows, 1.0), B)
-        if len(history) >= 2 and history[-1] - history[-2] < tol:
-            break
-    return pi, A, B, history
+    pi, A, B = (np.array(x, dtype=np.float64) for x in (pi, A, B))
+    history = np.empty(max(int(n_iter), 1))
+    n = _baum_welch(symbols, offsets, pi, A, B, float(lam), int(n_iter), float(tol), float(pseudocount),
+                    history)
+    return pi, A, B, history[:n].tolist()
 
 
 def viterbi(symbols, pi, A, B, lam: float):
