@@ -122,6 +122,10 @@ stages:
         - fqhma/protocol.py
         - fqhma/qnt.py
         - fqhma/baselines
+        - fqhma/report.py
+        - fqhma/silhouettes.py
+        - fqhma/skeleton.py
+        - fqhma/fuzzy.py
         - fqhma/io.py
       params:
         - eval
@@ -140,6 +144,10 @@ stages:
             template: simple
             x: fpr
             y: tpr
+        - plots/${key}/confusion.png:
+            cache: false
+        - plots/${key}/roc.png:
+            cache: false
 
   accuracy:
     cmd: python -m stages.accuracy

@@ -4,7 +4,8 @@ hand-made inputs of the same size (tests/evaldata.py: 9 subjects x 8 activities 
 ~50 frames, 144 x 180 silhouettes). Prints each method's time and its ratio to the QNT's, and the
 n_jobs=2 / n_jobs=1 ratio.
 
-Usage: python -m benchmarks.bench_evaluate [set] [--handmade]   (from the repository root)
+Usage: python -m benchmarks.bench_evaluate [set] [--handmade] [--quick]   (from the repository root;
+outputs go to a scratch directory; --quick: n_jobs=2 only)
 """
 from __future__ import annotations
 
@@ -37,8 +38,10 @@ def main(argv):
                     m=24, size=(144, 180))
         print(f"hand-made inputs: {time.perf_counter() - t0:.1f} s in {tmp}")
         os.chdir(tmp)
-    else:
-        os.chdir(ROOT)
+    else:  # the pipeline's data, but outputs in a scratch directory (never over metrics/ or plots/)
+        tmp = Path(tempfile.mkdtemp(prefix="bench_eval_"))
+        (tmp / "data").symlink_to(ROOT / "data")
+        os.chdir(tmp)
     from stages.evaluate import run
 
     out = {}

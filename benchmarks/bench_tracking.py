@@ -8,8 +8,8 @@ figures are per-frame costs (prediction, likelihood, weights, resampling, estima
 search; ``plain`` is one condensation step per frame, ``partitioned`` (the pipeline's default) moves
 and weighs the torso and then each limb in turn (5 likelihood passes per frame for the full
 skeleton). The loop's frame rate at N particles is 1 / (passes x N x its measured time per particle). Rates are
-from the process's CPU time (one thread: the figure for one core even on a shared machine); the
-tracker's wall-clock rate is in parentheses.
+from the process's CPU time (one thread: the figure for one core even on a shared machine), best of
+``--repeat`` runs; the tracker's wall-clock rate is in parentheses.
 """
 from __future__ import annotations
 
@@ -50,6 +50,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=60)
     ap.add_argument("--loop-particles", type=int, default=40)
+    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs of each measurement")
     args = ap.parse_args()
     masks, pose, _ = rendered_walk(args.frames)
     # warm up the numba kernels
@@ -63,9 +64,11 @@ def main():
     x0 = np.array([pose["tx"], pose["ty"]] + [pose[j] for j in sk.get_skeleton("full").joints])
     X = model.clip(x0 + rng.normal(0, 0.05, (args.loop_particles, model.dim)))
     caps = model.capsules(X)
-    t0 = time.process_time()
-    ll_loop = lk.loop_log_likelihood(caps, masks[0], params)
-    loop_per_particle = (time.process_time() - t0) / len(caps)
+    loop_per_particle = np.inf
+    for _ in range(args.repeat):
+        t0 = time.process_time()
+        ll_loop = lk.loop_log_likelihood(caps, masks[0], params)
+        loop_per_particle = min(loop_per_particle, (time.process_time() - t0) / len(caps))
     ll_vec = lk.log_likelihood(caps, lk.prepare_frame(masks[0], params.edge_clip), params)
     assert np.allclose(ll_loop, ll_vec), "loop and kernel disagree"
 
@@ -76,15 +79,17 @@ def main():
     print("|---|---|---|---|---|---|")
     for n, part in ((400, False), (800, False), (2000, False), (400, True), (800, True), (2000, True)):
         p = tr.TrackerParams(particles=n, partitioned=part, init=tr.InitParams(pose=pose))
-        t0, w0 = time.process_time(), time.perf_counter()
-        tr.track_sequence(masks, p, 0)
-        fps = args.frames / (time.process_time() - t0)
-        fps_wall = args.frames / (time.perf_counter() - w0)
+        cpu, wall, cpu_ll = np.inf, np.inf, np.inf
         Xn = model.clip(x0 + rng.normal(0, 0.05, (n, model.dim)))
-        t0 = time.process_time()
-        for m in masks:
-            lk.log_likelihood(model.capsules(Xn), lk.prepare_frame(m, params.edge_clip), params)
-        fps_ll = args.frames / (time.process_time() - t0)
+        for _ in range(args.repeat):
+            t0, w0 = time.process_time(), time.perf_counter()
+            tr.track_sequence(masks, p, 0)
+            cpu, wall = min(cpu, time.process_time() - t0), min(wall, time.perf_counter() - w0)
+            t0 = time.process_time()
+            for m in masks:
+                lk.log_likelihood(model.capsules(Xn), lk.prepare_frame(m, params.edge_clip), params)
+            cpu_ll = min(cpu_ll, time.process_time() - t0)
+        fps, fps_wall, fps_ll = args.frames / cpu, args.frames / wall, args.frames / cpu_ll
         # the loop does the same likelihood passes: one per frame, or one per body part when partitioned
         passes = 1 + (int(tr.limb_partition(model).max()) if part else 0)
         fps_loop = 1.0 / (passes * n * loop_per_particle)

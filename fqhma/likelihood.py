@@ -15,10 +15,12 @@ Pixel convention: pixel ``(row i, column j)`` has its centre at image coordinate
 (y down); a pixel belongs to a capsule when its centre is within the capsule's radius of the segment.
 
 All particles are scored at once by :func:`render_stats`, a numba kernel that rasterises each
-particle's capsules as row spans (each capsule's slice by a pixel row is one interval, computed in
-closed form), merges them into runs, and counts pixels and distance sums with per-row prefix sums, so
-the cost grows with the body's height, not its area. :func:`loop_log_likelihood` is the straightforward
-per-particle loop of the same likelihood (full-image masks), used as the speed baseline and oracle.
+particle's capsules row by row (a capsule's slice by a pixel row is one interval, in closed form) into
+64-bit words aligned with the packed silhouette's, so that the model's area, its overlap with the
+silhouette and its outline (model pixels with a 4-neighbour outside: shifts and ANDs of the word rows)
+are popcounts; only the outline's few pixels are visited one by one to add their edge distances.
+:func:`loop_log_likelihood` is the straightforward per-particle loop of the same likelihood on
+full-image masks: the speed baseline and an oracle in the tests.
 """
 from __future__ import annotations
 
@@ -90,7 +92,8 @@ def silhouette_edges(mask: np.ndarray) -> np.ndarray:
 
 
 def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
-    """Prefix sums of ``mask`` (H, W) bool and of its edge distance transform, clipped at ``edge_clip`` px."""
+    """``mask`` (H, W) bool packed in 64-bit words, with its edge distance transform (pixels, clipped
+    at ``edge_clip``)."""
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")

@@ -6,9 +6,13 @@ angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with the
 joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
 :mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
 
+Options (defaults: plain condensation): a fraction of particles with wider noise on one body part;
+partitioned sampling (torso, then each limb: noise, weights, resampling in turn); annealed layers.
+
 The body's segment lengths come from its height, estimated from the first silhouettes (bounding box)
-and refined by the initial pose search, which finds the starting position and angles automatically
-(a manual initial pose may be given instead). Frames whose silhouette is empty (or too small) are
+and refined, with the drawn widths, by the initial pose search, which finds the starting position and
+angles automatically (a manual initial pose may be given instead). Knees bend one way: the search
+tries the body facing right and facing left and keeps the knee limits of the better fit. Frames whose silhouette is empty (or too small) are
 coasted on the dynamics and flagged ``lost``; so are frames where the estimate's overlap with the
 silhouette falls below a threshold. The output never contains NaN.
 """
@@ -589,6 +593,8 @@ def wide_noise_scale(n: int, parts: np.ndarray, noise: NoiseParams, rng: np.rand
     """Noise multipliers (n, D): a ``wide_fraction`` of the particles gets ``wide_factor`` on the
     dimensions of one body part drawn at random (a limb, or the torso), the rest 1. A whole-body
     wide step would spoil the other limbs; one part at a time lets a lost limb jump back."""
+    if noise.wide_fraction <= 0:
+        return np.ones((1, parts.size))  # one Gaussian: no draws spent
     n_parts = int(parts.max()) + 1
     wide = rng.random(n) < noise.wide_fraction
     which = rng.integers(0, n_parts, n)

@@ -9,3 +9,4 @@ tracking:
   n_jobs: 1
 eval:
   permutations: 5
+  n_jobs: 1
