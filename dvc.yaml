@@ -102,6 +102,8 @@ stages:
       - fqhma/qnt.py
       - fqhma/circle.py
       - fqhma/fuzzy.py
+      - fqhma/kinematics.py
+      - fqhma/skeleton.py
       - fqhma/io.py
     params:
       - circle

@@ -111,10 +111,11 @@ class TrackerParams:
     init: InitParams = field(default_factory=InitParams)
     limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
     min_area: int = 20               # px: smaller silhouettes count as empty
-    lost_iou: float = 0.2            # estimate IoU below this flags the frame lost
+    lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
     resample_threshold: float = 1.0  # resample when ESS < threshold * particles
     estimate: str = "mean"           # mean (weighted) | map (best particle)
+    refine: int = 0                  # local sweeps on the best particle per frame (0 = off)
     partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
     layers: int = 1                  # annealing layers per frame (1 = plain condensation)
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
@@ -387,6 +388,28 @@ def coordinate_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: 
     return x
 
 
+def local_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 9) -> np.ndarray:
+    """``sweeps`` rounds of local search around ``x``: every coordinate's ``n`` values in a window
+    (joints +-0.25 rad, tx and ty +-0.04 body heights) scored at once, one coordinate changed at a
+    time; then the state combining every coordinate's best value is tried too. The best is kept."""
+    x = x.copy()
+    D = model.dim
+    span = np.full(D, 0.25)
+    span[:2] = 0.04 * model.height
+    offsets = np.linspace(-1.0, 1.0, n)
+    rows = np.repeat(np.arange(D), n)
+    for _ in range(sweeps):
+        X = np.repeat(x[None], D * n, axis=0)
+        X[np.arange(D * n), rows] += np.tile(offsets, D) * span[rows]
+        X = model.clip(X)
+        ll = model.loglik(X, frame).reshape(D, n)
+        combined = model.clip(X.reshape(D, n, D)[np.arange(D), np.argmax(ll, axis=1), np.arange(D)][None])
+        l_comb = model.loglik(combined, frame)[0]
+        k = int(np.argmax(ll))
+        x = combined[0] if l_comb > ll.flat[k] else X[k].copy()
+    return x
+
+
 def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
     """Initial translation velocity (px/frame): median frame-to-frame motion of the silhouette's
     centroid over the first ``n`` consecutive non-empty ``frames`` (zero with fewer than two)."""
@@ -493,6 +516,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     iou = np.zeros(T)
     lost = np.zeros(T, bool)
     lost_run = 0
+    frames = []
     first = int(present[0]) if present.size else T
     for t in range(T):
         frame = lk.prepare_frame(masks[t], params.likelihood.edge_clip)
@@ -537,6 +561,14 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
                 X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
         stats = model.stats(X, frame)
         ll = lk.log_likelihood_from_stats(stats, frame.fg_area, params.likelihood)
+        if params.refine and not empty:
+            # local search from the best particle (one coordinate at a time, a small window);
+            # the refined state replaces the weakest particle, with its own likelihood
+            b, k = int(np.argmax(ll)), int(np.argmin(ll))
+            x_ref = local_sweeps(X[b], model, frame, params.refine)
+            X[k], V[k] = x_ref, V[b] + (x_ref - X[b])
+            stats[k] = model.stats(x_ref[None], frame)[0]
+            ll[k] = lk.log_likelihood_from_stats(stats[k:k + 1], frame.fg_area, params.likelihood)[0]
         m = ll.max()
         loglik[t] = m + np.log(np.mean(np.exp(ll - m)))
         if empty:
@@ -550,13 +582,19 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             est[t], est_v[t] = X[i], V[i]
         else:
             est[t], est_v[t] = weighted_mean(w, X), weighted_mean(w, V)
-        st = model.stats(est[t][None], frame)
-        iou[t] = lk.iou_from_stats(st, frame.fg_area)[0]
-        lost[t] = empty or iou[t] < params.lost_iou
+        frames.append(frame)
+        # lost: judged online by the best particle's overlap (the estimate's is computed below)
+        best_iou = lk.iou_from_stats(stats[int(np.argmax(w))][None], frame.fg_area)[0]
+        lost[t] = empty or best_iou < params.lost_iou
         lost_run = lost_run + 1 if lost[t] else 0
         if not empty and ess[t] < params.resample_threshold * N + 1e-9:
             idx = systematic_resample(w, rng)
             X, V = X[idx], V[idx]
+
+    # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
+    caps = model.capsules(est)
+    for t in range(T):
+        iou[t] = lk.iou_from_stats(lk.render_stats(caps[t:t + 1], frames[t]), frames[t].fg_area)[0]
 
     out = {"frame": np.arange(T, dtype=np.int32)}
     for i, name in enumerate(model.names):

@@ -1,5 +1,6 @@
 """Stage accuracy: Tables I-II of the paper on ground truth (synthetic data): tracking error before
-quantisation and state disagreement after it, per joint (Sec. II-C, Table II).
+quantisation and state disagreement after it, per joint (Sec. II-C, Table II); Table I's tracked
+arm angles and their states at t = 1, 13, 24 of the first sequence.
 
 Reads ``data/tracks.parquet`` and ``${dataset.root}/truth.parquet`` (absent for real datasets: the
 metrics then say so). Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``circle.orientation_offset``,
@@ -83,6 +84,17 @@ def run(cfg) -> None:
     for n, rows in PAPER_TABLE_II.items():
         for joint, (before, after) in rows.items():
             quant[f"paper.N{n}.{joint}.before_pct"], quant[f"paper.N{n}.{joint}.after_pct"] = before, after
+    # Table I: the arm chain's tracked angles (degrees) and their states in the first sequence, t = 1, 13, 24
+    from fqhma.circle import quantization_table
+
+    first = tracks[tracks["sequence_id"].astype(str) == tracks["sequence_id"].astype(str).min()].sort_values("frame")
+    circ = UnitCircle(**circle)
+    quant["table_i.sequence_id"] = str(first["sequence_id"].iloc[0])
+    for j in ("trunk", "shoulder", "elbow"):
+        rows = first[first["frame"].isin([0, 12, 23])]
+        for f, cell in zip(rows["frame"], quantization_table(rows[j].to_numpy(), circ)):
+            quant[f"table_i.{j}.t{int(f) + 1}.degrees"] = cell["degrees"]
+            quant[f"table_i.{j}.t{int(f) + 1}.state"] = cell["state"]
     write_json(METRICS / "tracking.json", tracking)
     write_json(METRICS / "quantization.json", quant)
     log.info("accuracy: %d frames; hip %.1f%% -> %.1f%%, knee %.1f%% -> %.1f%% (before -> after)", rep["n_frames"],

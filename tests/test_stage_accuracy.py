@@ -57,6 +57,11 @@ def test_accuracy_metrics(tmp_path, monkeypatch):
     assert q["paper.N800.thigh.before_pct"] == 6.5 and q["paper.N2000.knee.before_pct"] == 7.5
     assert t["S.error_px"] == pytest.approx(0, abs=1e-9) and t["A.error_px"] > 0  # the knee moves the ankle
     assert q["K.translation_after_pct"] == 0 and q["n_frames"] == len(truth)
+    first = sorted(truth.sequence_id)[0]
+    row = tracks[(tracks.sequence_id == first) & (tracks.frame == 12)].iloc[0]
+    assert q["table_i.sequence_id"] == first
+    assert q["table_i.shoulder.t13.degrees"] == pytest.approx(np.degrees(row.shoulder))
+    assert q["table_i.shoulder.t13.state"] == 1 + np.digitize(np.degrees(row.shoulder), np.degrees(edges))
 
 
 def test_accuracy_without_ground_truth(tmp_path, monkeypatch):

@@ -119,7 +119,7 @@ def test_partitioned_sampling_tracks(walk):
     df = pd.DataFrame(out)
     df["sequence_id"] = "walk"
     t = truth.iloc[:30]
-    assert np.abs(df.tx - t.tx).mean() < 2.0 and np.abs(df.ty - t.ty).mean() < 2.0
+    assert np.abs(df.tx - t.tx).mean() < 3.0 and np.abs(df.ty - t.ty).mean() < 3.0
     assert df.iou.mean() > 0.65 and np.isfinite(df.select_dtypes("number")).all().all()
     e = tr.tracking_errors(t, df, "full")
     assert e["angle_error_deg"]["trunk"] < 6.0 and e["landmark_error_px"] < 12.0

@@ -33,7 +33,7 @@ init:                     # automatic initialisation (unless pose is given)
   shape: true             # search the body height and the limb and trunk width scales too
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
-lost_iou: 0.2             # estimate IoU with the silhouette below this flags the frame lost
+lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
 estimate: mean            # mean (weighted particle mean) | map (best particle)
