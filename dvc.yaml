@@ -158,6 +158,7 @@ stages:
       - data/tracks.parquet
       - stages/accuracy.py
       - stages/_common.py
+      - fqhma/report.py
       - fqhma/circle.py
       - fqhma/fuzzy.py
       - fqhma/skeleton.py

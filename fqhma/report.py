@@ -186,14 +186,43 @@ def _by_particles(experiments, params, metrics_by_set) -> dict:
     return runs
 
 
+#: Table II of the paper: error rate (%) before -> after quantisation; its "thigh" is our hip.
+PAPER_TABLE_II = {800: {"hip": (6.5, 0.0), "knee": (15.6, 0.0)}, 2000: {"hip": (5.1, 0.0), "knee": (7.5, 0.0)}}
+
+
+def accuracy_table(quantization: dict, tracking: dict | None = None) -> list[str]:
+    """Table II (markdown lines): per joint, tracking error before quantisation (degrees and % of the
+    joint's range) and the % of frames whose orientation state differs from the truth's after it, with
+    the paper's figures for N = 800 and 2000 beside ours. ``quantization``/``tracking``: the flat
+    metrics of the ``accuracy`` stage."""
+    if not quantization.get("ground_truth"):
+        return []
+    N = quantization.get("particles")
+    joints = [k[: -len(".before_pct")] for k in quantization if k.endswith(".before_pct")
+              and not k.startswith("paper.")]
+    L = [f"## Table II: tracking error before and after quantisation (N = {N}, r = {quantization.get('r')})", "",
+         "before: mean absolute angle error, degrees and % of the joint's range; after: % of frames whose "
+         "orientation state differs from the ground truth's. Paper: N = 800 / N = 2000, before -> after "
+         "(% error), for the thigh (our hip) and the knee.", ""]
+    rows = []
+    for j in joints:
+        deg = (tracking or {}).get(f"{j}.mae_deg")
+        paper = " ; ".join(f"{PAPER_TABLE_II[n][j][0]:g} -> {PAPER_TABLE_II[n][j][1]:g}"
+                           for n in (800, 2000) if j in PAPER_TABLE_II[n]) or "–"
+        rows.append([j, "–" if deg is None else f"{deg:.1f}", f"{quantization[f'{j}.before_pct']:.1f}",
+                     f"{quantization[f'{j}.after_pct']:.1f}", paper])
+    return L + _table(["joint", "before (deg)", "before (% range)", "after (% frames)", "paper (800 ; 2000)"], rows) + [""]
+
+
 def render_results(metrics_by_set: dict, params: dict, experiments: list | None = None,
-                   figures: dict | None = None) -> str:
+                   figures: dict | None = None, accuracy: dict | None = None) -> str:
     """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
     in every cell (percent), the AUCs of Fig. 9, the figures, and the data and config behind ours.
 
     ``metrics_by_set``: set name (``s1, s2, s3``) -> the flat metrics of ``stages.evaluate``;
     ``params``: the composed configuration (dict); ``experiments``: :func:`parse_experiments` records
-    (other particle counts, Table VIII); ``figures``: set -> list of (caption, relative image path).
+    (other particle counts, Table VIII); ``figures``: set -> list of (caption, relative image path);
+    ``accuracy``: ``{"quantization": ..., "tracking": ...}`` metrics of the accuracy stage (Table II).
     """
     ds = params.get("dataset", {})
     tr = params.get("tracking", {})
@@ -222,6 +251,9 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         L.append(f"- Table VIII and the particle rows of Tables III-V also use {len(experiments)} runs from "
                  "`dvc exp show` (reports/experiments.json)")
     L.append("")
+
+    if accuracy and accuracy.get("quantization"):
+        L += accuracy_table(accuracy["quantization"], accuracy.get("tracking"))
 
     # Tables III-V
     for tab, title in (("III", "S1"), ("IV", "S2"), ("V", "S3")):

@@ -17,8 +17,6 @@ from stages._common import is_int, is_num, log, main, require
 TRACKS = Path("data/tracks.parquet")
 METRICS = Path("metrics")
 
-#: Table II of the paper (error rate %, before -> after quantisation); the paper's thigh is our hip.
-PAPER_TABLE_II = {800: {"thigh": (6.5, 0.0), "knee": (15.6, 0.0)}, 2000: {"thigh": (5.1, 0.0), "knee": (7.5, 0.0)}}
 
 
 def run(cfg) -> None:
@@ -38,6 +36,7 @@ def run(cfg) -> None:
 
     from fqhma.circle import UnitCircle, quantization_report
     from fqhma.io import write_json
+    from fqhma.report import PAPER_TABLE_II
 
     if not TRACKS.exists():
         raise FileNotFoundError(f"{TRACKS}: no track table; run the track stage first")

@@ -60,8 +60,10 @@ def run(cfg, argv=None):
             raise ValueError(f"{exp}: not JSON ({e})") from None
     figures = {s: [(f"{s}: {name}", f"../plots/{s}/{name}.png") for name in ("confusion", "roc")
                    if (PLOTS / s / f"{name}.png").exists()] for s in metrics}
+    accuracy = {k: json.loads((METRICS / f"{k}.json").read_text())
+                for k in ("quantization", "tracking") if (METRICS / f"{k}.json").exists()}
     params = OmegaConf.to_container(cfg, resolve=True)
-    write_text(REPORTS / "results.md", render_results(metrics, params, experiments, figures))
+    write_text(REPORTS / "results.md", render_results(metrics, params, experiments, figures, accuracy))
     log.info("wrote %s (sets %s)", REPORTS / "results.md", sorted(metrics))
 
 

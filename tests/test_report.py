@@ -104,3 +104,15 @@ def test_stage_writes_results_with_figures(tmp_path, monkeypatch):
     assert "![s2: confusion](../plots/s2/confusion.png)" in text and "![s2: roc](../plots/s2/roc.png)" in text
     assert re.search(r"\| S2 \| 62 / 61\.0 \|", text) and "| S1 | 54 / – |" in text
     assert (tmp_path / "plots" / "s2" / "roc.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_table_ii_puts_the_papers_figures_beside_ours():
+    from fqhma.report import accuracy_table
+
+    q = {"ground_truth": True, "particles": 800, "r": 16, "hip.before_pct": 5.25, "hip.after_pct": 40.0,
+         "knee.before_pct": 6.0, "knee.after_pct": 45.5}
+    lines = accuracy_table(q, {"hip.mae_deg": 14.2, "knee.mae_deg": 19.0})
+    assert lines[0].startswith("## Table II") and "N = 800" in lines[0]
+    hip = next(x for x in lines if x.startswith("| hip "))
+    assert "14.2" in hip and "5.2" in hip and "40.0" in hip and "6.5 -> 0" in hip and "5.1 -> 0" in hip
+    assert accuracy_table({"ground_truth": False}) == []

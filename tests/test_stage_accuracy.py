@@ -54,7 +54,7 @@ def test_accuracy_metrics(tmp_path, monkeypatch):
     expect = 100 * np.mean(np.digitize(truth["knee"], edges) != np.digitize(sk.wrap(truth["knee"] + 0.1), edges))
     assert q["knee.after_pct"] == pytest.approx(expect, abs=1.0)
     assert q["knee.after_far_pct"] == 0  # 0.1 rad never jumps two states
-    assert q["paper.N800.thigh.before_pct"] == 6.5 and q["paper.N2000.knee.before_pct"] == 7.5
+    assert q["paper.N800.hip.before_pct"] == 6.5 and q["paper.N2000.knee.before_pct"] == 7.5
     assert t["S.error_px"] == pytest.approx(0, abs=1e-9) and t["A.error_px"] > 0  # the knee moves the ankle
     assert q["K.translation_after_pct"] == 0 and q["n_frames"] == len(truth)
     first = sorted(truth.sequence_id)[0]
