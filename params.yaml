@@ -149,6 +149,7 @@ tracking:
   layers: 1
   layer_noise: 0.5
   partitioned: false
+  refine: 4
 circle:
   r: 16
   s: 12

@@ -5,9 +5,10 @@ Usage: ``python benchmarks/bench_tracking.py [--frames 60] [--loop-particles 40]
 
 The silhouettes are a rendered walk (80 px tall body). The tracker starts from a manual pose, so the
 figures are per-frame costs (prediction, likelihood, weights, resampling, estimate), not the initial
-search; ``plain`` is one condensation step per frame, ``partitioned`` (the pipeline's default) moves
-and weighs the torso and then each limb in turn (5 likelihood passes per frame for the full
-skeleton). The loop's frame rate at N particles is 1 / (passes x N x its measured time per particle). Rates are
+search. ``default`` is the pipeline's tracker (condensation plus 4 rounds of local search on the
+best particle), ``plain`` one condensation step per frame, ``partitioned`` moves and weighs the torso
+and then each limb in turn. The loop's frame rate is 1 / (E x its measured time per particle), E the
+tracker's likelihood evaluations per frame (counted); "likelihood-only" scores N particles per frame. Rates are
 from the process's CPU time (one thread: the figure for one core even on a shared machine), best of
 ``--repeat`` runs; the tracker's wall-clock rate is in parentheses.
 """
@@ -74,11 +75,24 @@ def main():
 
     print(f"# one core; {args.frames} frames of 180 x 144; loop measured on {len(caps)} particles "
           f"({loop_per_particle * 1e3:.3f} ms per particle)")
-    print("| particles | sampling | tracker frames/s (wall) | likelihood-only frames/s | loop frames/s "
-          "| tracker / loop |")
-    print("|---|---|---|---|---|---|")
-    for n, part in ((400, False), (800, False), (2000, False), (400, True), (800, True), (2000, True)):
-        p = tr.TrackerParams(particles=n, partitioned=part, init=tr.InitParams(pose=pose))
+    print("| particles | tracker | likelihood evaluations / frame | tracker frames/s (wall) "
+          "| likelihood-only frames/s | loop frames/s | tracker / loop |")
+    print("|---|---|---|---|---|---|---|")
+    configs = [("default (refine 4)", {}), ("plain (refine 0)", {"refine": 0}),
+               ("partitioned", {"refine": 0, "partitioned": True})]
+    for (label, kw), n in ((c, n) for c in configs for n in (400, 800, 2000)):
+        p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose), **kw)
+        # likelihood evaluations per frame, counted on one run: the loop would do as many
+        count = [0]
+        orig = lk.render_stats
+
+        def counting(caps, frame, _orig=orig):
+            count[0] += len(caps)
+            return _orig(caps, frame)
+        lk.render_stats = counting
+        tr.track_sequence(masks, p, 0)
+        lk.render_stats = orig
+        evals = count[0] / args.frames
         cpu, wall, cpu_ll = np.inf, np.inf, np.inf
         Xn = model.clip(x0 + rng.normal(0, 0.05, (n, model.dim)))
         for _ in range(args.repeat):
@@ -90,10 +104,8 @@ def main():
                 lk.log_likelihood(model.capsules(Xn), lk.prepare_frame(m, params.edge_clip), params)
             cpu_ll = min(cpu_ll, time.process_time() - t0)
         fps, fps_wall, fps_ll = args.frames / cpu, args.frames / wall, args.frames / cpu_ll
-        # the loop does the same likelihood passes: one per frame, or one per body part when partitioned
-        passes = 1 + (int(tr.limb_partition(model).max()) if part else 0)
-        fps_loop = 1.0 / (passes * n * loop_per_particle)
-        print(f"| {n} | {'partitioned' if part else 'plain'} | {fps:.0f} ({fps_wall:.0f}) | {fps_ll:.0f} | "
+        fps_loop = 1.0 / (evals * loop_per_particle)
+        print(f"| {n} | {label} | {evals:.0f} | {fps:.0f} ({fps_wall:.0f}) | {fps_ll:.0f} | "
               f"{fps_loop:.3f} | {fps / fps_loop:.0f}x |")
 
 

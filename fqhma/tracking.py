@@ -6,8 +6,11 @@ angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with the
 joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
 :mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
 
-Options (defaults: plain condensation): a fraction of particles with wider noise on one body part;
-partitioned sampling (torso, then each limb: noise, weights, resampling in turn); annealed layers.
+Each frame (default) the best particle is also refined by a few rounds of local coordinate search,
+and the result replaces the weakest particle (a hybrid of condensation and local optimisation, as in
+"smart" particle filters; ``refine: 0`` is plain condensation). Options: a fraction of particles with
+wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
+resampling in turn); annealed layers.
 
 The body's segment lengths come from its height, estimated from the first silhouettes (bounding box)
 and refined, with the drawn widths, by the initial pose search, which finds the starting position and
@@ -115,7 +118,7 @@ class TrackerParams:
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
     resample_threshold: float = 1.0  # resample when ESS < threshold * particles
     estimate: str = "mean"           # mean (weighted) | map (best particle)
-    refine: int = 0                  # local sweeps on the best particle per frame (0 = off)
+    refine: int = 4                  # local sweeps on the best particle per frame (0 = off)
     partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
     layers: int = 1                  # annealing layers per frame (1 = plain condensation)
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
@@ -128,6 +131,8 @@ class TrackerParams:
             raise ValueError(f"estimate = {self.estimate!r}: allowed are mean, map")
         if not (0.0 <= self.damping <= 1.0):
             raise ValueError(f"damping = {self.damping!r} must be in [0, 1]")
+        if not (isinstance(self.refine, (int, np.integer)) and self.refine >= 0):
+            raise ValueError(f"refine = {self.refine!r} must be an integer >= 0")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
 

@@ -103,19 +103,33 @@ def test_track_recovers_position_and_legs(walk, walk_track):
     assert np.abs(df.tx - truth.tx).mean() < 3.0 and np.abs(df.ty - truth.ty).mean() < 3.0
     e = tr.tracking_errors(truth, df, "full")
     assert e["n_frames"] == len(truth)
-    assert e["angle_error_deg"]["trunk"] < 6.0
+    assert e["angle_error_deg"]["trunk"] < 5.0
+    for j in ("hip", "hip2"):
+        assert e["angle_error_deg"][j] < 8.0, e["angle_error_deg"]
     legs = np.mean([e["angle_error_deg"][j] for j in ("hip", "knee", "hip2", "knee2")])
-    assert legs < 18.0, e["angle_error_deg"]
-    assert e["landmark_error_px"] < 7.0
-    assert df.iou.mean() > 0.75 and not df.lost.any()
+    assert legs < 10.0, e["angle_error_deg"]
+    assert e["landmark_error_px"] < 6.0
+    assert df.iou.mean() > 0.8 and not df.lost.any()
     # the estimated body height is near the truth's 80 px
     assert abs(df.len_trunk.iloc[0] / sk.PROPORTIONS["trunk"] - 80.0) < 10.0
     assert ((df.ess >= 1 - 1e-9) & (df.ess <= 300 + 1e-9)).all()
 
 
+def test_plain_condensation_tracks(walk):
+    masks, truth = walk
+    out = tr.track_sequence(masks[:30], _params(refine=0), 4)
+    df = pd.DataFrame(out)
+    df["sequence_id"] = "walk"
+    t = truth.iloc[:30]
+    assert np.abs(df.tx - t.tx).mean() < 3.0 and np.abs(df.ty - t.ty).mean() < 3.0
+    assert df.iou.mean() > 0.7
+    e = tr.tracking_errors(t, df, "full")
+    assert e["angle_error_deg"]["trunk"] < 6.0 and e["landmark_error_px"] < 9.0
+
+
 def test_partitioned_sampling_tracks(walk):
     masks, truth = walk
-    out = tr.track_sequence(masks[:30], _params(partitioned=True), 4)
+    out = tr.track_sequence(masks[:30], _params(partitioned=True, refine=0), 4)
     df = pd.DataFrame(out)
     df["sequence_id"] = "walk"
     t = truth.iloc[:30]
@@ -220,3 +234,19 @@ def test_schema_metadata():
     assert {b"units", b"angle_convention", b"skeleton"} <= set(s.metadata)
     assert s.field("frame").type == "int32" and s.field("lost").type == "bool"
     assert "shoulder2" not in s.names and "W_x" in s.names and "Hd_y" in s.names
+
+
+def test_local_sweeps_climb_towards_the_truth(walk):
+    masks, truth = walk
+    r = truth.iloc[5]
+    x_true = np.array([r.tx, r.ty] + [r[j] for j in FULL.joints])
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    frame = lk.prepare_frame(masks[5], model.params.likelihood.edge_clip)
+    rng = np.random.default_rng(0)
+    x0 = x_true + np.r_[rng.normal(0, 1.5, 2), rng.normal(0, 0.12, FULL.n_joints)]
+    x1 = tr.local_sweeps(x0, model, frame, 4)
+    l0, l1, lt = (model.loglik(v[None], frame)[0] for v in (x0, x1, x_true))
+    assert l0 < l1 <= lt + 1e-9  # better than the start, never past the exact pose
+    legs = [2 + FULL.joint_index(j) for j in ("hip", "knee", "hip2", "knee2")]
+    assert np.abs(x1[legs] - x_true[legs]).mean() < np.abs(x0[legs] - x_true[legs]).mean()
+    assert np.abs(x1[:2] - x_true[:2]).mean() < 1.0
