@@ -70,10 +70,25 @@ stages:
       - fqhma/skeleton.py
       - fqhma/silhouettes.py
       - fqhma/io.py
+    # every tracking key but n_jobs, which does not change the result (a test checks it)
     params:
       - tracking.particles
       - tracking.seed
       - tracking.skeleton
+      - tracking.noise
+      - tracking.damping
+      - tracking.likelihood
+      - tracking.init
+      - tracking.limits
+      - tracking.min_area
+      - tracking.lost_iou
+      - tracking.reinit_after
+      - tracking.resample_threshold
+      - tracking.estimate
+      - tracking.refine
+      - tracking.partitioned
+      - tracking.layers
+      - tracking.layer_noise
     outs:
       - data/tracks.parquet
 
