@@ -173,6 +173,8 @@ stages:
       - data/tracks.parquet
       - stages/accuracy.py
       - stages/_common.py
+      - fqhma/tracking.py
+      - fqhma/likelihood.py
       - fqhma/report.py
       - fqhma/circle.py
       - fqhma/fuzzy.py

@@ -45,13 +45,19 @@ def run(cfg) -> None:
     base = {"particles": particles, "skeleton": skeleton, "n_sequences": int(tracks["sequence_id"].nunique())}
     tracking = dict(base, mean_iou=float(tracks["iou"].mean()) if "iou" in tracks else None,
                     lost_pct=float(100 * tracks["lost"].mean()) if "lost" in tracks else None)
+    if "iou" in tracks:  # per activity: the real-silhouette bar of the tracker (no truth needed)
+        tracking.update({f"iou.{a}": float(v) for a, v in tracks.groupby("activity")["iou"].mean().items()})
     if not truth_path.exists():
         log.info("accuracy: %s absent (a real dataset): no ground-truth figures", truth_path)
         write_json(METRICS / "tracking.json", dict(tracking, ground_truth=False))
         write_json(METRICS / "quantization.json", dict(base, ground_truth=False))
         return
+    from fqhma.tracking import align_sides
+
     truth = pq.read_table(truth_path).to_pandas()
     try:
+        # a silhouette cannot tell left from right: compare with the side labelling that fits each sequence
+        truth = align_sides(truth, tracks, skeleton)
         rep = quantization_report(truth, tracks, skeleton, UnitCircle(**circle))
     except ValueError as e:
         raise ValueError(f"{TRACKS} vs {truth_path}: {e}") from None

@@ -250,3 +250,30 @@ def test_local_sweeps_climb_towards_the_truth(walk):
     legs = [2 + FULL.joint_index(j) for j in ("hip", "knee", "hip2", "knee2")]
     assert np.abs(x1[legs] - x_true[legs]).mean() < np.abs(x0[legs] - x_true[legs]).mean()
     assert np.abs(x1[:2] - x_true[:2]).mean() < 1.0
+
+
+def test_align_sides_undoes_a_left_right_swap():
+    """Tracks that follow the truth with legs (and arms) relabelled give zero error once sides are matched,
+    and large strict errors; the relabelled truth describes the same segment directions (forward kinematics)."""
+    from fqhma.tracking import align_sides, mirror_angle, tracking_errors
+    from tests.test_stage_quantize import make_tracks
+
+    truth = make_tracks(n_per_class=1, n_frames=30, skeleton="full", noise=0.0)
+    for j in ("hip2", "knee2", "shoulder2", "elbow2"):  # make the two sides differ
+        truth[j] = sk.wrap(truth[j] + 0.4)
+    tracks = truth.copy()
+    for a, b in (("hip", "hip2"), ("knee", "knee2"), ("shoulder", "shoulder2"), ("elbow", "elbow2")):
+        tracks[a], tracks[b] = mirror_angle(b, truth[b]), mirror_angle(a, truth[a])
+    for a, b in (("K", "K2"), ("A", "A2"), ("E", "E2"), ("W", "W2")):
+        for c in "xy":
+            tracks[f"{a}_{c}"], tracks[f"{b}_{c}"] = truth[f"{b}_{c}"], truth[f"{a}_{c}"]
+    aligned = align_sides(truth, tracks, "full")
+    for j in ("hip", "knee2", "shoulder", "elbow2"):
+        np.testing.assert_allclose(sk.angle_difference(aligned[j], tracks[j]), 0.0, atol=1e-9)
+    err = tracking_errors(truth, tracks, "full")
+    assert max(err["angle_error_deg"].values()) < 1e-6 and err["landmark_error_px"] < 1e-6
+    assert err["strict"]["angle_error_deg"]["hip"] > 1.0
+    # mirrored angles give the same segment directions
+    d_t = sk.segment_directions({j: truth[j].to_numpy() for j in sk.get_skeleton("full").joints})
+    d_a = sk.segment_directions({j: aligned[j].to_numpy() for j in sk.get_skeleton("full").joints})
+    np.testing.assert_allclose(sk.angle_difference(d_a["thigh"], d_t["thigh2"]), 0.0, atol=1e-9)
