@@ -12,21 +12,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from stages._common import is_int, is_num, log, main, require
+from stages._common import is_int, log, main, require
+from stages.quantize import circle_params
 
 TRACKS = Path("data/tracks.parquet")
 METRICS = Path("metrics")
 
 
-
 def run(cfg) -> None:
-    circle = {
-        "r": require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "s": require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "kappa0": float(require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")),
-        "orientation_offset": float(require(cfg, "circle.orientation_offset", lambda v: is_num(v) and 0 <= v < 1,
-                                            "a number in [0, 1) (state spacings)")),
-    }
+    circle = circle_params(cfg)
     skeleton = require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
     particles = require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     root = Path(require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a path"))

@@ -10,20 +10,10 @@ import json
 from pathlib import Path
 
 from stages._common import is_int, is_num, log, main, require
+from stages.quantize import circle_params  # the same circle.* checks as the quantize stage
 
 STATES = Path("data/states.parquet")
 QNT = Path("data/qnt.parquet")
-
-
-def circle_params(cfg) -> dict:
-    """Validated ``circle.*`` values (as the quantize stage checks them)."""
-    return {
-        "r": require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "s": require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "kappa0": float(require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")),
-        "orientation_offset": float(require(cfg, "circle.orientation_offset", lambda v: is_num(v) and 0 <= v < 1,
-                                            "a number in [0, 1) (state spacings)")),
-    }
 
 
 def qnt_params(cfg) -> dict:

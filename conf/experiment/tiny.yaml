@@ -7,6 +7,9 @@ defaults:
 tracking:
   particles: 60
   n_jobs: 1
+  init:        # a cheaper initial pose search: the tiny run checks the plumbing, not the accuracy
+    samples: 600
+    rounds: 3
 eval:
   permutations: 5
   n_jobs: 1
