@@ -113,6 +113,7 @@ stages:
     deps:
       - data/states.parquet
       - stages/qnt.py
+      - stages/quantize.py
       - stages/_common.py
       - fqhma/qnt.py
       - fqhma/circle.py
@@ -138,6 +139,8 @@ stages:
         - stages/_common.py
         - fqhma/protocol.py
         - fqhma/qnt.py
+        - fqhma/circle.py
+        - fqhma/kinematics.py
         - fqhma/baselines
         - fqhma/report.py
         - fqhma/silhouettes.py
@@ -172,6 +175,7 @@ stages:
       - ${dataset.root}
       - data/tracks.parquet
       - stages/accuracy.py
+      - stages/quantize.py
       - stages/_common.py
       - fqhma/tracking.py
       - fqhma/likelihood.py

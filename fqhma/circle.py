@@ -41,9 +41,10 @@ class UnitCircle:
     """The fuzzy qualitative unit circle: ``r`` orientation and ``s`` translation states (eq. 3).
 
     ``orientation_offset`` (*ours*, in units of the state spacing ``(kappa0 + 1) alpha``) turns the
-    orientation quantity space on the circle: 0 puts a crossing at every multiple of ``2 pi / r``
-    starting at 0, hence at ``pi``, the upright trunk and the straight knee and hip of
-    :mod:`fqhma.skeleton`; 0.5 centres a state on ``pi`` instead.
+    orientation quantity space on the circle: 0 puts the cut ``0 = 2 pi`` on the edge between states
+    ``r`` and 1 and the crossings at ``((kappa0 + 1) i - 1/2) alpha`` (eq. 6 corrected; for even ``r``
+    one of them is ``pi``, the upright trunk and the straight knee and hip of :mod:`fqhma.skeleton`);
+    0.5 centres a state on ``pi`` instead.
     """
 
     r: int = 16

@@ -197,7 +197,7 @@ def _read_original_masks(path: str, mtime_ns: int, size: int):
 
 def _weizmann(root: Path, cfg) -> list[Sequence]:
     source = cfg.get("_source", "video")
-    masks_file = root / cfg.get("masks_file", "classification_masks.mat")
+    masks_file = root / (cfg.get("masks_file") or "classification_masks.mat")
     videos = {}
     for p in sorted(root.rglob("*")):
         if p.suffix.lower() == ".avi" and p.is_file():
@@ -276,7 +276,7 @@ def _kth(root: Path, cfg) -> list[Sequence]:
     names = dict(KTH_ACTIVITY_NAMES)
     names.update(cfg.get("activity_names") or {})
     scenarios = cfg.get("scenarios")
-    seq_file = root / cfg.get("sequences_file", "00sequences.txt")
+    seq_file = root / (cfg.get("sequences_file") or "00sequences.txt")
     ranges = parse_kth_sequences(seq_file) if seq_file.exists() else {}
     clips = {}
     for p in sorted(root.rglob("*")):
