@@ -29,3 +29,25 @@ def test_overrides_select_groups_and_values():
     cfg = compose.composed(["circle.r=8", "synthetic=tiny"])
     assert cfg["circle"]["r"] == 8
     assert cfg["synthetic"] == OmegaConf.to_container(OmegaConf.load(ROOT / "conf/synthetic/tiny.yaml"))
+
+
+def _declared_params():
+    """Every params key that a stage of dvc.yaml declares (foreach items expanded by hand for sets)."""
+    import yaml
+
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    keys = set()
+    for st in stages.values():
+        body = st.get("do", st)
+        for p in body.get("params", []):
+            if isinstance(p, str) and "${" not in p:
+                keys.add(p)
+    return keys
+
+
+def test_every_dataset_config_has_the_keys_the_stages_declare():
+    """DVC refuses to run a stage whose declared param is missing: every dataset group must have them."""
+    for f in sorted((ROOT / "conf" / "dataset").glob("*.yaml")):
+        cfg = OmegaConf.create(compose.composed([f"dataset={f.stem}"]))
+        missing = [k for k in _declared_params() if OmegaConf.select(cfg, k, default="<none>") == "<none>"]
+        assert not missing, f"dataset={f.stem} lacks {missing}"

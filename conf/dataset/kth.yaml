@@ -6,6 +6,8 @@ name: kth
 root: data/kth
 # fail: stop at the first bad sequence; skip: leave it out and record why in reports/skipped.json
 on_error: fail
+# Weizmann-only key (see weizmann.yaml), null here
+masks_file: null
 sequences_file: 00sequences.txt
 # scenarios d1 outdoors, d2 outdoors with scale variation, d3 other clothes, d4 indoors (null: all)
 scenarios: [d1, d2, d3, d4]

@@ -9,6 +9,11 @@ on_error: fail
 masks_file: classification_masks.mat
 # extract only these activities (null: all found)
 activities: null
+# KTH-only keys (see kth.yaml), null here
+sequences_file: null
+scenarios: null
+default_scenario: null
+activity_names: null
 # download stage: official files, fetched into `root` when absent (see fqhma/download.py)
 download:
   base_url: http://www.wisdom.weizmann.ac.il/~vision/VideoAnalysis/Demos/SpaceTimeActions/DB/
