@@ -9,6 +9,7 @@ stages:
       - stages/_common.py
       - fqhma/synthetic.py
       - fqhma/render.py
+      - fqhma/video.py
       - fqhma/skeleton.py
       - fqhma/io.py
     params:

@@ -21,9 +21,9 @@ import yaml
 
 
 def _load(path):
-    with np.load(path) as z:
-        shape = tuple(int(v) for v in z["shape"])
-        return np.unpackbits(z["masks"], axis=-1, count=shape[2]).reshape(shape).astype(bool)
+    from fqhma.io import load_masks
+
+    return load_masks(path)
 
 
 def _job(args):

@@ -191,24 +191,16 @@ FOURCCS = ("FFV1", "MJPG")
 
 
 def write_avi(path, frames, fps: float, fourcc: str = "FFV1") -> None:
-    """Write RGB frames (T, H, W, 3) uint8 to an AVI file with OpenCV (``FFV1`` lossless, or ``MJPG``).
-    ``path`` must end in ``.avi``; the caller makes it atomic."""
-    import cv2
+    """Write RGB frames (T, H, W, 3) uint8 to an AVI file (``FFV1`` lossless, or ``MJPG``) with the
+    project's writer (:func:`fqhma.video.write_video`). ``path`` must end in ``.avi``; the caller makes it atomic."""
+    from fqhma.video import write_video
 
     frames = np.asarray(frames)
     if frames.ndim != 4 or frames.shape[-1] != 3 or frames.dtype != np.uint8:
         raise ValueError(f"{path}: frames must be (T, H, W, 3) uint8, got {frames.shape} {frames.dtype}")
     if fourcc not in FOURCCS:
         raise ValueError(f"codec {fourcc!r}: allowed {list(FOURCCS)}")
-    T, h, w, _ = frames.shape
-    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*fourcc), float(fps), (w, h))
-    if not vw.isOpened():
-        raise ValueError(f"{path}: OpenCV cannot open a {fourcc} AVI writer")
-    try:
-        for f in frames:
-            vw.write(np.ascontiguousarray(f[..., ::-1]))
-    finally:
-        vw.release()
+    write_video(path, frames[..., ::-1], fps=fps, fourcc=fourcc)  # OpenCV writes BGR
 
 
 def read_avi(path) -> np.ndarray:
@@ -233,9 +225,7 @@ def read_avi(path) -> np.ndarray:
 
 
 def write_masks(path, masks) -> None:
-    """True silhouettes in the format of ``data/silhouettes`` (docs/architecture.md): ``masks`` =
-    packbits of (T, H, W) bool along the last axis, ``shape``; written atomically."""
-    from fqhma.io import write_npz
+    """True silhouettes in the format of ``data/silhouettes`` (:func:`fqhma.io.save_masks`)."""
+    from fqhma.io import save_masks
 
-    masks = np.asarray(masks, bool)
-    write_npz(Path(path), masks=np.packbits(masks, axis=-1), shape=np.array(masks.shape, np.int64))
+    save_masks(Path(path), np.asarray(masks, bool))

@@ -34,36 +34,8 @@ import numpy as np
 # Mask files
 
 
-def save_masks(path, masks) -> None:
-    """Write bool masks (T, H, W) as ``np.packbits`` along the last axis plus ``shape``, atomically."""
-    from fqhma.io import write_npz
-
-    masks = np.asarray(masks)
-    if masks.ndim != 3:
-        raise ValueError(f"{path}: masks must be (T, H, W), got shape {masks.shape}")
-    write_npz(path, masks=np.packbits(masks.astype(bool), axis=-1),
-              shape=np.asarray(masks.shape, dtype=np.int64))
-
-
-def load_masks(path) -> np.ndarray:
-    """Read a mask file of :func:`save_masks` -> bool (T, H, W); errors name the file and the problem."""
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: silhouette file not found")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            if "masks" not in z or "shape" not in z:
-                raise ValueError(f"{path}: not a silhouette file (needs arrays 'masks' and 'shape', "
-                                 f"has {sorted(z.files)})")
-            packed, shape = z["masks"], tuple(int(s) for s in z["shape"])
-    except ValueError:
-        raise
-    except Exception as e:  # zip/npy corruption
-        raise ValueError(f"{path}: unreadable silhouette file ({type(e).__name__}: {e})") from None
-    if len(shape) != 3 or packed.ndim != 3 or packed.shape[:2] != shape[:2] \
-            or packed.shape[2] != (shape[2] + 7) // 8:
-        raise ValueError(f"{path}: packed masks {packed.shape} do not match shape {shape}")
-    return np.unpackbits(packed, axis=-1, count=shape[2]).astype(bool)
+# the one definition of the mask file format is in fqhma.io (also used by the synthesiser)
+from fqhma.io import load_masks, save_masks  # noqa: E402,F401
 
 
 # ---------------------------------------------------------------------------------------------------
