@@ -178,8 +178,7 @@ stages:
       - stages/accuracy.py
       - stages/quantize.py
       - stages/_common.py
-      - fqhma/tracking.py
-      - fqhma/likelihood.py
+      - fqhma/accuracy.py
       - fqhma/report.py
       - fqhma/circle.py
       - fqhma/fuzzy.py

@@ -35,10 +35,10 @@ def rendered_walk(T, height=80.0, H=144, W=180):
     a = {"trunk": np.pi + 0.04 * np.sin(2 * w * t), "shoulder": np.pi / 2 + 0.35 * np.sin(w * t + np.pi),
          "elbow": np.pi + 0.3 + 0.2 * np.sin(w * t), "hip": np.pi + 0.4 * np.sin(w * t),
          "knee": np.pi - 0.35 - 0.3 * np.sin(w * t + 1.2),
-         "shoulder2": tr.mirror_angle("shoulder", np.pi / 2 + 0.35 * np.sin(w * t)),
-         "elbow2": tr.mirror_angle("elbow", np.pi + 0.3 + 0.2 * np.sin(w * t + np.pi)),
-         "hip2": tr.mirror_angle("hip", np.pi + 0.4 * np.sin(w * t + np.pi)),
-         "knee2": tr.mirror_angle("knee", np.pi - 0.35 - 0.3 * np.sin(w * t + np.pi + 1.2))}
+         "shoulder2": sk.mirror_angle("shoulder", np.pi / 2 + 0.35 * np.sin(w * t)),
+         "elbow2": sk.mirror_angle("elbow", np.pi + 0.3 + 0.2 * np.sin(w * t + np.pi)),
+         "hip2": sk.mirror_angle("hip", np.pi + 0.4 * np.sin(w * t + np.pi)),
+         "knee2": sk.mirror_angle("knee", np.pi - 0.35 - 0.3 * np.sin(w * t + np.pi + 1.2))}
     tx, ty = 50 + 1.0 * t, np.full(T, 72.0)
     L, R = lk.body_dimensions(height)
     caps = lk.particle_capsules(a, tx, ty, L, R, sk.get_skeleton("full"))

@@ -48,7 +48,7 @@ def main():
     ap.add_argument("--set", nargs="*", default=[])
     args = ap.parse_args()
 
-    from fqhma.tracking import tracking_errors
+    from fqhma.accuracy import tracking_errors
 
     index = pd.read_parquet(args.data / "index.parquet")
     index = index[index.activity.isin(args.activities) & index.environment.isin(args.environments)]

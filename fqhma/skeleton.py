@@ -234,3 +234,14 @@ def wrap(angle):
 def angle_difference(a, b):
     """Signed smallest difference ``a - b`` of angles (radians), in ``[-pi, pi)``."""
     return np.mod(np.asarray(a) - np.asarray(b) + np.pi, TWO_PI) - np.pi
+
+
+def mirror_angle(joint: str, angle):
+    """The angle of the other side's joint that gives the same segment directions (fqhma.skeleton's
+    mirrored second side): ``pi - a`` for a shoulder, ``2 pi - a`` for an elbow, hip or knee."""
+    base = joint.rstrip("2")
+    if base == "shoulder":
+        return wrap(np.pi - np.asarray(angle))
+    if base in ("elbow", "hip", "knee"):
+        return wrap(-np.asarray(angle))
+    raise ValueError(f"joint {joint!r} has no mirror")

@@ -46,7 +46,7 @@ def run(cfg) -> None:
         write_json(METRICS / "tracking.json", dict(tracking, ground_truth=False))
         write_json(METRICS / "quantization.json", dict(base, ground_truth=False))
         return
-    from fqhma.tracking import align_sides
+    from fqhma.accuracy import align_sides
 
     truth = pq.read_table(truth_path).to_pandas()
     try:

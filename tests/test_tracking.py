@@ -7,6 +7,7 @@ import pytest
 
 from fqhma import likelihood as lk
 from fqhma import skeleton as sk
+from fqhma.accuracy import tracking_errors
 from fqhma import tracking as tr
 
 H, W = 144, 180
@@ -20,10 +21,10 @@ def walk_truth(T, height=80.0, speed=1.0, period=24, x0=60.0):
     a = {"trunk": np.pi + 0.04 * np.sin(2 * w * t),
          "shoulder": np.pi / 2 + 0.35 * np.sin(w * t + np.pi), "elbow": np.pi + 0.3 + 0.2 * np.sin(w * t),
          "hip": np.pi + 0.4 * np.sin(w * t), "knee": np.pi - 0.35 - 0.3 * np.sin(w * t + 1.2),
-         "shoulder2": tr.mirror_angle("shoulder", np.pi / 2 + 0.35 * np.sin(w * t)),
-         "elbow2": tr.mirror_angle("elbow", np.pi + 0.3 + 0.2 * np.sin(w * t + np.pi)),
-         "hip2": tr.mirror_angle("hip", np.pi + 0.4 * np.sin(w * t + np.pi)),
-         "knee2": tr.mirror_angle("knee", np.pi - 0.35 - 0.3 * np.sin(w * t + np.pi + 1.2))}
+         "shoulder2": sk.mirror_angle("shoulder", np.pi / 2 + 0.35 * np.sin(w * t)),
+         "elbow2": sk.mirror_angle("elbow", np.pi + 0.3 + 0.2 * np.sin(w * t + np.pi)),
+         "hip2": sk.mirror_angle("hip", np.pi + 0.4 * np.sin(w * t + np.pi)),
+         "knee2": sk.mirror_angle("knee", np.pi - 0.35 - 0.3 * np.sin(w * t + np.pi + 1.2))}
     tx = x0 + speed * t
     ty = np.full(T, 0.5 * H) + 0.02 * height * np.sin(2 * w * t)
     L, R = lk.body_dimensions(height)
@@ -101,7 +102,7 @@ def test_track_recovers_position_and_legs(walk, walk_track):
     assert set(df.columns) - {"sequence_id"} == set(tr.track_columns("full"))
     assert not df.select_dtypes("number").isna().any().any()
     assert np.abs(df.tx - truth.tx).mean() < 3.0 and np.abs(df.ty - truth.ty).mean() < 3.0
-    e = tr.tracking_errors(truth, df, "full")
+    e = tracking_errors(truth, df, "full")
     assert e["n_frames"] == len(truth)
     assert e["angle_error_deg"]["trunk"] < 5.0
     for j in ("hip", "hip2"):
@@ -123,7 +124,7 @@ def test_plain_condensation_tracks(walk):
     t = truth.iloc[:30]
     assert np.abs(df.tx - t.tx).mean() < 3.0 and np.abs(df.ty - t.ty).mean() < 3.0
     assert df.iou.mean() > 0.7
-    e = tr.tracking_errors(t, df, "full")
+    e = tracking_errors(t, df, "full")
     assert e["angle_error_deg"]["trunk"] < 6.0 and e["landmark_error_px"] < 9.0
 
 
@@ -135,7 +136,7 @@ def test_partitioned_sampling_tracks(walk):
     t = truth.iloc[:30]
     assert np.abs(df.tx - t.tx).mean() < 3.0 and np.abs(df.ty - t.ty).mean() < 3.0
     assert df.iou.mean() > 0.65 and np.isfinite(df.select_dtypes("number")).all().all()
-    e = tr.tracking_errors(t, df, "full")
+    e = tracking_errors(t, df, "full")
     assert e["angle_error_deg"]["trunk"] < 6.0 and e["landmark_error_px"] < 12.0
 
 
@@ -198,37 +199,6 @@ def test_params_validation():
 # --- errors against the truth --------------------------------------------------------------------
 
 
-def test_tracking_errors_oracles(walk):
-    _, truth = walk
-    e = tr.tracking_errors(truth, truth, "full")
-    assert all(v == pytest.approx(0, abs=1e-9) for v in e["angle_error_deg"].values())
-    assert e["landmark_error_px"] == pytest.approx(0, abs=1e-9)
-    off = truth.copy()
-    off["hip"] = sk.wrap(off["hip"] + 0.1)
-    off["knee"] = sk.wrap(off["knee"] - 6.2)  # circular: -6.2 rad is +0.083 rad
-    e = tr.tracking_errors(truth, off, "full")
-    assert e["angle_error_deg"]["hip"] == pytest.approx(np.degrees(0.1))
-    assert e["angle_error_deg"]["knee"] == pytest.approx(np.degrees(2 * np.pi - 6.2))
-    rom = np.degrees(truth.hip.max() - truth.hip.min())
-    assert e["angle_error_pct_rom"]["hip"] == pytest.approx(100 * np.degrees(0.1) / rom)
-    # the same body with its legs labelled the other way round: zero error once sides are matched
-    sw = truth.copy()
-    for a, b in (("hip", "hip2"), ("knee", "knee2")):
-        sw[a], sw[b] = tr.mirror_angle(b, truth[b]), tr.mirror_angle(a, truth[a])
-    for a, b in (("K", "K2"), ("A", "A2")):
-        for c in "xy":
-            sw[f"{a}_{c}"], sw[f"{b}_{c}"] = truth[f"{b}_{c}"], truth[f"{a}_{c}"]
-    e = tr.tracking_errors(truth, sw, "full")
-    assert e["angle_error_deg"]["hip"] == pytest.approx(0, abs=1e-9)
-    assert e["landmark_error_px"] == pytest.approx(0, abs=1e-9)
-    assert e["strict"]["angle_error_deg"]["hip"] > 10
-    half = tr.tracking_errors(truth, truth[["sequence_id", "frame", *sk.get_skeleton("half").joints,
-                                            *[f"{L}_{c}" for L in "SEWKA" for c in "xy"]]], "half")
-    assert set(half["angle_error_deg"]) == set(sk.get_skeleton("half").joints)
-    with pytest.raises(ValueError, match="lack"):
-        tr.tracking_errors(truth, truth.drop(columns="hip"), "full")
-
-
 def test_schema_metadata():
     s = tr.tracks_schema("half")
     assert {b"units", b"angle_convention", b"skeleton"} <= set(s.metadata)
@@ -250,30 +220,3 @@ def test_local_sweeps_climb_towards_the_truth(walk):
     legs = [2 + FULL.joint_index(j) for j in ("hip", "knee", "hip2", "knee2")]
     assert np.abs(x1[legs] - x_true[legs]).mean() < np.abs(x0[legs] - x_true[legs]).mean()
     assert np.abs(x1[:2] - x_true[:2]).mean() < 1.0
-
-
-def test_align_sides_undoes_a_left_right_swap():
-    """Tracks that follow the truth with legs (and arms) relabelled give zero error once sides are matched,
-    and large strict errors; the relabelled truth describes the same segment directions (forward kinematics)."""
-    from fqhma.tracking import align_sides, mirror_angle, tracking_errors
-    from tests.test_stage_quantize import make_tracks
-
-    truth = make_tracks(n_per_class=1, n_frames=30, skeleton="full", noise=0.0)
-    for j in ("hip2", "knee2", "shoulder2", "elbow2"):  # make the two sides differ
-        truth[j] = sk.wrap(truth[j] + 0.4)
-    tracks = truth.copy()
-    for a, b in (("hip", "hip2"), ("knee", "knee2"), ("shoulder", "shoulder2"), ("elbow", "elbow2")):
-        tracks[a], tracks[b] = mirror_angle(b, truth[b]), mirror_angle(a, truth[a])
-    for a, b in (("K", "K2"), ("A", "A2"), ("E", "E2"), ("W", "W2")):
-        for c in "xy":
-            tracks[f"{a}_{c}"], tracks[f"{b}_{c}"] = truth[f"{b}_{c}"], truth[f"{a}_{c}"]
-    aligned = align_sides(truth, tracks, "full")
-    for j in ("hip", "knee2", "shoulder", "elbow2"):
-        np.testing.assert_allclose(sk.angle_difference(aligned[j], tracks[j]), 0.0, atol=1e-9)
-    err = tracking_errors(truth, tracks, "full")
-    assert max(err["angle_error_deg"].values()) < 1e-6 and err["landmark_error_px"] < 1e-6
-    assert err["strict"]["angle_error_deg"]["hip"] > 1.0
-    # mirrored angles give the same segment directions
-    d_t = sk.segment_directions({j: truth[j].to_numpy() for j in sk.get_skeleton("full").joints})
-    d_a = sk.segment_directions({j: aligned[j].to_numpy() for j in sk.get_skeleton("full").joints})
-    np.testing.assert_allclose(sk.angle_difference(d_a["thigh"], d_t["thigh2"]), 0.0, atol=1e-9)
