@@ -159,6 +159,7 @@ qnt:
   m: 24
   normalization: shift
   translation: tracked
+  sides: tracked
   velocity: true
   angular_velocity: mean
   angular_velocity_scale: 0.3

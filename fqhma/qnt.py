@@ -249,21 +249,55 @@ def kinematic_translation_states(orientation_states: dict, landmarks, r: int, s:
     return {lm: fz[lm]["translation_state"] for lm in landmarks}
 
 
+#: ``qnt.sides``: keep the tracker's left/right labels, or put the more mobile limb of each pair first.
+SIDES = ("tracked", "canonical")
+_SIDE_PAIRS = (("shoulder", "shoulder2"), ("elbow", "elbow2"), ("E", "E2"), ("W", "W2"),
+               ("hip", "hip2"), ("knee", "knee2"), ("K", "K2"), ("A", "A2"))
+
+
+def canonical_sides(seq: dict, parts) -> dict:
+    """A sequence's arrays with, for the arms and separately the legs, side 1 and side 2 exchanged when
+    side 2 moves more (sum over the limb's parts of the standard deviation of ``normalized``).
+
+    A silhouette cannot tell which arm is the left one, and people wave either hand: this labels the
+    limbs by what they do instead. The second side's angles use the mirrored convention of
+    :mod:`fqhma.skeleton`, so exchanging columns compares like with like. ``parts``: the (part,
+    component) pairs of the columns; a half skeleton is returned unchanged.
+    """
+    col = {p: k for k, (p, _) in enumerate(parts)}
+    out = {k: (v.copy() if isinstance(v, np.ndarray) and v.ndim == 2 else v) for k, v in seq.items()}
+    for group in (_SIDE_PAIRS[:4], _SIDE_PAIRS[4:]):
+        pairs = [(col[a], col[b]) for a, b in group if a in col and b in col]
+        if not pairs:
+            continue
+        motion = lambda side: sum(float(np.std(seq["normalized"][:, c[side]])) for c in pairs)  # noqa: E731
+        if motion(1) > motion(0):
+            for a, b in pairs:
+                for key in ("normalized", "velocity"):
+                    out[key][:, [a, b]] = seq[key][:, [b, a]]
+    return out
+
+
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
-               **velocity_kw):
+               sides: str = "tracked", **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
     (the landmarks' states derived from the QNT's own orientation states by fuzzy qualitative
     kinematics, :func:`kinematic_translation_states`: eq. 15 read literally, ``g(QS(theta))``);
     ``orientation_offset``: that of the circle the states were quantised with (``circle.orientation_offset``).
+    ``sides``: ``tracked`` or ``canonical`` (:func:`canonical_sides`).
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
     angular_velocity_mode``.
     """
     if translation not in TRANSLATIONS:
         raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
+    if sides not in SIDES:
+        raise ValueError(f"sides {sides!r} unknown: allowed {SIDES}")
     ids, seqs, parts = sequences_from_states(states)
+    if sides == "canonical":
+        seqs = [canonical_sides(q, parts) for q in seqs]
     comp = np.array([c for _, c in parts])
     if not set(comp) <= {"orientation", "translation"}:
         raise ValueError(f"states table has unknown components {sorted(set(comp))}")

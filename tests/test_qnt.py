@@ -157,3 +157,30 @@ def test_kinematic_translation_states():
     # a straight leg (knee state holding pi) puts the ankle at the full chain length: the last state
     straight = dict(ost, knee=np.full((4, 24), UnitCircle().orientation.state(0.5 - 1e-6)))
     assert np.all(kinematic_translation_states(straight, ["A"], 16, 12, 5.0)["A"] >= 11)
+
+
+def test_canonical_sides_makes_the_qnt_blind_to_which_side_is_which():
+    """Exchanging the tracker's side labels (arm and leg columns) leaves the canonical QNT unchanged,
+    and the limb that moves more comes first."""
+    from fqhma.qnt import canonical_sides
+
+    rng = np.random.default_rng(3)
+    parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"),
+             ("hip", "orientation"), ("hip2", "orientation"), ("W", "translation"), ("W2", "translation")]
+    T = 30
+    t = np.arange(T)
+    norm = np.column_stack([np.full(T, 0.5), 0.3 + 0.01 * rng.random(T), 0.5 + 0.3 * np.sin(t / 3),
+                            0.5 + 0.1 * np.sin(t / 4), 0.5 + 0.05 * np.sin(t / 4), np.full(T, 0.6),
+                            0.4 + 0.2 * np.sin(t / 3)])
+    seq = {"normalized": norm, "velocity": rng.random((T, 7)), "hip_speed": np.zeros(T), "frames": t}
+    out = canonical_sides(seq, parts)
+    np.testing.assert_array_equal(out["normalized"][:, 1], norm[:, 2])   # the waving arm comes first
+    np.testing.assert_array_equal(out["normalized"][:, 5], norm[:, 6])   # with its wrist
+    np.testing.assert_array_equal(out["normalized"][:, 3], norm[:, 3])   # legs already in order
+    swapped = {k: (v[:, [0, 2, 1, 4, 3, 6, 5]] if k in ("normalized", "velocity") else v) for k, v in seq.items()}
+    again = canonical_sides(swapped, parts)
+    np.testing.assert_array_equal(again["normalized"], out["normalized"])
+    np.testing.assert_array_equal(again["velocity"], out["velocity"])
+    half = [("trunk", "orientation"), ("shoulder", "orientation")]
+    one = {"normalized": norm[:, :2], "velocity": norm[:, :2], "hip_speed": np.zeros(T), "frames": t}
+    np.testing.assert_array_equal(canonical_sides(one, half)["normalized"], norm[:, :2])

@@ -59,7 +59,7 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
 
 def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
-           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "velocity": True, "angular_velocity": "frame",
+           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "hip_speed_weight": 1.0}}
     c = OmegaConf.create(cfg)

@@ -9,6 +9,9 @@ normalization: shift
 # translation: tracked (states of the tracked landmarks' distances from the hip) | kinematics (landmark
 # states by fuzzy qualitative kinematics of the QNT's orientation states: eq. 15 read literally)
 translation: tracked
+# sides (full skeleton): tracked (the tracker's left/right labels) | canonical (per sequence, the arm
+# and the leg that move more come first: a silhouette cannot tell left from right, people wave either hand)
+sides: tracked
 # velocity: append angular-velocity and mean hip-speed features (speed separates walk/jog/run)
 velocity: true
 # angular_velocity: mean (each joint's mean |omega| over the sequence, on every frame; best here) |
