@@ -159,7 +159,7 @@ qnt:
   m: 24
   normalization: shift
   translation: tracked
-  sides: tracked
+  sides: canonical
   velocity: true
   angular_velocity: mean
   angular_velocity_scale: 0.3
