@@ -11,7 +11,7 @@ normalization: shift
 translation: tracked
 # sides (full skeleton): tracked (the tracker's left/right labels) | canonical (per sequence, the arm
 # and the leg that move more come first: a silhouette cannot tell left from right, people wave either hand).
-# QNT mean CCR %, tracked -> canonical (N=400 tracks; S1 synthetic at N=2000): real Weizmann S2 65.8 -> 72.0,
+# QNT mean CCR %, tracked -> canonical: real Weizmann S2 (N=400) 65.8 -> 72.0,
 # all 10 actions 52.1 -> 56.2, real KTH S1 44.2 -> 45.3; synthetic (N=2000) s1 80.5 -> 76.6, s2 84.8 -> 86.9, s3 78.8 -> 79.5
 sides: canonical
 # velocity: append angular-velocity and mean hip-speed features (speed separates walk/jog/run)
