@@ -204,24 +204,11 @@ def write_avi(path, frames, fps: float, fourcc: str = "FFV1") -> None:
 
 
 def read_avi(path) -> np.ndarray:
-    """All frames of a video file as RGB (T, H, W, 3) uint8 (OpenCV); ValueError if unreadable."""
-    import cv2
+    """All frames of a video file as RGB (T, H, W, 3) uint8 (:func:`fqhma.video.read_frames`);
+    ValueError (VideoError) naming the file if unreadable or truncated."""
+    from fqhma.video import read_frames
 
-    cap = cv2.VideoCapture(str(path))
-    if not cap.isOpened():
-        raise ValueError(f"{path}: OpenCV cannot open the video")
-    out = []
-    try:
-        while True:
-            ok, f = cap.read()
-            if not ok:
-                break
-            out.append(f[..., ::-1])
-    finally:
-        cap.release()
-    if not out:
-        raise ValueError(f"{path}: no frame decoded")
-    return np.stack(out)
+    return read_frames(path, color="rgb")
 
 
 def write_masks(path, masks) -> None:
