@@ -79,16 +79,25 @@ def _check_file(path: Path) -> dict | None:
     return hdr
 
 
+def _open_capture(path: Path):
+    """An opened ``cv2.VideoCapture`` of ``path`` after the file checks; VideoError naming the file."""
+    import cv2
+
+    _check_file(path)
+    cap = cv2.VideoCapture(str(path))
+    if not cap.isOpened():
+        cap.release()
+        raise VideoError(f"{path}: OpenCV cannot open it (not a video, or corrupt, or an unknown codec)")
+    return cap
+
+
 def probe(path) -> VideoInfo:
     """Frame count, size and frame rate as the container declares them (in process, no decoding)."""
     import cv2
 
     path = Path(path)
-    _check_file(path)
-    cap = cv2.VideoCapture(str(path))
+    cap = _open_capture(path)
     try:
-        if not cap.isOpened():
-            raise VideoError(f"{path}: OpenCV cannot open it (not a video, or corrupt, or an unknown codec)")
         fcc = int(cap.get(cv2.CAP_PROP_FOURCC))
         return VideoInfo(str(path), int(cap.get(cv2.CAP_PROP_FRAME_COUNT)),
                          int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)), int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)),
@@ -109,11 +118,8 @@ def iter_frames(path, color: str = "bgr"):
     if color not in ("bgr", "rgb", "gray"):
         raise ValueError(f"color must be 'bgr', 'rgb' or 'gray', not {color!r}")
     path = Path(path)
-    _check_file(path)
-    cap = cv2.VideoCapture(str(path))
+    cap = _open_capture(path)
     try:
-        if not cap.isOpened():
-            raise VideoError(f"{path}: OpenCV cannot open it (not a video, or corrupt, or an unknown codec)")
         shape = None
         k = 0
         while True:

@@ -101,12 +101,19 @@ def _forward(obs, pi, A, B, lam, alpha, c, At):
 
 
 @njit(cache=True)
+def _longest(offsets):
+    """Length of the longest sequence (at least 1) of the concatenation delimited by ``offsets``."""
+    Tmax = 1
+    for k in range(offsets.shape[0] - 1):
+        Tmax = max(Tmax, offsets[k + 1] - offsets[k])
+    return Tmax
+
+
+@njit(cache=True)
 def _log_likelihoods(symbols, offsets, pi, A, B, lam):
     n = offsets.shape[0] - 1
     M = pi.shape[0]
-    Tmax = 1
-    for k in range(n):
-        Tmax = max(Tmax, offsets[k + 1] - offsets[k])
+    Tmax = _longest(offsets)
     alpha = np.empty((Tmax, M))
     c = np.empty(Tmax)
     At = np.empty((max(Tmax - 1, 1), M, M))
@@ -122,9 +129,7 @@ def _estep(symbols, offsets, pi, A, B, lam, start, trans, emis):
     returns the summed log-likelihood."""
     n = offsets.shape[0] - 1
     M = pi.shape[0]
-    Tmax = 1
-    for k in range(n):
-        Tmax = max(Tmax, offsets[k + 1] - offsets[k])
+    Tmax = _longest(offsets)
     alpha = np.empty((Tmax, M))
     beta = np.empty((Tmax, M))
     c = np.empty(Tmax)
