@@ -81,6 +81,7 @@ stages:
       - tracking.likelihood
       - tracking.init
       - tracking.limits
+      - tracking.prior
       - tracking.min_area
       - tracking.lost_iou
       - tracking.reinit_after

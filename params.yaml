@@ -140,6 +140,12 @@ tracking:
     facing: auto
     facing_slack: 0.1
     shape: true
+  prior:
+    hip: 1.05
+    knee: 1.9
+    shoulder: null
+    elbow: 2.0
+    scale: 0.25
   limits: null
   min_area: 20
   lost_iou: 0.2

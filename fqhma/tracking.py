@@ -103,6 +103,31 @@ class InitParams:
 
 
 @dataclass(frozen=True)
+class PriorParams:
+    """Soft pose prior ``log p(x)`` (nats) added to the likelihood: a joint bent further from
+    straight (pi) than its free range pays ``(excess / scale)^2``. The silhouette alone cannot tell
+    a leg folded away behind the body from one overlapping the other leg; this tells it."""
+
+    hip: float | None = 1.05       # rad: free deviation of a thigh from hanging down
+    knee: float | None = 1.9       # rad: free knee flexion
+    shoulder: float | None = None  # rad: free deviation of an upper arm from hanging down
+    elbow: float | None = 2.0      # rad: free elbow flexion
+    scale: float = 0.25            # rad of excess that costs one nat
+
+    def __post_init__(self):
+        for k in ("hip", "knee", "shoulder", "elbow"):
+            v = getattr(self, k)
+            if v is not None and not (np.isfinite(v) and 0 <= v <= np.pi):
+                raise ValueError(f"tracking.prior.{k} = {v!r} must be null or in [0, pi] rad")
+        if not (np.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"tracking.prior.scale = {self.scale!r} must be > 0 rad")
+
+
+#: The angle each prior joint's deviation is measured from: hanging down / straight.
+_PRIOR_REST = {"hip": np.pi, "knee": np.pi, "shoulder": 0.5 * np.pi, "elbow": np.pi}
+
+
+@dataclass(frozen=True)
 class TrackerParams:
     """Everything :func:`track_sequence` needs (see conf/tracking/default.yaml for the meanings)."""
 
@@ -113,6 +138,7 @@ class TrackerParams:
     likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
     init: InitParams = field(default_factory=InitParams)
     limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
+    prior: PriorParams = field(default_factory=PriorParams)
     min_area: int = 20               # px: smaller silhouettes count as empty
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
@@ -140,7 +166,8 @@ class TrackerParams:
     def from_dict(cls, d: dict) -> "TrackerParams":
         """Build from a plain (config) dict; unknown keys are an error naming them."""
         d = dict(d)
-        sub = {"noise": NoiseParams, "likelihood": lk.LikelihoodParams, "init": InitParams}
+        sub = {"noise": NoiseParams, "likelihood": lk.LikelihoodParams, "init": InitParams,
+               "prior": PriorParams}
         for k, typ in sub.items():
             if k in d:
                 v = dict(d[k] or {})
@@ -240,6 +267,11 @@ class BodyModel:
                         limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
                     else:
                         limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
+        # prior: (state index, rest angle, free range) per joint it covers
+        pr = params.prior
+        self._prior = [(2 + i, _PRIOR_REST[j.rstrip("2")], getattr(pr, j.rstrip("2")))
+                       for i, j in enumerate(skeleton.joints)
+                       if j.rstrip("2") in _PRIOR_REST and getattr(pr, j.rstrip("2")) is not None]
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
 
@@ -262,8 +294,21 @@ class BodyModel:
     def stats(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
         return lk.render_stats(self.capsules(X), frame)
 
+    def log_prior(self, X: np.ndarray) -> np.ndarray:
+        """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`); 0 inside the free ranges."""
+        out = np.zeros(X.shape[0])
+        for d, rest, free in self._prior:
+            excess = np.maximum(np.abs(sk.angle_difference(X[:, d], rest)) - free, 0.0)
+            out -= (excess / self.params.prior.scale) ** 2
+        return out
+
+    def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
+        """``log p(O | x) + log p(x)`` (P,) from :func:`fqhma.likelihood.render_stats` output."""
+        return lk.log_likelihood_from_stats(stats, frame.fg_area, self.params.likelihood) + self.log_prior(X)
+
     def loglik(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
-        return lk.log_likelihood_from_stats(self.stats(X, frame), frame.fg_area, self.params.likelihood)
+        """Posterior score ``log p(O | x) + log p(x)`` (P,) of states ``X`` against ``frame``."""
+        return self.score(self.stats(X, frame), X, frame)
 
     def clip(self, X: np.ndarray) -> np.ndarray:
         return np.clip(X, self.lo, self.hi)
@@ -361,22 +406,29 @@ def shape_sweep(x: np.ndarray, shape: BodyShape, skeleton: sk.Skeleton, params: 
     return x, shape
 
 
+def _limb_dims(model: BodyModel) -> list[tuple[int, int]]:
+    """State indices of each limb's two joints (shoulder-elbow, hip-knee, per side)."""
+    names = model.names
+    return [(names.index(a), names.index(b)) for a, b in
+            (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
+            if a in names]
+
+
+def _limb_grid(model: BodyModel, i: int, j: int, grid: int) -> np.ndarray:
+    """``(grid * grid, 2)`` values of joints ``i``, ``j`` spanning their limits."""
+    gi, gj = np.meshgrid(np.linspace(model.lo[i], model.hi[i], grid),
+                         np.linspace(model.lo[j], model.hi[j], grid), indexing="ij")
+    return np.stack([gi.ravel(), gj.ravel()], axis=1)
+
+
 def coordinate_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, grid: int) -> np.ndarray:
     """Improve state ``x`` block by block: each limb's two joints on a ``grid`` x ``grid`` grid over
     their limits (a whole arm or leg can move), then each coordinate alone (joints over their limits,
     tx and ty over +-0.1 height); all values of a block are scored at once; the best is kept."""
     x = x.copy()
     cur = model.loglik(x[None], frame)[0]
-    names = model.names
-    limbs = [(names.index(a), names.index(b)) for a, b in
-             (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
-             if a in names]
     for _ in range(sweeps):
-        blocks = []
-        for i, j in limbs:
-            gi, gj = np.meshgrid(np.linspace(model.lo[i], model.hi[i], grid),
-                                 np.linspace(model.lo[j], model.hi[j], grid), indexing="ij")
-            blocks.append(((i, j), np.stack([gi.ravel(), gj.ravel()], axis=1)))
+        blocks = [((i, j), _limb_grid(model, i, j, grid)) for i, j in _limb_dims(model)]
         for d in range(model.dim):
             if d < 2:
                 vals = x[d] + np.linspace(-0.1, 0.1, grid) * model.height
@@ -565,7 +617,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
                 X, V = X[idx], V[idx]
                 X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
         stats = model.stats(X, frame)
-        ll = lk.log_likelihood_from_stats(stats, frame.fg_area, params.likelihood)
+        ll = model.score(stats, X, frame)
         if params.refine and not empty:
             # local search from the best particle (one coordinate at a time, a small window);
             # the refined state replaces the weakest particle, with its own likelihood
@@ -573,7 +625,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             x_ref = local_sweeps(X[b], model, frame, params.refine)
             X[k], V[k] = x_ref, V[b] + (x_ref - X[b])
             stats[k] = model.stats(x_ref[None], frame)[0]
-            ll[k] = lk.log_likelihood_from_stats(stats[k:k + 1], frame.fg_area, params.likelihood)[0]
+            ll[k] = model.score(stats[k:k + 1], X[k:k + 1], frame)[0]
         m = ll.max()
         loglik[t] = m + np.log(np.mean(np.exp(ll - m)))
         if empty:

@@ -1,7 +1,7 @@
 """Stage track: data/silhouettes/ -> data/tracks.parquet (condensation tracking, Sec. II-B).
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
-limits, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, partitioned,
+limits, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, partitioned,
 layers, layer_noise).
 """
 from __future__ import annotations
@@ -60,6 +60,10 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {joint: [lo, hi]}")
+    for k in ("hip", "knee", "shoulder", "elbow"):
+        require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= 3.14159),
+                "null or a number in [0, pi] (rad)")
+    require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
     require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
     require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.reinit_after", lambda v: is_int(v) and v >= 1, "an integer >= 1")

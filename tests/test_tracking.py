@@ -220,3 +220,33 @@ def test_local_sweeps_climb_towards_the_truth(walk):
     legs = [2 + FULL.joint_index(j) for j in ("hip", "knee", "hip2", "knee2")]
     assert np.abs(x1[legs] - x_true[legs]).mean() < np.abs(x0[legs] - x_true[legs]).mean()
     assert np.abs(x1[:2] - x_true[:2]).mean() < 1.0
+
+
+# --- pose prior ------------------------------------------------------------------------------
+
+
+def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
+    prior = tr.PriorParams(hip=1.0, knee=1.5, shoulder=None, elbow=None, scale=0.5)
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
+    x = np.array([90.0, 72.0] + [np.pi] * FULL.n_joints)
+    x[2 + FULL.joint_index("shoulder")] = 0.5 * np.pi
+    X = np.repeat(x[None], 5, axis=0)
+    ki, hi2, si = (2 + FULL.joint_index(j) for j in ("knee", "hip2", "shoulder"))
+    X[1, ki] = np.pi - 1.4                     # inside: free
+    X[2, ki] = np.pi + 1.5 + 0.25              # excess 0.25 rad = half a scale: 0.25 nats
+    X[3, hi2] = sk.wrap(np.pi - 1.0 - 1.0)     # excess 1 rad = 2 scales: 4 nats (across no cut)
+    X[4, si] = 1.5 * np.pi                     # shoulder has no prior: free anywhere
+    np.testing.assert_allclose(model.log_prior(X), [0.0, 0.0, -0.25, -4.0, 0.0], atol=1e-12)
+    # the posterior score adds it to the likelihood, which it leaves unchanged
+    frame = lk.prepare_frame(lk.rasterize(model.capsules(X[:1])[0], (H, W)), 8.0)
+    off = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(hip=None, knee=None, elbow=None)))
+    np.testing.assert_allclose(model.loglik(X, frame) - off.loglik(X, frame), model.log_prior(X))
+
+
+def test_prior_validation():
+    with pytest.raises(ValueError, match="prior.knee"):
+        tr.PriorParams(knee=4.0)
+    with pytest.raises(ValueError, match="prior.scale"):
+        tr.PriorParams(scale=0.0)
+    with pytest.raises(ValueError, match="unknown tracking.prior keys"):
+        tr.TrackerParams.from_dict({"prior": {"ankle": 1.0}})

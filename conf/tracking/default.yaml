@@ -31,6 +31,12 @@ init:                     # automatic initialisation (unless pose is given)
   facing: auto            # auto (search both) | right | left | none: knees bend one way only
   facing_slack: 0.1       # rad a knee may bend the wrong way past straight
   shape: true             # search the body height and the limb and trunk width scales too
+prior:                    # soft pose prior log p(x), added to log p(O|x): a joint bent past its free range pays (excess/scale)^2 nats
+  hip: 1.05               # rad: free deviation of a thigh from hanging down (60 deg; null = no prior)
+  knee: 1.9               # rad: free knee flexion (109 deg): a shank folded up behind the thigh is unlikely
+  shoulder: null          # rad: free deviation of an upper arm from hanging down (null: arms go overhead)
+  elbow: 2.0              # rad: free elbow flexion (115 deg)
+  scale: 0.25             # rad of excess that costs one nat
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
