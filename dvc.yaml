@@ -27,6 +27,7 @@ stages:
     params:
       - dataset.name
       - dataset.root
+      - dataset.parts
       - dataset.download
     outs:
       - reports/download.json:
@@ -47,6 +48,7 @@ stages:
       - dataset.name
       - dataset.root
       - dataset.on_error
+      - dataset.parts
       - dataset.masks_file
       - dataset.activities
       - dataset.scenarios

@@ -8,6 +8,7 @@ dataset:
   default_scenario: null
   sequences_file: null
   activity_names: null
+  parts: null
   download: null
   sets:
     s1:

@@ -5,6 +5,13 @@ group of the configuration): ``name`` (``synthetic`` | ``weizmann`` | ``kth``), 
 that dataset (see ``conf/dataset/<name>.yaml``). A record names the video file (or None), the frame
 range of the sequence inside it and, for Weizmann, the key of its official mask array.
 
+A *combined* dataset (the paper's S3: KTH plus Weizmann, ``conf/dataset/kth_weizmann.yaml``) has
+``parts``, a mapping ``dataset name -> sub-folder of root``: each part is listed by its own loader
+with the shared keys (``masks_file`` is read by the Weizmann part, ``scenarios``, ``sequences_file``...
+by the KTH part; ``activities`` keeps in each part the names it knows), then its ``sequence_id`` and
+``subject`` are prefixed ``<part>_`` so that no person is shared between datasets; environments stay
+the parts' own (KTH scenario ``d1``..``d4``, ``weizmann``).
+
 Activity names: Weizmann's own (``bend``, ``jack``, ``jump``, ``pjump``, ``run``, ``side``, ``skip``,
 ``walk``, ``wave1``, ``wave2``); KTH's are mapped by ``activity_names`` (default ``walking -> walk``,
 ``jogging -> jog``, ``running -> run``, ``boxing -> box``, ``handwaving -> handwave``,
@@ -17,6 +24,9 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+DATASETS = ("synthetic", "weizmann", "kth")
+#: datasets that ship official silhouettes (``extract.source=masks``)
+WITH_MASKS = ("weizmann",)
 WEIZMANN_ACTIONS = ("bend", "jack", "jump", "pjump", "run", "side", "skip", "walk", "wave1", "wave2")
 KTH_ACTIONS = ("boxing", "handclapping", "handwaving", "jogging", "running", "walking")
 KTH_ACTIVITY_NAMES = {"walking": "walk", "jogging": "jog", "running": "run", "boxing": "box",
@@ -33,6 +43,8 @@ class Sequence:
 
     ``start``/``stop``: 0-based half-open frame range inside ``video`` (``stop`` None = to the end).
     ``scene``: sequences of one scene share a camera set-up (background repair may borrow across them).
+    ``mask_file``: the official mask file holding ``mask_key`` when the sequence's silhouettes are
+    those masks (listed with source ``masks``), else None (silhouettes from ``video``).
     """
 
     sequence_id: str
@@ -46,6 +58,7 @@ class Sequence:
     fps: float = 25.0
     mask_key: str | None = None
     scene: str = ""
+    mask_file: Path | None = None
     extra: dict = field(default_factory=dict, compare=False)
 
 
@@ -53,11 +66,15 @@ def list_sequences(dataset_cfg: dict, source: str = "video") -> list[Sequence]:
     """The sequences of the dataset ``dataset_cfg['name']`` under ``dataset_cfg['root']``.
 
     ``source``: ``video`` lists the videos found; ``masks`` (Weizmann only) lists the entries of the
-    official mask file, with their video when it is present.
+    official mask file, with their video when it is present. For a combined dataset (``parts``),
+    ``masks`` applies to the parts that have official masks, the others are listed from video
+    (:func:`part_sources`).
     """
     cfg = dict(dataset_cfg)
     if source not in ("video", "masks"):
         raise DatasetError(f"source must be 'video' or 'masks', not {source!r}")
+    if cfg.get("parts") is not None:
+        return _combined(cfg, source)
     if source == "masks" and cfg.get("name") != "weizmann":
         raise DatasetError(f"dataset {cfg.get('name')!r} has no official silhouettes: use extract.source=video")
     cfg["_source"] = source
@@ -86,6 +103,98 @@ def _filter_activities(seqs, cfg, known, where):
         raise DatasetError(f"{where}: unknown activity name(s) {unknown} in dataset.activities; "
                            f"known: {sorted(known)}")
     return [s for s in seqs if s.activity in set(acts)]
+
+
+# ---------------------------------------------------------------------------------------------------
+# combined datasets (S3)
+
+
+def dataset_parts(dataset_cfg: dict) -> dict[str, str] | None:
+    """``parts`` of a combined dataset validated (``{dataset name: sub-folder of root}``), None if absent.
+
+    Part names are single datasets of :data:`DATASETS`; folders are distinct relative paths without
+    ``..`` (the dataset's files stay under ``root``, which DVC tracks).
+    """
+    parts = dataset_cfg.get("parts")
+    if parts is None:
+        return None
+    where = f"dataset {dataset_cfg.get('name')!r}: parts"
+    if not isinstance(parts, dict) or not parts:
+        raise DatasetError(f"{where} must be a non-empty mapping dataset name -> sub-folder, not {parts!r}")
+    if dataset_cfg.get("name") in DATASETS:
+        raise DatasetError(f"{where}: a combined dataset needs its own name, not {dataset_cfg.get('name')!r}")
+    out = {}
+    for part, folder in parts.items():
+        if part not in DATASETS:
+            raise DatasetError(f"{where}: unknown part {part!r}; known datasets: {list(DATASETS)}")
+        if not isinstance(folder, str) or not folder or Path(folder).is_absolute() or ".." in Path(folder).parts:
+            raise DatasetError(f"{where}.{part} = {folder!r}: expected a sub-folder name relative to root")
+        out[str(part)] = folder
+    if len({Path(f) for f in out.values()}) != len(out):
+        raise DatasetError(f"{where}: two parts share a folder ({out})")
+    return out
+
+
+def part_sources(dataset_cfg: dict, source: str) -> dict[str, str]:
+    """The silhouette source of every part (a single dataset is one part named after it).
+
+    ``video``: every part from video. ``masks``: the official masks for the parts whose dataset ships
+    them (:data:`WITH_MASKS`, Weizmann), video for the others (KTH has none); an error if no part has
+    masks.
+    """
+    if source not in ("video", "masks"):
+        raise DatasetError(f"source must be 'video' or 'masks', not {source!r}")
+    parts = dataset_parts(dataset_cfg) or {str(dataset_cfg.get("name")): ""}
+    out = {p: ("masks" if source == "masks" and p in WITH_MASKS else "video") for p in parts}
+    if source == "masks" and "masks" not in out.values():
+        raise DatasetError(f"dataset {dataset_cfg.get('name')!r} has no official silhouettes: "
+                           "use extract.source=video")
+    return out
+
+
+def _known_activities(part: str, cfg: dict, seqs) -> set:
+    if part == "weizmann":
+        return set(WEIZMANN_ACTIONS)
+    if part == "kth":
+        return set({**KTH_ACTIVITY_NAMES, **(cfg.get("activity_names") or {})}.values())
+    return {s.activity for s in seqs}
+
+
+def _combined(cfg: dict, source: str) -> list[Sequence]:
+    import dataclasses
+
+    parts = dataset_parts(cfg)
+    sources = part_sources(cfg, source)
+    if "root" not in cfg:
+        raise DatasetError("dataset config has no 'root'")
+    root = Path(cfg["root"])
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root}: dataset root of {cfg.get('name')!r} not found (set dataset.root, "
+                                "or run the download stage)")
+    acts = cfg.get("activities")
+    known, listed = set(), {}
+    for part, folder in parts.items():
+        # every part's own keys keep their meaning; `activities` is applied below, per part
+        sub = dict(cfg, name=part, root=str(root / folder), parts=None, activities=None)
+        if not (root / folder).is_dir():
+            raise FileNotFoundError(f"{root / folder}: folder of part {part!r} of dataset {cfg.get('name')!r} "
+                                    f"not found (set dataset.parts.{part} to its sub-folder of {root})")
+        listed[part] = list_sequences(sub, source=sources[part])
+        known |= _known_activities(part, cfg, listed[part])
+    unknown = sorted(set(acts or ()) - known)
+    if unknown:
+        raise DatasetError(f"{root}: unknown activity name(s) {unknown} in dataset.activities; "
+                           f"known: {sorted(known)}")
+    out = []
+    for part, seqs in listed.items():
+        if acts is not None:
+            seqs = [s for s in seqs if s.activity in set(acts)]
+            if not seqs:
+                raise DatasetError(f"{root / parts[part]}: part {part!r} has no sequences of the activities "
+                                   f"{list(acts)}")
+        out += [dataclasses.replace(s, sequence_id=f"{part}_{s.sequence_id}", subject=f"{part}_{s.subject}",
+                                    scene=f"{part}/{s.scene}") for s in seqs]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -216,7 +325,8 @@ def _weizmann(root: Path, cfg) -> list[Sequence]:
         where = str(videos.get(stem, masks_file))
         subject, action, rep = parse_weizmann_name(stem, where)
         out.append(Sequence(sequence_id=stem, subject=subject, activity=action, environment="weizmann",
-                            repetition=rep, video=videos.get(stem), fps=25.0, mask_key=stem, scene="weizmann"))
+                            repetition=rep, video=videos.get(stem), fps=25.0, mask_key=stem, scene="weizmann",
+                            mask_file=masks_file if source == "masks" else None))
     return _filter_activities(out, cfg, WEIZMANN_ACTIONS, str(root))
 
 

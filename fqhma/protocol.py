@@ -3,6 +3,10 @@
 - Splits by subject: nobody is in both training and test. Training sequences come from the set's
   training environments, test sequences from its test environments (S3: one environment's templates
   recognise the other's sequences), subject-disjoint still.
+- Across environments a test class may have no training sequence at all (S3, Weizmann to KTH: no
+  Weizmann jogging). No recogniser can name it, so ``untrained_test`` marks those test sequences
+  for the evaluation to leave out (and count); a trained class without test sequences still competes
+  as a template but gets no rate (CCR NaN, left out of the class mean).
 - ``random_splits``: the 50 random permutations (Tables III-VI), drawn once from a seed so that every
   method sees the same splits; ``fraction`` of the training subjects (at least one, and at least one
   subject left for testing).
@@ -49,6 +53,14 @@ def pools(environments, train_environments, test_environments):
     """Boolean masks of the sequences that may train (``train_environments``) and be tested."""
     env = np.asarray(environments).astype(str)
     return np.isin(env, [str(e) for e in train_environments]), np.isin(env, [str(e) for e in test_environments])
+
+
+def untrained_test(environments, labels, train_environments, test_environments) -> np.ndarray:
+    """Boolean mask of the test-pool sequences whose class has no sequence in the training pool
+    (S3 across datasets): they can never be recognised, whichever subjects train."""
+    labels = np.asarray(labels).astype(str)
+    train_pool, test_pool = pools(environments, train_environments, test_environments)
+    return test_pool & ~np.isin(labels, np.unique(labels[train_pool]))
 
 
 def n_training_subjects(n_candidates: int, fraction: float, need_test_left: bool = True) -> int:

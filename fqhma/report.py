@@ -102,6 +102,31 @@ ALIASES = {"walk": ("walk", "walking"), "run": ("run", "running"), "jog": ("jog"
            "wave1": ("wave1", "handwaving"), "wave2": ("wave2",)}
 PARTICLES = (400, 800, 2000)
 FRACTIONS = ("1", "20", "50")
+PAPER_SETS = ("s1", "s2", "s3")
+
+
+def paper_set(name: str) -> str | None:
+    """The paper's set (``s1``, ``s2``, ``s3``) our protocol set ``name`` stands for: the paper's name
+    itself or it with a suffix ``_<variant>`` (``s3_kth_to_weizmann``: Table V); None for the others
+    (``all10``), which the report lists in a table of their own."""
+    for p in PAPER_SETS:
+        if name == p or name.startswith(p + "_"):
+            return p
+    return None
+
+
+def _our_sets(metrics_by_set: dict, paper: str) -> list[str]:
+    """Our sets that stand for the paper's set ``paper`` (sorted); ``[paper]`` when none (a row of –)."""
+    return sorted(s for s in metrics_by_set if paper_set(s) == paper) or [paper]
+
+
+def _label(paper: str, ours: str) -> str:
+    return paper.upper() if ours == paper else f"{paper.upper()} ({ours})"
+
+
+def _rows_by_set(metrics_by_set):
+    """(paper set, our set) for every row of the per-set tables VI-X."""
+    return [(p, s) for p in PAPER_SETS for s in _our_sets(metrics_by_set, p)]
 
 
 def _prefix(method: str) -> str:
@@ -219,7 +244,8 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
     in every cell (percent), the AUCs of Fig. 9, the figures, and the data and config behind ours.
 
-    ``metrics_by_set``: set name (``s1, s2, s3``) -> the flat metrics of ``stages.evaluate``;
+    ``metrics_by_set``: set name -> the flat metrics of ``stages.evaluate``; a set stands for the
+    paper's by its name (:func:`paper_set`: ``s3`` or ``s3_<variant>``), the others get a table of their own;
     ``params``: the composed configuration (dict); ``experiments``: :func:`parse_experiments` records
     (other particle counts, Table VIII); ``figures``: set -> list of (caption, relative image path);
     ``accuracy``: ``{"quantization": ..., "tracking": ...}`` metrics of the accuracy stage (Table II).
@@ -246,7 +272,11 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         L.append(f"- set `{s}`: {m.get('n_sequences')} sequences of {m.get('n_subjects')} subjects, "
                  f"activities {sd.get('activities')}, trained on environments {sd.get('train_environments')}, "
                  f"tested on {sd.get('test_environments')}; {m.get('n_train_subjects')} training subjects per "
-                 f"permutation; whole evaluation {m.get('time_evaluate_s', float('nan')):.1f} s")
+                 f"permutation; whole evaluation {m.get('time_evaluate_s', float('nan')):.1f} s"
+                 + ("" if not m.get("n_untrained_test_sequences") else
+                    f"; left out {m['n_untrained_test_sequences']} test sequences of classes without training "
+                    "sequences (" + ", ".join(f"{k[len('untrained.'):]}: {v}" for k, v in sorted(m.items())
+                                               if k.startswith("untrained.")) + ")"))
     if experiments:
         L.append(f"- Table VIII and the particle rows of Tables III-V also use {len(experiments)} runs from "
                  "`dvc exp show` (reports/experiments.json)")
@@ -257,20 +287,22 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
 
     # Tables III-V
     for tab, title in (("III", "S1"), ("IV", "S2"), ("V", "S3")):
-        s, classes = TABLE_SETS[tab]
+        paper, classes = TABLE_SETS[tab]
         L += [f"## Table {tab}: recognition rate for {title} (QNT; CCR per class)", ""]
         rows = []
-        for n in sorted(set(PARTICLES) | set(runs)):
-            m = runs.get(n, {}).get(s)
-            rows.append([f"({n})"] + [_cell(PAPER[tab].get(n, {}).get(c),
-                                             _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
-        for meth in methods:
-            if meth == "qnt":
-                continue
-            m = metrics_by_set.get(s)
-            p = _prefix(meth)
-            rows.append([f"{METHOD_NAMES[meth]} ({N}), not in the paper"]
-                        + [_cell(None, _num(m, f"{p}ccr.{_class_key(m, c, p)}")) for c in classes])
+        for s in _our_sets(metrics_by_set, paper):
+            tag = "" if s == paper else f" {s}"
+            for n in sorted(set(PARTICLES) | set(runs)):
+                m = runs.get(n, {}).get(s)
+                rows.append([f"({n}){tag}"] + [_cell(PAPER[tab].get(n, {}).get(c),
+                                                      _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
+            for meth in methods:
+                if meth == "qnt":
+                    continue
+                m = metrics_by_set.get(s)
+                p = _prefix(meth)
+                rows.append([f"{METHOD_NAMES[meth]} ({N}){tag}, not in the paper"]
+                            + [_cell(None, _num(m, f"{p}ccr.{_class_key(m, c, p)}")) for c in classes])
         L += _table(["Particles"] + [HEADERS[c] for c in classes], rows) + [""]
 
     # Fig. 9 AUC
@@ -289,14 +321,14 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
             + ["QNT 20 % (not in the paper)", "QNT 50 % (not in the paper)"]
             + [f"MEI/MHI {f} % (not in the paper)" for f in FRACTIONS])
     rows = []
-    for s in ("s1", "s2", "s3"):
-        m, P = metrics_by_set.get(s), PAPER["VI"][s]
+    for ps, s in _rows_by_set(metrics_by_set):
+        m, P = metrics_by_set.get(s), PAPER["VI"][ps]
         cells = [_cell(P["hmm"][k], _num(m, f"hmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
         cells += [_cell(P["fhmm"][k], _num(m, f"fhmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
         cells += [_cell(P["qnt"], _num(m, "train_pct_1.ccr_mean"))]
         cells += [_cell(None, _num(m, f"train_pct_{f}.ccr_mean")) for f in FRACTIONS[1:]]
         cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
-        rows.append([s.upper()] + cells)
+        rows.append([_label(ps, s)] + cells)
     L += _table([""] + head, rows) + [""]
 
     # Table VII
@@ -306,15 +338,15 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         return "–" if v is None or None in v else f"{v[0]:g} ({v[1]:g}) [{v[2]:g}]"
 
     rows = []
-    for s in ("s1", "s2", "s3"):
+    for ps, s in _rows_by_set(metrics_by_set):
         m = metrics_by_set.get(s)
         cells = []
         for meth in ("hmm", "fhmm", "qnt", "mhi"):
             p = _prefix(meth)
             ours = [_num(m, f"{p}one_subject.{k}") for k in ("mean", "worst", "best")]
             ours = None if None in ours else tuple(round(100 * x, 1) for x in ours)
-            cells.append(f"{trio(PAPER['VII'][s].get(meth))} / {trio(ours)}")
-        rows.append([s.upper()] + cells)
+            cells.append(f"{trio(PAPER['VII'][ps].get(meth))} / {trio(ours)}")
+        rows.append([_label(ps, s)] + cells)
     L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
 
     # Table VIII
@@ -323,12 +355,12 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         L += ["Only this run's N is available; sweep with `dvc exp run --queue -S 'tracking.particles=400,800,2000'`, "
               "`dvc queue start -j 2`, then `python -m stages.report --collect`.", ""]
     rows = []
-    for s in ("s1", "s2", "s3"):
-        P = PAPER["VIII"][s]
+    for ps, s in _rows_by_set(metrics_by_set):
+        P = PAPER["VIII"][ps]
         cells = [_cell(P[meth][k], _num(runs.get(n, {}).get(s), f"{meth}.ccr_mean"))
                  for meth in ("hmm", "fhmm") for k, n in enumerate(PARTICLES)]
         cells.append(_cell(P["qnt"], _num(runs.get(400, {}).get(s), "ccr_mean")))
-        rows.append([s.upper()] + cells)
+        rows.append([_label(ps, s)] + cells)
     L += _table([""] + [f"{M} N={n}" for M in ("HMM", "FHMM") for n in PARTICLES] + ["QNT N=400"], rows) + [""]
 
     # Tables IX-X
@@ -341,25 +373,39 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     rows = [["Particle Filtering + Standard HMM", "O(2N) + O(M^2 T)", "hmm"],
             ["Particle Filtering + FHMM", "O(2N) + O(M^2 T)", "fhmm"], ["QNT", "O(2N)", "qnt"],
             ["MEI/MHI (not in the paper)", "O(H W T)", "mhi"]]
-    L += _table(["Algorithm", "Complexity (paper)"] + [f"ours: s / recognition, {s.upper()}" for s in ("s1", "s2", "s3")],
+    cols = _rows_by_set(metrics_by_set)
+    L += _table(["Algorithm", "Complexity (paper)"] + [f"ours: s / recognition, {_label(ps, s)}" for ps, s in cols],
                 [[a, c] + [("–" if (v := _num(metrics_by_set.get(s), f"{_prefix(k)}time_per_recognition_s")) is None
-                            else f"{v:.2e}") for s in ("s1", "s2", "s3")] for a, c, k in rows]) + [""]
+                            else f"{v:.2e}") for _, s in cols] for a, c, k in rows]) + [""]
     L += ["## Table X: complexity versus recognition rate", "",
           f"Operation counts as the paper computes them, 2N + M^2 T with T the number of classes; ours with "
           f"N = {N}, M = {M_states}.", ""]
     rows = []
-    for s in ("s1", "s2", "s3"):
-        m, P = metrics_by_set.get(s), PAPER["X"][s]
+    for ps, s in _rows_by_set(metrics_by_set):
+        m, P = metrics_by_set.get(s), PAPER["X"][ps]
         T_ours = int(m["n_classes"]) if m and "n_classes" in m else None
         for k, (name, meth) in enumerate((("Particle Filtering + Standard HMM", "hmm"),
                                           ("Particle Filtering + FHMM", "fhmm"), ("QNT", "qnt"))):
             paper_ops = 2 * 400 if meth == "qnt" else 2 * 2000 + 16 * P["T"]
             ours_ops = None if N is None else (2 * N if meth == "qnt" else
                                                (None if T_ours is None else 2 * N + M_states ** 2 * T_ours))
-            rows.append([s.upper() if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
+            rows.append([_label(ps, s) if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
                          _cell(P[meth], _num(m, f"{_prefix(meth)}ccr_mean")),
                          "–" if (v := _num(m, f"{_prefix(meth)}time_per_recognition_s")) is None else f"{v:.2e}"])
     L += _table(["", "Algorithm", "Complexity paper / ours", "Recognition rate", "ours: s / recognition"], rows) + [""]
+
+    # sets that are none of the paper's (e.g. all10)
+    others = sorted(s for s in metrics_by_set if paper_set(s) is None)
+    if others:
+        L += ["## Other protocol sets (not in the paper): CCR per class and its class mean", ""]
+        for s in others:
+            m = metrics_by_set[s]
+            classes = sorted(k[len("ccr."):] for k in m if k.startswith("ccr."))
+            if not classes:  # no QNT among the methods: the classes of the first method that has some
+                classes = sorted({k.split("ccr.", 1)[1] for k in m if ".ccr." in k})
+            rows = [[METHOD_NAMES[meth]] + [_pct(_num(m, f"{_prefix(meth)}ccr.{c}")) for c in classes]
+                    + [_pct(_num(m, f"{_prefix(meth)}ccr_mean"))] for meth in methods]
+            L += [f"Set `{s}`:", ""] + _table(["method"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
 
     # figures
     if figures:

@@ -5,6 +5,11 @@ Reads ``data/qnt.parquet`` (QNT), ``data/tracks.parquet`` (HMM, FHMM), ``data/si
 params ``eval.*`` and ``dataset.sets.<set>``. Writes ``metrics/<set>.json`` (flat keys; QNT unprefixed,
 the others prefixed ``hmm.``, ``fhmm.``, ``mhi.``) and ``plots/<set>/`` (``confusion.csv``,
 ``roc.csv`` of the first method, ``confusion.png``, ``roc.png`` of all).
+
+Sets across environments (S3): test sequences of a class that has no sequence in the training
+environments are left out (no recogniser can name it) and counted as ``untrained.<class>`` (and
+``n_untrained_test_sequences``); a class without test sequences still trains but its ``ccr.<class>``
+and ``auc.<class>`` are null and ``ccr_mean`` averages the tested classes (``n_tested_classes``).
 """
 from __future__ import annotations
 
@@ -146,8 +151,10 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
                    for f in v["train_fractions"]}
     one_splits = P.one_subject_splits(subj, y, tr_pool, te_pool)
     loso = P.leave_one_subject_out(subj, y, tr_pool, te_pool)
+    te_classes = np.unique(y[te_pool])
     m = {"n_sequences": int(len(meta)), "n_permutations": int(v["permutations"]),
          "n_subjects": int(len(np.unique(subj))), "n_classes": int(len(classes)),
+         "n_tested_classes": int(len(te_classes)),
          "n_train_subjects": int(len(main_splits[0].train_subjects)),
          "n_test_sequences_per_permutation": float(np.mean([len(s.test) for s in main_splits]))}
     for f, sp in frac_splits.items():
@@ -212,6 +219,14 @@ def run(cfg, set_name=None):
     missing = sorted(set(v["activities"]) - set(meta["activity"]))
     if missing:
         raise ValueError(f"set {set_name!r}: no sequences of activities {missing} in the inputs")
+    from fqhma.protocol import untrained_test
+
+    drop = untrained_test(meta["environment"].to_numpy(), meta["activity"].to_numpy(), v["train_env"], v["test_env"])
+    untrained = meta.loc[drop, "activity"].value_counts().sort_index()
+    if drop.any():
+        log.warning("set %s: %d test sequence(s) of classes without training sequences left out: %s", set_name,
+                    int(drop.sum()), {c: int(n) for c, n in untrained.items()})
+    meta = meta[~drop].reset_index(drop=True)
     ids = meta["sequence_id"].tolist()
     factories = _factories(v, qnt_info)
     inputs, extra_time = {}, {}
@@ -235,6 +250,8 @@ def run(cfg, set_name=None):
     log.info("set %s: %d sequences, %d subjects, methods %s", set_name, len(meta),
              meta["subject"].nunique(), v["methods"])
     metrics, details, classes = evaluate_set(meta, inputs, {k: factories[k] for k in v["methods"]}, v, extra_time)
+    metrics["n_untrained_test_sequences"] = int(drop.sum())
+    metrics.update({f"untrained.{c}": int(n) for c, n in untrained.items()})
     metrics["time_evaluate_s"] = time.perf_counter() - t_start
     write_outputs(set_name, metrics, details, classes, meta, v["methods"])
     return metrics

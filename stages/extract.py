@@ -3,7 +3,10 @@
 Writes ``data/silhouettes/`` as a whole (``index.parquet`` + ``<sequence_id>.npz``, see
 docs/architecture.md) and ``reports/skipped.json`` (sequences left out with ``dataset.on_error: skip``
 and why; an empty list when none). ``extract.source``: ``video`` (background subtraction,
-:mod:`fqhma.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``).
+:mod:`fqhma.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``). A combined dataset
+(``dataset.parts``, e.g. KTH + Weizmann for S3) takes ``masks`` per part: the official masks where the
+part has them, video for the others (:func:`fqhma.datasets.part_sources`); the index's metadata
+``sources`` records each part's.
 """
 from __future__ import annotations
 
@@ -17,7 +20,8 @@ import numpy as np
 import pyarrow as pa
 from omegaconf import OmegaConf
 
-from fqhma.datasets import DatasetError, Sequence, list_sequences, load_weizmann_masks
+from fqhma.datasets import (DATASETS, DatasetError, Sequence, dataset_parts, list_sequences,
+                            load_weizmann_masks, part_sources)
 from fqhma.io import atomic_dir, write_json, write_parquet
 from fqhma.silhouettes import SubtractionParams, extract_silhouettes, motion_span, save_masks
 from fqhma.video import Decoder, VideoError, avi_header
@@ -46,13 +50,26 @@ SEQUENCE_ERRORS = (VideoError, DatasetError, FileNotFoundError, ValueError)
 
 
 def _check_params(cfg):
-    name = require(cfg, "dataset.name", lambda v: v in ("synthetic", "weizmann", "kth"),
-                   "one of synthetic, weizmann, kth")
+    parts = require(cfg, "dataset.parts", lambda v: v is None or len(v) >= 1,
+                    "null, or a mapping dataset name -> sub-folder of dataset.root")
+    if parts is None:
+        name = require(cfg, "dataset.name", lambda v: v in DATASETS, f"one of {', '.join(DATASETS)}")
+    else:
+        name = require(cfg, "dataset.name", lambda v: isinstance(v, str) and v not in DATASETS and v != "",
+                       "a name of its own for a combined dataset (not one of its parts)")
+        ds = OmegaConf.to_container(cfg.dataset, resolve=True)
+        try:
+            dataset_parts(ds)
+        except DatasetError as e:
+            raise ConfigError(f"config key 'dataset.parts' = {ds['parts']!r} is invalid: {e}") from None
     require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a folder path")
     on_error = require(cfg, "dataset.on_error", lambda v: v in ("fail", "skip"), "fail or skip")
     source = require(cfg, "extract.source", lambda v: v in ("video", "masks"), "video or masks")
-    if source == "masks" and name != "weizmann":
-        require(cfg, "extract.source", lambda v: False, f"video (dataset {name!r} has no official masks)")
+    if source == "masks":
+        try:
+            part_sources(OmegaConf.to_container(cfg.dataset, resolve=True), source)
+        except DatasetError:
+            require(cfg, "extract.source", lambda v: False, f"video (dataset {name!r} has no official masks)")
     kw = {}
     for f in fields(SubtractionParams):
         key = f"extract.{f.name}"
@@ -125,16 +142,19 @@ def run(cfg) -> None:
         log.warning("skipped %s: %s", ", ".join(s.sequence_id for s in group), err)
 
     with atomic_dir(OUT_DIR) as tmp:
-        if source == "masks":
-            _from_masks(seqs, root, ds_cfg, tmp, rows, fail)
-        else:
-            _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail)
+        from_masks = [s for s in seqs if s.mask_file is not None]
+        if from_masks:
+            _from_masks(from_masks, root, tmp, rows, fail)
+        from_video = [s for s in seqs if s.mask_file is None]
+        if from_video:
+            _from_video(from_video, root, params, isolate, timeout, tmp, rows, fail)
         if not rows:
             raise DatasetError(f"{root}: every sequence failed; see the log (nothing written)")
         rows.sort(key=lambda r: r["sequence_id"])
         table = pa.Table.from_pylist(rows, schema=INDEX_SCHEMA)
         meta = dict(INDEX_SCHEMA.metadata)
         meta[b"source"] = source.encode()
+        meta[b"sources"] = json.dumps(part_sources(ds_cfg, source)).encode()
         meta[b"dataset"] = name.encode()
         meta[b"params"] = json.dumps(params.as_dict()).encode()
         write_parquet(tmp / "index.parquet", table.replace_schema_metadata(meta))
@@ -142,8 +162,15 @@ def run(cfg) -> None:
     log.info("extract: %d sequences written to %s, %d skipped", len(rows), OUT_DIR, len(skipped))
 
 
-def _from_masks(seqs, root, ds_cfg, tmp, rows, fail) -> None:
-    masks_file = root / ds_cfg.get("masks_file", "classification_masks.mat")
+def _from_masks(seqs, root, tmp, rows, fail) -> None:
+    files: OrderedDict[Path, list[Sequence]] = OrderedDict()
+    for s in seqs:
+        files.setdefault(Path(s.mask_file), []).append(s)
+    for masks_file, group in files.items():
+        _from_mask_file(masks_file, group, root, tmp, rows, fail)
+
+
+def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail) -> None:
     allm = load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs})
     for seq in progress(seqs, desc="masks"):
         try:

@@ -10,7 +10,7 @@ import pytest
 import scipy.io as sio
 
 from fqhma.datasets import (DatasetError, list_sequences, load_weizmann_masks, parse_kth_name,
-                            parse_kth_sequences, parse_weizmann_name)
+                            parse_kth_sequences, parse_weizmann_name, part_sources)
 from fqhma.video import write_dib_avi
 
 TINY = np.zeros((2, 8, 8, 3), np.uint8)
@@ -167,3 +167,87 @@ def test_synthetic_index(tmp_path):
         list_sequences({"name": "synthetic", "root": str(tmp_path)})
     with pytest.raises(DatasetError, match="no official silhouettes"):
         list_sequences({"name": "synthetic", "root": str(tmp_path)}, source="masks")
+
+
+# ---------------------------------------------------------------------------------------------------
+# combined datasets (S3: KTH + Weizmann)
+
+def _combined_cfg(root, **over):
+    cfg = {"name": "kth_weizmann", "root": str(root), "parts": {"kth": "kth", "weizmann": "weiz"},
+           "activities": ["walk", "jog", "run"], "masks_file": "classification_masks.mat",
+           "scenarios": None, "default_scenario": "d1", "sequences_file": "00sequences.txt", "activity_names": None}
+    cfg.update(over)
+    return cfg
+
+
+def _write_combined(root):
+    """A KTH part (two clips, one split in two repetitions) and a Weizmann part (masks + one video)."""
+    (root / "kth").mkdir(parents=True)
+    (root / "weiz").mkdir()
+    frames = np.zeros((6, 8, 8, 3), np.uint8)
+    write_dib_avi(root / "kth" / "person02_walking_d2_uncomp.avi", frames)
+    write_dib_avi(root / "kth" / "person03_jogging_d1_uncomp.avi", frames)
+    write_dib_avi(root / "kth" / "person03_boxing_d1_uncomp.avi", frames)
+    (root / "kth" / "00sequences.txt").write_text("person02_walking_d2\tframes\t1-3, 4-6\n")
+    masks = {k: np.zeros((8, 8, 6), np.uint8) for k in ("daria_walk", "lena_run1", "lena_run2", "ido_bend")}
+    sio.savemat(root / "weiz" / "classification_masks.mat", {"original_masks": masks})
+    write_dib_avi(root / "weiz" / "daria_walk.avi", frames)
+
+
+def test_combined_dataset_prefixes_and_keeps_environments(tmp_path):
+    _write_combined(tmp_path)
+    seqs = list_sequences(_combined_cfg(tmp_path), source="masks")
+    got = {s.sequence_id: (s.subject, s.activity, s.environment) for s in seqs}
+    assert got == {"kth_person02_walking_d2_1": ("kth_person02", "walk", "d2"),
+                   "kth_person02_walking_d2_2": ("kth_person02", "walk", "d2"),
+                   "kth_person03_jogging_d1_1": ("kth_person03", "jog", "d1"),
+                   "weizmann_daria_walk": ("weizmann_daria", "walk", "weizmann"),
+                   "weizmann_lena_run1": ("weizmann_lena", "run", "weizmann"),
+                   "weizmann_lena_run2": ("weizmann_lena", "run", "weizmann")}  # no boxing, no bend
+    by = {s.sequence_id: s for s in seqs}
+    # masks for the Weizmann part (it has them), video for KTH (it has none)
+    assert by["weizmann_lena_run1"].mask_file == tmp_path / "weiz" / "classification_masks.mat"
+    assert by["weizmann_daria_walk"].video == tmp_path / "weiz" / "daria_walk.avi"
+    assert by["kth_person02_walking_d2_2"].mask_file is None and by["kth_person02_walking_d2_2"].start == 3
+    assert by["kth_person03_jogging_d1_1"].scene != by["weizmann_daria_walk"].scene
+    # from video: the Weizmann part is its one video
+    vid = list_sequences(_combined_cfg(tmp_path), source="video")
+    assert sorted(s.sequence_id for s in vid if s.environment == "weizmann") == ["weizmann_daria_walk"]
+    assert all(s.mask_file is None for s in vid)
+    assert part_sources(_combined_cfg(tmp_path), "masks") == {"kth": "video", "weizmann": "masks"}
+    assert part_sources(_combined_cfg(tmp_path), "video") == {"kth": "video", "weizmann": "video"}
+    assert part_sources({"name": "weizmann"}, "masks") == {"weizmann": "masks"}
+
+
+def test_combined_dataset_errors(tmp_path):
+    _write_combined(tmp_path)
+    with pytest.raises(DatasetError, match="unknown part 'ucf'"):
+        list_sequences(_combined_cfg(tmp_path, parts={"kth": "kth", "ucf": "weiz"}))
+    with pytest.raises(DatasetError, match=r"parts.weizmann = '\.\./x'"):
+        list_sequences(_combined_cfg(tmp_path, parts={"kth": "kth", "weizmann": "../x"}))
+    with pytest.raises(DatasetError, match="share a folder"):
+        list_sequences(_combined_cfg(tmp_path, parts={"kth": "kth", "weizmann": "kth/"}))
+    with pytest.raises(DatasetError, match="needs its own name"):
+        list_sequences(_combined_cfg(tmp_path, name="kth"))
+    with pytest.raises(FileNotFoundError, match=r"weizmann-dev: folder of part 'weizmann'.*dataset.parts.weizmann"):
+        list_sequences(_combined_cfg(tmp_path, parts={"kth": "kth", "weizmann": "weizmann-dev"}))
+    with pytest.raises(DatasetError, match=r"unknown activity name\(s\) \['sprint'\]"):
+        list_sequences(_combined_cfg(tmp_path, activities=["walk", "sprint"]))
+    with pytest.raises(DatasetError, match="part 'weizmann' has no sequences of the activities"):
+        list_sequences(_combined_cfg(tmp_path, activities=["jog"]))
+    with pytest.raises(DatasetError, match="no official silhouettes"):
+        part_sources(_combined_cfg(tmp_path, parts={"kth": "kth"}), "masks")
+
+
+def test_real_kth_plus_weizmann(kth_dir, weizmann_dir, tmp_path):
+    """The real S3 data: the shared KTH clips and Weizmann masks under one root (links)."""
+    (tmp_path / "kth").symlink_to(kth_dir, target_is_directory=True)
+    (tmp_path / "weizmann-dev").symlink_to(weizmann_dir, target_is_directory=True)
+    cfg = _combined_cfg(tmp_path, parts={"kth": "kth", "weizmann": "weizmann-dev"},
+                        scenarios=["d1", "d2", "d3", "d4"])
+    seqs = list_sequences(cfg, source="masks")
+    assert Counter((s.environment == "weizmann", s.activity) for s in seqs) == {
+        (False, "walk"): 28, (False, "run"): 24, (False, "jog"): 8,  # data README
+        (True, "walk"): 7, (True, "run"): 7}  # 6 subjects, lena twice
+    assert len({s.subject for s in seqs}) == 16 and len({s.sequence_id for s in seqs}) == len(seqs)
+    assert {s.environment for s in seqs} == {"d1", "d2", "d3", "d4", "weizmann"}

@@ -204,3 +204,30 @@ def test_stage_leaves_a_dataset_placed_by_hand_alone(tmp_path, monkeypatch):
     rep = json.loads((tmp_path / "reports" / "download.json").read_text())
     assert rep["files"] == [] and "present" in rep["note"]
     assert sorted(p.name for p in root.iterdir()) == ["classification_masks.mat"]
+
+
+def test_download_stage_combined_dataset(server, tmp_path, monkeypatch):
+    """S3's KTH + Weizmann: each part's files into its own sub-folder; a part placed by hand is kept."""
+    import json
+
+    from stages.compose import composed
+    from stages.download import run
+
+    url, h = server
+    h.files["00sequences.txt"] = b"person01_walking_d1\t\tframes\t1-75\r\n"
+    h.files["walking.zip"] = _zip({"person01_walking_d1_uncomp.avi": b"RIFF"})
+    monkeypatch.chdir(tmp_path)
+    root = tmp_path / "both"
+    (root / "weizmann-dev").mkdir(parents=True)
+    (root / "weizmann-dev" / "classification_masks.mat").write_bytes(b"placed by hand")
+    cfg = OmegaConf.create(composed(["dataset=kth_weizmann", f"dataset.root={root}",
+                                     "dataset.parts.weizmann=weizmann-dev", f"dataset.download.kth.base_url={url}",
+                                     "dataset.download.kth.files=[00sequences.txt,walking.zip]",
+                                     "dataset.download.weizmann.base_url=http://127.0.0.1:9/unreachable/"]))
+    run(cfg)
+    rep = json.loads(Path("reports/download.json").read_text())
+    assert [(f["part"], f["name"], f["status"]) for f in rep["files"]] == [
+        ("kth", "00sequences.txt", "downloaded"), ("kth", "walking.zip", "downloaded")]
+    assert "present" in rep["parts"]["weizmann"]["note"]
+    assert (root / "kth" / "walking" / "person01_walking_d1_uncomp.avi").exists()
+    assert sorted(p.name for p in (root / "weizmann-dev").iterdir()) == ["classification_masks.mat"]

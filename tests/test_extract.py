@@ -243,3 +243,44 @@ def test_stage_cli_exit_code_and_message(wroot, tmp_path):
                        env={**os.environ, "PYTHONPATH": str(ROOT), "FQHMA_PARAMS": "params.yaml"})
     assert r.returncode == 2 and "denis_run.avi: truncated" in r.stderr
     no_leftovers(tmp_path)
+
+
+def test_combined_dataset_masks_for_weizmann_video_for_kth(tmp_path, monkeypatch):
+    """S3's dataset: the KTH part from video, the Weizmann part from its official masks, one index."""
+    root = tmp_path / "both"
+    (root / "kth").mkdir(parents=True)
+    (root / "wz").mkdir()
+    truth = {}
+    for clip, kind, seed in (("person02_walking_d2_uncomp", "walk", 1), ("person03_running_d1_uncomp", "walk", 2)):
+        frames, masks = render(kind, t=24, seed=seed)
+        write_dib_avi(root / "kth" / f"{clip}.avi", frames)
+        truth[clip] = masks
+    rng = np.random.default_rng(0)
+    official = {k: (rng.random((20, 24, 7)) < 0.3).astype(np.uint8) for k in ("daria_walk", "lena_run2", "ido_jack")}
+    sio.savemat(root / "wz" / "classification_masks.mat", {"original_masks": official})
+    monkeypatch.chdir(tmp_path)
+    run_stage(config("dataset=kth_weizmann", f"dataset.root={root}", "dataset.parts.weizmann=wz", "extract=masks"))
+    t = pq.read_table(OUT / "index.parquet")
+    assert json.loads(t.schema.metadata[b"sources"]) == {"kth": "video", "weizmann": "masks"}
+    rows = {r["sequence_id"]: r for r in t.to_pylist()}
+    assert set(rows) == {"kth_person02_walking_d2_1", "kth_person03_running_d1_1", "weizmann_daria_walk",
+                         "weizmann_lena_run2"}  # jack is not an S3 activity
+    assert rows["weizmann_lena_run2"]["subject"] == "weizmann_lena" and rows["weizmann_lena_run2"]["environment"] == "weizmann"
+    assert rows["kth_person02_walking_d2_1"]["video"] == "kth/person02_walking_d2_uncomp.avi"
+    assert (rows["kth_person02_walking_d2_1"]["environment"], rows["kth_person03_running_d1_1"]["activity"]) == ("d2", "run")
+    for key in ("daria_walk", "lena_run2"):
+        np.testing.assert_array_equal(load_masks(OUT / f"weizmann_{key}.npz"), np.moveaxis(official[key] != 0, 2, 0))
+    assert iou(load_masks(OUT / "kth_person02_walking_d2_1.npz"), truth["person02_walking_d2_uncomp"]).mean() > 0.7
+    # from video the Weizmann part has no videos here: a clear error naming its folder
+    with pytest.raises(FileNotFoundError, match="wz: no Weizmann videos"):
+        run_stage(config("dataset=kth_weizmann", f"dataset.root={root}", "dataset.parts.weizmann=wz"))
+
+
+@pytest.mark.parametrize("override,key", [("+dataset.parts.ucf=x", "dataset.parts"),
+                                          ("dataset.name=kth", "dataset.name"),
+                                          ("~dataset.parts.weizmann", "extract.source")])
+def test_combined_config_errors_before_any_work(tmp_path, monkeypatch, override, key):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match=key):
+        run_stage(config("dataset=kth_weizmann", f"dataset.root={tmp_path / 'absent'}", "extract=masks", override))
+    no_leftovers(tmp_path)

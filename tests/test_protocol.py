@@ -144,3 +144,14 @@ def test_groups_reach_recognisers_that_take_them():
     assert seen["groups"] == set(sp[0].train_subjects)
     P.run_splits(functools.partial(WithGroups), _qnt_like(subj, lab), lab, sp, np.unique(lab))
     assert seen["groups"] == {None}
+
+
+def test_untrained_test_marks_test_classes_the_training_environments_lack():
+    # S3 Weizmann -> KTH: no Weizmann jogging; a class in a shared environment always trains
+    env = np.array(["weizmann", "weizmann", "d1", "d1", "d2", "d1"])
+    lab = np.array(["walk", "run", "walk", "jog", "jog", "run"])
+    np.testing.assert_array_equal(P.untrained_test(env, lab, ["weizmann"], ["d1", "d2"]),
+                                  [False, False, False, True, True, False])
+    assert not P.untrained_test(env, lab, ["d1", "d2", "weizmann"], ["d1", "d2"]).any()
+    # the other direction: jog trains but has no test sequence: nothing to leave out
+    assert not P.untrained_test(env, lab, ["d1", "d2"], ["weizmann"]).any()

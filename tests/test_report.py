@@ -116,3 +116,30 @@ def test_table_ii_puts_the_papers_figures_beside_ours():
     hip = next(x for x in lines if x.startswith("| hip "))
     assert "14.2" in hip and "5.2" in hip and "40.0" in hip and "6.5 -> 0" in hip and "5.1 -> 0" in hip
     assert accuracy_table({"ground_truth": False}) == []
+
+
+def test_sets_of_other_names_map_to_the_papers_tables():
+    """S3 as two directions (s3_<variant>) both go to Table V and the S3 rows; other sets (all10)
+    get a table of their own; a class with no rate (null) reads –."""
+    from fqhma.report import paper_set
+
+    assert [paper_set(s) for s in ("s1", "s3", "s3_kth_to_weizmann", "s2_x", "all10", "s30")] == \
+        ["s1", "s3", "s3", "s2", None, None]
+    base = _metrics()
+    k2w = dict(base["s3"], **{"ccr.jog": None, "ccr.wave1": None, "ccr.walk": 0.86, "ccr.run": 0.5})
+    w2k = dict(base["s3"], **{"ccr.walk": 0.75, "n_untrained_test_sequences": 8, "untrained.jog": 8})
+    for k in [k for k in w2k if k.endswith("ccr.jog")]:
+        del w2k[k]
+    all10 = {"n_sequences": 63, "ccr_mean": 0.7, "ccr.skip": 0.25, "ccr.side": 0.5, "hmm.ccr.skip": 0.125}
+    text = render_results({"s1": base["s1"], "s3_kth_to_weizmann": k2w, "s3_weizmann_to_kth": w2k,
+                           "all10": all10}, _params())
+    t5 = _table(text, "V")
+    assert "| (400) s3_kth_to_weizmann | 86 / 86.0 | 81 / 50.0 | 92 / – | 100 / – |" in "\n".join(t5)
+    assert any(r.startswith("| (400) s3_weizmann_to_kth | 86 / 75.0 |") for r in t5)
+    assert any(r.startswith("| HMM (400) s3_weizmann_to_kth, not in the paper |") for r in t5)
+    t6 = _table(text, "VI")
+    assert [r.split(" | ")[0] for r in t6[2:]] == ["| S1", "| S2", "| S3 (s3_kth_to_weizmann)", "| S3 (s3_weizmann_to_kth)"]
+    assert "left out 8 test sequences of classes without training sequences (jog: 8)" in text
+    other = text.split("## Other protocol sets")[1].split("\n## ")[0]
+    assert "Set `all10`:" in other and "| QNT | 50.0 | 25.0 | 70.0 |" in other and "| HMM | – | 12.5 | – |" in other
+    assert "S3 (s3_weizmann_to_kth)" in _table(text, "IX")[0] and "| S3 (s3_kth_to_weizmann) |" in "\n".join(_table(text, "X"))

@@ -98,3 +98,42 @@ def test_command_line_exits_with_the_message(tmp_path):
                        env={"PYTHONPATH": str(ROOT), "FQHMA_PARAMS": str(ROOT / "params.yaml"),
                             "PATH": "/usr/bin:/bin"})
     assert p.returncode == 2 and "nosuchset" in p.stderr
+
+
+def _without(workdir, activity, environment):
+    """Drop one class of one environment from the QNT table (evaluate uses the sequences all inputs have)."""
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(workdir / "data" / "qnt.parquet")
+    keep = [not (a == activity and e == environment)
+            for a, e in zip(t.column("activity").to_pylist(), t.column("environment").to_pylist())]
+    pq.write_table(t.filter(keep), workdir / "data" / "qnt.parquet")
+
+
+def test_cross_set_with_a_class_only_one_side_has(tmp_path_factory, monkeypatch):
+    """S3 across datasets: a test class that never trains is left out and counted; a trained class
+    without test sequences competes but has no rate."""
+    d = tmp_path_factory.mktemp("evaluate_s3")
+    make_inputs(d, subjects=4, environments=("A", "B"), frames=24)
+    _without(d, "jog", "B")  # environment B has no jogging, as Weizmann
+    monkeypatch.chdir(d)
+    cfg = _cfg(methods=["qnt", "mhi"], train_fractions=[0.5])
+    cfg.dataset.sets = {"b_to_a": {"activities": ["walk", "jog", "run"], "train_environments": ["B"],
+                                   "test_environments": ["A"]},
+                        "a_to_b": {"activities": ["walk", "jog", "run"], "train_environments": ["A"],
+                                   "test_environments": ["B"]}}
+    m = json.loads(json.dumps(run(cfg, "b_to_a")))
+    saved = json.loads((d / "metrics" / "b_to_a.json").read_text())
+    assert saved["n_untrained_test_sequences"] == 4 and saved["untrained.jog"] == 4  # 4 subjects' jogging in A
+    assert "ccr.jog" not in saved and set(k for k in saved if k.startswith("ccr.")) == {"ccr.walk", "ccr.run"}
+    assert saved["n_classes"] == saved["n_tested_classes"] == 2 and m["ccr_mean"] == saved["ccr_mean"]
+    rows = list(csv.DictReader(open(d / "plots" / "b_to_a" / "confusion.csv")))
+    assert {r["actual"] for r in rows} == {"walk", "run"}
+    run(cfg, "a_to_b")
+    saved = json.loads((d / "metrics" / "a_to_b.json").read_text())
+    assert saved["n_untrained_test_sequences"] == 0 and saved["n_classes"] == 3 and saved["n_tested_classes"] == 2
+    for p in ("", "mhi."):
+        assert saved[f"{p}ccr.jog"] is None and saved[f"{p}auc.jog"] is None
+        assert saved[f"{p}ccr_mean"] == pytest.approx((saved[f"{p}ccr.walk"] + saved[f"{p}ccr.run"]) / 2)
+    rows = list(csv.DictReader(open(d / "plots" / "a_to_b" / "confusion.csv")))
+    assert {r["actual"] for r in rows} == {"walk", "run"}  # a B sequence may still be taken for jog

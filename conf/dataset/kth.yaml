@@ -8,6 +8,8 @@ root: data/kth
 on_error: fail
 # Weizmann-only key (see weizmann.yaml), null here
 masks_file: null
+# combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
+parts: null
 sequences_file: 00sequences.txt
 # scenarios d1 outdoors, d2 outdoors with scale variation, d3 other clothes, d4 indoors (null: all)
 scenarios: [d1, d2, d3, d4]

@@ -10,6 +10,8 @@ scenarios: null
 default_scenario: null
 sequences_file: null
 activity_names: null
+# combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
+parts: null
 # nothing to download: the synthesize stage renders this dataset
 download: null
 # Protocol sets (the paper's S1, S2, S3 and their synthetic counterparts).

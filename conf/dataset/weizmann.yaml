@@ -14,6 +14,8 @@ sequences_file: null
 scenarios: null
 default_scenario: null
 activity_names: null
+# combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
+parts: null
 # download stage: official files, fetched into `root` when absent (see fqhma/download.py)
 download:
   base_url: http://www.wisdom.weizmann.ac.il/~vision/VideoAnalysis/Demos/SpaceTimeActions/DB/
