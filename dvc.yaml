@@ -90,6 +90,7 @@ stages:
       - tracking.resample_threshold
       - tracking.estimate
       - tracking.refine
+      - tracking.refine_by
       - tracking.partitioned
       - tracking.layers
       - tracking.layer_noise

@@ -157,6 +157,7 @@ tracking:
   layer_noise: 0.5
   partitioned: false
   refine: 4
+  refine_by: limb
 circle:
   r: 16
   s: 12

@@ -6,9 +6,12 @@ angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with the
 joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
 :mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
 
-Each frame (default) the best particle is also refined by a few rounds of local coordinate search,
-and the result replaces the weakest particle (a hybrid of condensation and local optimisation, as in
-"smart" particle filters; ``refine: 0`` is plain condensation). Options: a fraction of particles with
+Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
+two joints on a small grid, the torso's coordinates one at a time), and the result replaces the
+weakest particle (a hybrid of condensation and local optimisation, as in "smart" particle filters;
+``refine: 0`` is plain condensation). Weights are the likelihood times a soft pose prior (a joint
+bent past a free range pays a quadratic penalty, :class:`PriorParams`): a silhouette alone cannot
+tell a leg folded away behind the body from one overlapping the other leg. Options: a fraction of particles with
 wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
 resampling in turn); annealed layers.
 
@@ -145,6 +148,7 @@ class TrackerParams:
     resample_threshold: float = 1.0  # resample when ESS < threshold * particles
     estimate: str = "mean"           # mean (weighted) | map (best particle)
     refine: int = 4                  # local sweeps on the best particle per frame (0 = off)
+    refine_by: str = "limb"          # limb (a limb's two joints on a grid) | coordinate (one at a time)
     partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
     layers: int = 1                  # annealing layers per frame (1 = plain condensation)
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
@@ -153,6 +157,8 @@ class TrackerParams:
         if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
             raise ValueError(f"particles = {self.particles!r} must be an integer >= 1")
         sk.get_skeleton(self.skeleton)
+        if self.refine_by not in ("coordinate", "limb"):
+            raise ValueError(f"refine_by = {self.refine_by!r}: allowed are coordinate, limb")
         if self.estimate not in ("mean", "map"):
             raise ValueError(f"estimate = {self.estimate!r}: allowed are mean, map")
         if not (0.0 <= self.damping <= 1.0):
@@ -467,6 +473,46 @@ def local_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, 
     return x
 
 
+def limb_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
+                span: float = 0.15, torso_span: tuple = (0.04, 0.1)) -> np.ndarray:
+    """``sweeps`` rounds of local search around ``x`` by body part: each limb's two joints on an
+    ``n`` x ``n`` grid (+-``span`` rad), tx, ty and the trunk one at a time (9 values, +-``torso_span``
+    = (body heights, rad)), all candidates scored at once; then the state combining every part's
+    best is tried too. A thigh and its shank move together, as they do in a stride. The best is kept.
+    (Spans chosen on the synthetic data: finer grids beat wider reach; the filter's particles reach.)"""
+    x = x.copy()
+    D = model.dim
+    limbs = _limb_dims(model)
+    torso = [d for d in range(D) if all(d not in lb for lb in limbs)]
+    g = np.linspace(-span, span, n)
+    gi, gj = (a.ravel() for a in np.meshgrid(g, g, indexing="ij"))
+    one = np.linspace(-1.0, 1.0, 9)
+    for _ in range(sweeps):
+        blocks, cand = [], []
+        for d in torso:
+            X = np.repeat(x[None], 9, axis=0)
+            X[:, d] += one * (torso_span[0] * model.height if d < 2 else torso_span[1])
+            blocks.append((d,)), cand.append(X)
+        for i, j in limbs:
+            X = np.repeat(x[None], n * n, axis=0)
+            X[:, i] += gi
+            X[:, j] += gj
+            blocks.append((i, j)), cand.append(X)
+        sizes = [len(c) for c in cand]
+        X = model.clip(np.concatenate(cand))
+        ll = model.loglik(X, frame)
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        comb = x.copy()
+        for dims, s0, m in zip(blocks, starts, sizes):
+            k = s0 + int(np.argmax(ll[s0:s0 + m]))
+            comb[list(dims)] = X[k, list(dims)]
+        comb = model.clip(comb[None])
+        l_comb = model.loglik(comb, frame)[0]
+        k = int(np.argmax(ll))
+        x = comb[0] if l_comb > ll[k] else X[k].copy()
+    return x
+
+
 def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
     """Initial translation velocity (px/frame): median frame-to-frame motion of the silhouette's
     centroid over the first ``n`` consecutive non-empty ``frames`` (zero with fewer than two)."""
@@ -622,7 +668,8 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             # local search from the best particle (one coordinate at a time, a small window);
             # the refined state replaces the weakest particle, with its own likelihood
             b, k = int(np.argmax(ll)), int(np.argmin(ll))
-            x_ref = local_sweeps(X[b], model, frame, params.refine)
+            sweep = limb_sweeps if params.refine_by == "limb" else local_sweeps
+            x_ref = sweep(X[b], model, frame, params.refine)
             X[k], V[k] = x_ref, V[b] + (x_ref - X[b])
             stats[k] = model.stats(x_ref[None], frame)[0]
             ll[k] = model.score(stats[k:k + 1], X[k:k + 1], frame)[0]

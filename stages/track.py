@@ -1,7 +1,7 @@
 """Stage track: data/silhouettes/ -> data/tracks.parquet (condensation tracking, Sec. II-B).
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
-limits, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, partitioned,
+limits, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, refine_by, partitioned,
 layers, layer_noise).
 """
 from __future__ import annotations
@@ -55,6 +55,7 @@ def tracking_params(cfg) -> dict:
             "a number in [0, pi) (rad)")
     require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")
     require(cfg, "tracking.refine", lambda v: is_int(v) and v >= 0, "an integer >= 0")
+    require(cfg, "tracking.refine_by", lambda v: v in ("limb", "coordinate"), "limb | coordinate")
     require(cfg, "tracking.partitioned", lambda v: isinstance(v, bool), "true | false")
     require(cfg, "tracking.layers", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")

@@ -206,7 +206,8 @@ def test_schema_metadata():
     assert "shoulder2" not in s.names and "W_x" in s.names and "Hd_y" in s.names
 
 
-def test_local_sweeps_climb_towards_the_truth(walk):
+@pytest.mark.parametrize("sweep", [tr.local_sweeps, tr.limb_sweeps])
+def test_local_sweeps_climb_towards_the_truth(walk, sweep):
     masks, truth = walk
     r = truth.iloc[5]
     x_true = np.array([r.tx, r.ty] + [r[j] for j in FULL.joints])
@@ -214,7 +215,7 @@ def test_local_sweeps_climb_towards_the_truth(walk):
     frame = lk.prepare_frame(masks[5], model.params.likelihood.edge_clip)
     rng = np.random.default_rng(0)
     x0 = x_true + np.r_[rng.normal(0, 1.5, 2), rng.normal(0, 0.12, FULL.n_joints)]
-    x1 = tr.local_sweeps(x0, model, frame, 4)
+    x1 = sweep(x0, model, frame, 4)
     l0, l1, lt = (model.loglik(v[None], frame)[0] for v in (x0, x1, x_true))
     assert l0 < l1 <= lt + 1e-9  # better than the start, never past the exact pose
     legs = [2 + FULL.joint_index(j) for j in ("hip", "knee", "hip2", "knee2")]
@@ -246,6 +247,8 @@ def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
 def test_prior_validation():
     with pytest.raises(ValueError, match="prior.knee"):
         tr.PriorParams(knee=4.0)
+    with pytest.raises(ValueError, match="refine_by"):
+        tr.TrackerParams(refine_by="joint")
     with pytest.raises(ValueError, match="prior.scale"):
         tr.PriorParams(scale=0.0)
     with pytest.raises(ValueError, match="unknown tracking.prior keys"):

@@ -46,4 +46,5 @@ estimate: mean            # mean (weighted particle mean) | map (best particle)
 layers: 1                 # annealing layers per frame (1 = plain condensation; each adds a likelihood pass)
 layer_noise: 0.5          # noise of annealing layer l = layer_noise^l x the dynamics' noise
 partitioned: false        # partitioned sampling: torso, then each limb, noise+weight+resample in turn (1 + limbs likelihood passes per frame); false = plain condensation, one pass
-refine: 4                 # rounds of local search (every coordinate +-0.25 rad / +-0.04 height, 9 values) on the best particle per frame, which then replaces the weakest one (0 = plain condensation)
+refine: 4                 # rounds of local search on the best particle per frame, which then replaces the weakest one (0 = plain condensation)
+refine_by: limb           # limb: each limb's two joints on a 5 x 5 grid (+-0.15 rad), tx, ty, trunk one at a time | coordinate: every coordinate alone (+-0.25 rad / +-0.04 height, 9 values)
