@@ -15,7 +15,10 @@ tell a leg folded away behind the body from one overlapping the other leg. Optio
 wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
 resampling in turn); annealed layers.
 
-The body's segment lengths come from its height, estimated from the first silhouettes (bounding box)
+Filtering starts at the first frame whose silhouette is whole (clear of the image border: a body
+entering the view is cut) and runs forward; the frames before it are filtered backwards in time from
+that frame's posterior. The body's segment lengths come from its height, estimated from the first
+whole silhouettes (bounding box)
 and refined, with the drawn widths, by the initial pose search, which finds the starting position and
 angles automatically (a manual initial pose may be given instead). Knees bend one way: the search
 tries the body facing right and facing left and keeps the knee limits of the better fit. Frames whose silhouette is empty (or too small) are
@@ -331,6 +334,11 @@ def bounding_box(mask: np.ndarray):
     return rows[0], rows[-1], cols[0], cols[-1]
 
 
+def touches_border(mask: np.ndarray) -> bool:
+    """Whether a silhouette reaches the image's outermost rows or columns (a body cut by the frame)."""
+    return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+
+
 def estimate_height(masks: np.ndarray, frames, n: int) -> float:
     """Body height (pixels) from the bounding boxes of the first ``n`` of ``frames`` (their maximum:
     a walking person's box is shorter than the standing height, never taller)."""
@@ -577,16 +585,24 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     areas = masks.reshape(T, -1).sum(axis=1)
     present = np.flatnonzero(areas >= params.min_area)
 
+    # --- start frame: the first whose silhouette is whole (clear of the image border: a body
+    # entering the view would give too short a height); a manual pose is for the first seen frame
+    whole = present[[not touches_border(masks[t]) for t in present]] if present.size else present
+    if whole.size == 0 or params.init.pose is not None:
+        whole = present
+    t0 = int(whole[0]) if whole.size else 0
+    moving = present.size > 0  # with nothing ever seen the particles stay where initialised
+
     # --- initial state
     facing = FACINGS[params.init.facing]
     if params.init.pose is not None:
         x0, height = manual_pose(params.init.pose, skel)
         facing = facing or 0
     elif present.size:
-        h0 = estimate_height(masks, present, params.init.height_frames)
+        h0 = estimate_height(masks, whole, params.init.height_frames)
         best = None
         for f in ((1, -1) if facing is None else (facing,)):
-            x, h, score = initial_pose_search(masks[present[0]], skel, h0, params, rng, f)
+            x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
             if best is None or score > best[2]:
                 best = (x, h, score, f)
         x0, height, _, facing = best
@@ -605,7 +621,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     spread[:2] = params.init.spread * 20.0
     X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
     V = np.zeros_like(X)
-    V[:, :2] = centroid_velocity(masks, present, params.init.height_frames)
+    V[:, :2] = centroid_velocity(masks, whole, params.init.height_frames)
     limb_dims = limb_partition(model)
     # damping applies to the joints only: a body's translation keeps its speed
     damp = np.full(model.dim, params.damping)
@@ -618,18 +634,20 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     loglik = np.zeros(T)
     iou = np.zeros(T)
     lost = np.zeros(T, bool)
-    lost_run = 0
-    frames = []
-    first = int(present[0]) if present.size else T
-    for t in range(T):
+    frames = [None] * T
+    sweep = limb_sweeps if params.refine_by == "limb" else local_sweeps
+    groups = [limb_dims == k for k in range(limb_dims.max() + 1)] if params.partitioned \
+        else [np.ones(D, bool)]
+
+    def step(t, X, V, predict, lost_run, sign):
+        """Filter frame ``t``: predict (unless the first), weigh, refine, estimate, resample.
+        ``sign`` -1 runs backwards in time: the particles' velocities then point to the past."""
         frame = lk.prepare_frame(masks[t], params.likelihood.edge_clip)
         empty = areas[t] < params.min_area
-        if t > first:  # up to the first seen frame the particles stay where initialised
+        if predict:
             # predict: constant velocity with noise, limits stop a joint; a fraction of the
             # particles draws wider noise on one body part (they catch fast limb motions)
             scale = wide_noise_scale(N, limb_dims, params.noise, rng)
-            groups = [limb_dims == k for k in range(limb_dims.max() + 1)] if params.partitioned \
-                else [np.ones(D, bool)]
             nv = rng.normal(0, 1, (N, D)) * sv * scale
             nx = rng.normal(0, 1, (N, D)) * sx * scale
             # the deterministic drift first, for every part: the parts not yet sampled are then
@@ -665,10 +683,9 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         stats = model.stats(X, frame)
         ll = model.score(stats, X, frame)
         if params.refine and not empty:
-            # local search from the best particle (one coordinate at a time, a small window);
-            # the refined state replaces the weakest particle, with its own likelihood
+            # local search from the best particle; the refined state replaces the weakest
+            # particle, with its own likelihood
             b, k = int(np.argmax(ll)), int(np.argmin(ll))
-            sweep = limb_sweeps if params.refine_by == "limb" else local_sweeps
             x_ref = sweep(X[b], model, frame, params.refine)
             X[k], V[k] = x_ref, V[b] + (x_ref - X[b])
             stats[k] = model.stats(x_ref[None], frame)[0]
@@ -683,10 +700,10 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         ess[t] = 1.0 / np.sum(w * w)
         if params.estimate == "map" and not empty:
             i = int(np.argmax(w))
-            est[t], est_v[t] = X[i], V[i]
+            est[t], est_v[t] = X[i], sign * V[i]
         else:
-            est[t], est_v[t] = weighted_mean(w, X), weighted_mean(w, V)
-        frames.append(frame)
+            est[t], est_v[t] = weighted_mean(w, X), sign * weighted_mean(w, V)
+        frames[t] = frame
         # lost: judged online by the best particle's overlap (the estimate's is computed below)
         best_iou = lk.iou_from_stats(stats[int(np.argmax(w))][None], frame.fg_area)[0]
         lost[t] = empty or best_iou < params.lost_iou
@@ -694,6 +711,18 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         if not empty and ess[t] < params.resample_threshold * N + 1e-9:
             idx = systematic_resample(w, rng)
             X, V = X[idx], V[idx]
+        return X, V, lost_run
+
+    # forward from the start frame; then, from its posterior, backward over the frames before it
+    # (a body entering the view: the filter starts where it is whole, and follows it out backwards)
+    lost_run = 0
+    for t in range(t0, T):
+        X, V, lost_run = step(t, X, V, moving and t > t0, lost_run, 1.0)
+        if t == t0:
+            X0, V0 = X.copy(), V.copy()
+    X, V, lost_run = X0, -V0, 0
+    for t in range(t0 - 1, -1, -1):
+        X, V, lost_run = step(t, X, V, moving, lost_run, -1.0)
 
     # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
     caps = model.capsules(est)

@@ -253,3 +253,26 @@ def test_prior_validation():
         tr.PriorParams(scale=0.0)
     with pytest.raises(ValueError, match="unknown tracking.prior keys"):
         tr.TrackerParams.from_dict({"prior": {"ankle": 1.0}})
+
+
+def test_body_entering_the_view_starts_where_whole_and_is_followed_backwards(walk):
+    """A walk whose first frames show the body cut by the image border: the height comes from the
+    whole frames (not the cut ones), and the frames before the start are tracked backwards."""
+    masks, truth = walk
+    shift = 60  # the body's left part is beyond the left border in the first frames
+    cut = np.zeros_like(masks[:30])
+    cut[:, :, : W - shift] = masks[:30, :, shift:]
+    assert tr.touches_border(cut[0]) and not tr.touches_border(cut[-1])
+    p = _params(particles=200, init=tr.InitParams(samples=600, rounds=3, keep=30, sweeps=1, grid=12))
+    out = tr.track_sequence(cut, p, 0)
+    height = out["len_thigh"][0] / sk.PROPORTIONS["thigh"]
+    assert abs(height - 80.0) < 8.0                 # the whole body's 80 px, not the cut box
+    first_whole = next(t for t in range(30) if not tr.touches_border(cut[t]))
+    assert first_whole > 0
+    tx_true = truth["tx"].to_numpy()[:30] - shift
+    # the frames before the start follow the body out of view, backwards in time
+    assert np.abs(out["tx"][:first_whole] - tx_true[:first_whole]).mean() < 4.0
+    assert np.abs(out["tx"][first_whole:] - tx_true[first_whole:]).mean() < 3.0
+    assert np.median(out["tx_vel"][:first_whole]) > 0.5  # velocities point forward in time (1 px/frame)
+    for k, v in out.items():
+        assert np.isfinite(np.asarray(v, float)).all(), k
