@@ -12,12 +12,15 @@ seen from the side facing image-right (or from the front), as functions of the a
 person walking right-to-left is the mirror image (``phi -> -phi``); :func:`joint_angles` inverts
 :func:`fqhma.skeleton.segment_directions`. The hip height comes from ground contact (the lowest ankle
 touches the ground). In gaits and jumps the feet are planted: a leg is in stance for a fixed part of
-the cycle (the duty factor), the hip stands on its stance legs, and in flight phases (jog, run, jump; the
+the cycle (the duty factor), the hip stands on the stance leg that touched down last (over a double
+support its height passes smoothly from the other leg's), and in flight phases (jog, run, jump; the
 little hop of jack) it moves from the take-off height to the touch-down height plus a ballistic lift
-``g tau (t_f - tau) / 2`` (``g`` scaled to pixels by the body height, 1.75 m); a swing leg whose ankle
-would touch the ground bends (or reaches) at the knee to clear it. The speed is not drawn but follows
-from the legs: the hip moves over the planted ankle, plus the roll over the (undrawn) foot, and in
-flight at the mean stance speed; stride = speed / cadence.
+``g tau (t_f - tau) / 2`` (``g`` scaled to pixels by the body height, 1.75 m). Legs that would reach
+below the ground are drawn in towards the hip along their hip-ankle line (two-link inverse
+kinematics: the knee flexes, the thigh lifts), which is continuous in time: the joint angles change
+between frames at most as fast as real people's (knee ~15-20 deg per frame at 25 fps walking, ~35
+running). The speed is not drawn but follows from the legs: the hip moves over the planted ankle,
+plus the roll over the (undrawn) foot, and in flight at the mean stance speed; stride = speed / cadence.
 
 Walk, jog and run differ as people's do (gait literature: Novacheck 1998, "The biomechanics of
 running", Gait & Posture 7): cadence, duty factor (walk > 0.5, double support; jog and run < 0.5, a
@@ -34,8 +37,8 @@ Visibility (the brief's choice to document): the camera is static, and a clip of
 (walk, jog, run, jump) lasts while the whole body is in view: its length is the configured number of
 frames, shortened when needed so that the body, widths included, stays inside the frame in every frame,
 and its start position is drawn inside the feasible range. A runner's clip is therefore shorter than a
-walker's: in the default config, run 19-32 frames (mean 26) at 66 px body height (environment A),
-29-44 at 54 px (B); jog 25-43 in A; walk 37-57; jump and the stationary activities keep their 42-58.
+walker's: in the default config, run 22-36 frames (mean 29) at 66 px body height (environment A),
+31-46 at 54 px (B); jog 33-52 in A; walk 38-57; jump and the stationary activities keep their 42-58.
 """
 from __future__ import annotations
 
@@ -65,13 +68,13 @@ STYLE = {
                  arm_swing=(10, 30), elbow=(10, 48), elbow_swing=(4, 12), lean=(0, 6),
                  foot_roll=(0.12, 0.26)),
     "jog": dict(freq=(1.00, 1.36), duty=(0.35, 0.46), thigh_mean=(7, 13), thigh_amp=(14, 33),
-                knee_base=(6, 12), knee_stance=(16, 28), knee_swing=(54, 92), arm_mean=(-8, 2),
+                knee_base=(6, 12), knee_stance=(20, 32), knee_swing=(54, 92), arm_mean=(-8, 2),
                 arm_swing=(12, 38), elbow=(34, 86), elbow_swing=(6, 16), lean=(3, 10),
-                foot_roll=(0.04, 0.22)),
+                foot_roll=(0.08, 0.24)),
     "run": dict(freq=(1.20, 1.56), duty=(0.27, 0.38), thigh_mean=(10, 17), thigh_amp=(19, 38),
-                knee_base=(8, 16), knee_stance=(18, 30), knee_swing=(78, 124), arm_mean=(-12, 0),
+                knee_base=(8, 16), knee_stance=(22, 34), knee_swing=(78, 124), arm_mean=(-12, 0),
                 arm_swing=(10, 46), elbow=(66, 100), elbow_swing=(8, 20), lean=(6, 15),
-                foot_roll=(0.0, 0.14)),
+                foot_roll=(0.03, 0.18)),
     # forward two-footed hops (Weizmann `jump`)
     "jump": dict(freq=(1.5, 2.1), duty=(0.50, 0.64), hop=(0.22, 0.40), crouch_knee=(45, 75),
                  crouch_hip=(30, 50), tuck_knee=(15, 40), tuck_hip=(15, 35), lean=(8, 16),
@@ -288,15 +291,42 @@ def _depth(dirs, lengths):
 _R = np.deg2rad
 
 
+def _swing_window(p, start, peak, end):
+    """A smooth one-sided bump (0 outside ``[start, end]``, 1 at ``peak``; cycles, ``start < peak <
+    end <= start + 1``): ``sin^2`` of the time-warped window position, zero slope at both ends."""
+    u = np.clip(np.mod(p - start, 1.0) / (end - start), 0.0, 1.0)
+    a = np.log(0.5) / np.log((peak - start) / (end - start))     # the warp puts the peak at u_peak
+    return np.sin(np.pi * u ** a) ** 2
+
+
 def _gait_legs(p, s):
     """Thigh and shank directions (rad, facing right) of one leg at phases ``p`` (cycles, 0 =
-    touch-down): the thigh swings sinusoidally, most backward near toe-off; the knee flexes a little
-    in stance (loading) and much in swing."""
+    touch-down): the thigh swings between its most backward position near toe-off and its most
+    forward one in terminal swing; the knee flexes a little in stance (loading) and much in swing.
+
+    Swing flexion timing as in gait data (Perry 1992 for walking, Novacheck 1998 for running): the
+    knee starts to flex shortly before the other foot's touch-down when walking (pre-swing) and at
+    toe-off when running, peaks 30 % (walk) to 45 % (run) into the swing and is extended again at
+    touch-down, so that the stance leg carries the hip at toe-off. Runners load the knee from just
+    before touch-down to 35 % of stance, which keeps the hip falling after touch-down."""
     duty = s["duty"]
+    walking = duty > 0.5                  # double support, no flight
     p_back = 0.75 * duty + 0.05           # phase of the thigh's most backward position
-    thigh = _R(s["thigh_mean"]) + _R(s["thigh_amp"]) * np.cos(2 * np.pi * (p - p_back - 0.5))
-    knee = _R(s["knee_base"] + s["knee_stance"] * _bump(p, 0.4 * duty, 0.12 * duty + 0.03)
-              + s["knee_swing"] * _bump(p, duty + 0.35 * (1 - duty), 0.22 * (1 - duty)))
+    p_front = 0.92 if walking else 0.85   # ... and most forward, in terminal swing
+    # the thigh swings forward in a fraction r of the cycle and back in 1 - r (half-cosines, smooth
+    # at the turns), so that it is still well forward when the shank swings through the vertical
+    r = p_front - p_back
+    x = np.mod(p - p_back, 1.0)
+    thigh = _R(s["thigh_mean"]) - _R(s["thigh_amp"]) * np.where(
+        x < r, np.cos(np.pi * x / r), np.cos(np.pi * (1.0 - x) / (1.0 - r)))
+    start = min(duty, 0.5) - 0.02        # swing flexion starts (walking: before the other's touch-down)
+    peak = duty + float(np.clip(0.3 + 0.5 * (0.6 - duty), 0.3, 0.45)) * (1.0 - duty)
+    if not walking:     # running: the knee starts flexing just before touch-down, the leg a spring
+        loading = _swing_window(p, -0.1, 0.35 * duty, duty)
+    else:
+        loading = _bump(p, 0.4 * duty, 0.12 * duty + 0.03)
+    swing = _swing_window(p, start, peak, 1.0)
+    knee = _R(s["knee_base"] + s["knee_stance"] * loading + s["knee_swing"] * swing)
     return thigh, thigh - knee
 
 
@@ -349,56 +379,114 @@ def _leg_reach(d, lengths, side=""):
     return lengths["thigh"] * np.sin(d["thigh" + side]) + lengths["shank"] * np.sin(d["shank" + side])
 
 
+def _smoothstep(x):
+    """0 below 0, 1 above 1, ``3 x^2 - 2 x^3`` between: a ramp with zero slope at both ends."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _leg_to_depth(thigh, shank, depth, lengths, at_most=False):
+    """Thigh and shank directions (rad) of a leg whose ankle is moved along the hip-ankle line to
+    ``depth`` px below the hip (two-link inverse kinematics, the knee flexing forward as a human
+    knee does, never hyper-extended); with ``at_most`` only legs reaching deeper are pulled in.
+    Continuous in its inputs, so a leg corrected this way moves smoothly (a choice between the two
+    knee solutions of a fixed thigh would jump when the shank passes the vertical)."""
+    lt, ls = lengths["thigh"], lengths["shank"]
+    x = lt * np.sin(thigh) + ls * np.sin(shank)
+    y = lt * np.cos(thigh) + ls * np.cos(shank)
+    reach, psi = np.hypot(x, y), np.arctan2(x, y)
+    move = (y > depth) if at_most else np.ones(np.shape(y), bool)
+    r_new = np.maximum(depth, 0.0) / np.maximum(np.cos(psi), 1e-6)
+    r_new = np.clip(r_new, abs(lt - ls) + 1e-9, lt + ls)
+    # knee flexion from the law of cosines, capped at the skeleton's knee limit (2.6 rad)
+    cos_k = np.clip((r_new ** 2 - lt ** 2 - ls ** 2) / (2 * lt * ls), np.cos(2.6), 1.0)
+    knee = np.arccos(cos_k)
+    th = psi + np.arctan2(ls * np.sin(knee), lt + ls * np.cos(knee))
+    return np.where(move, th, thigh), np.where(move, th - knee, shank)
+
+
+def _contact_pose(gen, p, f, offsets, duty, lengths, g_px, clearance):
+    """Hip height (px) over the ground and segment directions (rad) with the legs fitted to it, at
+    phases ``p`` (cycles): see :func:`_stance_kinematics`. Returns ``(h, dirs, stance)``."""
+    sides = ("", "2")
+    n = len(sides)
+
+    def depths(pp):
+        d = gen(pp)
+        qq = np.stack([np.mod(pp + o, 1.0) for o in offsets])
+        return d, qq, qq < duty, np.stack([_leg_depth(d, lengths, k) for k in sides])
+
+    dirs, q, stance, dep = depths(p)
+    any_st = stance.any(0)
+    # the stance leg that touched down last carries the hip; over the double support (if any) the
+    # height passes smoothly from the other leg's at touch-down to this leg's own
+    q_in = np.where(stance, q, np.inf)
+    i_in = q_in.argmin(0)
+    q_since = np.where(any_st, q_in.min(0), 0.0)
+    p_td = p - q_since
+    _, _, st_b, dep_b = depths(p_td - 1e-9)               # just before that touch-down
+    dep_td = depths(p_td)[3]
+    legs = np.arange(n)[:, None]
+    other = st_b & (legs != i_in)
+    h_td = np.where(other.any(0), np.where(other, dep_b, -np.inf).max(0), np.choose(i_in, dep_td))
+    ramp = _smoothstep(q_since / max(duty - 0.5, 1e-3))
+    h = (1.0 - ramp) * h_td + ramp * np.choose(i_in, dep)
+    h = np.minimum(h, np.where(stance, dep, -np.inf).max(0))   # a stance foot is on the ground
+    # flight: a ballistic arc from the take-off to the touch-down height
+    if not any_st.all():
+        since = np.where(q >= duty, q - duty, np.inf)                  # cycles since take-off
+        until = 1.0 - q                                                # cycles to touch-down
+        p_off = p - np.where(any_st, 0.0, since.min(0))
+        p_on = p + np.where(any_st, 1.0, until.min(0))
+        d_off = np.choose(since.argmin(0), depths(p_off - 1e-9)[3])
+        d_on = np.choose(until.argmin(0), depths(p_on)[3])
+        t_f, tau = (p_on - p_off) / f, (p - p_off) / f
+        arc = d_off + (d_on - d_off) * tau / t_f + 0.5 * g_px * tau * (t_f - tau)
+        h = np.where(any_st, h, arc)
+    for i, k in enumerate(sides):
+        th, sh = dirs["thigh" + k], dirs["shank" + k]
+        # the carrying leg is fitted to the hip height (a landing leg that reaches deeper flexes at
+        # once; one that is short stretches to the ground as it takes over); other stance legs only
+        # flex if they reach deeper (the outgoing foot rolls off its toes)
+        carry = stance[i] & (i_in == i)
+        target = np.where(carry & (dep[i] < h), dep[i] + ramp * (h - dep[i]), h)
+        th_st, sh_st = _leg_to_depth(th, sh, target, lengths, at_most=True)
+        th_up, sh_up = _leg_to_depth(th, sh, target, lengths)
+        th_st, sh_st = np.where(carry, th_up, th_st), np.where(carry, sh_up, sh_st)
+        # swing feet clear the ground by ``clearance``, faded in after toe-off and out before touch-down
+        fade = _smoothstep(np.minimum(q[i] - duty, 1.0 - q[i]) / (0.15 * (1.0 - duty)))
+        th_sw, sh_sw = _leg_to_depth(th, sh, h - clearance * fade, lengths, at_most=True)
+        dirs["thigh" + k] = np.where(stance[i], th_st, th_sw)
+        dirs["shank" + k] = np.where(stance[i], sh_st, sh_sw)
+    return h, dirs, stance
+
+
 def _stance_kinematics(gen, p, t, s, spec, lengths, height, g_px, fps, clearance):
-    """Hip height (px) and forward travel (px) of a gait with planted feet, and the swing legs
-    lifted clear of the ground.
+    """Hip height (px) and forward travel (px) of a gait with planted feet, and the legs fitted to
+    the ground.
 
     ``spec = ("stance", offsets, duty, roll)``: leg ``i`` is in stance while ``(p + offset_i) mod 1``
-    is in ``[0, duty)``. Stance: the hip stands on its stance legs (the lowest ankle of those on the
-    ground). Flight: a ballistic arc from the take-off height to the touch-down height. Swing legs
-    whose ankle would go below the ground flex (or reach) at the knee to clear it by ``clearance`` px.
+    is in ``[0, duty)``. Stance: the hip stands on the leg that touched down last; over a double
+    support its height passes smoothly from the other leg's to this leg's, which is fitted to it
+    (:func:`_leg_to_depth`); the outgoing foot rolls off its toes (it may leave the ground before
+    toe-off but never goes below it). Flight: a ballistic arc from the take-off height to the
+    touch-down height. Swing legs whose ankle would go below the ground are drawn in towards the hip
+    (knee flexes, thigh lifts) to clear it by ``clearance`` px, faded in after toe-off and out before
+    touch-down so that the legs move continuously.
     Travel: the hip moves over the planted ankle (minus the ankle's dip under the hip) plus the roll
     over the foot (``roll`` heights per stance), and in flight at the mean stance speed.
-    Returns ``(hip_height (T,), travel (T,), dirs)`` with the swing legs corrected in ``dirs``.
+    Returns ``(hip_height (T,), travel (T,), dirs)`` with the legs fitted in ``dirs``.
     """
     _, offsets, duty, roll = spec
     f = s["freq"]
-    dirs = gen(p)
-    sides = ("", "2")
-    q = [np.mod(p + o, 1.0) for o in offsets]
-    stance = np.stack([qi < duty for qi in q])
-    dep = np.stack([_leg_depth(dirs, lengths, k) for k in sides])
-    any_st = stance.any(0)
-    h_st = np.where(stance, dep, -np.inf).max(0)
-    since = np.stack([np.where(qi >= duty, qi - duty, np.inf) for qi in q])   # cycles since take-off
-    until = np.stack([1.0 - qi for qi in q])                                    # cycles to touch-down
-    i_off, i_on = since.argmin(0), until.argmin(0)
-    p_off = p - np.where(any_st, 0.0, since.min(0))
-    p_on = p + np.where(any_st, 1.0, until.min(0))
-    d_off = np.choose(i_off, [_leg_depth(gen(p_off), lengths, k) for k in sides])
-    d_on = np.choose(i_on, [_leg_depth(gen(p_on), lengths, k) for k in sides])
-    t_f, tau = (p_on - p_off) / f, (p - p_off) / f
-    arc = d_off + (d_on - d_off) * tau / t_f + 0.5 * g_px * tau * (t_f - tau)
-    h = np.where(any_st, h_st, arc)
-    # swing legs clear the ground: the solution of depth = h - clearance nearest to the current shank
-    for i, k in enumerate(sides):
-        th, sh = dirs["thigh" + k], dirs["shank" + k]
-        low = ~stance[i] & (dep[i] > h - clearance)
-        if not low.any():
-            continue
-        r = np.clip((h - clearance - lengths["thigh"] * np.cos(th)) / lengths["shank"], -1, 1)
-        flex, reach = -np.arccos(r), np.arccos(r)
-        ok_reach = th - reach >= 0                       # no hyper-extension
-        use = np.where(ok_reach & (sh > 0.5 * th), reach, flex)
-        dirs["shank" + k] = np.where(low, use, sh)
-    # forward travel on a fine time grid over at least one cycle
+    h, dirs, _ = _contact_pose(gen, p, f, offsets, duty, lengths, g_px, clearance)
+    # forward travel on a fine time grid over at least one cycle, from the fitted legs
     K = 8
     n_fine = max(len(t), int(np.ceil(fps / f)) + 2) * K
     tf = np.arange(n_fine) / (fps * K)
     pf = p[0] + f * tf
-    df = gen(pf)
-    st_f = np.stack([np.mod(pf + o, 1.0) < duty for o in offsets])
-    v_leg = np.stack([-np.gradient(_leg_reach(df, lengths, k), tf) for k in sides])
+    _, df, st_f = _contact_pose(gen, pf, f, offsets, duty, lengths, g_px, clearance)
+    v_leg = np.stack([-np.gradient(_leg_reach(df, lengths, k), tf) for k in ("", "2")])
     n_st = st_f.sum(0)
     v = np.where(st_f, v_leg, 0.0).sum(0) / np.maximum(n_st, 1) + roll * height * f / duty
     v = np.where(n_st > 0, v, v[n_st > 0].mean())

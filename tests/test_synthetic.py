@@ -63,6 +63,89 @@ def test_motions_are_plausible(activity):
         assert np.isclose(feet.max(), env.ground_y)
 
 
+#: Bounds on the joint angular speed (deg/s) of the truth, about 1.1-1.4 times the peaks of gait
+#: data: knee ~350-450 deg/s walking and ~800-1000 deg/s running or jumping, hip (thigh) ~200-250
+#: deg/s walking and ~500-700 deg/s running (Winter 2009; Novacheck 1998). At 25 fps the knee bound
+#: is 25 deg per frame walking and 45 running; a swing leg that snaps to clear the ground breaks it.
+KNEE_SPEED = {"walk": 625.0, "jog": 1125.0, "run": 1125.0, "jump": 1125.0}
+HIP_SPEED = {"walk": 375.0, "jog": 750.0, "run": 750.0, "jump": 750.0}
+
+
+@pytest.mark.parametrize("activity", sy.ACTIVITIES)
+def test_joint_speeds_stay_human(activity):
+    """Hip and knee angles change between frames by no more than real people's joints do, for
+    several subjects, both directions and both environments (stationary activities: the walking
+    bounds)."""
+    for env in (_env(width=4000), _env("B", width=4000)):
+        for i in range(4):
+            for rep in (1, 2):
+                m = _motion(activity, i=i, rep=rep, env=env, n=60)
+                for joint, bound in (("knee", KNEE_SPEED), ("hip", HIP_SPEED)):
+                    for j in (joint, joint + "2"):
+                        v = m.angles[j]
+                        speed = np.degrees(np.abs(sk.angle_difference(v[1:], v[:-1]))).max() * m.fps
+                        assert speed <= bound.get(activity, bound["walk"]), (activity, i, rep, j, speed)
+
+
+@pytest.mark.parametrize("activity", [a for a in sy.ACTIVITIES if sy.VIEW[a] == "side"])
+def test_knees_bend_forward_only(activity):
+    """Side views: the knee is never hyper-extended: the knee point lies on the facing side of the
+    hip-ankle line (cross product of the landmarks, independent of the angle conventions)."""
+    for i in range(4):
+        for rep in (1, 2):
+            m = _motion(activity, i=i, rep=rep, env=_env(width=4000), n=60)
+            w = m.world_landmarks()
+            for k, a in (("K", "A"), ("K2", "A2")):
+                cross = w[a][:, 0] * w[k][:, 1] - w[a][:, 1] * w[k][:, 0]
+                assert np.all(m.direction * cross >= -1e-9), (activity, i, rep, k)
+
+
+def _leg_ankle(th, sh, lengths):
+    return (lengths["thigh"] * np.sin(th) + lengths["shank"] * np.sin(sh),
+            lengths["thigh"] * np.cos(th) + lengths["shank"] * np.cos(sh))
+
+
+def test_leg_to_depth_moves_the_ankle_along_the_hip_ankle_line():
+    """Two-link inverse kinematics: the ankle reaches the asked depth on its own hip-ankle line, the
+    knee flexes forward within its limit, legs already shallow enough are left alone (``at_most``),
+    and the result is continuous in the leg pose."""
+    rng = np.random.default_rng(3)
+    lengths = {"thigh": 16.0, "shank": 19.0}
+    n = 2000
+    th = rng.uniform(-0.6, 0.9, n)
+    sh = th - rng.uniform(0.0, 2.2, n)                       # knee flexed 0 to 126 degrees
+    x, y = _leg_ankle(th, sh, lengths)
+    below = y > 5.0                                          # ankles below the hip, as in a gait
+    th, sh, x, y = th[below], sh[below], x[below], y[below]
+    target = y * rng.uniform(0.6, 1.2, len(y))
+    t2, s2 = sy._leg_to_depth(th, sh, target, lengths)
+    x2, y2 = _leg_ankle(t2, s2, lengths)
+    r_new = np.hypot(x, y) * target / y
+    r_min = np.sqrt(16.0 ** 2 + 19.0 ** 2 + 2 * 16 * 19 * np.cos(2.6))   # knee at its limit
+    reachable = (r_new <= 35.0 - 1e-6) & (r_new >= r_min + 1e-6)
+    assert reachable.mean() > 0.8
+    np.testing.assert_allclose(y2[reachable], target[reachable], atol=1e-9)
+    np.testing.assert_allclose(np.arctan2(x2, y2), np.arctan2(x, y), atol=1e-9)
+    assert np.all((t2 - s2 >= -1e-12) & (t2 - s2 <= 2.6 + 1e-12))
+    # at most: only the legs reaching deeper than the target move
+    t3, s3 = sy._leg_to_depth(th, sh, target, lengths, at_most=True)
+    _, y3 = _leg_ankle(t3, s3, lengths)
+    deep = y > target
+    np.testing.assert_array_equal(t3[~deep], th[~deep])
+    np.testing.assert_allclose(y3[deep], target[deep], atol=1e-9)
+    # the same depth is the identity
+    t4, s4 = sy._leg_to_depth(th, sh, y, lengths)
+    np.testing.assert_allclose(t4, th, atol=1e-9)
+    np.testing.assert_allclose(s4, sh, atol=1e-9)
+    # continuity: a leg swinging its shank through the vertical below the target depth
+    u = np.linspace(0, 1, 4001)
+    th = np.full_like(u, 0.5)
+    sh = -0.6 + 1.0 * u                                      # shank from behind to in front
+    t5, s5 = sy._leg_to_depth(th, sh, np.full_like(u, 30.0), lengths, at_most=True)
+    assert np.abs(np.diff(s5)).max() < 5 * np.abs(np.diff(sh)).max()
+    assert np.abs(np.diff(t5)).max() < 5 * np.abs(np.diff(sh)).max()
+
+
 def test_views_and_directions():
     """Side views for the travelling activities and bend, frontal for jack and waves; travelling
     repetitions alternate left-to-right and right-to-left and move that way."""
