@@ -94,6 +94,8 @@ stages:
       - tracking.partitioned
       - tracking.layers
       - tracking.layer_noise
+      - tracking.smooth
+      - tracking.smooth_order
     outs:
       - data/tracks.parquet
 

@@ -158,6 +158,8 @@ tracking:
   partitioned: false
   refine: 4
   refine_by: limb
+  smooth: 7
+  smooth_order: 2
 circle:
   r: 16
   s: 12

@@ -155,6 +155,8 @@ class TrackerParams:
     partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
     layers: int = 1                  # annealing layers per frame (1 = plain condensation)
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
+    smooth: int = 7                  # Savitzky-Golay window (frames, odd) over the estimates (0 = off)
+    smooth_order: int = 2            # its polynomial order (< smooth)
 
     def __post_init__(self):
         if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
@@ -168,6 +170,12 @@ class TrackerParams:
             raise ValueError(f"damping = {self.damping!r} must be in [0, 1]")
         if not (isinstance(self.refine, (int, np.integer)) and self.refine >= 0):
             raise ValueError(f"refine = {self.refine!r} must be an integer >= 0")
+        if not (isinstance(self.smooth, (int, np.integer)) and self.smooth >= 0
+                and (self.smooth == 0 or self.smooth % 2 == 1)):
+            raise ValueError(f"smooth = {self.smooth!r} must be 0 (off) or an odd integer window >= 3")
+        if self.smooth and not (isinstance(self.smooth_order, (int, np.integer))
+                                and 0 <= self.smooth_order < self.smooth):
+            raise ValueError(f"smooth_order = {self.smooth_order!r} must be an integer in [0, smooth)")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
 
@@ -724,6 +732,9 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     for t in range(t0 - 1, -1, -1):
         X, V, lost_run = step(t, X, V, moving, lost_run, -1.0)
 
+    if params.smooth and T > params.smooth:
+        est, est_v = smooth_estimates(est, model, params.smooth, params.smooth_order)
+
     # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
     caps = model.capsules(est)
     for t in range(T):
@@ -745,6 +756,22 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         if v.dtype.kind == "f" and not np.isfinite(v).all():
             raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
     return out
+
+
+def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int):
+    """Fixed-interval smoothing of the per-frame estimates ``est`` (T, D): a Savitzky-Golay filter
+    (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
+    unwrapped angles, velocities from the same fit's derivative (px/frame, rad/frame); angles wrapped
+    back to [0, 2 pi) and held to the joint limits. The filter sees past and future frames alike, so
+    the lag of the forward filter on fast limbs cancels."""
+    from scipy.signal import savgol_filter
+
+    x = est.copy()
+    x[:, 2:] = np.unwrap(x[:, 2:], axis=0)
+    fit = savgol_filter(x, window, order, axis=0, mode="interp")
+    vel = savgol_filter(x, window, order, deriv=1, axis=0, mode="interp")
+    fit[:, 2:] = np.mod(fit[:, 2:], sk.TWO_PI)
+    return model.clip(fit), vel
 
 
 def limb_partition(model: BodyModel) -> np.ndarray:

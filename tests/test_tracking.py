@@ -276,3 +276,42 @@ def test_body_entering_the_view_starts_where_whole_and_is_followed_backwards(wal
     assert np.median(out["tx_vel"][:first_whole]) > 0.5  # velocities point forward in time (1 px/frame)
     for k, v in out.items():
         assert np.isfinite(np.asarray(v, float)).all(), k
+
+
+# --- smoothing -------------------------------------------------------------------------------
+
+
+def test_smoothing_keeps_quadratic_motion_and_its_velocity_and_removes_noise():
+    """Savitzky-Golay of order 2 reproduces a quadratic trajectory exactly (and its derivative); on a
+    noisy one it lowers the error."""
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    T = 40
+    t = np.arange(T, dtype=float)
+    est = np.empty((T, model.dim))
+    est[:, 0], est[:, 1] = 30 + 1.5 * t, 72 - 0.01 * t ** 2
+    for d in range(2, model.dim):
+        lo, hi = model.lo[d], model.hi[d]
+        est[:, d] = 0.5 * (lo + hi) + 0.0005 * (hi - lo) * (t - 20) ** 2
+    fit, vel = tr.smooth_estimates(est, model, 7, 2)
+    np.testing.assert_allclose(fit, est, atol=1e-9)
+    np.testing.assert_allclose(vel[:, 0], 1.5, atol=1e-9)
+    np.testing.assert_allclose(vel[:, 1], -0.02 * t, atol=1e-9)
+    rng = np.random.default_rng(0)
+    noisy = est + rng.normal(0, 0.03, est.shape)
+    sm, _ = tr.smooth_estimates(noisy, model, 7, 2)
+    assert np.abs(sm[:, 2:] - est[:, 2:]).mean() < 0.7 * np.abs(noisy[:, 2:] - est[:, 2:]).mean()
+
+
+def test_smoothing_option_validation_and_effect(walk):
+    with pytest.raises(ValueError, match="smooth"):
+        tr.TrackerParams(smooth=4)
+    with pytest.raises(ValueError, match="smooth_order"):
+        tr.TrackerParams(smooth=5, smooth_order=5)
+    masks, truth = walk
+    p = dict(particles=100, init=tr.InitParams(samples=300, rounds=2, keep=20, sweeps=1, grid=12))
+    raw = tr.track_sequence(masks[:24], _params(smooth=0, **p), 3)
+    sm = tr.track_sequence(masks[:24], _params(smooth=7, **p), 3)
+    assert not np.array_equal(raw["hip"], sm["hip"])
+    # a smoothed track is smoother: smaller second differences of the leg angles
+    for j in ("hip", "knee"):
+        assert np.abs(np.diff(np.unwrap(sm[j]), 2)).mean() < np.abs(np.diff(np.unwrap(raw[j]), 2)).mean()

@@ -48,3 +48,5 @@ layer_noise: 0.5          # noise of annealing layer l = layer_noise^l x the dyn
 partitioned: false        # partitioned sampling: torso, then each limb, noise+weight+resample in turn (1 + limbs likelihood passes per frame); false = plain condensation, one pass
 refine: 4                 # rounds of local search on the best particle per frame, which then replaces the weakest one (0 = plain condensation)
 refine_by: limb           # limb: each limb's two joints on a 5 x 5 grid (+-0.15 rad), tx, ty, trunk one at a time | coordinate: every coordinate alone (+-0.25 rad / +-0.04 height, 9 values)
+smooth: 7                 # frames (odd): Savitzky-Golay smoothing of the estimates over past and future frames, velocities from its derivative (0 = off: the filter's estimates as they are)
+smooth_order: 2           # polynomial order of that smoothing (< smooth)
