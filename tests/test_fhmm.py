@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from hmmlearn.hmm import CategoricalHMM
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fqhma.baselines import left_right_init
@@ -81,6 +81,8 @@ def test_lambda0_training_equals_hmmlearn():
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 6), st.floats(-0.95, 8.0), st.integers(0, 10_000))
+@example(1, 5e-324, 0)  # a subnormal lambda (found by hypothesis in CI)
+@example(3, -1e-9, 1)
 def test_choquet_matches_brute_force(n, lam, seed):
     rng = np.random.default_rng(seed)
     dens = rng.uniform(0, 1, n)

@@ -28,8 +28,11 @@ def sugeno_measure(densities, subset, lam: float) -> float:
     if lam <= -1:
         raise ValueError(f"lambda = {lam} must be > -1")
     g = np.asarray(densities, float)[np.asarray(subset)]
-    if lam == 0:
-        return float(g.sum())
+    if abs(lam) < 1e-8:
+        # first order in lam (the error is O(lam^2)): the closed form below divides by lam and
+        # loses every digit when lam is subnormal
+        s = g.sum()
+        return float(s + 0.5 * lam * (s * s - np.sum(g * g)))
     # expm1/log1p: no cancellation for small |lam|
     return float(np.expm1(np.sum(np.log1p(lam * g))) / lam)
 
