@@ -32,6 +32,7 @@ init:                     # automatic initialisation (unless pose is given)
   facing_slack: 0.1       # rad a knee may bend the wrong way past straight
   shape: true             # search the body height and the limb and trunk width scales too
 prior:                    # soft pose prior log p(x), added to log p(O|x): a joint bent past its free range pays (excess/scale)^2 nats
+                          # (189 synthetic sequences, N=400, off -> on: hip 10.3 -> 7.5, knee 14.2 -> 10.5, elbow 52.5 -> 33.7 deg)
   hip: 1.05               # rad: free deviation of a thigh from hanging down (60 deg; null = no prior)
   knee: 1.9               # rad: free knee flexion (109 deg): a shank folded up behind the thigh is unlikely
   shoulder: null          # rad: free deviation of an upper arm from hanging down (null: arms go overhead)
@@ -47,6 +48,6 @@ layers: 1                 # annealing layers per frame (1 = plain condensation; 
 layer_noise: 0.5          # noise of annealing layer l = layer_noise^l x the dynamics' noise
 partitioned: false        # partitioned sampling: torso, then each limb, noise+weight+resample in turn (1 + limbs likelihood passes per frame); false = plain condensation, one pass
 refine: 4                 # rounds of local search on the best particle per frame, which then replaces the weakest one (0 = plain condensation)
-refine_by: limb           # limb: each limb's two joints on a 5 x 5 grid (+-0.15 rad), tx, ty, trunk one at a time | coordinate: every coordinate alone (+-0.25 rad / +-0.04 height, 9 values)
+refine_by: limb           # (coordinate -> limb, same data: hip 7.5 -> 5.8, knee 10.5 -> 7.5 deg, same cost) limb: each limb's two joints on a 5 x 5 grid (+-0.15 rad), tx, ty, trunk one at a time | coordinate: every coordinate alone (+-0.25 rad / +-0.04 height, 9 values)
 smooth: 7                 # frames (odd): Savitzky-Golay smoothing of the estimates over past and future frames, velocities from its derivative (0 = off: the filter's estimates as they are)
 smooth_order: 2           # polynomial order of that smoothing (< smooth)
