@@ -10,7 +10,8 @@ best particle), ``plain`` one condensation step per frame, ``partitioned`` moves
 and then each limb in turn. The loop's frame rate is 1 / (E x its measured time per particle), E the
 tracker's likelihood evaluations per frame (counted); "likelihood-only" scores N particles per frame. Rates are
 from the process's CPU time (one thread: the figure for one core even on a shared machine), best of
-``--repeat`` runs; the tracker's wall-clock rate is in parentheses.
+``--repeat`` runs; the tracker's wall-clock rate is in parentheses. "tracker / loop" is the speed-up
+of the tracker over the same tracker scoring its particles with the loop.
 """
 from __future__ import annotations
 
@@ -56,7 +57,6 @@ def main():
     masks, pose, _ = rendered_walk(args.frames)
     # warm up the numba kernels
     tr.track_sequence(masks[:3], tr.TrackerParams(particles=50, init=tr.InitParams(pose=pose)), 0)
-    model = tr.BodyModel(sk.get_skeleton("full"), pose["height"], tr.TrackerParams())
 
     # the straightforward loop: time per particle of the same likelihood
     params = lk.LikelihoodParams()
@@ -78,7 +78,7 @@ def main():
     print("| particles | tracker | likelihood evaluations / frame | tracker frames/s (wall) "
           "| likelihood-only frames/s | loop frames/s | tracker / loop |")
     print("|---|---|---|---|---|---|---|")
-    configs = [("default (refine 4)", {}), ("plain (refine 0)", {"refine": 0}),
+    configs = [("default", {}), ("plain (refine 0)", {"refine": 0}),
                ("partitioned", {"refine": 0, "partitioned": True})]
     for (label, kw), n in ((c, n) for c in configs for n in (400, 800, 2000)):
         p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose), **kw)

@@ -79,12 +79,7 @@ def list_sequences(dataset_cfg: dict, source: str = "video") -> list[Sequence]:
         raise DatasetError(f"dataset {cfg.get('name')!r} has no official silhouettes: use extract.source=video")
     cfg["_source"] = source
     name = cfg.get("name")
-    if "root" not in cfg:
-        raise DatasetError("dataset config has no 'root'")
-    root = Path(cfg["root"])
-    if not root.is_dir():
-        raise FileNotFoundError(f"{root}: dataset root of {name!r} not found (set dataset.root, or run "
-                                "the download stage)")
+    root = _dataset_root(cfg)
     if name == "synthetic":
         return _synthetic(root, cfg)
     if name == "weizmann":
@@ -160,17 +155,23 @@ def _known_activities(part: str, cfg: dict, seqs) -> set:
     return {s.activity for s in seqs}
 
 
-def _combined(cfg: dict, source: str) -> list[Sequence]:
-    import dataclasses
-
-    parts = dataset_parts(cfg)
-    sources = part_sources(cfg, source)
+def _dataset_root(cfg: dict) -> Path:
+    """The existing folder ``dataset.root``; a clear error when it is missing."""
     if "root" not in cfg:
         raise DatasetError("dataset config has no 'root'")
     root = Path(cfg["root"])
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: dataset root of {cfg.get('name')!r} not found (set dataset.root, "
                                 "or run the download stage)")
+    return root
+
+
+def _combined(cfg: dict, source: str) -> list[Sequence]:
+    import dataclasses
+
+    parts = dataset_parts(cfg)
+    sources = part_sources(cfg, source)
+    root = _dataset_root(cfg)
     acts = cfg.get("activities")
     known, listed = set(), {}
     for part, folder in parts.items():

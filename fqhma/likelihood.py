@@ -19,8 +19,14 @@ particle's capsules row by row (a capsule's slice by a pixel row is one interval
 64-bit words aligned with the packed silhouette's, so that the model's area, its overlap with the
 silhouette and its outline (model pixels with a 4-neighbour outside: shifts and ANDs of the word rows)
 are popcounts; only the outline's few pixels are visited one by one to add their edge distances.
+A capsule's row spans are kept while the following particles carry the same capsule (bit for bit),
+so that particles differing in one limb (the tracker's local search) redraw only that limb.
+:func:`particle_capsules` (forward kinematics) and :func:`prepare_frame` (packing and the exact,
+clipped edge distance transform, separable: column distances, then a row pass) are numba kernels
+too. tests/test_likelihood.py checks them against brute-force references (every pixel centre
+tested against every capsule, scipy's distance transform, :func:`fqhma.skeleton.forward`).
 :func:`loop_log_likelihood` is the straightforward per-particle loop of the same likelihood on
-full-image masks: the speed baseline and an oracle in the tests.
+full-image masks: the speed baseline of benchmarks/bench_tracking.py.
 """
 from __future__ import annotations
 
@@ -67,10 +73,52 @@ class Frame:
     fg_bits: np.ndarray     # (H, NW) uint64: bit j of word k = column 64 k + j
     valid_bits: np.ndarray  # (1, NW) uint64: the image's columns
     fg_area: int            # silhouette pixels
+    fg_cols: np.ndarray = None  # (NW, H) uint64: fg_bits transposed (the kernel reads word columns)
+
+    def __post_init__(self):
+        if self.fg_cols is None:
+            object.__setattr__(self, "fg_cols", np.ascontiguousarray(self.fg_bits.T))
 
     @property
     def shape(self):
         return self.mask.shape
+
+
+# ----------------------------------------------------------------------------------------------
+# Bit operations (LLVM intrinsics)
+
+
+def _bit_intrinsic(op: str, doc: str):
+    """A numba intrinsic ``uint64 -> uint64``: LLVM's ``op`` (ctpop; cttz, ctlz of a non-zero word)."""
+
+    def impl(typingctx, x):
+        sig = types.uint64(types.uint64)
+
+        def codegen(context, builder, signature, args):
+            from llvmlite import ir
+
+            if op == "ctpop":
+                return builder.ctpop(args[0])
+            return getattr(builder, op)(args[0], ir.Constant(ir.IntType(1), 1))  # (zero: undefined)
+
+        return sig, codegen
+
+    impl.__name__, impl.__doc__ = f"_{op}", doc
+    return intrinsic(impl)
+
+
+_popcount = _bit_intrinsic("ctpop", "Number of set bits of a uint64 (one instruction on CPUs with POPCNT).")
+_trailing_zeros = _bit_intrinsic("cttz", "Index of the lowest set bit of a non-zero uint64.")
+_leading_zeros = _bit_intrinsic("ctlz", "Number of zero bits above the highest set bit of a non-zero uint64.")
+
+_ZERO = np.uint64(0)
+_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+#: Span ends are clamped to +-_BIG before conversion to integers (an empty row has lo = inf).
+_BIG = 1e15
+
+
+# ----------------------------------------------------------------------------------------------
+# Frames
 
 
 def _pack_rows(bits: np.ndarray) -> np.ndarray:
@@ -93,46 +141,124 @@ def silhouette_edges(mask: np.ndarray) -> np.ndarray:
 
 def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
     """``mask`` (H, W) bool packed in 64-bit words, with its edge distance transform (pixels, clipped
-    at ``edge_clip``)."""
+    at ``edge_clip``): the exact Euclidean distance to the nearest :func:`silhouette_edges` pixel."""
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")
+    if not edge_clip > 0:
+        raise ValueError(f"edge_clip = {edge_clip!r} must be > 0 (pixels)")
     H, W = m.shape
-    dt = np.full((H, W), float(edge_clip))
-    rows = np.flatnonzero(m.any(axis=1))
-    if rows.size:
-        # distances beyond the clip are constant: transform only the silhouette's box plus the clip
-        cols = np.flatnonzero(m.any(axis=0))
-        c = int(np.ceil(edge_clip)) + 1
-        r0, r1 = max(rows[0] - c, 0), min(rows[-1] + c + 1, H)
-        c0, c1 = max(cols[0] - c, 0), min(cols[-1] + c + 1, W)
-        sub = m[r0:r1, c0:c1]
-        p = np.pad(sub, 1, constant_values=False)  # off-image counts as background
-        edges = sub & ~(p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:])
-        # exact Euclidean distance to the nearest edge pixel, up to the clip: every edge pixel
-        # stamps its distance disc (4x faster than a full transform here, and deterministic,
-        # unlike OpenCV's multi-threaded float32 one)
-        ys, xs = np.nonzero(edges)
-        _stamp_distances(ys + r0, xs + c0, float(edge_clip), dt)
+    nw = -(-W // 64)
+    m = np.ascontiguousarray(m)
+    dt = np.empty((H, W))
+    fg_bits = np.empty((H, nw), np.uint64)
+    fg_cols = np.empty((nw, H), np.uint64)
+    area = _frame_kernel(m.view(np.uint8), float(edge_clip), dt, fg_bits, fg_cols)
     valid = _pack_rows(np.ones((1, W), bool))
-    return Frame(m, dt, _pack_rows(m), valid, int(m.sum()))
+    return Frame(m, dt, fg_bits, valid, int(area), fg_cols)
 
 
-@nb.njit(cache=True)
-def _stamp_distances(ys, xs, clip, dt):
-    """``dt = min(dt, distance to (ys, xs))`` for every pixel within ``clip`` of an edge pixel."""
-    H, W = dt.shape
+@nb.njit(cache=True, error_model="numpy", boundscheck=False)
+def _frame_kernel(m, clip, dt, fg_bits, fg_cols):
+    """Pack ``m`` (H, W) into ``fg_bits`` (H, NW) and ``fg_cols`` (NW, H); fill ``dt`` with the edge
+    distance clipped at ``clip``; return the silhouette's pixel count."""
+    H, W = m.shape
+    nw = fg_bits.shape[1]
+    area = 0
+    r0 = H
+    r1 = -1
+    c0 = W
+    c1 = -1
+    for y in range(H):
+        for q in range(nw):
+            w = np.uint64(0)
+            for j in range(min(64, W - 64 * q)):
+                w |= np.uint64(m[y, 64 * q + j] != 0) << np.uint64(j)
+            fg_bits[y, q] = w
+            fg_cols[q, y] = w
+            if w != np.uint64(0):
+                n = np.int64(_popcount(w))
+                area += n
+                r0 = min(r0, y)
+                r1 = max(r1, y)
+                c0 = min(c0, 64 * q + np.int64(_trailing_zeros(w)))
+                c1 = max(c1, 64 * q + 63 - np.int64(_leading_zeros(w)))
+    for y in range(H):
+        for x in range(W):
+            dt[y, x] = clip
+    if area == 0:
+        return area
+    # distances beyond the clip are constant: only the silhouette's box plus the clip is transformed;
+    # the window of the exact distance is |dx|, |dy| <= ceil(clip) (farther pixels are beyond the clip)
     c = int(np.ceil(clip))
-    for n in range(ys.size):
-        y0 = ys[n]
-        x0 = xs[n]
-        for y in range(max(y0 - c, 0), min(y0 + c + 1, H)):
-            dy = y - y0
-            for x in range(max(x0 - c, 0), min(x0 + c + 1, W)):
-                dx = x - x0
-                d = np.sqrt(dx * dx + dy * dy)
-                if d < dt[y, x]:
-                    dt[y, x] = d
+    r0 = max(r0 - c - 1, 0)
+    r1 = min(r1 + c + 1, H - 1)
+    c0 = max(c0 - c - 1, 0)
+    c1 = min(c1 + c + 1, W - 1)
+    bh = r1 - r0 + 1
+    bw = c1 - c0 + 1
+    far = c + 1
+    # edge pixels (silhouette pixels with a 4-neighbour in the background or off the image), a
+    # word at a time
+    nwb = fg_bits.shape[1]
+    edge = np.zeros((H, nwb), np.uint64)
+    for y in range(r0, r1 + 1):
+        for q in range(nwb):
+            w = fg_bits[y, q]
+            if w == _ZERO:
+                continue
+            up = fg_bits[y - 1, q] if y > 0 else _ZERO
+            down = fg_bits[y + 1, q] if y < H - 1 else _ZERO
+            left = w << np.uint64(1)
+            if q > 0:
+                left |= fg_bits[y, q - 1] >> np.uint64(63)
+            right = w >> np.uint64(1)
+            if q + 1 < nwb:
+                right |= fg_bits[y, q + 1] << np.uint64(63)
+            edge[y, q] = w & ~(up & down & left & right)
+    # g: rows to the nearest edge pixel in the same column (far: none within c rows), by a sweep
+    # down and one up; then per row the squared distance min over |dx| <= c of dx^2 + g^2
+    g = np.empty((bh, bw), np.int64)
+    d = np.full(bw, far, np.int64)
+    for y in range(bh):
+        erow = edge[r0 + y]
+        grow = g[y]
+        for x in range(bw):
+            xx = c0 + x
+            e = (erow[xx >> 6] >> np.uint64(xx & 63)) & np.uint64(1)
+            d[x] = 0 if e != _ZERO else min(d[x] + 1, far)
+            grow[x] = d[x]
+    d[:] = far
+    for y in range(bh - 1, -1, -1):
+        grow = g[y]
+        for x in range(bw):
+            d[x] = 0 if grow[x] == 0 else min(d[x] + 1, far)
+            grow[x] = min(grow[x], d[x])
+    big = far * far * 4
+    d2 = np.empty(bw, np.int64)
+    g2 = np.empty(bw, np.int64)
+    for y in range(bh):
+        grow = g[y]
+        for x in range(bw):
+            gy = grow[x]
+            g2[x] = gy * gy if gy <= c else big
+            d2[x] = big
+        for dx in range(-c, c + 1):
+            ddx = dx * dx
+            lo = max(0, -dx)
+            hi = min(bw, bw - dx)
+            if lo >= hi:
+                continue
+            dst = d2[lo:hi]
+            src = g2[lo + dx:hi + dx]
+            for x in range(hi - lo):
+                dst[x] = min(dst[x], ddx + src[x])
+        drow = dt[r0 + y, c0:c0 + bw]
+        for x in range(bw):
+            # the exact distance sqrt(dx^2 + dy^2) where below the clip
+            dd = np.sqrt(float(d2[x]))
+            drow[x] = dd if dd < clip else clip
+    return area
 
 
 # ----------------------------------------------------------------------------------------------
@@ -157,62 +283,96 @@ def particle_capsules(angles: dict, tx, ty, lengths: dict, radii: dict, skeleton
     without its per-landmark array stacking. The last capsule is the head disc (``A = B = Hd``,
     radius ``head_radius``, ``neck`` above the shoulder along the trunk).
     """
-    tx = np.asarray(tx, dtype=float)
-    ty = np.asarray(ty, dtype=float)
+    tx = np.ascontiguousarray(tx, dtype=float)
+    ty = np.ascontiguousarray(ty, dtype=float)
+    segs, start, end, width_keys, s_index = _capsule_layout(sk.capsules(skeleton))
     dirs = sk.segment_directions(angles)
-    caps = sk.capsules(skeleton)
     P = tx.shape[0]
-    out = np.empty((P, len(caps) + 1, 5))
-    pos = {"H": (tx, ty)}  # image coordinates: x right, y down
-    for c, (wk, a, b) in enumerate(caps):
-        # the direction of the segment ending at b: the second side's segments carry a "2"
-        seg = wk + ("2" if b.endswith("2") else "")
-        phi = dirs[seg]
-        ax, ay = pos[a]
-        # u(phi) = (sin phi, -cos phi) in world coordinates (y up): image y = -world y
-        bx = ax + lengths[wk] * np.sin(phi)
-        by = ay + lengths[wk] * np.cos(phi)
-        pos[b] = (bx, by)
-        out[:, c, 0], out[:, c, 1], out[:, c, 2], out[:, c, 3] = ax, ay, bx, by
-        out[:, c, 4] = radii[wk]
-    sx, sy = pos["S"]
-    pt = dirs["trunk"]
-    out[:, -1, 0] = out[:, -1, 2] = sx + lengths["neck"] * np.sin(pt)
-    out[:, -1, 1] = out[:, -1, 3] = sy + lengths["neck"] * np.cos(pt)
-    out[:, -1, 4] = lengths["head_radius"]
+    # row c: the direction of capsule c's segment; the last row: the trunk's (the neck's)
+    phi = np.empty((len(segs) + 1, P))
+    for i, s in enumerate(segs):
+        phi[i] = dirs[s]
+    phi[-1] = dirs["trunk"]
+    length = np.array([lengths[wk] for wk in width_keys], dtype=float)
+    radius = np.array([radii[wk] for wk in width_keys], dtype=float)
+    out = np.empty((P, len(width_keys) + 1, 5))
+    _capsules_kernel(phi, tx, ty, start, end, length, radius, s_index, float(lengths["neck"]),
+                     float(lengths["head_radius"]), out)
     return out
 
 
+_LAYOUTS: dict = {}
+
+
+def _capsule_layout(caps: tuple):
+    """For the capsules of :func:`fqhma.skeleton.capsules`: each one's segment (the segment ending at
+    its end landmark: the second side's carry a "2"), its start and end landmark indices (0 = the
+    hip ``H``), its length/width key, and the index of the shoulder ``S``."""
+    lay = _LAYOUTS.get(caps)
+    if lay is None:
+        landmarks = ["H"]
+        segs, start, end, keys = [], [], [], []
+        for wk, a, b in caps:
+            if a not in landmarks:
+                raise ValueError(f"capsule {wk} starts at {a!r}, which no earlier capsule reaches")
+            if b not in landmarks:
+                landmarks.append(b)
+            segs.append(wk + ("2" if b.endswith("2") else ""))
+            start.append(landmarks.index(a))
+            end.append(landmarks.index(b))
+            keys.append(wk)
+        if "S" not in landmarks:
+            raise ValueError(f"capsules {caps} do not reach the shoulder S (the head sits above it)")
+        lay = (tuple(segs), np.array(start, np.int64), np.array(end, np.int64), tuple(keys), landmarks.index("S"))
+        _LAYOUTS[caps] = lay
+    return lay
+
+
+@nb.njit(cache=True, error_model="numpy", boundscheck=False)
+def _capsules_kernel(phi, tx, ty, start, end, length, radius, s_index, neck, head_radius, out):
+    """Forward kinematics of :func:`particle_capsules` for every particle (same operations, same
+    order: identical results)."""
+    C = start.shape[0]
+    P = tx.shape[0]
+    px = np.empty(C + 2)
+    py = np.empty(C + 2)
+    # the last particle's directions and their sines and cosines: particles that differ in one
+    # joint (the local search) share the others
+    last = np.full(C + 1, np.nan)
+    sin_last = np.zeros(C + 1)
+    cos_last = np.zeros(C + 1)
+    for p in range(P):
+        px[0] = tx[p]
+        py[0] = ty[p]
+        for c in range(C + 1):
+            if phi[c, p] != last[c] or phi[c, p] == 0.0:  # (sin keeps the sign of a zero)
+                last[c] = phi[c, p]
+                sin_last[c] = np.sin(last[c])
+                cos_last[c] = np.cos(last[c])
+        for c in range(C):
+            ax = px[start[c]]
+            ay = py[start[c]]
+            # u(phi) = (sin phi, -cos phi) in world coordinates (y up): image y = -world y
+            bx = ax + length[c] * sin_last[c]
+            by = ay + length[c] * cos_last[c]
+            px[end[c]] = bx
+            py[end[c]] = by
+            out[p, c, 0] = ax
+            out[p, c, 1] = ay
+            out[p, c, 2] = bx
+            out[p, c, 3] = by
+            out[p, c, 4] = radius[c]
+        hx = px[s_index] + neck * sin_last[C]
+        hy = py[s_index] + neck * cos_last[C]
+        out[p, C, 0] = hx
+        out[p, C, 1] = hy
+        out[p, C, 2] = hx
+        out[p, C, 3] = hy
+        out[p, C, 4] = head_radius
+
+
 # ----------------------------------------------------------------------------------------------
-# numba kernel
-
-
-@intrinsic
-def _popcount(typingctx, x):
-    """Number of set bits of a uint64 (LLVM ctpop: one instruction on CPUs with POPCNT)."""
-    sig = types.uint64(types.uint64)
-
-    def codegen(context, builder, signature, args):
-        return builder.ctpop(args[0])
-
-    return sig, codegen
-
-
-@intrinsic
-def _trailing_zeros(typingctx, x):
-    """Index of the lowest set bit of a non-zero uint64 (LLVM cttz)."""
-    sig = types.uint64(types.uint64)
-
-    def codegen(context, builder, signature, args):
-        from llvmlite import ir
-
-        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
-
-    return sig, codegen
-
-
-_ZERO = np.uint64(0)
-_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+# The rendering kernel
 
 
 @nb.njit(cache=True, inline="always")
@@ -232,12 +392,19 @@ def _extent(caps, p):
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
-def _render_stats_kernel(caps, fg, valid, dt, out):
+def _render_stats_kernel(caps, fg_cols, valid, dt, out):
+    """:func:`render_stats` into ``out`` (P, 4); False (and nothing done) if a coordinate is not finite."""
     P, C, _ = caps.shape
-    H = fg.shape[0]
-    nwi = fg.shape[1]
-    # buffer for the tallest and widest particle: rows with an empty row above and below, words
-    # of the particle's own columns starting one empty column left of it
+    nwi = fg_cols.shape[0]
+    H = fg_cols.shape[1]
+    for p in range(P):
+        for c in range(C):
+            for m in range(5):
+                if not np.isfinite(caps[p, c, m]):
+                    return False
+    # buffers for the tallest and widest particle: word column k of a particle is bits[k + 1]
+    # (columns 0 and nw + 1 stay empty), row i of it bits[:, i + 1] (rows 0 and nrows + 1 empty);
+    # its words start one empty column left of it, aligned with the image's
     rmax = 1
     wmax = 1
     for p in range(P):
@@ -246,7 +413,19 @@ def _render_stats_kernel(caps, fg, valid, dt, out):
             rmax = max(rmax, int(np.floor(yhi)) - int(np.ceil(ylo)) + 1)
             x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
             wmax = max(wmax, ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1)
-    bits = np.zeros((rmax + 2, wmax), np.uint64)
+    bits = np.zeros((wmax + 2, rmax + 2), np.uint64)
+    outline = np.zeros((wmax + 2, rmax + 2), np.uint64)
+    slo = np.empty(rmax + 2)
+    shi = np.empty(rmax + 2)
+    # each capsule's spans are kept while the next particles have the same capsule (bit for bit):
+    # particles that differ in one limb (the local search) draw only that limb anew
+    span_a = np.empty((C, rmax + 2), np.int64)
+    span_b = np.empty((C, rmax + 2), np.int64)
+    key = np.full((C, 5), np.nan)
+    crow = np.zeros(C, np.int64)
+    cn = np.zeros(C, np.int64)
+    cmin = np.zeros(C, np.int64)
+    cmax = np.zeros(C, np.int64)
     for p in range(P):
         ylo, yhi, xlo, xhi = _extent(caps, p)
         y0 = int(np.ceil(ylo))
@@ -257,130 +436,190 @@ def _render_stats_kernel(caps, fg, valid, dt, out):
             out[p, 2] = 0.0
             out[p, 3] = 0.0
             continue
-        # the particle's columns in whole image words (from one empty column left of it): image
-        # words are then read without shifts
         x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
         nw = ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1
         q0 = x0 >> 6
         xa = int(np.ceil(xlo))
         xb = int(np.floor(xhi))
-        for i in range(nrows + 2):
-            for k in range(nw):
-                bits[i, k] = _ZERO
+        for k in range(nw + 2):
+            for i in range(nrows + 2):
+                bits[k, i] = _ZERO
         for c in range(C):
-            ax = caps[p, c, 0]
-            ay = caps[p, c, 1]
-            bx = caps[p, c, 2]
-            by = caps[p, c, 3]
-            r = caps[p, c, 4]
-            dx = bx - ax
-            dyy = by - ay
-            L = np.sqrt(dx * dx + dyy * dyy)
-            # the slab between the end caps and the band around the axis are linear in the row:
-            # x - ax in [dy * s1 + c1lo, dy * s1 + c1hi] and [dy * s2 - c2, dy * s2 + c2]
-            has_rect = L > 0.0
-            s1 = 0.0
-            c1lo = -np.inf
-            c1hi = np.inf
-            s2 = 0.0
-            c2 = np.inf
-            uy_l = 0.0
-            ux_l = 0.0
-            if has_rect:
-                ux = dx / L
-                uy = dyy / L
-                if abs(ux) > 1e-12:
-                    s1 = -uy / ux
-                    c1lo = 0.0
-                    c1hi = L / ux
-                    if c1lo > c1hi:
-                        c1lo, c1hi = c1hi, c1lo
-                else:
-                    uy_l = uy  # vertical axis: the slab is a range of rows
-                if abs(uy) > 1e-12:
-                    s2 = ux / uy
-                    c2 = abs(r / uy)
-                else:
-                    ux_l = ux  # horizontal axis: the band is a range of rows
-            r2 = r * r
-            cy0 = int(np.ceil(min(ay, by) - r))
-            cy1 = int(np.floor(max(ay, by) + r))
-            for y in range(cy0, cy1 + 1):
-                lo = np.inf
-                hi = -np.inf
-                dy = y - ay
-                if abs(dy) <= r:
-                    h = np.sqrt(r2 - dy * dy)
-                    lo = ax - h
-                    hi = ax + h
-                dyb = y - by
-                if abs(dyb) <= r:
-                    h = np.sqrt(r2 - dyb * dyb)
-                    lo = min(lo, bx - h)
-                    hi = max(hi, bx + h)
+            sa = span_a[c]
+            sb = span_b[c]
+            if not (caps[p, c, 0] == key[c, 0] and caps[p, c, 1] == key[c, 1] and caps[p, c, 2] == key[c, 2]
+                    and caps[p, c, 3] == key[c, 3] and caps[p, c, 4] == key[c, 4]):
+                for m in range(5):
+                    key[c, m] = caps[p, c, m]
+                # the capsule's row spans: rows cy0 .. cy0 + n - 1, pixel columns sa[j] .. sb[j]
+                # (sa[j] > sb[j]: none). A row's slice of a capsule is one interval, the union of
+                # the two end discs' chords and the slice of the rectangle between them (the band
+                # around the axis within the slab between the end caps, both linear in the row).
+                # (Written out here: numba's inlining of a function made the kernel 15 % slower.)
+                ax = caps[p, c, 0]
+                ay = caps[p, c, 1]
+                bx = caps[p, c, 2]
+                by = caps[p, c, 3]
+                r = caps[p, c, 4]
+                dx = bx - ax
+                dyy = by - ay
+                L = np.sqrt(dx * dx + dyy * dyy)
+                # x - ax in [dy * s1 + c1lo, dy * s1 + c1hi] (slab) and [dy * s2 - c2, dy * s2 + c2] (band)
+                has_rect = L > 0.0
+                s1 = 0.0
+                c1lo = -np.inf
+                c1hi = np.inf
+                s2 = 0.0
+                c2 = np.inf
+                uy_l = 0.0
+                ux_l = 0.0
                 if has_rect:
-                    ok = True
-                    if uy_l != 0.0:
+                    ux = dx / L
+                    uy = dyy / L
+                    if abs(ux) > 1e-12:
+                        s1 = -uy / ux
+                        c1lo = 0.0
+                        c1hi = L / ux
+                        if c1lo > c1hi:
+                            c1lo, c1hi = c1hi, c1lo
+                    else:
+                        uy_l = uy  # vertical axis: the slab is a range of rows
+                    if abs(uy) > 1e-12:
+                        s2 = ux / uy
+                        c2 = abs(r / uy)
+                    else:
+                        ux_l = ux  # horizontal axis: the band is a range of rows
+                r2 = r * r
+                cy0 = int(np.ceil(min(ay, by) - r))
+                cy1 = int(np.floor(max(ay, by) + r))
+                n = cy1 - cy0 + 1
+                # the rectangle's slice on every row, then the end discs' chords on their rows
+                if has_rect:
+                    for j in range(n):
+                        dy = float(cy0 + j) - ay
                         sv = dy * uy_l
-                        ok = 0.0 <= sv <= L
-                    if ux_l != 0.0:
-                        ok = ok and abs(dy * ux_l) <= r
-                    if ok:
+                        ok = (uy_l == 0.0 or (0.0 <= sv and sv <= L)) and (ux_l == 0.0 or abs(dy * ux_l) <= r)
                         t = dy * s1
                         rlo = t + c1lo
                         rhi = t + c1hi
                         t = dy * s2
                         rlo = max(rlo, t - c2)
                         rhi = min(rhi, t + c2)
-                        if rlo <= rhi:
-                            lo = min(lo, ax + rlo)
-                            hi = max(hi, ax + rhi)
-                if lo <= hi:
-                    # clamped to the particle's extent: round-off must never write past the buffer
-                    a = max(int(np.ceil(lo)), xa) - x0
-                    b = min(int(np.floor(hi)), xb) - x0
-                    if a <= b:
-                        i = y - y0 + 1
-                        for k in range(a >> 6, (b >> 6) + 1):
-                            lo_b = max(a, 64 * k) - 64 * k
-                            hi_b = min(b, 64 * k + 63) - 64 * k
-                            bits[i, k] |= (_ONES >> np.uint64(63 - (hi_b - lo_b))) << np.uint64(lo_b)
+                        ok = ok and rlo <= rhi
+                        slo[j] = ax + rlo if ok else np.inf
+                        shi[j] = ax + rhi if ok else -np.inf
+                else:
+                    for j in range(n):
+                        slo[j] = np.inf
+                        shi[j] = -np.inf
+                # a disc's rows are those with |y - ey| <= r, found exactly as tested (once if A = B)
+                for e in range(2 if (ax != bx or ay != by) else 1):
+                    ex = ax if e == 0 else bx
+                    ey = ay if e == 0 else by
+                    ya = max(int(np.ceil(ey - r)), cy0)
+                    while ya > cy0 and abs(float(ya - 1) - ey) <= r:
+                        ya -= 1
+                    while ya <= cy1 and not abs(float(ya) - ey) <= r:
+                        ya += 1
+                    yb = min(int(np.floor(ey + r)), cy1)
+                    while yb < cy1 and abs(float(yb + 1) - ey) <= r:
+                        yb += 1
+                    while yb >= ya and not abs(float(yb) - ey) <= r:
+                        yb -= 1
+                    dlo = slo[ya - cy0:yb - cy0 + 1]
+                    dhi = shi[ya - cy0:yb - cy0 + 1]
+                    for j in range(yb - ya + 1):
+                        dy = float(ya + j) - ey
+                        h = np.sqrt(r2 - dy * dy)
+                        dlo[j] = min(dlo[j], ex - h)
+                        dhi[j] = max(dhi[j], ex + h)
+                # integer columns (an empty row, lo = inf > hi = -inf, gets sa > sb)
+                amin = 1 << 62
+                bmax = -(1 << 62)
+                for j in range(n):
+                    a = int(np.ceil(min(max(slo[j], -_BIG), _BIG)))
+                    b = int(np.floor(min(max(shi[j], -_BIG), _BIG)))
+                    sa[j] = a
+                    sb[j] = b
+                    amin = min(amin, a)
+                    bmax = max(bmax, b)
+                crow[c] = cy0
+                cn[c] = n
+                cmin[c] = amin
+                cmax[c] = bmax
+            # clamped to the particle's extent: round-off must never write past the buffer
+            alo = max(cmin[c], xa) - x0
+            bhi = min(cmax[c], xb) - x0
+            if alo > bhi:
+                continue
+            n = cn[c]
+            i0 = crow[c] - y0 + 1
+            inside = cmin[c] >= xa and cmax[c] <= xb  # (always, but for round-off)
+            for k in range(alo >> 6, (bhi >> 6) + 1):
+                base = x0 + 64 * k
+                row = bits[k + 1, i0:i0 + n]
+                if inside:
+                    for j in range(n):
+                        # bits lo_b .. hi_b - 1 of word k (shifts by 64 give no bits)
+                        lo_b = np.uint64(min(max(sa[j] - base, 0), 64))
+                        hi_b = np.uint64(min(max(sb[j] - base + 1, 0), 64))
+                        m1 = (_ONES << (lo_b & np.uint64(63))) if lo_b < np.uint64(64) else _ZERO
+                        m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
+                        row[j] |= m1 & ~m2
+                else:
+                    for j in range(n):
+                        lo_b = np.uint64(min(max(max(sa[j], xa) - base, 0), 64))
+                        hi_b = np.uint64(min(max(min(sb[j], xb) - base + 1, 0), 64))
+                        m1 = (_ONES << (lo_b & np.uint64(63))) if lo_b < np.uint64(64) else _ZERO
+                        m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
+                        row[j] |= m1 & ~m2
         area = _ZERO
+        for k in range(1, nw + 1):
+            col = bits[k]
+            for i in range(1, nrows + 1):
+                area += _popcount(col[i])
+        # the rows and words inside the image: off it there is no silhouette and no outline counted
         inter = _ZERO
         nout = _ZERO
-        sout = 0.0
-        for i in range(1, nrows + 1):
-            y = y0 + i - 1
-            inimg = 0 <= y < H
-            for k in range(nw):
-                m = bits[i, k]
-                if m == _ZERO:
-                    continue
-                area += _popcount(m)
-                if not inimg:
-                    continue
-                q = q0 + k
-                if q < 0 or q >= nwi:
-                    continue  # off the image: no silhouette, no outline counted
-                c = 64 * q
-                inter += _popcount(m & fg[y, q])
+        i_lo = max(1, 1 - y0)
+        i_hi = min(nrows, H - y0)
+        k_lo = max(1, 1 - q0)
+        k_hi = min(nw, nwi - q0)
+        ni = i_hi - i_lo + 1
+        for k in range(k_lo, k_hi + 1):
+            q = q0 + k - 1
+            vq = valid[0, q]
+            # the rows i_lo .. i_hi as views indexed from 0 (no negative-index fix-ups in the loop)
+            cur = bits[k, i_lo:i_hi + 1]
+            up = bits[k, i_lo - 1:i_hi]
+            down = bits[k, i_lo + 1:i_hi + 2]
+            col_left = bits[k - 1, i_lo:i_hi + 1]
+            col_right = bits[k + 1, i_lo:i_hi + 1]
+            ocol = outline[k, i_lo:i_hi + 1]
+            fgc = fg_cols[q, y0 + i_lo - 1:y0 + i_hi]
+            for j in range(ni):
+                m = cur[j]
+                inter += _popcount(m & fgc[j])
                 # outline: model pixels with a 4-neighbour outside the model
-                left = m << np.uint64(1)
-                if k > 0:
-                    left |= bits[i, k - 1] >> np.uint64(63)
-                right = m >> np.uint64(1)
-                if k + 1 < nw:
-                    right |= bits[i, k + 1] << np.uint64(63)
-                o = m & ~(bits[i - 1, k] & bits[i + 1, k] & left & right) & valid[0, q]
-                if o != _ZERO:
-                    nout += _popcount(o)
-                    while o != _ZERO:  # the outline's few pixels: add their edge distances
-                        sout += dt[y, c + np.int64(_trailing_zeros(o))]
-                        o &= o - np.uint64(1)
+                left = (m << np.uint64(1)) | (col_left[j] >> np.uint64(63))
+                right = (m >> np.uint64(1)) | (col_right[j] << np.uint64(63))
+                o = m & ~(up[j] & down[j] & left & right) & vq
+                ocol[j] = o
+                nout += _popcount(o)
+        sout = 0.0
+        for i in range(i_lo, i_hi + 1):  # row by row: the outline's few pixels add their edge distances
+            y = y0 + i - 1
+            for k in range(k_lo, k_hi + 1):
+                o = outline[k, i]
+                c0 = 64 * (q0 + k - 1)
+                while o != _ZERO:
+                    sout += dt[y, c0 + np.int64(_trailing_zeros(o))]
+                    o &= o - np.uint64(1)
         out[p, 0] = float(area)
         out[p, 1] = float(inter)
         out[p, 2] = float(nout)
         out[p, 3] = sout
+    return True
 
 
 def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
@@ -393,21 +632,41 @@ def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
     caps = np.ascontiguousarray(caps, dtype=np.float64)
     if caps.ndim != 3 or caps.shape[2] != 5:
         raise ValueError(f"capsules must have shape (P, C, 5), got {caps.shape}")
-    if not np.isfinite(caps).all():
-        raise ValueError("capsules contain non-finite coordinates")
     out = np.empty((caps.shape[0], 4))
-    _render_stats_kernel(caps, frame.fg_bits, frame.valid_bits, frame.dt, out)
+    if not _render_stats_kernel(caps, frame.fg_cols, frame.valid_bits, frame.dt, out):
+        raise ValueError("capsules contain non-finite coordinates")
     return out
 
 
 def log_likelihood_from_stats(stats: np.ndarray, fg_area: int, params: LikelihoodParams) -> np.ndarray:
     """``log p(O | x)`` (P,) from :func:`render_stats` output; finite for any input (see module doc)."""
-    area, inter, nout, sout = stats.T
-    model_bg = (area - inter) / np.maximum(area, 1.0)
-    fg_uncovered = (fg_area - inter) / max(float(fg_area), 1.0)
-    edge = np.where(nout > 0, sout / np.maximum(nout, 1.0), params.edge_clip)
-    return -params.beta * (params.w_bg * model_bg + params.w_fg * fg_uncovered
-                           + params.w_edge * edge / params.edge_clip)
+    stats = np.ascontiguousarray(stats, dtype=np.float64)
+    if stats.ndim != 2 or stats.shape[1] != 4:
+        raise ValueError(f"statistics must have shape (P, 4), got {stats.shape}")
+    out = np.empty(stats.shape[0])
+    _log_likelihood_kernel(stats, float(fg_area), float(params.beta), float(params.w_bg), float(params.w_fg),
+                           float(params.w_edge), float(params.edge_clip), out)
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _log_likelihood_kernel(stats, fg_area, beta, w_bg, w_fg, w_edge, edge_clip, out):
+    """The module doc's formula per particle, in the operation order of the numpy expression
+    ``-beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip)``."""
+    fg_norm = max(fg_area, 1.0)
+    for p in range(stats.shape[0]):
+        area = stats[p, 0]
+        inter = stats[p, 1]
+        nout = stats[p, 2]
+        model_bg = (area - inter) / max(area, 1.0)
+        fg_uncovered = (fg_area - inter) / fg_norm
+        edge = stats[p, 3] / max(nout, 1.0) if nout > 0 else edge_clip
+        out[p] = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip)
+
+
+def log_likelihood(caps: np.ndarray, frame: Frame, params: LikelihoodParams) -> np.ndarray:
+    """``log p(O | x)`` for all particles' capsules ``(P, C, 5)`` at once (the numba kernel)."""
+    return log_likelihood_from_stats(render_stats(caps, frame), frame.fg_area, params)
 
 
 def iou_from_stats(stats: np.ndarray, fg_area: int) -> np.ndarray:
@@ -417,9 +676,6 @@ def iou_from_stats(stats: np.ndarray, fg_area: int) -> np.ndarray:
     return np.where(union > 0, inter / np.maximum(union, 1.0), 0.0)
 
 
-def log_likelihood(caps: np.ndarray, frame: Frame, params: LikelihoodParams) -> np.ndarray:
-    """``log p(O | x)`` for all particles' capsules ``(P, C, 5)`` at once (the numba kernel)."""
-    return log_likelihood_from_stats(render_stats(caps, frame), frame.fg_area, params)
 
 
 # ----------------------------------------------------------------------------------------------

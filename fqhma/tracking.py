@@ -212,11 +212,30 @@ def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.nda
     s = w.sum()
     if not (np.isfinite(s) and s > 0) or (w < 0).any():
         raise ValueError("resampling weights must be non-negative with a positive finite sum")
-    n = w.size
-    cum = np.cumsum(w / s)
-    cum[-1] = 1.0
-    positions = (rng.random() + np.arange(n)) / n
-    return np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
+    out = np.empty(w.size, np.int64)
+    _systematic_indices(w, s, rng.random(), out)
+    return out
+
+
+@nb.njit(cache=True)
+def _systematic_indices(w, s, u, out):
+    """:func:`systematic_resample`'s indices into ``out``: for the positions ``(u + j) / n`` the
+    number of entries of ``cumsum(w / s)`` (its last set to 1) at or below each (as
+    ``np.searchsorted(..., side="right")``; entries above a position follow all those at or below it
+    even where round-off pushed a sum past 1, as the last is 1 and every position is below it)."""
+    n = w.shape[0]
+    cum = np.empty(n)
+    c = 0.0
+    for i in range(n):
+        c += w[i] / s
+        cum[i] = c
+    cum[n - 1] = 1.0
+    i = 0
+    for j in range(n):
+        pos = (u + j) / n
+        while i < n and cum[i] <= pos:
+            i += 1
+        out[j] = min(i, n - 1)
 
 
 @nb.njit(cache=True)
@@ -239,6 +258,31 @@ def effective_sample_size(weights: np.ndarray) -> float:
 
 # ----------------------------------------------------------------------------------------------
 # Model
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _log_prior_kernel(X, index, rest, free, scale, out):
+    """:meth:`BodyModel.log_prior` into ``out`` (P,): minus the sum, joint by joint in order, of
+    ``(max(|angle_difference(x_d, rest)| - free, 0) / scale)^2`` (the numpy expressions' operations
+    in their order: identical results)."""
+    for p in range(X.shape[0]):
+        acc = 0.0
+        for q in range(index.shape[0]):
+            # fqhma.skeleton.angle_difference(x_d, rest): np.mod(a, 2 pi) - pi. For a in [2 pi, 4 pi)
+            # the modulo a - 2 pi is exact (Sterbenz), for a in (-2 pi, 0) numpy's is a + 2 pi too
+            a = X[p, index[q]] - rest[q] + np.pi
+            if 0.0 <= a < sk.TWO_PI:
+                m = a
+            elif sk.TWO_PI <= a < 2.0 * sk.TWO_PI:
+                m = a - sk.TWO_PI
+            elif -sk.TWO_PI < a < 0.0:
+                m = a + sk.TWO_PI
+            else:
+                m = np.mod(a, sk.TWO_PI)
+            d = m - np.pi
+            excess = max(abs(d) - free[q], 0.0) / scale
+            acc -= excess * excess
+        out[p] = acc
 
 
 @dataclass(frozen=True)
@@ -284,11 +328,15 @@ class BodyModel:
                         limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
                     else:
                         limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
-        # prior: (state index, rest angle, free range) per joint it covers
+        # prior: state index, rest angle and free range (rad) of each joint it covers
         pr = params.prior
-        self._prior = [(2 + i, _PRIOR_REST[j.rstrip("2")], getattr(pr, j.rstrip("2")))
-                       for i, j in enumerate(skeleton.joints)
-                       if j.rstrip("2") in _PRIOR_REST and getattr(pr, j.rstrip("2")) is not None]
+        prior = [(2 + i, _PRIOR_REST[j.rstrip("2")], getattr(pr, j.rstrip("2")))
+                 for i, j in enumerate(skeleton.joints)
+                 if j.rstrip("2") in _PRIOR_REST and getattr(pr, j.rstrip("2")) is not None]
+        self._prior_index = np.array([d for d, _, _ in prior], np.int64)
+        self._prior_rest = np.array([r for _, r, _ in prior], float)
+        self._prior_free = np.array([f for _, _, f in prior], float)
+        self._plans = {}  # local-search candidate layouts (:func:`_limb_plan`)
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
 
@@ -313,10 +361,10 @@ class BodyModel:
 
     def log_prior(self, X: np.ndarray) -> np.ndarray:
         """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`); 0 inside the free ranges."""
-        out = np.zeros(X.shape[0])
-        for d, rest, free in self._prior:
-            excess = np.maximum(np.abs(sk.angle_difference(X[:, d], rest)) - free, 0.0)
-            out -= (excess / self.params.prior.scale) ** 2
+        X = np.asarray(X, dtype=float)
+        out = np.empty(X.shape[0])
+        _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free,
+                          float(self.params.prior.scale), out)
         return out
 
     def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
@@ -496,37 +544,106 @@ def limb_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n
     = (body heights, rad)), all candidates scored at once; then the state combining every part's
     best is tried too. A thigh and its shank move together, as they do in a stride. The best is kept.
     (Spans chosen on the synthetic data: finer grids beat wider reach; the filter's particles reach.)"""
-    x = x.copy()
-    D = model.dim
-    limbs = _limb_dims(model)
-    torso = [d for d in range(D) if all(d not in lb for lb in limbs)]
-    g = np.linspace(-span, span, n)
-    gi, gj = (a.ravel() for a in np.meshgrid(g, g, indexing="ij"))
-    one = np.linspace(-1.0, 1.0, 9)
+    return limb_search(x, model, frame, sweeps, n, span, torso_span)[0]
+
+
+def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
+                span: float = 0.15, torso_span: tuple = (0.04, 0.1)):
+    """:func:`limb_sweeps`, returning ``(state (D,), its render_stats row (4,), its score
+    log p(O | x) + log p(x))``: those of the states it tried, not computed again. The candidates of a
+    round are built and combined by numba kernels from a layout cached on the model (:func:`_limb_plan`)."""
+    cand_dims, cand_off, block_start, block_dims = _limb_plan(model, n, span, torso_span)
+    x = np.array(x, dtype=float)
+    X = np.empty((len(cand_dims), model.dim))
+    comb = np.empty((1, model.dim))
+    if sweeps < 1:
+        st = model.stats(x[None], frame)
+        return x, st[0], model.score(st, x[None], frame)[0]
     for _ in range(sweeps):
-        blocks, cand = [], []
+        _sweep_candidates(x, cand_dims, cand_off, model.lo, model.hi, X)
+        stats = model.stats(X, frame)
+        ll = model.score(stats, X, frame)
+        k = _sweep_combine(x, X, ll, block_start, block_dims, model.lo, model.hi, comb[0])
+        stats_c = model.stats(comb, frame)
+        l_comb = model.score(stats_c, comb, frame)[0]
+        if l_comb > ll[k]:
+            x, best = comb[0].copy(), (stats_c[0], l_comb)
+        else:
+            x, best = X[k].copy(), (stats[k], ll[k])
+    return x, best[0], best[1]
+
+
+def _limb_plan(model: BodyModel, n: int, span: float, torso_span: tuple):
+    """The candidates of one :func:`limb_sweeps` round as offsets from the state: per candidate the
+    (up to two) dimensions changed and by how much (-1: none), per block its first candidate and
+    dimensions. Cached on the model."""
+    key = (n, float(span), tuple(torso_span))
+    plan = model._plans.get(key)
+    if plan is None:
+        limbs = _limb_dims(model)
+        torso = [d for d in range(model.dim) if all(d not in lb for lb in limbs)]
+        g = np.linspace(-span, span, n)
+        gi, gj = (a.ravel() for a in np.meshgrid(g, g, indexing="ij"))
+        one = np.linspace(-1.0, 1.0, 9)
+        dims, off, bdims, start = [], [], [], [0]
         for d in torso:
-            X = np.repeat(x[None], 9, axis=0)
-            X[:, d] += one * (torso_span[0] * model.height if d < 2 else torso_span[1])
-            blocks.append((d,)), cand.append(X)
+            step = one * (torso_span[0] * model.height if d < 2 else torso_span[1])
+            dims += [(d, -1)] * 9
+            off += [(v, 0.0) for v in step]
+            bdims.append((d, -1))
+            start.append(start[-1] + 9)
         for i, j in limbs:
-            X = np.repeat(x[None], n * n, axis=0)
-            X[:, i] += gi
-            X[:, j] += gj
-            blocks.append((i, j)), cand.append(X)
-        sizes = [len(c) for c in cand]
-        X = model.clip(np.concatenate(cand))
-        ll = model.loglik(X, frame)
-        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-        comb = x.copy()
-        for dims, s0, m in zip(blocks, starts, sizes):
-            k = s0 + int(np.argmax(ll[s0:s0 + m]))
-            comb[list(dims)] = X[k, list(dims)]
-        comb = model.clip(comb[None])
-        l_comb = model.loglik(comb, frame)[0]
-        k = int(np.argmax(ll))
-        x = comb[0] if l_comb > ll[k] else X[k].copy()
-    return x
+            dims += [(i, j)] * (n * n)
+            off += list(zip(gi, gj))
+            bdims.append((i, j))
+            start.append(start[-1] + n * n)
+        plan = (np.array(dims, np.int64), np.array(off, float), np.array(start, np.int64),
+                np.array(bdims, np.int64))
+        model._plans[key] = plan
+    return plan
+
+
+@nb.njit(cache=True)
+def _sweep_candidates(x, dims, off, lo, hi, X):
+    """Candidates ``X`` (R, D): ``x`` with ``x[dims[r, c]] + off[r, c]`` (c = 0, 1; dims -1: none),
+    clipped to ``[lo, hi]`` (as ``np.clip``)."""
+    D = x.shape[0]
+    for r in range(X.shape[0]):
+        for d in range(D):
+            X[r, d] = x[d]
+        for c in range(2):
+            d = dims[r, c]
+            if d >= 0:
+                X[r, d] = x[d] + off[r, c]
+        for d in range(D):
+            v = X[r, d]
+            v = lo[d] if v < lo[d] else v
+            X[r, d] = hi[d] if v > hi[d] else v
+
+
+@nb.njit(cache=True)
+def _sweep_combine(x, X, ll, start, dims, lo, hi, comb):
+    """``comb`` (D,): ``x`` with each block's dimensions from its best candidate (the first of equal
+    scores, as ``np.argmax``), clipped; returns the index of the best candidate of all."""
+    comb[:] = x
+    for b in range(dims.shape[0]):
+        k = start[b]
+        for i in range(start[b] + 1, start[b + 1]):
+            if ll[i] > ll[k]:
+                k = i
+        for c in range(2):
+            d = dims[b, c]
+            if d >= 0:
+                comb[d] = X[k, d]
+    for d in range(comb.shape[0]):
+        v = comb[d]
+        v = lo[d] if v < lo[d] else v
+        comb[d] = hi[d] if v > hi[d] else v
+    k = 0
+    for i in range(1, ll.shape[0]):
+        if ll[i] > ll[k]:
+            k = i
+    return k
 
 
 def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
@@ -535,12 +652,22 @@ def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
     f = np.asarray(frames[:n])
     if f.size < 2:
         return np.zeros(2)
-    c = np.array([[np.mean(np.nonzero(masks[t])[1]), np.mean(np.nonzero(masks[t])[0])] for t in f])
+    c = np.array([_centroid(masks[t]) for t in f])
     step = np.diff(f)
     ok = step == 1
     if not ok.any():
         return np.zeros(2)
     return np.median(np.diff(c, axis=0)[ok], axis=0)
+
+
+def _centroid(mask: np.ndarray) -> tuple[float, float]:
+    """Mean column and row (px) of a non-empty mask's pixels: exact integer sums over the count (the
+    value ``np.mean`` of the pixels' indices gives)."""
+    cols, rows = np.count_nonzero(mask, axis=0), np.count_nonzero(mask, axis=1)
+    n = float(cols.sum())
+    if n == 0:
+        return np.nan, np.nan
+    return float(cols @ np.arange(cols.size)) / n, float(rows @ np.arange(rows.size)) / n
 
 
 def manual_pose(pose: dict, skeleton: sk.Skeleton):
@@ -590,14 +717,16 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     skel = sk.get_skeleton(params.skeleton)
     rng = np.random.default_rng(seed)
     N = params.particles
-    areas = masks.reshape(T, -1).sum(axis=1)
+    areas = np.count_nonzero(masks.reshape(T, -1), axis=1)
     present = np.flatnonzero(areas >= params.min_area)
 
     # --- start frame: the first whose silhouette is whole (clear of the image border: a body
     # entering the view would give too short a height); a manual pose is for the first seen frame
-    whole = present[[not touches_border(masks[t]) for t in present]] if present.size else present
-    if whole.size == 0 or params.init.pose is not None:
-        whole = present
+    whole = present
+    if present.size and params.init.pose is None:
+        whole = present[[not touches_border(masks[t]) for t in present]]
+        if whole.size == 0:
+            whole = present
     t0 = int(whole[0]) if whole.size else 0
     moving = present.size > 0  # with nothing ever seen the particles stay where initialised
 
@@ -643,9 +772,8 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     iou = np.zeros(T)
     lost = np.zeros(T, bool)
     frames = [None] * T
-    sweep = limb_sweeps if params.refine_by == "limb" else local_sweeps
-    groups = [limb_dims == k for k in range(limb_dims.max() + 1)] if params.partitioned \
-        else [np.ones(D, bool)]
+    groups = [np.flatnonzero(limb_dims == k) for k in range(limb_dims.max() + 1)] if params.partitioned \
+        else [np.arange(D)]
 
     def step(t, X, V, predict, lost_run, sign):
         """Filter frame ``t``: predict (unless the first), weigh, refine, estimate, resample.
@@ -655,9 +783,15 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         if predict:
             # predict: constant velocity with noise, limits stop a joint; a fraction of the
             # particles draws wider noise on one body part (they catch fast limb motions)
-            scale = wide_noise_scale(N, limb_dims, params.noise, rng)
-            nv = rng.normal(0, 1, (N, D)) * sv * scale
-            nx = rng.normal(0, 1, (N, D)) * sx * scale
+            wide = params.noise.wide_fraction > 0  # (otherwise the scale is 1: nothing drawn)
+            scale = wide_noise_scale(N, limb_dims, params.noise, rng) if wide else None
+            nv = rng.normal(0, 1, (N, D))
+            nv *= sv
+            nx = rng.normal(0, 1, (N, D))
+            nx *= sx
+            if wide:
+                nv *= scale
+                nx *= scale
             # the deterministic drift first, for every part: the parts not yet sampled are then
             # at their predicted place while an earlier part is weighed
             V = V * damp
@@ -665,11 +799,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             for g, dims in enumerate(groups):
                 # partitioned sampling (MacCormick & Isard): add one part's noise, weight,
                 # resample, then the next part's, so each step searches a few dimensions
-                V[:, dims] += nv[:, dims]
-                Xn = X[:, dims] + nv[:, dims] + nx[:, dims]
-                Xc = np.clip(Xn, model.lo[dims], model.hi[dims])
-                V[:, dims] = np.where(Xc != Xn, 0.0, V[:, dims])
-                X[:, dims] = Xc
+                _add_noise(X, V, nv, nx, dims, model.lo, model.hi)
                 if not empty and g < len(groups) - 1:
                     ll = model.loglik(X, frame)
                     idx = systematic_resample(np.exp(ll - ll.max()), rng)
@@ -694,17 +824,21 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             # local search from the best particle; the refined state replaces the weakest
             # particle, with its own likelihood
             b, k = int(np.argmax(ll)), int(np.argmin(ll))
-            x_ref = sweep(X[b], model, frame, params.refine)
+            if params.refine_by == "limb":
+                x_ref, stats_ref, ll_ref = limb_search(X[b], model, frame, params.refine)
+            else:
+                x_ref = local_sweeps(X[b], model, frame, params.refine)
+                stats_ref = model.stats(x_ref[None], frame)[0]
+                ll_ref = model.score(stats_ref[None], x_ref[None], frame)[0]
             X[k], V[k] = x_ref, V[b] + (x_ref - X[b])
-            stats[k] = model.stats(x_ref[None], frame)[0]
-            ll[k] = model.score(stats[k:k + 1], X[k:k + 1], frame)[0]
+            stats[k], ll[k] = stats_ref, ll_ref
         m = ll.max()
-        loglik[t] = m + np.log(np.mean(np.exp(ll - m)))
+        lik = np.exp(ll - m)
+        loglik[t] = m + np.log(np.mean(lik))
         if empty:
             w = np.full(N, 1.0 / N)  # no observation: coast on the dynamics
         else:
-            w = np.exp(ll - m)
-            w /= w.sum()
+            w = lik / lik.sum()
         ess[t] = 1.0 / np.sum(w * w)
         if params.estimate == "map" and not empty:
             i = int(np.argmax(w))
@@ -756,6 +890,21 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         if v.dtype.kind == "f" and not np.isfinite(v).all():
             raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
     return out
+
+
+@nb.njit(cache=True)
+def _add_noise(X, V, nv, nx, dims, lo, hi):
+    """The dynamics' noise on dimensions ``dims``, in place: ``V += nv``, ``X + nv + nx`` clipped to
+    ``[lo, hi]`` (as ``np.clip``); a clipped coordinate's velocity is zeroed (it stopped at its limit)."""
+    for i in range(X.shape[0]):
+        for d in dims:
+            V[i, d] += nv[i, d]
+            xn = X[i, d] + nv[i, d] + nx[i, d]
+            xc = lo[d] if xn < lo[d] else xn
+            xc = hi[d] if xc > hi[d] else xc
+            if xc != xn:
+                V[i, d] = 0.0
+            X[i, d] = xc
 
 
 def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int):

@@ -1,14 +1,161 @@
-"""fqhma.likelihood: the row-span kernel against a brute-force rasteriser, and the likelihood's shape."""
+"""fqhma.likelihood against references written here with plain numpy, scipy and opencv: every pixel
+centre near a capsule tested against it (in exact integer arithmetic where float round-off could
+decide), the outline by 4-neighbour shifts, scipy's Euclidean distance transform of an opencv-eroded
+edge map, fqhma.skeleton.forward for the capsules, the likelihood's formula in numpy; and the
+likelihood's shape (the true pose scores best)."""
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy import ndimage
 
 from fqhma import likelihood as lk
 from fqhma import skeleton as sk
 
 H, W = 144, 180
+
+
+# ----------------------------------------------------------------------------------------------
+# References
+
+#: Relative margin of a pixel's squared distance to a capsule's radius within which float round-off
+#: (the kernel's or this test's) may decide; such pixels are resolved in exact integer arithmetic.
+TIE = 1e-9
+TIE_INV = round(1 / TIE)
+#: Side (px) of the tiles a capsule's bounding box is cut into; only tiles near the axis are tested.
+TILE = 16
+
+
+def _exact_within(cap, ys, xs):
+    """``(inside, unsure)`` of pixel centres ``(xs, ys)`` (ints) for capsule ``cap`` in exact integer
+    arithmetic (every float is a ratio of integers): the squared distance to the segment (to the
+    nearer end point, or over the segment to its line) against the squared radius. ``unsure``:
+    within the relative margin ``TIE`` of the edge and either not on it or on an oblique side (whose
+    distance involves the segment's irrational length): float round-off may decide those."""
+    ratios = [float(v).as_integer_ratio() for v in cap]
+    scale = max(d for _, d in ratios)  # a power of two: every coordinate times it is an integer
+    ax, ay, bx, by, r = (n * (scale // d) for n, d in ratios)
+    X = np.array([int(v) * scale for v in xs], dtype=object)
+    Y = np.array([int(v) * scale for v in ys], dtype=object)
+    dx, dy, r2 = bx - ax, by - ay, r * r
+    L2 = dx * dx + dy * dy
+    to_a = (X - ax) ** 2 + (Y - ay) ** 2
+    side = np.zeros(len(X), bool)
+    if L2 == 0:
+        num, den = to_a, 1  # squared distance = num / den
+    else:
+        along = (X - ax) * dx + (Y - ay) * dy
+        cross2 = ((X - ax) * dy - (Y - ay) * dx) ** 2  # = L2 x the squared distance to the line
+        to_b = (X - bx) ** 2 + (Y - by) ** 2
+        num, den = np.where(along < 0, to_a * L2, np.where(along > L2, to_b * L2, cross2)), L2
+        if dx != 0 and dy != 0:
+            side = ((along >= 0) & (along <= L2)).astype(bool)
+    gap = num - r2 * den
+    one = scale * scale * den  # 1 px^2 in the units of num
+    near = np.array([abs(g) * TIE_INV <= n + r2 * den + one for g, n in zip(gap, num)], bool)
+    return (gap <= 0).astype(bool), near & ((gap != 0).astype(bool) | side)
+
+
+def _capsule_pixels(cap):
+    """``((ys, xs), (ys_unsure, xs_unsure))``: the pixels surely in one capsule (centre within its
+    radius of the segment), and those so close to its edge that a float computation may go either
+    way (:func:`_exact_within`). Only the tiles of the bounding box near the segment are tested."""
+    ax, ay, bx, by, r = cap
+    y0, y1 = int(np.floor(min(ay, by) - r)), int(np.ceil(max(ay, by) + r))
+    x0, x1 = int(np.floor(min(ax, bx) - r)), int(np.ceil(max(ax, bx) + r))
+    ty, tx = (a.ravel() for a in np.meshgrid(np.arange(y0, y1 + 1, TILE), np.arange(x0, x1 + 1, TILE),
+                                             indexing="ij"))
+    # a tile holds a pixel within r of the segment only if its centre is within r + TILE of it
+    # (a pixel is at most (TILE - 1) / sqrt(2) from its tile's centre)
+    cy, cx = ty + 0.5 * (TILE - 1), tx + 0.5 * (TILE - 1)
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    t = np.clip(((cx - ax) * dx + (cy - ay) * dy) / L2, 0, 1) if L2 > 0 else 0.0
+    near = np.hypot(cx - ax - t * dx, cy - ay - t * dy) <= r + TILE
+    k = np.arange(TILE)
+    ys = np.broadcast_to(ty[near, None, None] + k[:, None], (near.sum(), TILE, TILE))
+    xs = np.broadcast_to(tx[near, None, None] + k[None, :], (near.sum(), TILE, TILE))
+    keep = (ys <= y1) & (xs <= x1)
+    ys, xs = ys[keep], xs[keep]
+    X, Y, r2 = xs - ax, ys - ay, r * r
+    to_a, to_b = X * X + Y * Y, (xs - bx) ** 2 + (ys - by) ** 2
+    inside = (to_a <= r2) | (to_b <= r2)
+    # candidates for the exact test: a comparison within a few times TIE of equality
+    tie = (np.abs(to_a - r2) <= 4 * TIE * (to_a + r2 + 1)) | (np.abs(to_b - r2) <= 4 * TIE * (to_b + r2 + 1))
+    if L2 > 0:
+        along = X * dx + Y * dy
+        cross2 = (X * dy - Y * dx) ** 2
+        inside |= (along >= 0) & (along <= L2) & (cross2 <= r2 * L2)
+        tie |= np.abs(cross2 - r2 * L2) <= 4 * TIE * (cross2 + r2 * L2 + L2)
+    unsure = np.zeros_like(tie)
+    if tie.any():
+        inside[tie], unsure[tie] = _exact_within(cap, ys[tie], xs[tie])
+    sure = inside & ~unsure
+    return (ys[sure], xs[sure]), (ys[unsure], xs[unsure])
+
+
+def _stats_of_pixels(ys, xs, mask, dt):
+    """(4,) :data:`fqhma.likelihood.STATS` of the model made of pixels ``(ys, xs)`` (anywhere)."""
+    h, w = mask.shape
+    area = np.unique((ys.astype(np.int64) << 32) + (xs.astype(np.int64) + (1 << 31))).size
+    ring = np.zeros((h + 2, w + 2), bool)  # the image and a one-pixel ring around it
+    sel = (ys >= -1) & (ys <= h) & (xs >= -1) & (xs <= w)
+    ring[ys[sel] + 1, xs[sel] + 1] = True
+    model = ring[1:-1, 1:-1]
+    surrounded = ring[:-2, 1:-1] & ring[2:, 1:-1] & ring[1:-1, :-2] & ring[1:-1, 2:]
+    outline = model & ~surrounded
+    return np.array([area, (model & mask).sum(), outline.sum(), dt[outline].sum()], float)
+
+
+def reference_dt(mask, clip):
+    """Distance (px) from every pixel to the nearest silhouette edge pixel (a silhouette pixel with a
+    4-neighbour in the background or off the image), clipped at ``clip``: scipy's exact EDT."""
+    m = np.asarray(mask, np.uint8)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    eroded = cv2.erode(m, cross, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    edges = (m > 0) & (eroded == 0)
+    if not edges.any():
+        return np.full(m.shape, float(clip))
+    return np.minimum(ndimage.distance_transform_edt(~edges), clip)
+
+
+def check_stats(stats, caps, mask, dt):
+    """``stats`` (P, 4) of :func:`fqhma.likelihood.render_stats` against the pixel-by-pixel reference:
+    exact counts (outline distance to 1e-9); for a particle with pixels a float computation may
+    decide either way, its area and overlap between the model without and with them."""
+    for p in range(len(caps)):
+        drawn, unsure = zip(*(_capsule_pixels(c) for c in caps[p]))
+        ys = np.concatenate([d[0] for d in drawn])
+        xs = np.concatenate([d[1] for d in drawn])
+        ref = _stats_of_pixels(ys, xs, mask, dt)
+        if sum(u[0].size for u in unsure) == 0:
+            np.testing.assert_array_equal(stats[p, :3], ref[:3], err_msg=f"particle {p}")
+            np.testing.assert_allclose(stats[p, 3], ref[3], rtol=1e-9, atol=1e-9, err_msg=f"particle {p}")
+        else:
+            hi = _stats_of_pixels(np.concatenate([ys] + [u[0] for u in unsure]),
+                                  np.concatenate([xs] + [u[1] for u in unsure]), mask, dt)
+            assert ref[0] <= stats[p, 0] <= hi[0] and ref[1] <= stats[p, 1] <= hi[1], (p, stats[p], ref, hi)
+
+
+def reference_log_likelihood(stats, fg_area, params):
+    """The module doc's formula in numpy."""
+    area, inter, nout, sout = stats.T
+    model_bg = (area - inter) / np.maximum(area, 1.0)
+    fg_uncovered = (fg_area - inter) / max(float(fg_area), 1.0)
+    edge = np.where(nout > 0, sout / np.maximum(nout, 1.0), params.edge_clip)
+    return -params.beta * (params.w_bg * model_bg + params.w_fg * fg_uncovered
+                           + params.w_edge * edge / params.edge_clip)
+
+
+def _blob_mask(rng):
+    m = np.zeros((H, W), bool)
+    for _ in range(4):
+        y, x = rng.integers(20, H - 20), rng.integers(20, W - 20)
+        m[y - rng.integers(3, 20):y + rng.integers(3, 20), x - rng.integers(3, 15):x + rng.integers(3, 15)] = True
+    return m
 
 
 def _random_caps(rng, n, inside=True):
@@ -25,61 +172,52 @@ def _random_caps(rng, n, inside=True):
     return caps
 
 
-def _oracle_stats(caps, mask, clip):
-    """Independent per-pixel statistics on a padded canvas (so off-image pixels count too)."""
-    pad = 40
-    big = lk.rasterize(caps + np.array([pad, pad, pad, pad, 0]), (H + 2 * pad, W + 2 * pad))
-    inside = np.zeros_like(big)
-    inside[pad:pad + H, pad:pad + W] = True
-    model = big[pad:pad + H, pad:pad + W]
-    outline_big = big & ~ndimage.binary_erosion(big, border_value=0)
-    outline = outline_big[pad:pad + H, pad:pad + W]
-    edges = lk.silhouette_edges(mask)
-    dt = np.minimum(ndimage.distance_transform_edt(~edges), clip)
-    return np.array([big.sum(), (model & mask).sum(), outline.sum(), dt[outline].sum()], float)
+# ----------------------------------------------------------------------------------------------
+# The references themselves
 
 
-def _blob_mask(rng):
-    m = np.zeros((H, W), bool)
-    for _ in range(4):
-        y, x = rng.integers(20, H - 20), rng.integers(20, W - 20)
-        m[y - rng.integers(3, 20):y + rng.integers(3, 20), x - rng.integers(3, 15):x + rng.integers(3, 15)] = True
-    return m
+def test_reference_pixels_of_known_capsules():
+    # a horizontal capsule from (50, 60) to (80, 60), radius 5: its rows' pixel counts in closed form
+    (ys, xs), unsure = _capsule_pixels(np.array([50.0, 60.0, 80.0, 60.0, 5.0]))
+    expected = sum(int(np.floor(80 + np.sqrt(25 - dy * dy))) - int(np.ceil(50 - np.sqrt(25 - dy * dy))) + 1
+                   for dy in range(-5, 6))
+    assert ys.size == expected and unsure[0].size == 0
+    got = set(zip(ys.tolist(), xs.tolist()))
+    assert {(60, 45), (60, 85), (55, 65), (65, 50)} <= got and not {(60, 86), (54, 65), (56, 45)} & got
+    # a radius-0 diagonal through pixel centres: the centres on it, all on an oblique side (unsure)
+    (ys, xs), (uy, ux) = _capsule_pixels(np.array([2.0, 3.0, 12.0, 8.0, 0.0]))
+    assert ys.size == 0 and sorted(zip(ux.tolist(), uy.tolist())) == [(2 * k + 2, k + 3) for k in range(6)]
+    # a disc of radius 5: its rim (3-4-5 triangles, on the edge) is in; a hair off 5, the rim is unsure
+    for r, n, u in ((5.0, 81, 0), (np.nextafter(5.0, 6), 69, 12), (np.nextafter(5.0, 4), 69, 12)):
+        (ys, _), unsure = _capsule_pixels(np.array([0.0, 0.0, 0.0, 0.0, r]))
+        assert (ys.size, unsure[0].size) == (n, u)
+    # a long thin capsule far off the image: its pixels are found through the tiles
+    (ys, xs), _ = _capsule_pixels(np.array([-3000.0, -2000.0, 3000.0, -2000.0, 1.0]))
+    assert ys.size == 6003 + 2 * 6001  # the axis' row and its neighbours (at distance 1: on the edge)
 
 
-def test_rasterize_is_distance_to_segment():
-    # a horizontal capsule from (50, 60) to (80, 60), radius 5: known pixel count by rows
-    m = lk.rasterize(np.array([[50.0, 60.0, 80.0, 60.0, 5.0]]), (H, W))
-    expected = 0
-    for dy in range(-5, 6):
-        h = np.sqrt(25 - dy * dy)
-        expected += (int(np.floor(80 + h)) - int(np.ceil(50 - h)) + 1)
-    assert m.sum() == expected
-    assert m[60, 50] and m[60, 85] and not m[60, 86] and m[55, 65] and not m[54, 65]
+def test_reference_dt_is_the_distance_to_the_nearest_edge_pixel():
+    m = np.zeros((9, 12), bool)
+    m[2:7, 3:9] = True  # edge: the box's border; interior 3 x 4
+    dt = reference_dt(m, 10.0)
+    assert dt[4, 5] == 2.0 and dt[3, 4] == 1.0 and dt[2, 3] == 0.0 and dt[0, 0] == np.hypot(2, 3)
+    assert dt[4, 11] == 3.0 and reference_dt(m, 1.5)[0, 0] == 1.5
+    m[:, :] = True  # a full image: every border pixel is an edge (off the image is background)
+    assert reference_dt(m, 10.0)[4, 5] == 4.0
+    assert (reference_dt(np.zeros((4, 4), bool), 3.0) == 3.0).all()
+
+
+# ----------------------------------------------------------------------------------------------
+# Kernels against the references
 
 
 @pytest.mark.parametrize("inside", [True, False])
-def test_kernel_matches_brute_force(inside):
+def test_render_stats_matches_reference(inside):
     rng = np.random.default_rng(7 + inside)
     mask = _blob_mask(rng)
     frame = lk.prepare_frame(mask, 6.0)
     caps = _random_caps(rng, 40, inside)
-    stats = lk.render_stats(caps, frame)
-    for p in range(len(caps)):
-        np.testing.assert_allclose(stats[p], _oracle_stats(caps[p], mask, 6.0), rtol=1e-9, atol=1e-6)
-
-
-def test_prepare_frame_prefix_sums():
-    rng = np.random.default_rng(3)
-    mask = _blob_mask(rng)
-    f = lk.prepare_frame(mask, 5.0)
-    assert f.fg_area == mask.sum()
-    unpacked = np.unpackbits(f.fg_bits.view(np.uint8), axis=1, bitorder="little")[:, :W]
-    assert (unpacked == mask).all()
-    dt = np.minimum(ndimage.distance_transform_edt(~lk.silhouette_edges(mask)), 5.0)
-    np.testing.assert_allclose(f.dt, dt, atol=1e-4)
-    empty = lk.prepare_frame(np.zeros((H, W), bool), 5.0)
-    assert empty.fg_area == 0 and np.allclose(empty.dt, 5.0)
+    check_stats(lk.render_stats(caps, frame), caps, mask, reference_dt(mask, 6.0))
 
 
 def test_loop_equals_vectorised_likelihood():
@@ -90,6 +228,16 @@ def test_loop_equals_vectorised_likelihood():
     a = lk.log_likelihood(caps, lk.prepare_frame(mask, params.edge_clip), params)
     b = lk.loop_log_likelihood(caps, mask, params)
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
+
+
+def test_rasterize_is_distance_to_segment():
+    rng = np.random.default_rng(4)
+    for cap in _random_caps(rng, 3, False).reshape(-1, 5):
+        (ys, xs), _ = _capsule_pixels(cap)
+        ok = (ys >= 0) & (ys < H) & (xs >= 0) & (xs < W)
+        ref = np.zeros((H, W), bool)
+        ref[ys[ok], xs[ok]] = True
+        np.testing.assert_array_equal(lk.rasterize(cap[None], (H, W)), ref)
 
 
 def _body(angles, tx, ty, height=80.0, skel="full"):
@@ -120,30 +268,33 @@ def test_true_pose_scores_best_and_iou_one():
         assert lk.log_likelihood(_body(bent, 90.0, 75.0), frame, params)[0] < ll[0]
 
 
-def test_half_skeleton_capsules_follow_forward_kinematics():
-    half = sk.get_skeleton("half")
-    caps = _body(POSE, 90.0, 75.0, skel="half")[0]
-    L, _ = lk.body_dimensions(80.0)
-    lm = sk.forward({j: np.array(POSE[j]) for j in half.joints}, L)
-    assert caps.shape == (len(sk.capsules(half)) + 1, 5)
-    for c, (_, a, b) in enumerate(sk.capsules(half)):
-        np.testing.assert_allclose(caps[c, 2:4], sk.to_image(lm[b], 90.0, 75.0), atol=1e-9)
-
-
-def test_capsules_follow_forward_kinematics():
-    caps = _body(POSE, 90.0, 75.0)[0]
-    L, _ = lk.body_dimensions(80.0)
-    lm = sk.forward({j: np.array(v) for j, v in POSE.items()}, L)
-    S = sk.to_image(lm["S"], 90.0, 75.0)
-    np.testing.assert_allclose(caps[0, :2], [90.0, 75.0])   # trunk from the hip
-    np.testing.assert_allclose(caps[0, 2:4], S)              # ... to the shoulder
-    np.testing.assert_allclose(caps[-1, 4], L["head_radius"])
-    # every capsule joins its two landmarks of fqhma.skeleton.forward; the head disc sits on Hd
-    for c, (_, a, b) in enumerate(sk.capsules(sk.get_skeleton("full"))):
-        np.testing.assert_allclose(caps[c, :2], sk.to_image(lm[a], 90.0, 75.0), atol=1e-9)
-        np.testing.assert_allclose(caps[c, 2:4], sk.to_image(lm[b], 90.0, 75.0), atol=1e-9)
-    np.testing.assert_allclose(caps[-1, :2], sk.to_image(lm["Hd"], 90.0, 75.0), atol=1e-9)
-    assert caps.shape == (len(sk.capsules(sk.get_skeleton("full"))) + 1, 5)
+@pytest.mark.parametrize("skel", ["full", "half"])
+def test_particle_capsules_follow_forward_kinematics(skel):
+    s = sk.get_skeleton(skel)
+    rng = np.random.default_rng(2)
+    L, R = lk.body_dimensions(73.0, 1.3)
+    R["trunk"] *= 1.4
+    for P in (1, 7, 300):
+        X = rng.uniform(-7, 7, (P, 2 + len(s.joints)))
+        X[P // 2:, 2:5] = X[0, 2:5]  # shared joints: the kernel reuses sines and cosines
+        X[:P // 2 + 1, :3] = np.where(rng.random((P // 2 + 1, 3)) < 0.5, 0.0, -0.0)  # zeros of either sign
+        angles = {j: X[:, 2 + i] for i, j in enumerate(s.joints)}  # strided views, as the tracker's
+        tx, ty = X[:, 0] * 30, X[:, 1] * 30
+        caps = lk.particle_capsules(angles, tx, ty, L, R, s)
+        lm = {k: sk.to_image(v, tx, ty) for k, v in sk.forward(angles, L).items()}
+        assert caps.shape == (P, len(sk.capsules(s)) + 1, 5)
+        # every capsule joins its two landmarks of fqhma.skeleton.forward; the head disc sits on Hd
+        for c, (wk, a, b) in enumerate(sk.capsules(s)):
+            np.testing.assert_allclose(caps[:, c, :2], lm[a], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(caps[:, c, 2:4], lm[b], rtol=0, atol=1e-9)
+            assert (caps[:, c, 4] == R[wk]).all()
+        np.testing.assert_allclose(caps[:, -1, :2], lm["Hd"], rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(caps[:, -1, 2:4], caps[:, -1, :2])
+        assert (caps[:, -1, 4] == L["head_radius"]).all()
+        # particles computed together equal particles computed one at a time, to the bit
+        alone = np.concatenate([lk.particle_capsules({j: v[i:i + 1] for j, v in angles.items()},
+                                                     tx[i:i + 1], ty[i:i + 1], L, R, s) for i in range(P)])
+        np.testing.assert_array_equal(caps.view(np.int64), alone.view(np.int64))
 
 
 def test_bad_input_is_refused():
@@ -165,3 +316,140 @@ def test_empty_silhouette_is_finite():
     assert np.isfinite(ll).all()
     far = lk.log_likelihood(_body(POSE, 1e4, -1e4), frame, params)  # wholly off the image
     assert np.isfinite(far).all()
+
+
+# ----------------------------------------------------------------------------------------------
+# Properties on any input
+
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _capsule_batch(seed, kind, P, C):
+    """Capsules of one of several kinds: on a quarter-pixel grid (spans ending on pixel centres),
+    integer, free, huge, far off the image (and long ones crossing it from there); with zero-length,
+    vertical, horizontal and nearly vertical ones, and runs of particles sharing capsules."""
+    rng = np.random.default_rng(seed)
+    if kind == "grid":
+        caps = rng.integers(-60, 4 * W + 60, (P, C, 5)) / 4.0
+        caps[..., 4] = rng.integers(0, 30, (P, C)) / 4.0
+    elif kind == "integer":
+        caps = rng.integers(-15, W + 15, (P, C, 5)).astype(float)
+        caps[..., 4] = rng.integers(0, 7, (P, C))
+    elif kind == "huge":
+        caps = rng.normal(90, 120, (P, C, 5))
+        caps[..., 4] = np.abs(rng.normal(0, 15, (P, C)))
+    elif kind == "far":
+        caps = rng.normal(0, 3000, (P, C, 5))
+        caps[..., 2:4] = caps[..., 0:2] + rng.normal(0, 25, (P, C, 2))
+        crossing = rng.random((P, C)) < 0.1  # from far off, through the image, to far off
+        caps[..., 2:4][crossing] = np.array([W, H]) - caps[..., 0:2][crossing]
+        caps[..., 4] = rng.uniform(0, 3, (P, C))
+    else:
+        caps = np.empty((P, C, 5))
+        caps[..., 0] = rng.uniform(-20, W + 20, (P, C))
+        caps[..., 1] = rng.uniform(-20, H + 20, (P, C))
+        caps[..., 2:4] = caps[..., 0:2] + rng.normal(0, 15, (P, C, 2))
+        caps[..., 4] = rng.uniform(0, 8, (P, C))
+    for col, frac in ((2, 0.2), (3, 0.2)):  # vertical and horizontal axes, and discs (both)
+        sel = rng.random((P, C)) < frac
+        caps[..., col][sel] = caps[..., col - 2][sel]
+    sel = rng.random((P, C)) < 0.05  # nearly vertical
+    caps[..., 2][sel] = caps[..., 0][sel] + 1e-13
+    if P > 1:  # runs of repeated particles, some one bit apart (the kernel keeps unchanged capsules)
+        rep = rng.random(P) < 0.5
+        rep[0] = False
+        caps[rep] = caps[np.flatnonzero(rep) - 1]
+        c = rng.integers(0, C, P)
+        m = rng.integers(0, 5, P)  # which of the capsule's five numbers changes
+        nudge = rep & (rng.random(P) < 0.3)
+        caps[nudge, c[nudge], m[nudge]] = np.nextafter(caps[nudge, c[nudge], m[nudge]], np.inf)
+        move = rep & ~nudge & (rng.random(P) < 0.5)
+        caps[move, c[move], m[move]] += rng.choice([-1.5, 0.75, 2.0], move.sum())
+    caps[..., 4] = np.abs(caps[..., 4])
+    return caps
+
+
+def _mask(seed, kind):
+    rng = np.random.default_rng(seed)
+    if kind == "noise":
+        return rng.random((H, W)) < rng.uniform(0.0, 0.4)
+    if kind == "empty":
+        return np.zeros((H, W), bool)
+    if kind == "full":
+        return np.ones((H, W), bool)
+    m = _blob_mask(rng)
+    if kind == "border":
+        m[: rng.integers(1, 5)] = True
+        m[:, -rng.integers(1, 5):] = True
+    return m
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(["grid", "integer", "free", "huge", "far"]),
+       P=st.integers(1, 16), C=st.integers(1, 11),
+       mask_kind=st.sampled_from(["blobs", "noise", "border", "empty", "full"]),
+       clip=st.sampled_from([8.0, 6.0, 2.5, 0.6, 11.3]))
+def test_render_stats_equals_reference(seed, kind, P, C, mask_kind, clip):
+    mask = _mask(seed, mask_kind)
+    caps = _capsule_batch(seed, kind, P, C)
+    check_stats(lk.render_stats(caps, lk.prepare_frame(mask, clip)), caps, mask, reference_dt(mask, clip))
+
+
+def test_kept_capsules_do_not_leak_between_particles():
+    # a batch of particles that share most capsules equals the particles scored one at a time
+    rng = np.random.default_rng(5)
+    mask = _blob_mask(rng)
+    frame = lk.prepare_frame(mask, 8.0)
+    base = _random_caps(rng, 1, True)[0]
+    caps = np.repeat(base[None], 30, axis=0)
+    for p in range(1, 30):
+        c, m = p % 11, p % 5  # one number of one capsule changes: each of the five in turn
+        caps[p, c, m] += 1.5 if p % 2 else -0.75
+    together = lk.render_stats(caps, frame)
+    alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(30)])
+    np.testing.assert_array_equal(together, alone)
+    check_stats(together, caps, mask, reference_dt(mask, 8.0))
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), mask_kind=st.sampled_from(["blobs", "noise", "border", "empty", "full"]),
+       clip=st.floats(0.3, 12.0), shape=st.sampled_from([(H, W), (37, 64), (20, 130), (1, 1), (5, 200)]))
+def test_prepare_frame_equals_reference(seed, mask_kind, clip, shape):
+    mask = _mask(seed, mask_kind)
+    mask = np.ascontiguousarray(np.resize(mask, shape)) if shape != (H, W) else mask
+    f = lk.prepare_frame(mask, clip)
+    np.testing.assert_array_equal(f.dt, reference_dt(mask, clip))
+    nw = -(-shape[1] // 64)
+    bits = np.unpackbits(f.fg_bits.view(np.uint8), axis=1, bitorder="little")
+    assert f.fg_bits.shape == (shape[0], nw) and f.valid_bits.shape == (1, nw)
+    np.testing.assert_array_equal(bits[:, :shape[1]], mask)
+    assert not bits[:, shape[1]:].any()
+    valid = np.unpackbits(f.valid_bits.view(np.uint8), axis=1, bitorder="little")[0]
+    assert valid[:shape[1]].all() and not valid[shape[1]:].any()
+    np.testing.assert_array_equal(f.fg_cols, f.fg_bits.T)
+    assert f.fg_area == int(mask.sum())
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), fg_area=st.sampled_from([0, 1, 537, 4000]),
+       beta=st.floats(0, 50), w=st.tuples(st.floats(0, 2), st.floats(0, 2), st.floats(0, 2)),
+       clip=st.floats(0.1, 20))
+def test_log_likelihood_from_stats_equals_numpy(seed, fg_area, beta, w, clip):
+    rng = np.random.default_rng(seed)
+    area = rng.integers(0, 3000, 40).astype(float)
+    inter = np.minimum(area, rng.integers(0, 3000, 40))
+    nout = np.where(rng.random(40) < 0.2, 0, rng.integers(0, 500, 40)).astype(float)
+    stats = np.stack([area, inter, nout, nout * rng.uniform(0, clip, 40)], axis=1)
+    params = lk.LikelihoodParams(beta=beta, w_bg=w[0], w_fg=w[1], w_edge=w[2], edge_clip=clip)
+    np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats, fg_area, params),
+                                  reference_log_likelihood(stats, fg_area, params))
+    np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats[3:4], fg_area, params),
+                                  reference_log_likelihood(stats[3:4], fg_area, params))
+
+
+def test_frame_without_word_columns_builds_them():
+    f = lk.prepare_frame(_blob_mask(np.random.default_rng(1)), 5.0)
+    g = lk.Frame(f.mask, f.dt, f.fg_bits, f.valid_bits, f.fg_area)
+    np.testing.assert_array_equal(g.fg_cols, f.fg_cols)
+    caps = _random_caps(np.random.default_rng(2), 10, False)
+    np.testing.assert_array_equal(lk.render_stats(caps, g), lk.render_stats(caps, f))

@@ -223,6 +223,47 @@ def test_local_sweeps_climb_towards_the_truth(walk, sweep):
     assert np.abs(x1[:2] - x_true[:2]).mean() < 1.0
 
 
+def test_limb_search_returns_the_stats_and_score_of_its_state(walk):
+    masks, truth = walk
+    r = truth.iloc[7]
+    x_true = np.array([r.tx, r.ty] + [r[j] for j in FULL.joints])
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    frame = lk.prepare_frame(masks[7], model.params.likelihood.edge_clip)
+    x0 = x_true + np.random.default_rng(3).normal(0, 0.1, x_true.size)
+    for sweeps in (0, 1, 3):
+        x, st, score = tr.limb_search(x0, model, frame, sweeps)
+        # the same numbers as scoring the returned state on its own, to the bit
+        np.testing.assert_array_equal(st, model.stats(x[None], frame)[0])
+        assert score == model.loglik(x[None], frame)[0]
+        np.testing.assert_array_equal(x, tr.limb_sweeps(x0, model, frame, sweeps))
+    np.testing.assert_array_equal(tr.limb_sweeps(x0, model, frame, 0), x0)
+
+
+def test_systematic_resample_equals_the_searchsorted_formulation():
+    rng = np.random.default_rng(4)
+    for k in range(300):
+        n = int(rng.integers(1, 200))
+        w = rng.random(n) ** rng.uniform(0.1, 30)
+        w[rng.random(n) < (0.5 if k % 3 == 0 else 0.0)] = 0.0
+        w[-1] = 0.0 if k % 7 == 0 else w[-1]  # round-off may push the sums before the last past 1
+        if w.sum() == 0:
+            continue
+        seed = int(rng.integers(1 << 31))
+        cum = np.cumsum(w / w.sum())
+        cum[-1] = 1.0
+        positions = (np.random.default_rng(seed).random() + np.arange(n)) / n
+        expected = np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
+        np.testing.assert_array_equal(tr.systematic_resample(w, np.random.default_rng(seed)), expected)
+
+
+def test_centroid_velocity_is_the_median_motion_of_the_pixel_mean(walk):
+    masks, _ = walk
+    c = np.array([[np.mean(np.nonzero(m)[1]), np.mean(np.nonzero(m)[0])] for m in masks[:6]])
+    np.testing.assert_array_equal(tr.centroid_velocity(masks, np.arange(6), 6),
+                                  np.median(np.diff(c, axis=0), axis=0))
+    assert (tr.centroid_velocity(masks, np.array([0, 2, 4]), 3) == 0).all()  # no consecutive frames
+
+
 # --- pose prior ------------------------------------------------------------------------------
 
 
@@ -242,6 +283,26 @@ def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
     frame = lk.prepare_frame(lk.rasterize(model.capsules(X[:1])[0], (H, W)), 8.0)
     off = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(hip=None, knee=None, elbow=None)))
     np.testing.assert_allclose(model.loglik(X, frame) - off.loglik(X, frame), model.log_prior(X))
+
+
+def test_log_prior_equals_its_numpy_formula():
+    # joint by joint: -((max(|angle_difference(x, rest)| - free, 0) / scale)^2), summed in joint order
+    rng = np.random.default_rng(6)
+    X = rng.uniform(-3 * np.pi, 5 * np.pi, (3000, 2 + FULL.n_joints))
+    X[:500] = np.round(X[:500] / (0.5 * np.pi)) * (0.5 * np.pi)  # on the cut and the rest angles
+    X[500:1000] = np.nextafter(X[:500], np.inf)
+    X[1000:1100] *= 1e7  # far outside [0, 2 pi)
+    for prior in (tr.PriorParams(), tr.PriorParams(hip=0.3, knee=0.0, shoulder=1.0, elbow=np.pi, scale=0.07)):
+        model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
+        expected = np.zeros(len(X))
+        for i, j in enumerate(FULL.joints):
+            free = getattr(prior, j.rstrip("2"), None)  # (the trunk has none)
+            if free is not None:
+                rest = tr._PRIOR_REST[j.rstrip("2")]
+                excess = np.maximum(np.abs(sk.angle_difference(X[:, 2 + i], rest)) - free, 0.0)
+                expected -= (excess / prior.scale) ** 2
+        np.testing.assert_array_equal(model.log_prior(X), expected)
+        np.testing.assert_array_equal(model.log_prior(X[::7, :]), expected[::7])  # strided rows
 
 
 def test_prior_validation():
