@@ -11,7 +11,9 @@ two joints on a small grid, the torso's coordinates one at a time), and the resu
 weakest particle (a hybrid of condensation and local optimisation, as in "smart" particle filters;
 ``refine: 0`` is plain condensation). Weights are the likelihood times a soft pose prior (a joint
 bent past a free range pays a quadratic penalty, :class:`PriorParams`): a silhouette alone cannot
-tell a leg folded away behind the body from one overlapping the other leg. Options: a fraction of particles with
+tell a leg folded away behind the body from one overlapping the other leg. Finally (default) the
+per-frame estimates are smoothed over past and future frames (Savitzky-Golay, :func:`smooth_estimates`),
+the velocities taken from the same fit. Options: a fraction of particles with
 wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
 resampling in turn); annealed layers.
 
