@@ -112,8 +112,9 @@ class InitParams:
 
 @dataclass(frozen=True)
 class PriorParams:
-    """Soft pose prior ``log p(x)`` (nats) added to the likelihood: a joint bent further from
-    straight (pi) than its free range pays ``(excess / scale)^2``. The silhouette alone cannot tell
+    """Soft pose prior ``log p(x)`` (nats) added to the likelihood: a joint turned further from its
+    rest angle (hip, knee, elbow: pi, straight or hanging; shoulder: pi/2, arm down) than its free
+    range pays ``(excess / scale)^2``. The silhouette alone cannot tell
     a leg folded away behind the body from one overlapping the other leg; this tells it."""
 
     hip: float | None = 1.05       # rad: free deviation of a thigh from hanging down
@@ -716,6 +717,8 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         raise ValueError(f"silhouettes must be (T, H, W), got shape {masks.shape}")
     masks = masks.astype(bool, copy=False)
     T = masks.shape[0]
+    if T == 0:
+        raise ValueError("silhouettes have no frames: nothing to track")
     skel = sk.get_skeleton(params.skeleton)
     rng = np.random.default_rng(seed)
     N = params.particles
@@ -868,8 +871,9 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     for t in range(t0 - 1, -1, -1):
         X, V, lost_run = step(t, X, V, moving, lost_run, -1.0)
 
-    if params.smooth and T > params.smooth:
-        est, est_v = smooth_estimates(est, model, params.smooth, params.smooth_order)
+    w = smoothing_window(T, params.smooth, params.smooth_order) if params.smooth else 0
+    if w:
+        est, est_v = smooth_estimates(est, model, w, params.smooth_order)
 
     # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
     caps = model.capsules(est)
@@ -912,17 +916,23 @@ def _add_noise(X, V, nv, nx, dims, lo, hi):
 def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int):
     """Fixed-interval smoothing of the per-frame estimates ``est`` (T, D): a Savitzky-Golay filter
     (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
-    unwrapped angles, velocities from the same fit's derivative (px/frame, rad/frame); angles wrapped
-    back to [0, 2 pi) and held to the joint limits. The filter sees past and future frames alike, so
-    the lag of the forward filter on fast limbs cancels."""
+    angles, velocities from the same fit's derivative (px/frame, rad/frame); the fit held to the joint
+    limits. The filter sees past and future frames alike, so the lag of the forward filter on fast
+    limbs cancels. Joint ranges never cross the 0 = 2 pi cut (fqhma.skeleton), so the angles are
+    smoothed as plain numbers: no unwrapping (a jump of more than pi is a real move through pi) and
+    no wrapping (an overshoot below a lower limit must not reappear at the upper one)."""
     from scipy.signal import savgol_filter
 
-    x = est.copy()
-    x[:, 2:] = np.unwrap(x[:, 2:], axis=0)
-    fit = savgol_filter(x, window, order, axis=0, mode="interp")
-    vel = savgol_filter(x, window, order, deriv=1, axis=0, mode="interp")
-    fit[:, 2:] = np.mod(fit[:, 2:], sk.TWO_PI)
+    fit = savgol_filter(est, window, order, axis=0, mode="interp")
+    vel = savgol_filter(est, window, order, deriv=1, axis=0, mode="interp")
     return model.clip(fit), vel
+
+
+def smoothing_window(T: int, window: int, order: int) -> int:
+    """The window used for a sequence of ``T`` frames: ``window``, shrunk to the largest odd number
+    <= T for a short sequence; 0 (no smoothing) when that is not above ``order``."""
+    w = min(window, T if T % 2 else T - 1)
+    return w if w > order else 0
 
 
 def limb_partition(model: BodyModel) -> np.ndarray:
@@ -978,7 +988,7 @@ def tracks_schema(skeleton_name: str):
              "ty_vel": "px/frame", "joint angles": "rad in [0, 2 pi)", "<joint>_vel": "rad/frame",
              "len_*": "px", "<L>_x, <L>_y": "image px (y down)",
              "ess": "effective sample size (particles)",
-             "log_likelihood": "log of the mean unnormalised particle likelihood",
+             "log_likelihood": "log of the mean unnormalised particle score (likelihood times pose prior)",
              "iou": "intersection over union of the drawn estimate with the silhouette",
              "lost": "silhouette empty or body lost (coasting on the dynamics)"}
     meta = {"units": json.dumps(units), "angle_convention": json.dumps(ANGLE_CONVENTION),

@@ -7,6 +7,7 @@ layers, layer_noise, smooth, smooth_order).
 from __future__ import annotations
 
 import hashlib
+import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -62,7 +63,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {joint: [lo, hi]}")
     for k in ("hip", "knee", "shoulder", "elbow"):
-        require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= 3.14159),
+        require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
                 "null or a number in [0, pi] (rad)")
     require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
     require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")

@@ -376,3 +376,24 @@ def test_smoothing_option_validation_and_effect(walk):
     # a smoothed track is smoother: smaller second differences of the leg angles
     for j in ("hip", "knee"):
         assert np.abs(np.diff(np.unwrap(sm[j]), 2)).mean() < np.abs(np.diff(np.unwrap(raw[j]), 2)).mean()
+
+
+def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big_move():
+    """A fast swing down to a lower limit overshoots in the fit: it must be held at that limit, not
+    reappear at the upper one; a move of more than pi goes through pi, its velocity has its sign."""
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    si, ei = 2 + FULL.joint_index("shoulder"), 2 + FULL.joint_index("elbow")
+    est = np.tile(np.r_[50.0, 72.0, [np.pi] * FULL.n_joints], (15, 1))
+    lo = model.lo[si]
+    est[:, si] = [1.5] * 5 + [lo] * 5 + [1.5] * 5
+    est[:, ei] = np.r_[[1.0] * 7, [5.0] * 8]
+    fit, vel = tr.smooth_estimates(est, model, 7, 2)
+    assert np.all(fit[:, si] < 2.0) and fit[:, si].min() == pytest.approx(lo)  # upper limit: 6.18
+    assert ((fit[:, ei] > 2.0) & (fit[:, ei] < 4.5)).any() and vel[6:9, ei].min() > 0  # through pi, rising
+    assert tr.smoothing_window(5, 7, 2) == 5 and tr.smoothing_window(6, 7, 2) == 5
+    assert tr.smoothing_window(3, 7, 2) == 3 and tr.smoothing_window(2, 7, 2) == 0
+
+
+def test_no_frames_is_a_clear_error():
+    with pytest.raises(ValueError, match="no frames"):
+        tr.track_sequence(np.zeros((0, H, W), bool), _params(), 0)
