@@ -479,12 +479,14 @@ def shape_sweep(x: np.ndarray, shape: BodyShape, skeleton: sk.Skeleton, params: 
     return x, shape
 
 
+#: The limbs, each a chain of two joints, in the order the searches and partitions visit them.
+LIMBS = (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
+
+
 def _limb_dims(model: BodyModel) -> list[tuple[int, int]]:
-    """State indices of each limb's two joints (shoulder-elbow, hip-knee, per side)."""
+    """State indices of each limb's two joints (:data:`LIMBS` the skeleton has)."""
     names = model.names
-    return [(names.index(a), names.index(b)) for a, b in
-            (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
-            if a in names]
+    return [(names.index(a), names.index(b)) for a, b in LIMBS if a in names]
 
 
 def _limb_grid(model: BodyModel, i: int, j: int, grid: int) -> np.ndarray:
@@ -938,13 +940,8 @@ def smoothing_window(T: int, window: int, order: int) -> int:
 def limb_partition(model: BodyModel) -> np.ndarray:
     """Part index (D,) of every state dimension: 0 torso (tx, ty, trunk), then one per limb."""
     part = np.zeros(model.dim, np.int64)
-    limbs = (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
-    k = 1
-    for limb in limbs:
-        if limb[0] in model.names:
-            for j in limb:
-                part[model.names.index(j)] = k
-            k += 1
+    for k, dims in enumerate(_limb_dims(model), start=1):
+        part[list(dims)] = k
     return part
 
 
