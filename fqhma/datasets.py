@@ -75,8 +75,7 @@ def list_sequences(dataset_cfg: dict, source: str = "video") -> list[Sequence]:
         raise DatasetError(f"source must be 'video' or 'masks', not {source!r}")
     if cfg.get("parts") is not None:
         return _combined(cfg, source)
-    if source == "masks" and cfg.get("name") != "weizmann":
-        raise DatasetError(f"dataset {cfg.get('name')!r} has no official silhouettes: use extract.source=video")
+    part_sources(cfg, source)  # masks only from a dataset that ships them (the one rule, WITH_MASKS)
     cfg["_source"] = source
     name = cfg.get("name")
     root = _dataset_root(cfg)

@@ -192,6 +192,14 @@ def test_params_validation():
         tr.NoiseParams(angle=-1.0)
     with pytest.raises(ValueError, match="unknown"):
         tr.TrackerParams.from_dict({"particles": 5, "colour": 1})
+    with pytest.raises(ValueError, match="refine_by"):
+        tr.TrackerParams(refine_by="joint")
+    with pytest.raises(ValueError, match="prior.knee"):
+        tr.PriorParams(knee=4.0)
+    with pytest.raises(ValueError, match="prior.scale"):
+        tr.PriorParams(scale=0.0)
+    with pytest.raises(ValueError, match="unknown tracking.prior keys"):
+        tr.TrackerParams.from_dict({"prior": {"ankle": 1.0}})
     p = tr.TrackerParams.from_dict({"particles": 5, "noise": {"angle": 0.2}, "init": {"samples": 9}})
     assert p.noise.angle == 0.2 and p.init.samples == 9
 
@@ -303,17 +311,6 @@ def test_log_prior_equals_its_numpy_formula():
                 expected -= (excess / prior.scale) ** 2
         np.testing.assert_array_equal(model.log_prior(X), expected)
         np.testing.assert_array_equal(model.log_prior(X[::7, :]), expected[::7])  # strided rows
-
-
-def test_prior_validation():
-    with pytest.raises(ValueError, match="prior.knee"):
-        tr.PriorParams(knee=4.0)
-    with pytest.raises(ValueError, match="refine_by"):
-        tr.TrackerParams(refine_by="joint")
-    with pytest.raises(ValueError, match="prior.scale"):
-        tr.PriorParams(scale=0.0)
-    with pytest.raises(ValueError, match="unknown tracking.prior keys"):
-        tr.TrackerParams.from_dict({"prior": {"ankle": 1.0}})
 
 
 def test_body_entering_the_view_starts_where_whole_and_is_followed_backwards(walk):
