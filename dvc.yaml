@@ -96,6 +96,7 @@ stages:
       - tracking.layer_noise
       - tracking.smooth
       - tracking.smooth_order
+      - tracking.arm_proposals
     outs:
       - data/tracks.parquet
 

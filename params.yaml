@@ -131,6 +131,9 @@ tracking:
     width_scale: 1.0
   init:
     height_frames: 10
+    height: sequence
+    height_percentile: 75.0
+    head_width: 0.11
     samples: 3000
     rounds: 6
     keep: 60
@@ -147,6 +150,7 @@ tracking:
     shoulder: null
     elbow: 2.0
     scale: 0.25
+    shoulder_tilt: 0.3
   limits: null
   min_area: 20
   lost_iou: 0.2
@@ -160,6 +164,7 @@ tracking:
   refine_by: limb
   smooth: 7
   smooth_order: 2
+  arm_proposals: true
 circle:
   r: 16
   s: 12

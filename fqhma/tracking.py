@@ -83,7 +83,10 @@ FACINGS = {"auto": None, "right": 1, "left": -1, "none": 0}
 class InitParams:
     """Automatic initialisation: body height from the first silhouettes, then a pose search."""
 
-    height_frames: int = 10        # first non-empty frames whose bounding boxes give the height
+    height_frames: int = 10        # first non-empty frames (height: first; and the initial velocity)
+    height: str = "sequence"       # sequence (head-top to sole over all whole frames) | first (boxes)
+    height_percentile: float = 75.0  # sequence: percentile of the per-frame heights
+    head_width: float = 0.11       # sequence: a row's run narrower than this x its box height is an arm
     samples: int = 3000            # random poses of the first search round
     rounds: int = 6                # refinement rounds (shrinking Gaussian around the best poses)
     keep: int = 60                 # poses kept between rounds
@@ -104,6 +107,12 @@ class InitParams:
                 raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 0")
         if not (np.isfinite(self.spread) and self.spread >= 0):
             raise ValueError(f"init.spread = {self.spread!r} must be >= 0")
+        if self.height not in ("sequence", "first"):
+            raise ValueError(f"init.height = {self.height!r}: allowed are sequence, first")
+        if not (np.isfinite(self.height_percentile) and 0 <= self.height_percentile <= 100):
+            raise ValueError(f"init.height_percentile = {self.height_percentile!r} must be in [0, 100]")
+        if not (np.isfinite(self.head_width) and 0 <= self.head_width < 1):
+            raise ValueError(f"init.head_width = {self.head_width!r} must be in [0, 1)")
         if self.facing not in FACINGS:
             raise ValueError(f"init.facing = {self.facing!r}: allowed are {', '.join(FACINGS)}")
         if not (np.isfinite(self.facing_slack) and 0 <= self.facing_slack < np.pi):
@@ -122,12 +131,15 @@ class PriorParams:
     shoulder: float | None = None  # rad: free deviation of an upper arm from hanging down
     elbow: float | None = 2.0      # rad: free elbow flexion
     scale: float = 0.25            # rad of excess that costs one nat
+    shoulder_tilt: float = 0.3     # nats an upper arm pays pointing up rather than down, (1 - cos)/2
 
     def __post_init__(self):
         for k in ("hip", "knee", "shoulder", "elbow"):
             v = getattr(self, k)
             if v is not None and not (np.isfinite(v) and 0 <= v <= np.pi):
                 raise ValueError(f"tracking.prior.{k} = {v!r} must be null or in [0, pi] rad")
+        if not (np.isfinite(self.shoulder_tilt) and self.shoulder_tilt >= 0):
+            raise ValueError(f"tracking.prior.shoulder_tilt = {self.shoulder_tilt!r} must be >= 0 (nats)")
         if not (np.isfinite(self.scale) and self.scale > 0):
             raise ValueError(f"tracking.prior.scale = {self.scale!r} must be > 0 rad")
 
@@ -160,6 +172,7 @@ class TrackerParams:
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
     smooth: int = 7                  # Savitzky-Golay window (frames, odd) over the estimates (0 = off)
     smooth_order: int = 2            # its polynomial order (< smooth)
+    arm_proposals: bool = True       # arms moved onto the silhouette's uncovered arms (arm_proposals)
 
     def __post_init__(self):
         if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
@@ -179,6 +192,8 @@ class TrackerParams:
         if self.smooth and not (isinstance(self.smooth_order, (int, np.integer))
                                 and 0 <= self.smooth_order < self.smooth):
             raise ValueError(f"smooth_order = {self.smooth_order!r} must be an integer in [0, smooth)")
+        if not isinstance(self.arm_proposals, (bool, np.bool_)):
+            raise ValueError(f"arm_proposals = {self.arm_proposals!r} must be true or false")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
 
@@ -264,7 +279,7 @@ def effective_sample_size(weights: np.ndarray) -> float:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _log_prior_kernel(X, index, rest, free, scale, out):
+def _log_prior_kernel(X, index, rest, free, tilt, scale, out):
     """:meth:`BodyModel.log_prior` into ``out`` (P,): minus the sum, joint by joint in order, of
     ``(max(|angle_difference(x_d, rest)| - free, 0) / scale)^2`` (the numpy expressions' operations
     in their order: identical results)."""
@@ -285,6 +300,8 @@ def _log_prior_kernel(X, index, rest, free, scale, out):
             d = m - np.pi
             excess = max(abs(d) - free[q], 0.0) / scale
             acc -= excess * excess
+            if tilt[q] > 0.0:
+                acc -= tilt[q] * 0.5 * (1.0 - np.cos(d))
         out[p] = acc
 
 
@@ -331,14 +348,19 @@ class BodyModel:
                         limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
                     else:
                         limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
-        # prior: state index, rest angle and free range (rad) of each joint it covers
+        # prior: state index, rest angle, free range (rad) and tilt (nats) of each joint it covers
         pr = params.prior
-        prior = [(2 + i, _PRIOR_REST[j.rstrip("2")], getattr(pr, j.rstrip("2")))
-                 for i, j in enumerate(skeleton.joints)
-                 if j.rstrip("2") in _PRIOR_REST and getattr(pr, j.rstrip("2")) is not None]
-        self._prior_index = np.array([d for d, _, _ in prior], np.int64)
-        self._prior_rest = np.array([r for _, r, _ in prior], float)
-        self._prior_free = np.array([f for _, _, f in prior], float)
+        prior = []
+        for i, j in enumerate(skeleton.joints):
+            base = j.rstrip("2")
+            free = getattr(pr, base) if base in _PRIOR_REST else None
+            tilt = pr.shoulder_tilt if base == "shoulder" else 0.0
+            if free is not None or tilt > 0:
+                prior.append((2 + i, _PRIOR_REST[base], np.inf if free is None else free, tilt))
+        self._prior_index = np.array([p[0] for p in prior], np.int64)
+        self._prior_rest = np.array([p[1] for p in prior], float)
+        self._prior_free = np.array([p[2] for p in prior], float)
+        self._prior_tilt = np.array([p[3] for p in prior], float)
         self._plans = {}  # local-search candidate layouts (:func:`_limb_plan`)
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
@@ -366,7 +388,7 @@ class BodyModel:
         """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`); 0 inside the free ranges."""
         X = np.asarray(X, dtype=float)
         out = np.empty(X.shape[0])
-        _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free,
+        _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
                           float(self.params.prior.scale), out)
         return out
 
@@ -406,6 +428,40 @@ def estimate_height(masks: np.ndarray, frames, n: int) -> float:
         top, bottom, _, _ = bounding_box(masks[t])
         hs.append(bottom - top + 1)
     return float(max(hs))
+
+
+def head_top(mask: np.ndarray, min_run: float) -> int:
+    """First row (from the top) of a non-empty mask holding a horizontal run of at least ``min_run``
+    pixels: the top of the head when arms raised above it are narrower than the head."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    m = mask[rows].astype(np.int8)
+    d = np.diff(np.pad(m, ((0, 0), (1, 1))), axis=1)
+    # per row, the longest run: run ends minus run starts, in order along the row
+    r, start = np.nonzero(d == 1)
+    _, end = np.nonzero(d == -1)
+    longest = np.zeros(len(rows))
+    np.maximum.at(longest, r, end - start)
+    ok = np.flatnonzero(longest >= min_run)
+    return int(rows[ok[0]] if ok.size else rows[0])
+
+
+def sequence_height(masks: np.ndarray, frames, percentile: float = 75.0, head_width: float = 0.11) -> float:
+    """Body height (pixels, head top to sole) from all of ``frames``: per frame the sole's row minus
+    :func:`head_top` with runs of ``head_width`` x the box height (raised by the depth at which a round
+    head of the model's proportions is that wide), then the ``percentile`` over frames.
+    Raised arms do not count (a box-based height grows 20 % with them), and no single frame decides
+    (a stride or a bend makes a frame's silhouette shorter than the body)."""
+    hs = []
+    for t in frames:
+        top, bottom, _, _ = bounding_box(masks[t])
+        box = bottom - top + 1
+        run = head_width * box
+        # the first row as wide as the run lies below the head's top: by this much for a round head
+        # of the model's proportions
+        radius = sk.PROPORTIONS["head_radius"] * box
+        depth = radius - np.sqrt(max(radius * radius - 0.25 * run * run, 0.0))
+        hs.append(bottom - head_top(masks[t], run) + depth + 1)
+    return float(np.percentile(hs, percentile))
 
 
 def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float, params: TrackerParams,
@@ -540,6 +596,156 @@ def local_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, 
         k = int(np.argmax(ll))
         x = combined[0] if l_comb > ll.flat[k] else X[k].copy()
     return x
+
+
+def _arm_layout(skeleton: sk.Skeleton):
+    """Capsule indices (fqhma.skeleton.capsules order) of the arms, and of the forearm of each arm."""
+    caps = sk.capsules(skeleton)
+    arm = [c for c, (k, _, _) in enumerate(caps) if k in ("upper_arm", "forearm")]
+    wrist = {b: c for c, (k, _, b) in enumerate(caps) if k == "forearm"}
+    return np.array(arm, np.int64), wrist
+
+
+def arm_targets(caps: np.ndarray, model: BodyModel, frame: lk.Frame, min_pixels: float) -> list:
+    """Where the silhouette shows an arm that the model (its capsules ``caps`` (C, 5)) leaves
+    uncovered: per side of the trunk's axis at most one wrist target ``(x, y)`` (image px).
+
+    The silhouette pixels within an arm's reach of the shoulder ``S``, more than an arm's width away
+    from the model without its arms (along the model's flanks the silhouette is its width's error, not
+    an arm), are split by the side of the trunk's axis they lie on; a side with at least
+    ``min_pixels`` of them gives a target: the mean of its pixels in the farthest decile of distance
+    from ``S`` (the hand).
+    """
+    arm, _ = _arm_layout(model.skeleton)
+    body = np.delete(caps, arm, axis=0)
+    body[:, 4] += 2.0 * model.radii["upper_arm"]
+    reach = model.lengths["upper_arm"] + model.lengths["forearm"]
+    Hx, Hy, Sx, Sy = caps[0, :4]  # the trunk's capsule runs from the hip H to the shoulder S
+    d_hi = 1.05 * reach
+    side_len = int(2 * d_hi) + 3
+    out = np.empty((side_len * side_len, 2))
+    n = _free_arm_pixels(frame.mask, body, Sx, Sy, 0.5 * model.lengths["upper_arm"], d_hi, out)
+    dx, dy = out[:n, 0], out[:n, 1]
+    d = np.hypot(dx, dy)
+    side = np.sign((Sx - Hx) * dy - (Sy - Hy) * dx)
+    targets = []
+    for sgn in (-1.0, 1.0):
+        on = side == sgn
+        if on.sum() < min_pixels:
+            continue
+        far = d[on] >= np.quantile(d[on], 0.9)
+        targets.append(np.array([Sx + dx[on][far].mean(), Sy + dy[on][far].mean()]))
+    return targets
+
+
+@nb.njit(cache=True)
+def _free_arm_pixels(mask, body, Sx, Sy, d_lo, d_hi, out):
+    """Offsets ``(dx, dy)`` from ``(Sx, Sy)`` of the ``mask`` pixels at a distance in ``(d_lo, d_hi]``
+    outside every capsule of ``body`` (C, 5) (a pixel centre within a capsule's radius of its segment
+    is inside, as :func:`fqhma.likelihood.rasterize`), into ``out``; returns their number."""
+    H, W = mask.shape
+    i0, i1 = max(0, int(np.floor(Sy - d_hi))), min(H - 1, int(np.ceil(Sy + d_hi)))
+    j0, j1 = max(0, int(np.floor(Sx - d_hi))), min(W - 1, int(np.ceil(Sx + d_hi)))
+    n = 0
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            if not mask[i, j]:
+                continue
+            dx, dy = j - Sx, i - Sy
+            d2 = dx * dx + dy * dy
+            if d2 <= d_lo * d_lo or d2 > d_hi * d_hi:
+                continue
+            inside = False
+            for c in range(body.shape[0]):
+                ax, ay, ex, ey, r = body[c, 0], body[c, 1], body[c, 2], body[c, 3], body[c, 4]
+                vx, vy = ex - ax, ey - ay
+                L2 = vx * vx + vy * vy
+                t = 0.0
+                if L2 > 0:
+                    t = min(max(((j - ax) * vx + (i - ay) * vy) / L2, 0.0), 1.0)
+                qx, qy = j - ax - t * vx, i - ay - t * vy
+                if qx * qx + qy * qy <= r * r:
+                    inside = True
+                    break
+            if not inside:
+                out[n, 0], out[n, 1] = dx, dy
+                n += 1
+    return n
+
+
+def _arm_configurations(S, target, l1: float, l2: float):
+    """Absolute directions ``(phi upper arm, phi forearm)`` (radians, fqhma.skeleton's convention) of
+    the two-link arm from ``S`` reaching ``target`` (image px): both elbow solutions, and straight."""
+    vx, vy = target[0] - S[0], target[1] - S[1]
+    theta = np.arctan2(vx, vy)  # image (dx, dy) -> phi: 0 down, pi/2 image right
+    r = float(np.clip(np.hypot(vx, vy), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6))
+    a = np.arccos(np.clip((l1 * l1 + r * r - l2 * l2) / (2 * l1 * r), -1.0, 1.0))
+    out = [(theta, theta)]
+    for sgn in (1.0, -1.0):
+        pu = theta + sgn * a
+        ex, ey = l1 * np.sin(pu), l1 * np.cos(pu)
+        out.append((pu, np.arctan2(vx - ex, vy - ey)))
+    return out
+
+
+def arm_proposals(x: np.ndarray, score: float, model: BodyModel, frame: lk.Frame,
+                  min_fraction: float = 0.5):
+    """``x`` with its arms moved onto the arms the silhouette shows and the model misses, when that
+    scores better than ``score``; returns ``(state, score)``.
+
+    Data-driven proposals (:func:`arm_targets`): an arm raised or swung fast leaves the dynamics and
+    a local search behind, and a thin arm is a needle for a grid. Each side's target is tried with
+    each arm, in each two-link solution (:func:`_arm_configurations`), and both arms at once on two
+    targets. ``min_fraction``: a side needs ``min_fraction`` x the forearm's drawn area of pixels.
+    """
+    names = model.names
+    arms = [(names.index(a), names.index(b), a.endswith("2"))
+            for a, b in LIMBS if a.startswith("shoulder") and a in names]
+    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
+    min_pixels = min_fraction * 2.0 * model.radii["forearm"] * l2
+    caps = model.capsules(x[None])[0]
+    targets = arm_targets(caps, model, frame, min_pixels)
+    if not targets:
+        return x, score
+    S = caps[0, 2:4]
+    _, wrist = _arm_layout(model.skeleton)
+    pt = x[names.index("trunk")]
+    configs = [_arm_configurations(S, t, l1, l2) for t in targets]
+
+    def set_arm(X, arm, pu, pl):
+        i, j, second = arm
+        if second:
+            X[..., i], X[..., j] = pt - pu - 0.5 * np.pi, pu - pl + np.pi
+        else:
+            X[..., i], X[..., j] = pu - pt - 0.5 * np.pi, pl - pu + np.pi
+
+    cands = []
+    for arm in arms:
+        for cf in configs:
+            for pu, pl in cf:
+                y = x.copy()
+                set_arm(y, arm, pu, pl)
+                cands.append(y)
+    if len(arms) == 2 and len(configs) == 2:
+        # both arms at once, each to the target nearer its wrist: the arms are interchangeable to
+        # the silhouette, and swapping them between frames would break the track's continuity
+        W1, W2 = caps[wrist["W"], 2:4], caps[wrist["W2"], 2:4]
+        cost = [np.hypot(*(W1 - targets[a])) + np.hypot(*(W2 - targets[1 - a])) for a in (0, 1)]
+        a = int(np.argmin(cost))
+        for pu0, pl0 in configs[a]:
+            for pu1, pl1 in configs[1 - a]:
+                y = x.copy()
+                set_arm(y, arms[0], pu0, pl0)
+                set_arm(y, arms[1], pu1, pl1)
+                cands.append(y)
+    X = np.mod(np.array(cands), sk.TWO_PI)
+    X[:, :2] = x[:2]
+    X = model.clip(X)
+    ll = model.loglik(X, frame)
+    k = int(np.argmax(ll))
+    if ll[k] > score:
+        return X[k], float(ll[k])
+    return x, score
 
 
 def limb_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
@@ -743,7 +949,10 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         x0, height = manual_pose(params.init.pose, skel)
         facing = facing or 0
     elif present.size:
-        h0 = estimate_height(masks, whole, params.init.height_frames)
+        if params.init.height == "sequence":
+            h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
+        else:
+            h0 = estimate_height(masks, whole, params.init.height_frames)
         best = None
         for f in ((1, -1) if facing is None else (facing,)):
             x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
@@ -831,13 +1040,17 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             # local search from the best particle; the refined state replaces the weakest
             # particle, with its own likelihood
             b, k = int(np.argmax(ll)), int(np.argmin(ll))
+            x_start, v_start = X[b], V[b]
+            if params.arm_proposals:
+                x_start, _ = arm_proposals(x_start, ll[b], model, frame)
+                v_start = np.where(x_start != X[b], 0.0, V[b])  # a jumped arm starts at rest
             if params.refine_by == "limb":
-                x_ref, stats_ref, ll_ref = limb_search(X[b], model, frame, params.refine)
+                x_ref, stats_ref, ll_ref = limb_search(x_start, model, frame, params.refine)
             else:
                 x_ref = local_sweeps(X[b], model, frame, params.refine)
                 stats_ref = model.stats(x_ref[None], frame)[0]
                 ll_ref = model.score(stats_ref[None], x_ref[None], frame)[0]
-            X[k], V[k] = x_ref, V[b] + (x_ref - X[b])
+            X[k], V[k] = x_ref, v_start + (x_ref - x_start)
             stats[k], ll[k] = stats_ref, ll_ref
         m = ll.max()
         lik = np.exp(ll - m)

@@ -2,7 +2,7 @@
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
 limits, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, refine_by, partitioned,
-layers, layer_noise, smooth, smooth_order).
+layers, layer_noise, smooth, smooth_order, arm_proposals).
 """
 from __future__ import annotations
 
@@ -55,6 +55,9 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
             "a number in [0, pi) (rad)")
     require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")
+    require(cfg, "tracking.init.height", lambda v: v in ("sequence", "first"), "sequence | first")
+    require(cfg, "tracking.init.height_percentile", lambda v: is_num(v) and 0 <= v <= 100, "a number in [0, 100]")
+    require(cfg, "tracking.init.head_width", lambda v: is_num(v) and 0 <= v < 1, "a number in [0, 1)")
     require(cfg, "tracking.refine", lambda v: is_int(v) and v >= 0, "an integer >= 0")
     require(cfg, "tracking.refine_by", lambda v: v in ("limb", "coordinate"), "limb | coordinate")
     require(cfg, "tracking.partitioned", lambda v: isinstance(v, bool), "true | false")
@@ -65,6 +68,7 @@ def tracking_params(cfg) -> dict:
     for k in ("hip", "knee", "shoulder", "elbow"):
         require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
                 "null or a number in [0, pi] (rad)")
+    require(cfg, "tracking.prior.shoulder_tilt", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
     require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
     require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
     require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
@@ -72,6 +76,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.resample_threshold", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.smooth", lambda v: is_int(v) and v >= 0 and (v == 0 or v % 2 == 1),
             "0 (off) or an odd integer >= 3 (frames)")
+    require(cfg, "tracking.arm_proposals", lambda v: isinstance(v, bool), "true or false")
     require(cfg, "tracking.smooth_order", lambda v: is_int(v) and v >= 0, "an integer >= 0 (< smooth)")
     require(cfg, "tracking.estimate", lambda v: v in ("mean", "map"), "mean | map")
     d = OmegaConf.to_container(cfg.tracking, resolve=True)

@@ -68,6 +68,11 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.likelihood.edge_clip=0", "tracking.likelihood.edge_clip"),
     ("tracking.estimate=median", "tracking.estimate"),
     ("++tracking.init.facing=up", "facing"),
+    ("tracking.init.height=tallest", "tracking.init.height"),
+    ("tracking.init.height_percentile=101", "tracking.init.height_percentile"),
+    ("tracking.init.head_width=1", "tracking.init.head_width"),
+    ("tracking.prior.shoulder_tilt=-1", "tracking.prior.shoulder_tilt"),
+    ("tracking.arm_proposals=1", "tracking.arm_proposals"),
 ])
 def test_track_stage_rejects_bad_config_before_work(tmp_path, monkeypatch, override, key):
     monkeypatch.chdir(tmp_path)  # no silhouettes at all: the config must fail first

@@ -276,7 +276,7 @@ def test_centroid_velocity_is_the_median_motion_of_the_pixel_mean(walk):
 
 
 def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
-    prior = tr.PriorParams(hip=1.0, knee=1.5, shoulder=None, elbow=None, scale=0.5)
+    prior = tr.PriorParams(hip=1.0, knee=1.5, shoulder=None, elbow=None, scale=0.5, shoulder_tilt=0.0)
     model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
     x = np.array([90.0, 72.0] + [np.pi] * FULL.n_joints)
     x[2 + FULL.joint_index("shoulder")] = 0.5 * np.pi
@@ -289,7 +289,8 @@ def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
     np.testing.assert_allclose(model.log_prior(X), [0.0, 0.0, -0.25, -4.0, 0.0], atol=1e-12)
     # the posterior score adds it to the likelihood, which it leaves unchanged
     frame = lk.prepare_frame(lk.rasterize(model.capsules(X[:1])[0], (H, W)), 8.0)
-    off = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(hip=None, knee=None, elbow=None)))
+    off = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(hip=None, knee=None, elbow=None,
+                                                                        shoulder_tilt=0.0)))
     np.testing.assert_allclose(model.loglik(X, frame) - off.loglik(X, frame), model.log_prior(X))
 
 
@@ -300,7 +301,9 @@ def test_log_prior_equals_its_numpy_formula():
     X[:500] = np.round(X[:500] / (0.5 * np.pi)) * (0.5 * np.pi)  # on the cut and the rest angles
     X[500:1000] = np.nextafter(X[:500], np.inf)
     X[1000:1100] *= 1e7  # far outside [0, 2 pi)
-    for prior in (tr.PriorParams(), tr.PriorParams(hip=0.3, knee=0.0, shoulder=1.0, elbow=np.pi, scale=0.07)):
+    # and the shoulders' tilt: -tilt (1 - cos(angle_difference(x, rest))) / 2
+    for prior in (tr.PriorParams(shoulder_tilt=0.0), tr.PriorParams(),
+                  tr.PriorParams(hip=0.3, knee=0.0, shoulder=1.0, elbow=np.pi, scale=0.07, shoulder_tilt=2.0)):
         model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
         expected = np.zeros(len(X))
         for i, j in enumerate(FULL.joints):
@@ -309,8 +312,27 @@ def test_log_prior_equals_its_numpy_formula():
                 rest = tr._PRIOR_REST[j.rstrip("2")]
                 excess = np.maximum(np.abs(sk.angle_difference(X[:, 2 + i], rest)) - free, 0.0)
                 expected -= (excess / prior.scale) ** 2
-        np.testing.assert_array_equal(model.log_prior(X), expected)
-        np.testing.assert_array_equal(model.log_prior(X[::7, :]), expected[::7])  # strided rows
+            if j.rstrip("2") == "shoulder" and prior.shoulder_tilt:
+                d = sk.angle_difference(X[:, 2 + i], 0.5 * np.pi)
+                expected -= prior.shoulder_tilt * 0.5 * (1.0 - np.cos(d))
+        if prior.shoulder_tilt:  # (cosines: numba's and numpy's may differ in the last bit)
+            np.testing.assert_allclose(model.log_prior(X), expected, rtol=1e-13, atol=1e-13)
+        else:
+            np.testing.assert_array_equal(model.log_prior(X), expected)
+        np.testing.assert_array_equal(model.log_prior(X[::7, :]), model.log_prior(X)[::7])  # strided rows
+
+
+def test_shoulder_tilt_prefers_a_hanging_arm_by_at_most_the_tilt():
+    prior = tr.PriorParams(hip=None, knee=None, elbow=None, shoulder=None, shoulder_tilt=0.4)
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
+    x = np.array([90.0, 72.0] + [np.pi] * FULL.n_joints)
+    X = np.repeat(x[None], 4, axis=0)
+    si, s2 = 2 + FULL.joint_index("shoulder"), 2 + FULL.joint_index("shoulder2")
+    X[:, s2] = 0.5 * np.pi                          # the other arm hangs: no cost
+    X[:, si] = [0.5 * np.pi, np.pi, 1.5 * np.pi, 0.5 * np.pi + 2 * np.pi]  # down, lateral, up, down
+    np.testing.assert_allclose(model.log_prior(X), [0.0, -0.2, -0.4, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="shoulder_tilt"):
+        tr.PriorParams(shoulder_tilt=-0.1)
 
 
 def test_body_entering_the_view_starts_where_whole_and_is_followed_backwards(walk):
@@ -394,3 +416,81 @@ def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big
 def test_no_frames_is_a_clear_error():
     with pytest.raises(ValueError, match="no frames"):
         tr.track_sequence(np.zeros((0, H, W), bool), _params(), 0)
+
+
+# --- body height and arm proposals ----------------------------------------------------------------
+
+
+def _render(model, x):
+    return lk.rasterize(model.capsules(np.asarray(x, float)[None])[0], (H, W))
+
+
+def _standing(model, tx=90.0, ty=80.0, shoulder=0.5 * np.pi, shoulder2=0.5 * np.pi):
+    x = np.array([tx, ty] + [np.pi] * FULL.n_joints)
+    x[2 + FULL.joint_index("shoulder")], x[2 + FULL.joint_index("shoulder2")] = shoulder, shoulder2
+    return x
+
+
+def test_head_top_skips_rows_narrower_than_the_run():
+    m = np.zeros((10, 12), bool)
+    m[2, 3] = True          # a hand: one pixel
+    m[3, 2:5] = True        # three wide
+    m[4:9, 1:8] = True      # seven wide
+    assert [tr.head_top(m, w) for w in (1, 3, 4, 7)] == [2, 3, 4, 4]
+    assert tr.head_top(m, 50) == 2  # no row wide enough: the top row
+
+
+def test_sequence_height_ignores_arms_raised_above_the_head():
+    """Standing frames, some with both arms straight up: the box height grows by the arms (about a
+    fifth), the sequence height stays the body's (head top to sole)."""
+    h = 80.0
+    model = tr.BodyModel(FULL, h, tr.TrackerParams())
+    down = [_render(model, _standing(model)) for _ in range(6)]
+    up = [_render(model, _standing(model, shoulder=1.5 * np.pi, shoulder2=sk.mirror_angle("shoulder", 1.5 * np.pi)))
+          for _ in range(4)]
+    masks = np.stack(up[:2] + down + up[2:])
+    frames = np.arange(len(masks))
+    boxed = tr.estimate_height(masks, frames, 10)
+    seq = tr.sequence_height(masks, frames)
+    sole = model.radii["shank"]  # the shank's round end reaches below the ankle
+    assert boxed > 1.15 * h
+    assert abs(seq - (h + sole)) <= 1.5
+    with pytest.raises(ValueError, match="init.height"):
+        tr.InitParams(height="tallest")
+
+
+def test_arm_configurations_reach_the_target():
+    rng = np.random.default_rng(3)
+    model = tr.BodyModel(FULL, 70.0, tr.TrackerParams())
+    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
+    S = np.array([50.0, 40.0])
+    for _ in range(40):
+        ang, r = rng.uniform(0, 2 * np.pi), rng.uniform(abs(l1 - l2) + 0.5, l1 + l2 - 0.5)
+        target = S + r * np.array([np.sin(ang), np.cos(ang)])  # image: phi 0 is down (+y)
+        straight, *bent = tr._arm_configurations(S, target, l1, l2)
+        np.testing.assert_allclose(straight, [ang, ang] if ang <= np.pi else [ang - 2 * np.pi] * 2, atol=1e-9)
+        for pu, pl in bent:
+            wrist = S + l1 * np.array([np.sin(pu), np.cos(pu)]) + l2 * np.array([np.sin(pl), np.cos(pl)])
+            np.testing.assert_allclose(wrist, target, atol=1e-9)
+
+
+@pytest.mark.parametrize("second", [False, True])
+def test_arm_proposals_find_a_raised_arm_the_state_misses(second):
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    lateral_up = 1.2 * np.pi  # an arm raised a little above lateral, its elbow straight
+    # (equal angles on both sides are a mirror image: the second arm goes up on the other side)
+    truth = _standing(model, **({"shoulder2": lateral_up} if second else {"shoulder": lateral_up}))
+    frame = lk.prepare_frame(_render(model, truth), 8.0)
+    x = _standing(model)  # both arms hanging: the raised arm is left uncovered
+    score = model.loglik(x[None], frame)[0]
+    y, s = tr.arm_proposals(x, score, model, frame)
+    assert s > score + 1.0
+    np.testing.assert_allclose(model.loglik(y[None], frame)[0], s)
+    # one of the two arms (they are alike to a silhouette) now ends at the raised wrist
+    raised = model.landmarks_image(truth[None])["W2" if second else "W"][0]
+    lm = model.landmarks_image(y[None])
+    assert min(np.hypot(*(lm[w][0] - raised)) for w in ("W", "W2")) < 2.5
+    np.testing.assert_array_equal(np.delete(y, [3, 4, 7, 8]), np.delete(x, [3, 4, 7, 8]))  # arms only
+    # nothing left uncovered: the state comes back unchanged
+    y2, s2 = tr.arm_proposals(truth, model.loglik(truth[None], frame)[0], model, frame)
+    np.testing.assert_array_equal(y2, truth)

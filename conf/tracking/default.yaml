@@ -20,7 +20,10 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   edge_clip: 8.0          # px: edge distances are clipped here
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
 init:                     # automatic initialisation (unless pose is given)
-  height_frames: 10       # first non-empty frames whose bounding boxes give the body height
+  height_frames: 10       # first whole frames for the initial velocity (and the height, with height: first)
+  height: sequence        # sequence: head top to sole over all whole frames (arms raised above the head do not count) | first: the tallest bounding box of the first height_frames frames
+  height_percentile: 75.0 # sequence: percentile of the per-frame heights, in [0, 100]
+  head_width: 0.11        # sequence: rows whose longest run is narrower than this x the box height (arms) are above the head, in [0, 1)
   samples: 3000           # random poses in the first search round
   rounds: 6               # refinement rounds around the best poses
   keep: 60                # poses kept between rounds
@@ -38,6 +41,7 @@ prior:                    # soft pose prior log p(x), added to log p(O|x): a joi
   shoulder: null          # rad: free deviation of an upper arm from hanging down (null: arms go overhead)
   elbow: 2.0              # rad: free elbow flexion (115 deg)
   scale: 0.25             # rad of excess that costs one nat
+  shoulder_tilt: 0.3      # nats an upper arm pays pointing straight up rather than down, (1 - cos)/2 in between: an arm hidden by the trunk hangs, any arm the silhouette shows wins (>= 0; 0 = off)
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
@@ -51,3 +55,4 @@ refine: 4                 # rounds of local search on the best particle per fram
 refine_by: limb           # (coordinate -> limb, same data: hip 7.5 -> 5.8, knee 10.5 -> 7.5 deg, same cost) limb: each limb's two joints on a 5 x 5 grid (+-0.15 rad), tx, ty, trunk one at a time | coordinate: every coordinate alone (+-0.25 rad / +-0.04 height, 9 values)
 smooth: 7                 # frames (odd): Savitzky-Golay smoothing of the estimates over past and future frames, velocities from its derivative (0 = off: the filter's estimates as they are)
 smooth_order: 2           # polynomial order of that smoothing (< smooth)
+arm_proposals: true       # each frame, the best particle's arms are also tried on the arms the silhouette shows and the model leaves uncovered (two-link fits to each side's farthest pixels): fast waves and raised arms outrun the dynamics
