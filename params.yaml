@@ -175,6 +175,7 @@ qnt:
   normalization: shift
   translation: tracked
   sides: canonical
+  lost_frames: drop
   velocity: true
   angular_velocity: mean
   angular_velocity_scale: 0.3
@@ -201,6 +202,7 @@ eval:
     iterations: 20
     tol: 0.01
     pseudocount: 0.1
+    lost_frames: drop
   fhmm:
     lambdas:
     - -0.5

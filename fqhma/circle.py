@@ -224,6 +224,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
         "membership": "membership degree of the value in its state, in [0, 1]",
         "velocity": "orientation: rad/frame; translation: normalized units/frame (central difference)",
         "hip_speed": "hip speed in leg lengths (thigh + shank) per frame (central difference)",
+        "lost": "the tracker's flag: the frame's silhouette was empty or the body lost (the track coasts there)",
     }
     meta = {
         "s": str(circle.s), "r": str(circle.r), "kappa0": repr(float(circle.kappa0)),
@@ -239,7 +240,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
         ("environment", pa.string()), ("frame", pa.int32()), ("part", pa.string()),
         ("component", pa.string()), ("value", pa.float64()), ("state", pa.int16()),
         ("membership", pa.float64()), ("normalized", pa.float64()), ("velocity", pa.float64()),
-        ("hip_speed", pa.float64()),
+        ("hip_speed", pa.float64()), ("lost", pa.bool_()),
     ], metadata=meta)
 
 
@@ -266,6 +267,8 @@ def quantize_track(tracks, skeleton, circle: UnitCircle):
     cols["normalized"] = q["normalized"].ravel()
     cols["velocity"] = q["velocity"].ravel()
     cols["hip_speed"] = np.repeat(q["hip_speed"], p)
+    lost = t["lost"].to_numpy(bool) if "lost" in t else np.zeros(n, bool)
+    cols["lost"] = np.repeat(lost, p)
     schema = states_schema(circle, sk)
     return pa.Table.from_arrays([pa.array(cols[f.name], type=f.type) for f in schema], schema=schema)
 

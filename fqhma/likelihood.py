@@ -301,6 +301,59 @@ def particle_capsules(angles: dict, tx, ty, lengths: dict, radii: dict, skeleton
     return out
 
 
+#: How each segment's direction follows from the state (fqhma.skeleton.segment_directions, written as
+#: ``phi = (base + sign * joint) + constant``, ``base`` another segment's direction or a number), so
+#: that :func:`state_capsules` does the same operations in the same order: identical results.
+_DIRECTION_TERMS = {
+    "trunk": (None, 0.0, "trunk", 1.0, 0.0),
+    "upper_arm": ("trunk", 0.0, "shoulder", 1.0, 0.5 * np.pi),
+    "forearm": ("upper_arm", 0.0, "elbow", 1.0, -np.pi),
+    "thigh": (None, 0.0, "hip", 1.0, -np.pi),
+    "shank": ("thigh", 0.0, "knee", 1.0, -np.pi),
+    "upper_arm2": ("trunk", 0.0, "shoulder2", -1.0, -0.5 * np.pi),
+    "forearm2": ("upper_arm2", 0.0, "elbow2", -1.0, np.pi),
+    "thigh2": (None, np.pi, "hip2", -1.0, 0.0),
+    "shank2": ("thigh2", 0.0, "knee2", -1.0, np.pi),
+}
+_STATE_PLANS: dict = {}
+
+
+def state_capsules(X: np.ndarray, lengths: dict, radii: dict, skeleton: sk.Skeleton) -> np.ndarray:
+    """:func:`particle_capsules` of states ``X`` (P, 2 + joints): ``tx, ty`` (image px), then the
+    joint angles (radians) in ``skeleton.joints`` order; the directions are computed in a numba
+    kernel (same operations, same order: identical results), not by way of a dict of arrays."""
+    X = np.ascontiguousarray(X, dtype=float)
+    caps = sk.capsules(skeleton)
+    segs, start, end, width_keys, s_index = _capsule_layout(caps)
+    plan = _STATE_PLANS.get((caps, skeleton.joints))
+    if plan is None:
+        rows = list(segs) + ["trunk"]  # the last row: the trunk's direction again (the neck's)
+        terms = [_DIRECTION_TERMS[r] for r in rows]
+        plan = (np.array([-1 if t[0] is None else rows.index(t[0]) for t in terms], np.int64),
+                np.array([t[1] for t in terms]), np.array([2 + skeleton.joints.index(t[2]) for t in terms], np.int64),
+                np.array([t[3] for t in terms]), np.array([t[4] for t in terms]))
+        _STATE_PLANS[(caps, skeleton.joints)] = plan
+    P = X.shape[0]
+    phi = np.empty((len(segs) + 1, P))
+    _directions_kernel(X, *plan, phi)
+    length = np.array([lengths[wk] for wk in width_keys], dtype=float)
+    radius = np.array([radii[wk] for wk in width_keys], dtype=float)
+    out = np.empty((P, len(width_keys) + 1, 5))
+    _capsules_kernel(phi, np.ascontiguousarray(X[:, 0]), np.ascontiguousarray(X[:, 1]), start, end, length,
+                     radius, s_index, float(lengths["neck"]), float(lengths["head_radius"]), out)
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy", boundscheck=False)
+def _directions_kernel(X, base_row, base_const, col, sign, const, phi):
+    """``phi[r, p] = (base + sign[r] * X[p, col[r]]) + const[r]``, ``base`` row ``base_row[r]`` of
+    ``phi`` (computed before it) or ``base_const[r]`` when that is -1."""
+    for r in range(phi.shape[0]):
+        for p in range(X.shape[0]):
+            b = phi[base_row[r], p] if base_row[r] >= 0 else base_const[r]
+            phi[r, p] = (b + sign[r] * X[p, col[r]]) + const[r]
+
+
 _LAYOUTS: dict = {}
 
 

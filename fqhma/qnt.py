@@ -33,6 +33,7 @@ from fqhma.fuzzy import quantity_space
 NORMALIZATIONS = ("resample", "shift", "cycle")
 ANGULAR_VELOCITY_MODES = ("frame", "mean")
 TRANSLATIONS = ("tracked", "kinematics")
+LOST_FRAMES = ("drop", "keep")
 
 #: Defaults of the velocity features (the stage passes the config's values).
 DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
@@ -188,7 +189,8 @@ def sequences_from_states(states, parts=None):
 
     Returns ``(ids, seqs, parts)``: ``ids`` a DataFrame (sequence_id, subject, activity, environment,
     n_frames) in sequence_id order; ``seqs`` a list of dicts with ``normalized`` ``(T, P)``,
-    ``velocity`` ``(T, P)``, ``hip_speed`` ``(T,)``; ``parts`` the P (part, component) pairs.
+    ``velocity`` ``(T, P)``, ``hip_speed`` ``(T,)``, ``frames`` and ``lost`` ``(T,)`` (the tracker's flag;
+    all False when the table has no ``lost`` column); ``parts`` the P (part, component) pairs.
     """
     import pandas as pd
 
@@ -215,6 +217,7 @@ def sequences_from_states(states, parts=None):
     norm = states["normalized"].to_numpy(float)[order]
     velo = states["velocity"].to_numpy(float)[order]
     hips = states["hip_speed"].to_numpy(float)[order]
+    lost = (states["lost"].to_numpy(bool) if "lost" in states.columns else np.zeros(len(states), bool))[order]
     seqs, rows = [], []
     meta = states.iloc[order[start]]
     for k, (sid, s0, c) in enumerate(zip(uniq, start, counts)):
@@ -223,7 +226,8 @@ def sequences_from_states(states, parts=None):
         T = c // P
         sl = slice(s0, s0 + c)
         seqs.append({"normalized": norm[sl].reshape(T, P), "velocity": velo[sl].reshape(T, P),
-                     "hip_speed": hips[sl].reshape(T, P)[:, 0], "frames": frame[sl].reshape(T, P)[:, 0]})
+                     "hip_speed": hips[sl].reshape(T, P)[:, 0], "frames": frame[sl].reshape(T, P)[:, 0],
+                     "lost": lost[sl].reshape(T, P)[:, 0]})
         r = meta.iloc[k]
         rows.append({"sequence_id": sid, "subject": str(r["subject"]), "activity": str(r["activity"]),
                      "environment": str(r["environment"]), "n_frames": int(T)})
@@ -255,6 +259,16 @@ _SIDE_PAIRS = (("shoulder", "shoulder2"), ("elbow", "elbow2"), ("E", "E2"), ("W"
                ("hip", "hip2"), ("knee", "knee2"), ("K", "K2"), ("A", "A2"))
 
 
+def drop_lost(seq: dict) -> dict:
+    """A sequence's arrays (:func:`sequences_from_states`) without the frames flagged ``lost``; all of
+    them when fewer than two would remain (a template needs frames, and such a track says nothing
+    anyway)."""
+    keep = ~np.asarray(seq["lost"], bool)
+    if keep.all() or keep.sum() < 2:
+        return seq
+    return {k: (v[keep] if isinstance(v, np.ndarray) and v.shape[:1] == keep.shape else v) for k, v in seq.items()}
+
+
 def canonical_sides(seq: dict, parts) -> dict:
     """A sequence's arrays with, for the arms and separately the legs, side 1 and side 2 exchanged when
     side 2 moves more (sum over the limb's parts of the standard deviation of ``normalized``).
@@ -280,14 +294,16 @@ def canonical_sides(seq: dict, parts) -> dict:
 
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
-               sides: str = "tracked", **velocity_kw):
+               sides: str = "tracked", lost_frames: str = "keep", **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
     (the landmarks' states derived from the QNT's own orientation states by fuzzy qualitative
     kinematics, :func:`kinematic_translation_states`: eq. 15 read literally, ``g(QS(theta))``);
     ``orientation_offset``: that of the circle the states were quantised with (``circle.orientation_offset``).
-    ``sides``: ``tracked`` or ``canonical`` (:func:`canonical_sides`).
+    ``sides``: ``tracked`` or ``canonical`` (:func:`canonical_sides`). ``lost_frames``: ``keep``, or
+    ``drop`` the frames the tracker flagged lost (it coasts there: no evidence of the motion), unless
+    fewer than two frames would remain (then the sequence keeps all; see :func:`drop_lost`).
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
     angular_velocity_mode``.
     """
@@ -295,7 +311,12 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
     if sides not in SIDES:
         raise ValueError(f"sides {sides!r} unknown: allowed {SIDES}")
+    if lost_frames not in LOST_FRAMES:
+        raise ValueError(f"lost_frames {lost_frames!r} unknown: allowed {LOST_FRAMES}")
     ids, seqs, parts = sequences_from_states(states)
+    if lost_frames == "drop":
+        seqs = [drop_lost(q) for q in seqs]
+        ids = ids.assign(n_frames=[len(q["frames"]) for q in seqs])
     if sides == "canonical":
         seqs = [canonical_sides(q, parts) for q in seqs]
     comp = np.array([c for _, c in parts])
@@ -330,7 +351,8 @@ def qnt_table(ids, X, features, info: dict):
     meta = {"m": str(m), "features": json.dumps(list(features)), "normalization": str(info["normalization"])}
     meta.update({k: json.dumps(v) for k, v in info.items() if k != "normalization"})
     meta["units"] = json.dumps({"qnt": "state positions state/n in (0, 1] (eq. 7) and velocity features "
-                                       "(fqhma.qnt docstring), row-major (m, F)", "n_frames": "frames"})
+                                       "(fqhma.qnt docstring), row-major (m, F)",
+                                "n_frames": "frames the template was built from (lost ones dropped with qnt.lost_frames = drop)"})
     schema = pa.schema([("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
                         ("environment", pa.string()), ("n_frames", pa.int32()),
                         ("qnt", pa.list_(pa.float32()))], metadata=meta)

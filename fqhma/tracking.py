@@ -9,9 +9,13 @@ joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the 
 Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
 two joints on a small grid, the torso's coordinates one at a time), and the result replaces the
 weakest particle (a hybrid of condensation and local optimisation, as in "smart" particle filters;
-``refine: 0`` is plain condensation). Weights are the likelihood times a soft pose prior (a joint
-bent past a free range pays a quadratic penalty, :class:`PriorParams`): a silhouette alone cannot
-tell a leg folded away behind the body from one overlapping the other leg. Finally (default) the
+``refine: 0`` is plain condensation). Before that search (default) the best particle's arms are
+also tried on the arms the silhouette shows and the model leaves uncovered (:func:`arm_proposals`:
+two-link fits to the farthest uncovered pixels on each side of the trunk): a wave outruns the
+dynamics, and a thin arm is a needle no grid finds. Weights are the likelihood times a soft pose
+prior (a joint bent past a free range pays a quadratic penalty, an upper arm a small tilt towards
+hanging, :class:`PriorParams`): a silhouette alone cannot tell a leg folded away behind the body
+from one overlapping the other leg, nor where an arm hidden by the trunk points. Finally (default) the
 per-frame estimates are smoothed over past and future frames (Savitzky-Golay, :func:`smooth_estimates`),
 the velocities taken from the same fit. Options: a fraction of particles with
 wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
@@ -19,9 +23,9 @@ resampling in turn); annealed layers.
 
 Filtering starts at the first frame whose silhouette is whole (clear of the image border: a body
 entering the view is cut) and runs forward; the frames before it are filtered backwards in time from
-that frame's posterior. The body's segment lengths come from its height, estimated from the first
-whole silhouettes (bounding box)
-and refined, with the drawn widths, by the initial pose search, which finds the starting position and
+that frame's posterior. The body's segment lengths come from its height, estimated over all whole
+silhouettes from the head's top to the sole (:func:`sequence_height`: arms raised above the head do
+not count) and refined, with the drawn widths, by the initial pose search, which finds the starting position and
 angles automatically (a manual initial pose may be given instead). Knees bend one way: the search
 tries the body facing right and facing left and keeps the knee limits of the better fit. Frames whose silhouette is empty (or too small) are
 coasted on the dynamics and flagged ``lost``; so are frames where the estimate's overlap with the
@@ -373,8 +377,7 @@ class BodyModel:
         return {j: X[:, 2 + i] for i, j in enumerate(self.skeleton.joints)}
 
     def capsules(self, X: np.ndarray) -> np.ndarray:
-        return lk.particle_capsules(self.angles(X), X[:, 0], X[:, 1], self.lengths, self.radii,
-                                    self.skeleton)
+        return lk.state_capsules(X, self.lengths, self.radii, self.skeleton)
 
     def landmarks_image(self, X: np.ndarray) -> dict:
         """Landmark -> (P, 2) image pixels (y down), including ``H`` and ``Hd``."""

@@ -55,6 +55,7 @@ def _validate(cfg, set_name):
             "pseudocount": require(cfg, "eval.hmm.pseudocount", lambda x: is_num(x) and x > 0, "a number > 0"),
             "seed": v["seed"],
         }
+        v["lost_frames"] = require(cfg, "eval.hmm.lost_frames", lambda x: x in ("drop", "keep"), "drop | keep")
     if "fhmm" in v["methods"]:
         v["fhmm"] = {
             "lambdas": list(require(cfg, "eval.fhmm.lambdas", lambda a: len(a) >= 1 and all(is_num(x) and x > -1 for x in a),
@@ -85,7 +86,7 @@ def _read_qnt(path: Path):
     return ids[_META], X.astype(np.float64), info
 
 
-def _read_tracks(path: Path):
+def _read_tracks(path: Path, lost_frames: str = "keep"):
     import pandas as pd
 
     from fqhma.baselines import frame_features
@@ -94,7 +95,7 @@ def _read_tracks(path: Path):
         raise FileNotFoundError(f"{path}: missing (run the track stage)")
     tracks = pd.read_parquet(path)
     try:
-        feats = frame_features(tracks)
+        feats = frame_features(tracks, lost_frames=lost_frames)
     except ValueError as e:
         raise ValueError(f"{path}: {e}") from None
     meta = tracks[_META].drop_duplicates("sequence_id").reset_index(drop=True)
@@ -205,7 +206,7 @@ def run(cfg, set_name=None):
         metas["qnt"], X, qnt_info = _read_qnt(DATA / "qnt.parquet")
         raw["qnt"] = dict(zip(metas["qnt"]["sequence_id"], X))
     if any(m in v["methods"] for m in ("hmm", "fhmm")):
-        metas["tracks"], feats = _read_tracks(DATA / "tracks.parquet")
+        metas["tracks"], feats = _read_tracks(DATA / "tracks.parquet", v["lost_frames"])
         raw["hmm"] = raw["fhmm"] = feats
     if "mhi" in v["methods"]:
         metas["mhi"] = _read_silhouette_index(DATA / "silhouettes")

@@ -1,8 +1,8 @@
 """Stage qnt: data/states.parquet -> data/qnt.parquet (the qualitative normalised template, eq. 15).
 
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
-``qnt`` (``m, normalization, translation, velocity, angular_velocity, angular_velocity_scale,
-hip_speed_scale, velocity_weight, hip_speed_weight``).
+``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
+angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight``).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ QNT = Path("data/qnt.parquet")
 
 def qnt_params(cfg) -> dict:
     """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.qnt.build_qnts`."""
-    from fqhma.qnt import ANGULAR_VELOCITY_MODES, NORMALIZATIONS, SIDES, TRANSLATIONS
+    from fqhma.qnt import ANGULAR_VELOCITY_MODES, LOST_FRAMES, NORMALIZATIONS, SIDES, TRANSLATIONS
 
     p = {
         "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
@@ -27,6 +27,7 @@ def qnt_params(cfg) -> dict:
         "translation": require(cfg, "qnt.translation", lambda v: v in TRANSLATIONS, " | ".join(TRANSLATIONS)),
         "velocity": require(cfg, "qnt.velocity", lambda v: isinstance(v, bool), "true | false"),
         "sides": require(cfg, "qnt.sides", lambda v: v in SIDES, " | ".join(SIDES)),
+        "lost_frames": require(cfg, "qnt.lost_frames", lambda v: v in LOST_FRAMES, " | ".join(LOST_FRAMES)),
         "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
                                          " | ".join(ANGULAR_VELOCITY_MODES)),
     }
@@ -60,7 +61,7 @@ def run(cfg) -> None:
     except ValueError as e:
         raise ValueError(f"{STATES}: {e}") from None
     info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
-            "sides": p["sides"],
+            "sides": p["sides"], "lost_frames": p["lost_frames"],
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "hip_speed_weight")}}

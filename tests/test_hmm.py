@@ -104,3 +104,17 @@ def test_frame_features_order_units_and_errors():
     np.testing.assert_allclose(a[:, -2], ref["tx_vel"] / 20.0)  # hip speed in body lengths / frame
     with pytest.raises(ValueError, match="knee_vel"):
         frame_features(df.drop(columns=["knee_vel"]))
+
+
+def test_frame_features_drop_lost_frames_unless_too_few_remain():
+    df, _ = _tracks()
+    df["lost"] = False
+    df.loc[(df.sequence_id == "a") & df.frame.isin([0, 1, 6]), "lost"] = True  # a: 4 of 7 frames left
+    df.loc[(df.sequence_id == "b") & (df.frame > 0), "lost"] = True         # b: 1 of 5 left: keeps all
+    kept = frame_features(df)
+    dropped = frame_features(df.sample(frac=1.0, random_state=1), lost_frames="drop")
+    np.testing.assert_array_equal(dropped["a"], kept["a"][2:6])
+    np.testing.assert_array_equal(dropped["b"], kept["b"])
+    assert frame_features(df.drop(columns=["lost"]), lost_frames="drop")["a"].shape == kept["a"].shape
+    with pytest.raises(ValueError, match="lost_frames"):
+        frame_features(df, lost_frames="skip")

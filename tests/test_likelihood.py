@@ -297,6 +297,19 @@ def test_particle_capsules_follow_forward_kinematics(skel):
         np.testing.assert_array_equal(caps.view(np.int64), alone.view(np.int64))
 
 
+
+@pytest.mark.parametrize("name", ["half", "full"])
+def test_state_capsules_equal_particle_capsules_bit_for_bit(name):
+    s = sk.get_skeleton(name)
+    L, R = lk.body_dimensions(70.0, 1.2)
+    rng = np.random.default_rng(11)
+    X = rng.uniform(-3 * np.pi, 5 * np.pi, (400, 2 + s.n_joints))
+    X[:40] = 0.0
+    X[40:80] = np.round(X[40:80] / (0.5 * np.pi)) * (0.5 * np.pi)
+    ref = lk.particle_capsules({j: X[:, 2 + i] for i, j in enumerate(s.joints)}, X[:, 0], X[:, 1], L, R, s)
+    np.testing.assert_array_equal(lk.state_capsules(X, L, R, s), ref)
+    np.testing.assert_array_equal(lk.state_capsules(np.asfortranarray(X[::3]), L, R, s), ref[::3])
+
 def test_bad_input_is_refused():
     frame = lk.prepare_frame(np.zeros((H, W), bool), 5.0)
     with pytest.raises(ValueError, match="shape"):

@@ -6,8 +6,8 @@ import pandas as pd
 import pytest
 
 from fqhma.fuzzy import quantity_space
-from fqhma.qnt import (QNTClassifier, build_qnt, cut_cycle, estimate_period, qnt_table, read_qnt, resample,
-                       sequences_from_states)
+from fqhma.qnt import (QNTClassifier, build_qnt, build_qnts, cut_cycle, estimate_period, qnt_table, read_qnt,
+                       resample, sequences_from_states)
 
 
 def test_resample_is_linear_interpolation_and_unwraps_angles():
@@ -133,6 +133,34 @@ def test_sequences_from_states_checks_parts():
     assert seqs[0]["normalized"].shape == (3, 2) and ids.n_frames.tolist() == [3]
     with pytest.raises(ValueError, match="exactly"):
         sequences_from_states(df.iloc[:-1], parts=[("hip", "orientation"), ("K", "translation")])
+
+
+def _states(T=8, lost=()):
+    rng = np.random.default_rng(4)
+    rows = []
+    for f in range(T):
+        for p, c in (("hip", "orientation"), ("knee", "orientation"), ("K", "translation")):
+            rows.append(dict(sequence_id="s", subject="x", activity="walk", environment="A", frame=f, part=p,
+                             component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.1),
+                             hip_speed=0.02 * f, lost=f in lost))
+    return pd.DataFrame(rows)
+
+
+def test_build_qnts_drops_lost_frames_as_if_they_were_never_there():
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample")
+    st = _states(lost=(0, 1, 5))
+    ids, X, _ = build_qnts(st, lost_frames="drop", **kw)
+    ids_ref, X_ref, _ = build_qnts(st[~st.lost].drop(columns="lost"), **kw)
+    np.testing.assert_array_equal(X, X_ref)
+    assert ids.n_frames.tolist() == [5]
+    _, X_keep, _ = build_qnts(st, lost_frames="keep", **kw)
+    _, X_all, _ = build_qnts(st.drop(columns="lost"), **kw)
+    np.testing.assert_array_equal(X_keep, X_all)
+    # fewer than two frames left: the sequence keeps them all
+    _, X_few, _ = build_qnts(_states(lost=range(1, 8)), lost_frames="drop", **kw)
+    np.testing.assert_array_equal(X_few, build_qnts(_states(), **kw)[1])
+    with pytest.raises(ValueError, match="lost_frames"):
+        build_qnts(st, lost_frames="skip", **kw)
 
 
 def test_quantity_space_positions_are_eq7():

@@ -52,14 +52,14 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
                 img = sk.to_image(pts[lm], tx, ty)
                 d[f"{lm}_x"], d[f"{lm}_y"] = img[:, 0], img[:, 1]
             d.update(ess=np.full(T, 100.0), log_likelihood=np.zeros(T), iou=np.full(T, 0.8),
-                     lost=np.zeros(T, bool))
+                     lost=(t % 7) == 3)  # some frames flagged lost: carried into the states
             rows.append(pd.DataFrame(d))
     return pd.concat(rows, ignore_index=True)
 
 
 def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
-           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "velocity": True, "angular_velocity": "frame",
+           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "hip_speed_weight": 1.0}}
     c = OmegaConf.create(cfg)
@@ -95,6 +95,9 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     assert len(st) == len(tracks) * P
     assert set(st["component"]) == {"orientation", "translation"}
     assert not st.isna().any().any()
+    flags = st.drop_duplicates(["sequence_id", "frame"]).merge(tracks, on=["sequence_id", "frame"],
+                                                               suffixes=("", "_track"))
+    assert flags["lost"].any() and (flags["lost"] == flags["lost_track"]).all()
     o = st[st.component == "orientation"]
     assert o["state"].between(1, 16).all() and st[st.component == "translation"]["state"].between(1, 12).all()
     # independent check of one orientation and one translation row against the track table
@@ -121,7 +124,7 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + 1)
     assert info["normalization"] == "resample" and len(info["features"]) == X.shape[2]
     assert list(ids.columns) == ["sequence_id", "subject", "activity", "environment", "n_frames"]
-    n_frames = tracks.groupby("sequence_id").size()
+    n_frames = (~tracks["lost"]).groupby(tracks["sequence_id"]).sum()  # qnt.lost_frames = drop
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
     # circular shifts align the random phases: leave-one-out recognition of the toy activities is perfect
     qnt_stage.run(_write_cfg(workdir, **{"tracking.skeleton": skeleton, "qnt.normalization": "shift",

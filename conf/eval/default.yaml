@@ -21,6 +21,9 @@ hmm:
   tol: 0.01
   # pseudocount added to expected emission counts (unseen symbols keep a non-zero probability).
   pseudocount: 0.1
+  # lost_frames (HMM and FHMM features): drop the frames the tracker flagged lost (it coasts there;
+  # a sequence keeps all if fewer than two would remain) | keep. The QNT's is qnt.lost_frames.
+  lost_frames: drop
 # Fuzzy HMM baseline (fqhma/baselines/fhmm.py), same states/codebook/iterations as `hmm`:
 fhmm:
   # Sugeno lambda values tried (> -1; 0 is the HMM), chosen by inner cross-validation on training subjects,

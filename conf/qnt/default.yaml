@@ -14,6 +14,9 @@ translation: tracked
 # QNT mean CCR %, tracked -> canonical: real Weizmann S2 (N=400) 65.8 -> 72.0,
 # all 10 actions 52.1 -> 56.2, real KTH S1 44.2 -> 45.3; synthetic (N=2000) s1 80.5 -> 76.6, s2 84.8 -> 86.9, s3 78.8 -> 79.5
 sides: canonical
+# lost_frames: drop (the frames the tracker flagged lost, where it coasts on its dynamics: a body out of
+# view, an empty silhouette; a sequence keeps all its frames if fewer than two would remain) | keep
+lost_frames: drop
 # velocity: append angular-velocity and mean hip-speed features (speed separates walk/jog/run)
 velocity: true
 # angular_velocity: mean (each joint's mean |omega| over the sequence, on every frame; best here) |

@@ -20,7 +20,7 @@ from fqhma.skeleton import SKELETONS
 _BODY = ("len_trunk", "len_thigh", "len_shank")
 
 
-def frame_features(tracks, joints=None) -> dict:
+def frame_features(tracks, joints=None, lost_frames: str = "keep") -> dict:
     """Per-frame features of every tracked sequence: ``sequence_id -> (T, D)`` float64, frames in order.
 
     Per frame: ``cos`` and ``sin`` of every joint angle (circular, so no cut at 0 = 2 pi), every joint
@@ -28,7 +28,11 @@ def frame_features(tracks, joints=None) -> dict:
     ``len_trunk + len_thigh + len_shank`` (1/frame), so that speed (walk, jog, run) is kept and
     image scale is not. ``tracks`` is the tracks table (pandas DataFrame, columns as in
     docs/architecture.md); ``joints`` defaults to those of the ``full`` skeleton present in it.
+    ``lost_frames``: ``keep``, or ``drop`` the frames the tracker flagged ``lost`` (it coasts there),
+    unless fewer than two of a sequence's frames would remain (then it keeps all).
     """
+    if lost_frames not in ("drop", "keep"):
+        raise ValueError(f"lost_frames {lost_frames!r} unknown: allowed drop, keep")
     if joints is None:
         joints = [j for j in SKELETONS["full"].joints if j in tracks.columns]
     need = ["sequence_id", "frame", "tx_vel", "ty_vel", *_BODY, *joints, *(f"{j}_vel" for j in joints)]
@@ -45,7 +49,14 @@ def frame_features(tracks, joints=None) -> dict:
     feats = np.concatenate([np.cos(ang), np.sin(ang), vel, hip], axis=1)
     ids = t["sequence_id"].to_numpy()
     starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
-    return {ids[s]: f for s, f in zip(starts, np.split(feats, starts[1:]))}
+    out = {ids[s]: f for s, f in zip(starts, np.split(feats, starts[1:]))}
+    if lost_frames == "drop" and "lost" in t.columns:
+        lost = dict(zip(ids[starts], np.split(t["lost"].to_numpy(bool), starts[1:])))
+        for sid, f in out.items():
+            keep = ~lost[sid]
+            if keep.sum() >= 2:
+                out[sid] = f[keep]
+    return out
 
 
 @functools.lru_cache(maxsize=1)
