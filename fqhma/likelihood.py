@@ -322,25 +322,38 @@ def state_capsules(X: np.ndarray, lengths: dict, radii: dict, skeleton: sk.Skele
     """:func:`particle_capsules` of states ``X`` (P, 2 + joints): ``tx, ty`` (image px), then the
     joint angles (radians) in ``skeleton.joints`` order; the directions are computed in a numba
     kernel (same operations, same order: identical results), not by way of a dict of arrays."""
-    X = np.ascontiguousarray(X, dtype=float)
+    return state_capsules_with(state_capsule_plan(lengths, radii, skeleton), X)
+
+
+def state_capsule_plan(lengths: dict, radii: dict, skeleton: sk.Skeleton) -> tuple:
+    """The constants :func:`state_capsules_with` needs for one body (lengths, radii px) and skeleton:
+    computed once per body by a caller that draws it often (the tracker)."""
     caps = sk.capsules(skeleton)
     segs, start, end, width_keys, s_index = _capsule_layout(caps)
-    plan = _STATE_PLANS.get((caps, skeleton.joints))
-    if plan is None:
+    key = (caps, skeleton.joints)
+    dirs = _STATE_PLANS.get(key)
+    if dirs is None:
         rows = list(segs) + ["trunk"]  # the last row: the trunk's direction again (the neck's)
         terms = [_DIRECTION_TERMS[r] for r in rows]
-        plan = (np.array([-1 if t[0] is None else rows.index(t[0]) for t in terms], np.int64),
+        dirs = (np.array([-1 if t[0] is None else rows.index(t[0]) for t in terms], np.int64),
                 np.array([t[1] for t in terms]), np.array([2 + skeleton.joints.index(t[2]) for t in terms], np.int64),
                 np.array([t[3] for t in terms]), np.array([t[4] for t in terms]))
-        _STATE_PLANS[(caps, skeleton.joints)] = plan
-    P = X.shape[0]
-    phi = np.empty((len(segs) + 1, P))
-    _directions_kernel(X, *plan, phi)
+        _STATE_PLANS[key] = dirs
     length = np.array([lengths[wk] for wk in width_keys], dtype=float)
     radius = np.array([radii[wk] for wk in width_keys], dtype=float)
-    out = np.empty((P, len(width_keys) + 1, 5))
+    return (dirs, start, end, length, radius, s_index, float(lengths["neck"]), float(lengths["head_radius"]))
+
+
+def state_capsules_with(plan: tuple, X: np.ndarray) -> np.ndarray:
+    """:func:`state_capsules` with the body's constants from :func:`state_capsule_plan`."""
+    dirs, start, end, length, radius, s_index, neck, head_radius = plan
+    X = np.ascontiguousarray(X, dtype=float)
+    P = X.shape[0]
+    phi = np.empty((start.shape[0] + 1, P))
+    _directions_kernel(X, *dirs, phi)
+    out = np.empty((P, start.shape[0] + 1, 5))
     _capsules_kernel(phi, np.ascontiguousarray(X[:, 0]), np.ascontiguousarray(X[:, 1]), start, end, length,
-                     radius, s_index, float(lengths["neck"]), float(lengths["head_radius"]), out)
+                     radius, s_index, neck, head_radius, out)
     return out
 
 

@@ -366,6 +366,7 @@ class BodyModel:
         self._prior_free = np.array([p[2] for p in prior], float)
         self._prior_tilt = np.array([p[3] for p in prior], float)
         self._plans = {}  # local-search candidate layouts (:func:`_limb_plan`)
+        self._capsule_plan = None  # the drawing's constants (fqhma.likelihood.state_capsule_plan)
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
 
@@ -377,7 +378,9 @@ class BodyModel:
         return {j: X[:, 2 + i] for i, j in enumerate(self.skeleton.joints)}
 
     def capsules(self, X: np.ndarray) -> np.ndarray:
-        return lk.state_capsules(X, self.lengths, self.radii, self.skeleton)
+        if self._capsule_plan is None:
+            self._capsule_plan = lk.state_capsule_plan(self.lengths, self.radii, self.skeleton)
+        return lk.state_capsules_with(self._capsule_plan, X)
 
     def landmarks_image(self, X: np.ndarray) -> dict:
         """Landmark -> (P, 2) image pixels (y down), including ``H`` and ``Hd``."""
