@@ -181,6 +181,7 @@ qnt:
   angular_velocity_scale: 0.3
   hip_speed_scale: 0.25
   velocity_weight: 2.0
+  arm_velocity_weight: 0.0
   hip_speed_weight: 4.0
 eval:
   seed: 0

@@ -19,7 +19,7 @@ angular velocity (rad/frame), per frame mapped to ``0.5 + 0.5 clip(omega / angul
 -1, 1)`` (``qnt.angular_velocity = frame``) or as the sequence's mean absolute value ``clip(mean
 |omega| / angular_velocity_scale, 0, 1)`` repeated on every frame (``mean``), and the sequence's mean
 hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)`` repeated on every frame;
-each block multiplied by its weight. Recognition: nearest template with the Euclidean metric on
+each block multiplied by its weight (the angular velocities' may be one per joint). Recognition: nearest template with the Euclidean metric on
 these arrays; score of a class = minus the distance to its nearest template.
 """
 from __future__ import annotations
@@ -294,7 +294,8 @@ def canonical_sides(seq: dict, parts) -> dict:
 
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
-               sides: str = "tracked", lost_frames: str = "keep", **velocity_kw):
+               sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
+               **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -305,7 +306,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     ``drop`` the frames the tracker flagged lost (it coasts there: no evidence of the motion), unless
     fewer than two frames would remain (then the sequence keeps all; see :func:`drop_lost`).
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
-    angular_velocity_mode``.
+    angular_velocity_mode``; ``arm_velocity_weight`` replaces ``velocity_weight`` for the arms' joints
+    (shoulders, elbows; None: the same), whose tracked velocities are mostly the tracker's noise.
     """
     if translation not in TRANSLATIONS:
         raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
@@ -324,12 +326,16 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         raise ValueError(f"states table has unknown components {sorted(set(comp))}")
     periodic = comp == "orientation"
     n_states = np.where(periodic, r, s)
+    joints = [p for p, c in parts if c == "orientation"]
+    if arm_velocity_weight is not None:
+        w = float(velocity_kw.pop("velocity_weight", 1.0))
+        velocity_kw["velocity_weight"] = np.array(
+            [arm_velocity_weight if j.rstrip("2") in ("shoulder", "elbow") else w for j in joints])
     X = np.stack([
         build_qnt(q["normalized"], periodic, n_states, kappa0=kappa0, m=m, normalization=normalization,
                   angular_velocity=q["velocity"][:, periodic] if velocity else None,
                   hip_speed=q["hip_speed"] if velocity else None, **velocity_kw)
         for q in seqs]) if seqs else np.zeros((0, m, 0), np.float32)
-    joints = [p for p, c in parts if c == "orientation"]
     if translation == "kinematics" and len(X):
         ost = {p: np.rint(X[:, :, k].astype(float) * r).astype(int) for k, (p, c) in enumerate(parts) if periodic[k]}
         lms = [p for p, c in parts if c == "translation"]

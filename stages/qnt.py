@@ -2,7 +2,7 @@
 
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
 ``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
-angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight``).
+angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight``).
 """
 from __future__ import annotations
 
@@ -35,6 +35,9 @@ def qnt_params(cfg) -> dict:
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
     for key in ("velocity_weight", "hip_speed_weight"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
+    arm = require(cfg, "qnt.arm_velocity_weight", lambda v: v is None or (is_num(v) and v >= 0),
+                  "null (= velocity_weight) or a number >= 0")
+    p["arm_velocity_weight"] = None if arm is None else float(arm)
     return p
 
 
@@ -64,7 +67,8 @@ def run(cfg) -> None:
             "sides": p["sides"], "lost_frames": p["lost_frames"],
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
-                                                     "hip_speed_scale", "velocity_weight", "hip_speed_weight")}}
+                                                     "hip_speed_scale", "velocity_weight", "arm_velocity_weight",
+                                                     "hip_speed_weight")}}
     write_parquet(QNT, qnt_table(ids, X, features, info))
     log.info("qnt: %d sequences -> %s (m=%d, F=%d, %s)", len(ids), QNT, p["m"], X.shape[-1],
              json.dumps(p))

@@ -163,6 +163,27 @@ def test_build_qnts_drops_lost_frames_as_if_they_were_never_there():
         build_qnts(st, lost_frames="skip", **kw)
 
 
+def test_arm_velocity_weight_scales_only_the_arms_velocity_features():
+    rows = []
+    rng = np.random.default_rng(8)
+    parts = [("shoulder", "orientation"), ("hip", "orientation"), ("elbow2", "orientation"), ("K", "translation")]
+    for f in range(10):
+        for p, c in parts:
+            rows.append(dict(sequence_id="s", subject="x", activity="wave1", environment="A", frame=f, part=p,
+                             component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.2), hip_speed=0.01))
+    st = pd.DataFrame(rows)
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean",
+              velocity_weight=2.0)
+    _, X, names = build_qnts(st, **kw)
+    _, X_same, _ = build_qnts(st, arm_velocity_weight=None, **kw)
+    _, X_arm, _ = build_qnts(st, arm_velocity_weight=0.5, **kw)
+    np.testing.assert_array_equal(X_same, X)
+    col = {n: k for k, n in enumerate(names)}
+    for n in names:
+        want = X[..., col[n]] * (0.25 if n in ("shoulder.velocity", "elbow2.velocity") else 1.0)
+        np.testing.assert_allclose(X_arm[..., col[n]], want, rtol=1e-6)
+
+
 def test_quantity_space_positions_are_eq7():
     qs = quantity_space(16)
     assert np.allclose(qs.position(np.arange(1, 17)), np.arange(1, 17) / 16)

@@ -61,7 +61,7 @@ def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
            "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
-                   "hip_speed_scale": 0.25, "velocity_weight": 1.0, "hip_speed_weight": 1.0}}
+                   "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0}}
     c = OmegaConf.create(cfg)
     for k, v in over.items():
         OmegaConf.update(c, k, v)

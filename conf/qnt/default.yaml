@@ -29,5 +29,12 @@ angular_velocity_scale: 0.3
 hip_speed_scale: 0.25
 # velocity_weight: multiplies the angular-velocity features in the Euclidean metric; >= 0
 velocity_weight: 2.0
+# arm_velocity_weight: replaces velocity_weight for the arms' joints (shoulders, elbows); null = the same.
+# Their tracked velocities are mostly the tracker's noise (fast proposals, arms hidden by the trunk).
+# Chosen by leave-one-subject-out recognition on the synthetic N=400 tracks (as the other defaults):
+# arm weight 2 -> 1 -> 0.5 -> 0.25 -> 0: s1 90.7 -> 94.4 -> 96.3 -> 96.3 -> 96.3, s2 89.8 -> 91.7 -> 94.4
+# -> 95.4 -> 96.3, s3 86.7 -> 88.9 -> 91.1 -> 91.1 -> 91.1 (real Weizmann S2, same protocol, for
+# information: 59.1 -> 81.3 -> 84.1 -> 81.3 -> 81.3)
+arm_velocity_weight: 0.0
 # hip_speed_weight: multiplies the hip-speed feature (repeated on all m frames); >= 0
 hip_speed_weight: 4.0
