@@ -56,3 +56,4 @@ refine_by: limb           # (coordinate -> limb, same data: hip 7.5 -> 5.8, knee
 smooth: 7                 # frames (odd): Savitzky-Golay smoothing of the estimates over past and future frames, velocities from its derivative (0 = off: the filter's estimates as they are)
 smooth_order: 2           # polynomial order of that smoothing (< smooth)
 arm_proposals: true       # each frame, the best particle's arms are also tried on the arms the silhouette shows and the model leaves uncovered (two-link fits to each side's farthest pixels): fast waves and raised arms outrun the dynamics
+                          # (189 synthetic sequences, N=400, with prior.shoulder_tilt and init.height: sequence, against neither: elbows 36/38 -> 19/20 deg, hip/knee 6.6/8.4 -> 6.2/7.2 deg; costs about 5 % of the frame rate)
