@@ -77,6 +77,7 @@ def test_cross_environment_set(workdir, monkeypatch):
     ("methods", ["qnt", "svm"], "eval.methods"),
     ("fhmm.lambdas", [-1.0], "eval.fhmm.lambdas"),
     ("hmm.codebook_size", 1, "eval.hmm.codebook_size"),
+    ("hmm.lost_frames", "skip", "eval.hmm.lost_frames"),
 ])
 def test_validates_before_any_work(tmp_path, monkeypatch, key, value, match):
     monkeypatch.chdir(tmp_path)  # no data here: a ConfigError, not a missing file, proves the order

@@ -158,7 +158,8 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
                                        ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
-                                       ("qnt.translation", "fuzzy"),
+                                       ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"),
+                                       ("qnt.arm_velocity_weight", -0.5),
                                        ("qnt.hip_speed_scale", 0), ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage
