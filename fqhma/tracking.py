@@ -33,6 +33,7 @@ silhouette falls below a threshold. The output never contains NaN.
 """
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field, fields, replace
 
@@ -135,7 +136,7 @@ class PriorParams:
     shoulder: float | None = None  # rad: free deviation of an upper arm from hanging down
     elbow: float | None = 2.0      # rad: free elbow flexion
     scale: float = 0.25            # rad of excess that costs one nat
-    shoulder_tilt: float = 0.3     # nats an upper arm pays pointing up rather than down, (1 - cos)/2
+    shoulder_tilt: float = 0.3     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
 
     def __post_init__(self):
         for k in ("hip", "knee", "shoulder", "elbow"):
@@ -459,6 +460,8 @@ def sequence_height(masks: np.ndarray, frames, percentile: float = 75.0, head_wi
     (a stride or a bend makes a frame's silhouette shorter than the body)."""
     hs = []
     for t in frames:
+        if not masks[t].any():
+            continue
         top, bottom, _, _ = bounding_box(masks[t])
         box = bottom - top + 1
         run = head_width * box
@@ -467,6 +470,8 @@ def sequence_height(masks: np.ndarray, frames, percentile: float = 75.0, head_wi
         radius = sk.PROPORTIONS["head_radius"] * box
         depth = radius - np.sqrt(max(radius * radius - 0.25 * run * run, 0.0))
         hs.append(bottom - head_top(masks[t], run) + depth + 1)
+    if not hs:
+        raise ValueError("body height: none of the frames has a silhouette pixel")
     return float(np.percentile(hs, percentile))
 
 
@@ -613,8 +618,9 @@ def _arm_layout(skeleton: sk.Skeleton):
 
 
 def arm_targets(caps: np.ndarray, model: BodyModel, frame: lk.Frame, min_pixels: float) -> list:
-    """Where the silhouette shows an arm that the model (its capsules ``caps`` (C, 5)) leaves
-    uncovered: per side of the trunk's axis at most one wrist target ``(x, y)`` (image px).
+    """Where the silhouette shows an arm beyond the model's trunk, head and legs (the model's capsules
+    ``caps`` (C, 5), its arms left out: the search then also sees an arm the model already covers):
+    per side of the trunk's axis at most one wrist target ``(x, y)`` (image px).
 
     The silhouette pixels within an arm's reach of the shoulder ``S``, more than an arm's width away
     from the model without its arms (along the model's flanks the silhouette is its width's error, not
@@ -694,6 +700,17 @@ def _arm_configurations(S, target, l1: float, l2: float):
     return out
 
 
+def _set_arm(x: np.ndarray, arm, pu: float, pl: float, pt: float) -> None:
+    """Set in state ``x`` the joints of ``arm`` ``(shoulder index, elbow index, second side?)`` so that
+    its upper arm and forearm point along ``pu`` and ``pl`` (absolute directions, radians) with the
+    trunk at ``pt``: fqhma.skeleton.segment_directions solved for the joints (not wrapped)."""
+    i, j, second = arm
+    if second:
+        x[i], x[j] = pt - pu - 0.5 * np.pi, pu - pl + np.pi
+    else:
+        x[i], x[j] = pu - pt - 0.5 * np.pi, pl - pu + np.pi
+
+
 def arm_proposals(x: np.ndarray, score: float, model: BodyModel, frame: lk.Frame,
                   min_fraction: float = 0.5):
     """``x`` with its arms moved onto the arms the silhouette shows and the model misses, when that
@@ -717,14 +734,7 @@ def arm_proposals(x: np.ndarray, score: float, model: BodyModel, frame: lk.Frame
     _, wrist = _arm_layout(model.skeleton)
     pt = x[names.index("trunk")]
     configs = [_arm_configurations(S, t, l1, l2) for t in targets]
-
-    def set_arm(X, arm, pu, pl):
-        i, j, second = arm
-        if second:
-            X[..., i], X[..., j] = pt - pu - 0.5 * np.pi, pu - pl + np.pi
-        else:
-            X[..., i], X[..., j] = pu - pt - 0.5 * np.pi, pl - pu + np.pi
-
+    set_arm = functools.partial(_set_arm, pt=pt)
     cands = []
     for arm in arms:
         for cf in configs:
@@ -1053,7 +1063,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             if params.refine_by == "limb":
                 x_ref, stats_ref, ll_ref = limb_search(x_start, model, frame, params.refine)
             else:
-                x_ref = local_sweeps(X[b], model, frame, params.refine)
+                x_ref = local_sweeps(x_start, model, frame, params.refine)
                 stats_ref = model.stats(x_ref[None], frame)[0]
                 ll_ref = model.score(stats_ref[None], x_ref[None], frame)[0]
             X[k], V[k] = x_ref, v_start + (x_ref - x_start)

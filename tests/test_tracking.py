@@ -455,6 +455,11 @@ def test_sequence_height_ignores_arms_raised_above_the_head():
     sole = model.radii["shank"]  # the shank's round end reaches below the ankle
     assert boxed > 1.15 * h
     assert abs(seq - (h + sole)) <= 1.5
+    # empty frames (possible with min_area 0) are skipped; none with a pixel is a clear error
+    blank = np.zeros_like(masks[:1])
+    assert tr.sequence_height(np.concatenate([blank, masks]), np.arange(len(masks) + 1)) == seq
+    with pytest.raises(ValueError, match="silhouette pixel"):
+        tr.sequence_height(np.concatenate([blank, blank]), np.arange(2))
     with pytest.raises(ValueError, match="init.height"):
         tr.InitParams(height="tallest")
 
@@ -494,3 +499,42 @@ def test_arm_proposals_find_a_raised_arm_the_state_misses(second):
     # nothing left uncovered: the state comes back unchanged
     y2, s2 = tr.arm_proposals(truth, model.loglik(truth[None], frame)[0], model, frame)
     np.testing.assert_array_equal(y2, truth)
+
+
+@pytest.mark.parametrize("second", [False, True])
+def test_set_arm_puts_that_arms_own_wrist_on_the_target(second):
+    """Each arm's joint angles from absolute directions, checked by forward kinematics of that arm."""
+    rng = np.random.default_rng(5)
+    model = tr.BodyModel(FULL, 70.0, tr.TrackerParams())
+    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
+    si, ei = (2 + FULL.joint_index(j + ("2" if second else "")) for j in ("shoulder", "elbow"))
+    for _ in range(30):
+        x = _standing(model)
+        x[2] = rng.uniform(0.7 * np.pi, 1.3 * np.pi)  # a leaning trunk
+        S = model.landmarks_image(x[None])["S"][0]
+        ang, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.4, 0.95) * (l1 + l2)
+        target = S + r * np.array([np.sin(ang), np.cos(ang)])
+        for pu, pl in tr._arm_configurations(S, target, l1, l2)[1:]:
+            y = x.copy()
+            tr._set_arm(y, (si, ei, second), pu, pl, x[2])
+            wrist = model.landmarks_image(y[None])["W2" if second else "W"][0]
+            np.testing.assert_allclose(wrist, target, atol=1e-9)
+
+
+@pytest.mark.parametrize("refine_by", ["limb", "coordinate"])
+def test_tracker_takes_the_raised_arm_at_rest_with_either_local_search(refine_by):
+    """A silhouette with an arm raised, a manual start with both arms hanging: the first frame's
+    estimate (best particle) has the arm up, and the jump is not taken for a velocity."""
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    truth = _standing(model, shoulder=1.2 * np.pi)
+    masks = np.stack([_render(model, truth)] * 3)
+    start = _standing(model)
+    pose = {n: float(v) for n, v in zip(model.names, start)}
+    pose["height"] = 80.0
+    p = tr.TrackerParams(particles=30, refine_by=refine_by, estimate="map", smooth=0,
+                         init=tr.InitParams(pose=pose, spread=0.0))
+    out = tr.track_sequence(masks, p, 0)
+    raised = model.landmarks_image(truth[None])["W"][0]
+    got = [np.array([out[f"{w}_x"][0], out[f"{w}_y"][0]]) for w in ("W", "W2")]
+    assert min(np.hypot(*(g - raised)) for g in got) < 3.0
+    assert max(abs(out[f"{j}_vel"][0]) for j in ("shoulder", "elbow", "shoulder2", "elbow2")) < 0.3
