@@ -609,12 +609,19 @@ def local_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, 
     return x
 
 
+_ARM_LAYOUTS: dict = {}
+
+
 def _arm_layout(skeleton: sk.Skeleton):
-    """Capsule indices (fqhma.skeleton.capsules order) of the arms, and of the forearm of each arm."""
-    caps = sk.capsules(skeleton)
-    arm = [c for c, (k, _, _) in enumerate(caps) if k in ("upper_arm", "forearm")]
-    wrist = {b: c for c, (k, _, b) in enumerate(caps) if k == "forearm"}
-    return np.array(arm, np.int64), wrist
+    """Capsule indices (fqhma.skeleton.capsules order) of the arms, and of the forearm of each arm
+    (by the wrist it ends at); computed once per skeleton (the tracker asks every frame)."""
+    lay = _ARM_LAYOUTS.get(skeleton.name)
+    if lay is None:
+        caps = sk.capsules(skeleton)
+        arm = [c for c, (k, _, _) in enumerate(caps) if k in ("upper_arm", "forearm")]
+        wrist = {b: c for c, (k, _, b) in enumerate(caps) if k == "forearm"}
+        lay = _ARM_LAYOUTS[skeleton.name] = (np.array(arm, np.int64), wrist)
+    return lay
 
 
 def arm_targets(caps: np.ndarray, model: BodyModel, frame: lk.Frame, min_pixels: float) -> list:
