@@ -259,12 +259,19 @@ _SIDE_PAIRS = (("shoulder", "shoulder2"), ("elbow", "elbow2"), ("E", "E2"), ("W"
                ("hip", "hip2"), ("knee", "knee2"), ("K", "K2"), ("A", "A2"))
 
 
+def observed_frames(lost) -> np.ndarray:
+    """Which frames of one sequence count as observed motion, from the tracker's ``lost`` flags (T,):
+    the frames not lost, or all of them when fewer than two would remain (a template or an HMM needs
+    frames, and such a track says nothing anyway). Shared by the QNT and the HMM features."""
+    keep = ~np.asarray(lost, bool)
+    return keep if keep.sum() >= 2 else np.ones_like(keep)
+
+
 def drop_lost(seq: dict) -> dict:
-    """A sequence's arrays (:func:`sequences_from_states`) without the frames flagged ``lost``; all of
-    them when fewer than two would remain (a template needs frames, and such a track says nothing
-    anyway)."""
-    keep = ~np.asarray(seq["lost"], bool)
-    if keep.all() or keep.sum() < 2:
+    """A sequence's arrays (:func:`sequences_from_states`) without the frames flagged ``lost``
+    (:func:`observed_frames`)."""
+    keep = observed_frames(seq["lost"])
+    if keep.all():
         return seq
     return {k: (v[keep] if isinstance(v, np.ndarray) and v.shape[:1] == keep.shape else v) for k, v in seq.items()}
 

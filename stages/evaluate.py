@@ -55,7 +55,9 @@ def _validate(cfg, set_name):
             "pseudocount": require(cfg, "eval.hmm.pseudocount", lambda x: is_num(x) and x > 0, "a number > 0"),
             "seed": v["seed"],
         }
-        v["lost_frames"] = require(cfg, "eval.hmm.lost_frames", lambda x: x in ("drop", "keep"), "drop | keep")
+        from fqhma.qnt import LOST_FRAMES
+
+        v["lost_frames"] = require(cfg, "eval.hmm.lost_frames", lambda x: x in LOST_FRAMES, " | ".join(LOST_FRAMES))
     if "fhmm" in v["methods"]:
         v["fhmm"] = {
             "lambdas": list(require(cfg, "eval.fhmm.lambdas", lambda a: len(a) >= 1 and all(is_num(x) and x > -1 for x in a),

@@ -29,10 +29,12 @@ def frame_features(tracks, joints=None, lost_frames: str = "keep") -> dict:
     image scale is not. ``tracks`` is the tracks table (pandas DataFrame, columns as in
     docs/architecture.md); ``joints`` defaults to those of the ``full`` skeleton present in it.
     ``lost_frames``: ``keep``, or ``drop`` the frames the tracker flagged ``lost`` (it coasts there),
-    unless fewer than two of a sequence's frames would remain (then it keeps all).
+    unless fewer than two of a sequence's frames would remain (:func:`fqhma.qnt.observed_frames`).
     """
-    if lost_frames not in ("drop", "keep"):
-        raise ValueError(f"lost_frames {lost_frames!r} unknown: allowed drop, keep")
+    from fqhma.qnt import LOST_FRAMES, observed_frames
+
+    if lost_frames not in LOST_FRAMES:
+        raise ValueError(f"lost_frames {lost_frames!r} unknown: allowed {', '.join(LOST_FRAMES)}")
     if joints is None:
         joints = [j for j in SKELETONS["full"].joints if j in tracks.columns]
     need = ["sequence_id", "frame", "tx_vel", "ty_vel", *_BODY, *joints, *(f"{j}_vel" for j in joints)]
@@ -52,10 +54,7 @@ def frame_features(tracks, joints=None, lost_frames: str = "keep") -> dict:
     out = {ids[s]: f for s, f in zip(starts, np.split(feats, starts[1:]))}
     if lost_frames == "drop" and "lost" in t.columns:
         lost = dict(zip(ids[starts], np.split(t["lost"].to_numpy(bool), starts[1:])))
-        for sid, f in out.items():
-            keep = ~lost[sid]
-            if keep.sum() >= 2:
-                out[sid] = f[keep]
+        out = {sid: f[observed_frames(lost[sid])] for sid, f in out.items()}
     return out
 
 
