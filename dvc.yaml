@@ -69,6 +69,7 @@ stages:
       - stages/track.py
       - stages/_common.py
       - fqhma/tracking.py
+      - fqhma/proposals.py
       - fqhma/likelihood.py
       - fqhma/skeleton.py
       - fqhma/silhouettes.py
@@ -97,6 +98,8 @@ stages:
       - tracking.smooth
       - tracking.smooth_order
       - tracking.arm_proposals
+      - tracking.leg_proposals
+      - tracking.root_proposals
     outs:
       - data/tracks.parquet
 

@@ -165,6 +165,8 @@ tracking:
   smooth: 7
   smooth_order: 2
   arm_proposals: true
+  leg_proposals: true
+  root_proposals: true
 circle:
   r: 16
   s: 12

@@ -81,7 +81,8 @@ def main():
     configs = [("default", {}), ("plain (refine 0)", {"refine": 0}),
                ("partitioned", {"refine": 0, "partitioned": True})]
     for (label, kw), n in ((c, n) for c in configs for n in (400, 800, 2000)):
-        p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose), **kw)
+        # facing right, as the walk is: the pipeline's automatic start always fixes a facing
+        p = tr.TrackerParams(particles=n, init=tr.InitParams(pose=pose, facing="right"), **kw)
         # likelihood evaluations per frame, counted on one run: the loop would do as many
         count = [0]
         orig = lk.render_stats

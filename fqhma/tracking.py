@@ -9,10 +9,12 @@ joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the 
 Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
 two joints on a small grid, the torso's coordinates one at a time), and the result replaces the
 weakest particle (a hybrid of condensation and local optimisation, as in "smart" particle filters;
-``refine: 0`` is plain condensation). Before that search (default) the best particle's arms are
-also tried on the arms the silhouette shows and the model leaves uncovered (:func:`arm_proposals`:
-two-link fits to the farthest uncovered pixels on each side of the trunk): a wave outruns the
-dynamics, and a thin arm is a needle no grid finds. Weights are the likelihood times a soft pose
+``refine: 0`` is plain condensation). Before that search (default) the best particle is also tried
+with data-driven jumps (:mod:`fqhma.proposals`): its arms on the arms the silhouette shows and the
+model leaves uncovered (a wave outruns the dynamics, and a thin arm is a needle no grid finds), a
+leg on an uncovered foot (a shank kicked back), and its hip moved with the feet and shoulders held
+(a crouch bends hip, knees and trunk at once, which no search of one limb at a time follows).
+Weights are the likelihood times a soft pose
 prior (a joint bent past a free range pays a quadratic penalty, an upper arm a small tilt towards
 hanging, :class:`PriorParams`): a silhouette alone cannot tell a leg folded away behind the body
 from one overlapping the other leg, nor where an arm hidden by the trunk points. Finally (default) the
@@ -33,7 +35,6 @@ silhouette falls below a threshold. The output never contains NaN.
 """
 from __future__ import annotations
 
-import functools
 import json
 from dataclasses import dataclass, field, fields, replace
 
@@ -42,6 +43,7 @@ import numpy as np
 
 from fqhma import likelihood as lk
 from fqhma import skeleton as sk
+from fqhma.proposals import arm_proposals, leg_proposals, root_proposals
 
 #: Keys of ``len_<k>`` columns.
 LENGTH_KEYS = ("trunk", "upper_arm", "forearm", "thigh", "shank", "head_radius", "neck")
@@ -177,7 +179,9 @@ class TrackerParams:
     layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
     smooth: int = 7                  # Savitzky-Golay window (frames, odd) over the estimates (0 = off)
     smooth_order: int = 2            # its polynomial order (< smooth)
-    arm_proposals: bool = True       # arms moved onto the silhouette's uncovered arms (arm_proposals)
+    arm_proposals: bool = True       # arms moved onto the silhouette's uncovered arms (fqhma.proposals)
+    leg_proposals: bool = True       # a leg moved onto the silhouette's uncovered foot (fqhma.proposals)
+    root_proposals: bool = True      # hip moved / trunk turned with the limbs held (fqhma.proposals)
 
     def __post_init__(self):
         if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
@@ -197,8 +201,9 @@ class TrackerParams:
         if self.smooth and not (isinstance(self.smooth_order, (int, np.integer))
                                 and 0 <= self.smooth_order < self.smooth):
             raise ValueError(f"smooth_order = {self.smooth_order!r} must be an integer in [0, smooth)")
-        if not isinstance(self.arm_proposals, (bool, np.bool_)):
-            raise ValueError(f"arm_proposals = {self.arm_proposals!r} must be true or false")
+        for name in ("arm_proposals", "leg_proposals", "root_proposals"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be true or false")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
 
@@ -609,168 +614,6 @@ def local_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, 
     return x
 
 
-_ARM_LAYOUTS: dict = {}
-
-
-def _arm_layout(skeleton: sk.Skeleton):
-    """Capsule indices (fqhma.skeleton.capsules order) of the arms, and of the forearm of each arm
-    (by the wrist it ends at); computed once per skeleton (the tracker asks every frame)."""
-    lay = _ARM_LAYOUTS.get(skeleton.name)
-    if lay is None:
-        caps = sk.capsules(skeleton)
-        arm = [c for c, (k, _, _) in enumerate(caps) if k in ("upper_arm", "forearm")]
-        wrist = {b: c for c, (k, _, b) in enumerate(caps) if k == "forearm"}
-        lay = _ARM_LAYOUTS[skeleton.name] = (np.array(arm, np.int64), wrist)
-    return lay
-
-
-def arm_targets(caps: np.ndarray, model: BodyModel, frame: lk.Frame, min_pixels: float) -> list:
-    """Where the silhouette shows an arm beyond the model's trunk, head and legs (the model's capsules
-    ``caps`` (C, 5), its arms left out: the search then also sees an arm the model already covers):
-    per side of the trunk's axis at most one wrist target ``(x, y)`` (image px).
-
-    The silhouette pixels within an arm's reach of the shoulder ``S``, more than an arm's width away
-    from the model without its arms (along the model's flanks the silhouette is its width's error, not
-    an arm), are split by the side of the trunk's axis they lie on; a side with at least
-    ``min_pixels`` of them gives a target: the mean of its pixels in the farthest decile of distance
-    from ``S`` (the hand).
-    """
-    arm, _ = _arm_layout(model.skeleton)
-    body = np.delete(caps, arm, axis=0)
-    body[:, 4] += 2.0 * model.radii["upper_arm"]
-    reach = model.lengths["upper_arm"] + model.lengths["forearm"]
-    Hx, Hy, Sx, Sy = caps[0, :4]  # the trunk's capsule runs from the hip H to the shoulder S
-    d_hi = 1.05 * reach
-    side_len = int(2 * d_hi) + 3
-    out = np.empty((side_len * side_len, 2))
-    n = _free_arm_pixels(frame.mask, body, Sx, Sy, 0.5 * model.lengths["upper_arm"], d_hi, out)
-    dx, dy = out[:n, 0], out[:n, 1]
-    d = np.hypot(dx, dy)
-    side = np.sign((Sx - Hx) * dy - (Sy - Hy) * dx)
-    targets = []
-    for sgn in (-1.0, 1.0):
-        on = side == sgn
-        if on.sum() < min_pixels:
-            continue
-        far = d[on] >= np.quantile(d[on], 0.9)
-        targets.append(np.array([Sx + dx[on][far].mean(), Sy + dy[on][far].mean()]))
-    return targets
-
-
-@nb.njit(cache=True)
-def _free_arm_pixels(mask, body, Sx, Sy, d_lo, d_hi, out):
-    """Offsets ``(dx, dy)`` from ``(Sx, Sy)`` of the ``mask`` pixels at a distance in ``(d_lo, d_hi]``
-    outside every capsule of ``body`` (C, 5) (a pixel centre within a capsule's radius of its segment
-    is inside, as :func:`fqhma.likelihood.rasterize`), into ``out``; returns their number."""
-    H, W = mask.shape
-    i0, i1 = max(0, int(np.floor(Sy - d_hi))), min(H - 1, int(np.ceil(Sy + d_hi)))
-    j0, j1 = max(0, int(np.floor(Sx - d_hi))), min(W - 1, int(np.ceil(Sx + d_hi)))
-    n = 0
-    for i in range(i0, i1 + 1):
-        for j in range(j0, j1 + 1):
-            if not mask[i, j]:
-                continue
-            dx, dy = j - Sx, i - Sy
-            d2 = dx * dx + dy * dy
-            if d2 <= d_lo * d_lo or d2 > d_hi * d_hi:
-                continue
-            inside = False
-            for c in range(body.shape[0]):
-                ax, ay, ex, ey, r = body[c, 0], body[c, 1], body[c, 2], body[c, 3], body[c, 4]
-                vx, vy = ex - ax, ey - ay
-                L2 = vx * vx + vy * vy
-                t = 0.0
-                if L2 > 0:
-                    t = min(max(((j - ax) * vx + (i - ay) * vy) / L2, 0.0), 1.0)
-                qx, qy = j - ax - t * vx, i - ay - t * vy
-                if qx * qx + qy * qy <= r * r:
-                    inside = True
-                    break
-            if not inside:
-                out[n, 0], out[n, 1] = dx, dy
-                n += 1
-    return n
-
-
-def _arm_configurations(S, target, l1: float, l2: float):
-    """Absolute directions ``(phi upper arm, phi forearm)`` (radians, fqhma.skeleton's convention) of
-    the two-link arm from ``S`` reaching ``target`` (image px): both elbow solutions, and straight."""
-    vx, vy = target[0] - S[0], target[1] - S[1]
-    theta = np.arctan2(vx, vy)  # image (dx, dy) -> phi: 0 down, pi/2 image right
-    r = float(np.clip(np.hypot(vx, vy), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6))
-    a = np.arccos(np.clip((l1 * l1 + r * r - l2 * l2) / (2 * l1 * r), -1.0, 1.0))
-    out = [(theta, theta)]
-    for sgn in (1.0, -1.0):
-        pu = theta + sgn * a
-        ex, ey = l1 * np.sin(pu), l1 * np.cos(pu)
-        out.append((pu, np.arctan2(vx - ex, vy - ey)))
-    return out
-
-
-def _set_arm(x: np.ndarray, arm, pu: float, pl: float, pt: float) -> None:
-    """Set in state ``x`` the joints of ``arm`` ``(shoulder index, elbow index, second side?)`` so that
-    its upper arm and forearm point along ``pu`` and ``pl`` (absolute directions, radians) with the
-    trunk at ``pt``: fqhma.skeleton.segment_directions solved for the joints (not wrapped)."""
-    i, j, second = arm
-    if second:
-        x[i], x[j] = pt - pu - 0.5 * np.pi, pu - pl + np.pi
-    else:
-        x[i], x[j] = pu - pt - 0.5 * np.pi, pl - pu + np.pi
-
-
-def arm_proposals(x: np.ndarray, score: float, model: BodyModel, frame: lk.Frame,
-                  min_fraction: float = 0.5):
-    """``x`` with its arms moved onto the arms the silhouette shows and the model misses, when that
-    scores better than ``score``; returns ``(state, score)``.
-
-    Data-driven proposals (:func:`arm_targets`): an arm raised or swung fast leaves the dynamics and
-    a local search behind, and a thin arm is a needle for a grid. Each side's target is tried with
-    each arm, in each two-link solution (:func:`_arm_configurations`), and both arms at once on two
-    targets. ``min_fraction``: a side needs ``min_fraction`` x the forearm's drawn area of pixels.
-    """
-    names = model.names
-    arms = [(names.index(a), names.index(b), a.endswith("2"))
-            for a, b in LIMBS if a.startswith("shoulder") and a in names]
-    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
-    min_pixels = min_fraction * 2.0 * model.radii["forearm"] * l2
-    caps = model.capsules(x[None])[0]
-    targets = arm_targets(caps, model, frame, min_pixels)
-    if not targets:
-        return x, score
-    S = caps[0, 2:4]
-    _, wrist = _arm_layout(model.skeleton)
-    pt = x[names.index("trunk")]
-    configs = [_arm_configurations(S, t, l1, l2) for t in targets]
-    set_arm = functools.partial(_set_arm, pt=pt)
-    cands = []
-    for arm in arms:
-        for cf in configs:
-            for pu, pl in cf:
-                y = x.copy()
-                set_arm(y, arm, pu, pl)
-                cands.append(y)
-    if len(arms) == 2 and len(configs) == 2:
-        # both arms at once, each to the target nearer its wrist: the arms are interchangeable to
-        # the silhouette, and swapping them between frames would break the track's continuity
-        W1, W2 = caps[wrist["W"], 2:4], caps[wrist["W2"], 2:4]
-        cost = [np.hypot(*(W1 - targets[a])) + np.hypot(*(W2 - targets[1 - a])) for a in (0, 1)]
-        a = int(np.argmin(cost))
-        for pu0, pl0 in configs[a]:
-            for pu1, pl1 in configs[1 - a]:
-                y = x.copy()
-                set_arm(y, arms[0], pu0, pl0)
-                set_arm(y, arms[1], pu1, pl1)
-                cands.append(y)
-    X = np.mod(np.array(cands), sk.TWO_PI)
-    X[:, :2] = x[:2]
-    X = model.clip(X)
-    ll = model.loglik(X, frame)
-    k = int(np.argmax(ll))
-    if ll[k] > score:
-        return X[k], float(ll[k])
-    return x, score
-
-
 def limb_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
                 span: float = 0.15, torso_span: tuple = (0.04, 0.1)) -> np.ndarray:
     """``sweeps`` rounds of local search around ``x`` by body part: each limb's two joints on an
@@ -800,10 +643,13 @@ def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n
         k = _sweep_combine(x, X, ll, block_start, block_dims, model.lo, model.hi, comb[0])
         stats_c = model.stats(comb, frame)
         l_comb = model.score(stats_c, comb, frame)[0]
+        x_prev = x
         if l_comb > ll[k]:
             x, best = comb[0].copy(), (stats_c[0], l_comb)
         else:
             x, best = X[k].copy(), (stats[k], ll[k])
+        if np.array_equal(x, x_prev):
+            break  # nothing moved: every further round would try the same candidates again
     return x, best[0], best[1]
 
 
@@ -1063,10 +909,16 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             # local search from the best particle; the refined state replaces the weakest
             # particle, with its own likelihood
             b, k = int(np.argmax(ll)), int(np.argmin(ll))
-            x_start, v_start = X[b], V[b]
+            x_start, v_start, s_start = X[b], V[b], ll[b]
             if params.arm_proposals:
-                x_start, _ = arm_proposals(x_start, ll[b], model, frame)
-                v_start = np.where(x_start != X[b], 0.0, V[b])  # a jumped arm starts at rest
+                x_start, s_start = arm_proposals(x_start, s_start, model, frame)
+            # an arm that jumped starts at rest; a leg or the hip keeps its velocity (a stride
+            # goes on: 189 synthetic sequences, at rest -> kept: hip/knee 5.4/6.5 -> 4.8/5.9 deg)
+            v_start = np.where(x_start != X[b], 0.0, V[b])
+            if params.leg_proposals:
+                x_start, s_start = leg_proposals(x_start, s_start, model, frame)
+            if params.root_proposals:
+                x_start, s_start = root_proposals(x_start, s_start, model, frame)
             if params.refine_by == "limb":
                 x_ref, stats_ref, ll_ref = limb_search(x_start, model, frame, params.refine)
             else:

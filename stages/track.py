@@ -2,7 +2,7 @@
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
 limits, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, refine_by, partitioned,
-layers, layer_noise, smooth, smooth_order, arm_proposals).
+layers, layer_noise, smooth, smooth_order, arm_proposals, leg_proposals, root_proposals).
 """
 from __future__ import annotations
 
@@ -76,7 +76,8 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.resample_threshold", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.smooth", lambda v: is_int(v) and v >= 0 and (v == 0 or v % 2 == 1),
             "0 (off) or an odd integer >= 3 (frames)")
-    require(cfg, "tracking.arm_proposals", lambda v: isinstance(v, bool), "true or false")
+    for k in ("arm_proposals", "leg_proposals", "root_proposals"):
+        require(cfg, f"tracking.{k}", lambda v: isinstance(v, bool), "true or false")
     require(cfg, "tracking.smooth_order", lambda v: is_int(v) and v >= 0, "an integer >= 0 (< smooth)")
     require(cfg, "tracking.estimate", lambda v: v in ("mean", "map"), "mean | map")
     d = OmegaConf.to_container(cfg.tracking, resolve=True)

@@ -73,6 +73,8 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.init.head_width=1", "tracking.init.head_width"),
     ("tracking.prior.shoulder_tilt=-1", "tracking.prior.shoulder_tilt"),
     ("tracking.arm_proposals=1", "tracking.arm_proposals"),
+    ("tracking.leg_proposals=yes", "tracking.leg_proposals"),
+    ("tracking.root_proposals=0", "tracking.root_proposals"),
 ])
 def test_track_stage_rejects_bad_config_before_work(tmp_path, monkeypatch, override, key):
     monkeypatch.chdir(tmp_path)  # no silhouettes at all: the config must fail first

@@ -464,63 +464,6 @@ def test_sequence_height_ignores_arms_raised_above_the_head():
         tr.InitParams(height="tallest")
 
 
-def test_arm_configurations_reach_the_target():
-    rng = np.random.default_rng(3)
-    model = tr.BodyModel(FULL, 70.0, tr.TrackerParams())
-    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
-    S = np.array([50.0, 40.0])
-    for _ in range(40):
-        ang, r = rng.uniform(0, 2 * np.pi), rng.uniform(abs(l1 - l2) + 0.5, l1 + l2 - 0.5)
-        target = S + r * np.array([np.sin(ang), np.cos(ang)])  # image: phi 0 is down (+y)
-        straight, *bent = tr._arm_configurations(S, target, l1, l2)
-        np.testing.assert_allclose(straight, [ang, ang] if ang <= np.pi else [ang - 2 * np.pi] * 2, atol=1e-9)
-        for pu, pl in bent:
-            wrist = S + l1 * np.array([np.sin(pu), np.cos(pu)]) + l2 * np.array([np.sin(pl), np.cos(pl)])
-            np.testing.assert_allclose(wrist, target, atol=1e-9)
-
-
-@pytest.mark.parametrize("second", [False, True])
-def test_arm_proposals_find_a_raised_arm_the_state_misses(second):
-    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
-    lateral_up = 1.2 * np.pi  # an arm raised a little above lateral, its elbow straight
-    # (equal angles on both sides are a mirror image: the second arm goes up on the other side)
-    truth = _standing(model, **({"shoulder2": lateral_up} if second else {"shoulder": lateral_up}))
-    frame = lk.prepare_frame(_render(model, truth), 8.0)
-    x = _standing(model)  # both arms hanging: the raised arm is left uncovered
-    score = model.loglik(x[None], frame)[0]
-    y, s = tr.arm_proposals(x, score, model, frame)
-    assert s > score + 1.0
-    np.testing.assert_allclose(model.loglik(y[None], frame)[0], s)
-    # one of the two arms (they are alike to a silhouette) now ends at the raised wrist
-    raised = model.landmarks_image(truth[None])["W2" if second else "W"][0]
-    lm = model.landmarks_image(y[None])
-    assert min(np.hypot(*(lm[w][0] - raised)) for w in ("W", "W2")) < 2.5
-    np.testing.assert_array_equal(np.delete(y, [3, 4, 7, 8]), np.delete(x, [3, 4, 7, 8]))  # arms only
-    # nothing left uncovered: the state comes back unchanged
-    y2, s2 = tr.arm_proposals(truth, model.loglik(truth[None], frame)[0], model, frame)
-    np.testing.assert_array_equal(y2, truth)
-
-
-@pytest.mark.parametrize("second", [False, True])
-def test_set_arm_puts_that_arms_own_wrist_on_the_target(second):
-    """Each arm's joint angles from absolute directions, checked by forward kinematics of that arm."""
-    rng = np.random.default_rng(5)
-    model = tr.BodyModel(FULL, 70.0, tr.TrackerParams())
-    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
-    si, ei = (2 + FULL.joint_index(j + ("2" if second else "")) for j in ("shoulder", "elbow"))
-    for _ in range(30):
-        x = _standing(model)
-        x[2] = rng.uniform(0.7 * np.pi, 1.3 * np.pi)  # a leaning trunk
-        S = model.landmarks_image(x[None])["S"][0]
-        ang, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.4, 0.95) * (l1 + l2)
-        target = S + r * np.array([np.sin(ang), np.cos(ang)])
-        for pu, pl in tr._arm_configurations(S, target, l1, l2)[1:]:
-            y = x.copy()
-            tr._set_arm(y, (si, ei, second), pu, pl, x[2])
-            wrist = model.landmarks_image(y[None])["W2" if second else "W"][0]
-            np.testing.assert_allclose(wrist, target, atol=1e-9)
-
-
 @pytest.mark.parametrize("refine_by", ["limb", "coordinate"])
 def test_tracker_takes_the_raised_arm_at_rest_with_either_local_search(refine_by):
     """A silhouette with an arm raised, a manual start with both arms hanging: the first frame's
