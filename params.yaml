@@ -142,6 +142,7 @@ tracking:
     spread: 0.05
     pose: null
     facing: auto
+    facing_travel: 0.5
     facing_slack: 0.1
     shape: true
   prior:
@@ -156,7 +157,7 @@ tracking:
   lost_iou: 0.2
   reinit_after: 5
   resample_threshold: 1.0
-  estimate: mean
+  estimate: map
   layers: 1
   layer_noise: 0.5
   partitioned: false

@@ -28,8 +28,10 @@ entering the view is cut) and runs forward; the frames before it are filtered ba
 that frame's posterior. The body's segment lengths come from its height, estimated over all whole
 silhouettes from the head's top to the sole (:func:`sequence_height`: arms raised above the head do
 not count) and refined, with the drawn widths, by the initial pose search, which finds the starting position and
-angles automatically (a manual initial pose may be given instead). Knees bend one way: the search
-tries the body facing right and facing left and keeps the knee limits of the better fit. Frames whose silhouette is empty (or too small) are
+angles automatically (a manual initial pose may be given instead). Knees bend one way: a body
+that travels faces the way it goes (:func:`travel_facing`); for one that stays in place the search
+tries it facing right and facing left and keeps the knee limits of the better fit. Frames whose
+silhouette is empty (or too small) are
 coasted on the dynamics and flagged ``lost``; so are frames where the estimate's overlap with the
 silhouette falls below a threshold. The output never contains NaN.
 """
@@ -82,8 +84,9 @@ class NoiseParams:
 
 
 #: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
-#: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees).
-FACINGS = {"auto": None, "right": 1, "left": -1, "none": 0}
+#: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees). ``auto``:
+#: the way the body travels (:func:`travel_facing`), else as ``pose``: the initial pose search tries both.
+FACINGS = {"auto": None, "pose": "pose", "right": 1, "left": -1, "none": 0}
 
 
 @dataclass(frozen=True)
@@ -101,7 +104,8 @@ class InitParams:
     grid: int = 24                 # grid values per joint in a sweep (limbs: grid x grid)
     spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
     pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
-    facing: str = "auto"           # auto (search both) | right | left | none: knees bend one way
+    facing: str = "auto"           # auto (travel, else pose) | pose (search both) | right | left | none
+    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way
     shape: bool = True             # also search the body's height and limb/trunk width scales
     facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
 
@@ -122,6 +126,8 @@ class InitParams:
             raise ValueError(f"init.head_width = {self.head_width!r} must be in [0, 1)")
         if self.facing not in FACINGS:
             raise ValueError(f"init.facing = {self.facing!r}: allowed are {', '.join(FACINGS)}")
+        if not (np.isfinite(self.facing_travel) and self.facing_travel >= 0):
+            raise ValueError(f"init.facing_travel = {self.facing_travel!r} must be >= 0 (body heights)")
         if not (np.isfinite(self.facing_slack) and 0 <= self.facing_slack < np.pi):
             raise ValueError(f"init.facing_slack = {self.facing_slack!r} must be in [0, pi)")
 
@@ -171,7 +177,7 @@ class TrackerParams:
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
     resample_threshold: float = 1.0  # resample when ESS < threshold * particles
-    estimate: str = "mean"           # mean (weighted) | map (best particle)
+    estimate: str = "map"            # map (best particle) | mean (weighted)
     refine: int = 4                  # local sweeps on the best particle per frame (0 = off)
     refine_by: str = "limb"          # limb (a limb's two joints on a grid) | coordinate (one at a time)
     partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
@@ -740,6 +746,22 @@ def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
     return np.median(np.diff(c, axis=0)[ok], axis=0)
 
 
+def travel_facing(masks: np.ndarray, frames, distance: float, n: int = 3):
+    """+1 (right) or -1 (left): the way the silhouette travels, if its centroid's column moves at
+    least ``distance`` px between the first and the last ``n`` of ``frames`` (medians); else None.
+    People walk, jog, run and jump forwards; one staying in place gives no clue (the pose search
+    decides)."""
+    f = np.asarray(frames)
+    if f.size < 2:
+        return None
+    k = min(n, f.size // 2)
+    start = np.median([_centroid(masks[t])[0] for t in f[:k]])
+    end = np.median([_centroid(masks[t])[0] for t in f[-k:]])
+    if abs(end - start) < max(distance, 1e-9):
+        return None
+    return 1 if end > start else -1
+
+
 def _centroid(mask: np.ndarray) -> tuple[float, float]:
     """Mean column and row (px) of a non-empty mask's pixels: exact integer sums over the count (the
     value ``np.mean`` of the pixels' indices gives)."""
@@ -816,20 +838,22 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     facing = FACINGS[params.init.facing]
     if params.init.pose is not None:
         x0, height = manual_pose(params.init.pose, skel)
-        facing = facing or 0
+        facing = facing if facing in (1, -1) else 0
     elif present.size:
         if params.init.height == "sequence":
             h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
         else:
             h0 = estimate_height(masks, whole, params.init.height_frames)
+        if facing is None:
+            facing = travel_facing(masks, whole, params.init.facing_travel * h0)
         best = None
-        for f in ((1, -1) if facing is None else (facing,)):
+        for f in ((1, -1) if facing in (None, "pose") else (facing,)):
             x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
             if best is None or score > best[2]:
                 best = (x, h, score, f)
         x0, height, _, facing = best
     else:  # nothing to see anywhere: an upright body of half the frame's height, centred
-        facing = facing or 0
+        facing = facing if facing in (1, -1) else 0
         H, W = masks.shape[1:]
         height = BodyShape(0.5 * H, params.likelihood.width_scale)
         x0 = np.array([0.5 * W, 0.5 * H] + [np.pi] * skel.n_joints)

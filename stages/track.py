@@ -50,8 +50,9 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.init.spread", lambda v: is_num(v) and v >= 0, "a number >= 0")
     require(cfg, "tracking.init.pose", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {tx, ty, height, <joint>: rad}")
-    require(cfg, "tracking.init.facing", lambda v: v in ("auto", "right", "left", "none"),
-            "auto | right | left | none")
+    require(cfg, "tracking.init.facing", lambda v: v in ("auto", "pose", "right", "left", "none"),
+            "auto | pose | right | left | none")
+    require(cfg, "tracking.init.facing_travel", lambda v: is_num(v) and v >= 0, "a number >= 0 (body heights)")
     require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
             "a number in [0, pi) (rad)")
     require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")

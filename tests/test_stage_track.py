@@ -68,6 +68,7 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.likelihood.edge_clip=0", "tracking.likelihood.edge_clip"),
     ("tracking.estimate=median", "tracking.estimate"),
     ("++tracking.init.facing=up", "facing"),
+    ("tracking.init.facing_travel=-1", "tracking.init.facing_travel"),
     ("tracking.init.height=tallest", "tracking.init.height"),
     ("tracking.init.height_percentile=101", "tracking.init.height_percentile"),
     ("tracking.init.head_width=1", "tracking.init.head_width"),

@@ -1,6 +1,8 @@
 """fqhma.tracking and stages.track: resampling, tracking rendered walks with known angles, errors."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -481,3 +483,52 @@ def test_tracker_takes_the_raised_arm_at_rest_with_either_local_search(refine_by
     got = [np.array([out[f"{w}_x"][0], out[f"{w}_y"][0]]) for w in ("W", "W2")]
     assert min(np.hypot(*(g - raised)) for g in got) < 3.0
     assert max(abs(out[f"{j}_vel"][0]) for j in ("shoulder", "elbow", "shoulder2", "elbow2")) < 0.3
+
+
+def test_travel_facing_is_the_way_the_silhouette_moves():
+    T = 20
+    masks = np.zeros((T, 60, 120), bool)
+    for t in range(T):
+        masks[t, 10:50, 10 + 3 * t:20 + 3 * t] = True  # 57 px to the right
+    frames = np.arange(T)
+    assert tr.travel_facing(masks, frames, 20.0) == 1
+    assert tr.travel_facing(masks[::-1], frames, 20.0) == -1
+    assert tr.travel_facing(masks, frames, 60.0) is None  # not far enough
+    assert tr.travel_facing(masks[:1], frames[:1], 0.0) is None  # one frame: no way
+    # only the frames given count
+    assert tr.travel_facing(masks, np.array([4, 5, 6]), 7.0) is None  # 6 px from frame 4 to 6
+    assert tr.travel_facing(masks, np.array([4, 5, 6]), 5.0) == 1
+    with pytest.raises(ValueError, match="facing_travel"):
+        tr.InitParams(facing_travel=-0.5)
+    with pytest.raises(ValueError, match="facing"):
+        tr.InitParams(facing="backwards")
+
+
+def test_a_walker_faces_the_way_it_walks():
+    """The knees of a body walking left bend the facing-left way (``knee >= pi`` up to the slack),
+    however its first frame looks."""
+    masks = walk_truth(30, speed=2.0, x0=40.0)[0][:, :, ::-1]  # the mirror image walks left, facing left
+    assert tr.travel_facing(masks, np.arange(30), 40.0) == -1
+    out = tr.track_sequence(masks, tr.TrackerParams(particles=60, init=tr.InitParams(samples=300, rounds=2)), 0)
+    slack = tr.InitParams().facing_slack
+    assert np.all(out["knee"] >= np.pi - slack - 1e-9) and np.all(out["knee2"] <= np.pi + slack + 1e-9)
+
+
+def test_auto_facing_searches_one_facing_for_a_traveller_and_both_in_place(monkeypatch):
+    tried = []
+    orig = tr.initial_pose_search
+
+    def spy(mask, skeleton, h, params, rng, facing=0):
+        tried.append(facing)
+        return orig(mask, skeleton, h, params, rng, facing)
+    monkeypatch.setattr(tr, "initial_pose_search", spy)
+    masks = walk_truth(30, speed=2.0, x0=40.0)[0]
+    fast = tr.TrackerParams(particles=20, refine=0, init=tr.InitParams(samples=100, rounds=1, sweeps=0))
+    tr.track_sequence(masks, fast, 0)
+    assert tried == [1]
+    tried.clear()
+    tr.track_sequence(masks, replace(fast, init=replace(fast.init, facing="pose")), 0)
+    assert tried == [1, -1]
+    tried.clear()
+    tr.track_sequence(np.stack([masks[0]] * 6), fast, 0)  # in place: no clue from travel
+    assert tried == [1, -1]

@@ -31,7 +31,9 @@ init:                     # automatic initialisation (unless pose is given)
   grid: 24                # grid values per joint and sweep (a limb's two joints: grid x grid)
   spread: 0.05            # rad (x20 px for tx, ty): spread of the initial particles
   pose: null              # manual initial pose {tx, ty, height (px), <joint>: rad for every joint}
-  facing: auto            # auto (search both) | right | left | none: knees bend one way only
+  facing: auto            # auto: the way the body travels, else as pose | pose: the pose search tries both | right | left | none: knees bend one way only
+  facing_travel: 0.5      # auto: body heights the silhouette's centroid must move between the first and last whole frames to face that way
+                          # (189 synthetic sequences, N=400: pose -> auto, 3 walkers and 1 jogger no longer face backwards with knees that cannot bend: walk hip/knee 6.3/8.0 -> 3.3/4.5 deg)
   facing_slack: 0.1       # rad a knee may bend the wrong way past straight
   shape: true             # search the body height and the limb and trunk width scales too
 prior:                    # soft pose prior log p(x), added to log p(O|x): a joint bent past its free range pays (excess/scale)^2 nats
@@ -47,7 +49,8 @@ min_area: 20              # px: a smaller silhouette counts as empty (frame coas
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
-estimate: mean            # mean (weighted particle mean) | map (best particle)
+estimate: map             # map (best particle: the proposals and the local search land on it) | mean (weighted particle mean)
+                          # (189 synthetic sequences, N=400, mean -> map: knee 5.3 -> 5.1 deg; at N=2000 the mean dilutes the refined particle among more particles)
 layers: 1                 # annealing layers per frame (1 = plain condensation; each adds a likelihood pass)
 layer_noise: 0.5          # noise of annealing layer l = layer_noise^l x the dynamics' noise
 partitioned: false        # partitioned sampling: torso, then each limb, noise+weight+resample in turn (1 + limbs likelihood passes per frame); false = plain condensation, one pass
