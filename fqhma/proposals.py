@@ -9,8 +9,8 @@ of them when it beats ``x`` (``(state, score)``; otherwise ``x`` and its score u
   (a wave outruns the dynamics, and a thin arm is a needle no grid finds);
 * :func:`leg_proposals`: a leg moved onto the foot the silhouette shows and the model leaves uncovered
   (a shank kicked back in a stride, a stance leg the model has lifted);
-* :func:`root_proposals`: the hip moved with the feet and the shoulders kept where they are, and the
-  trunk turned with the arms kept where they are (a crouch, a lean). The state is hierarchical: a
+* :func:`root_proposals`: the hip moved with the feet kept where they are and the trunk aimed at the
+  old shoulder, and the trunk turned about the hip; the arms keep their directions (a crouch, a lean). The state is hierarchical: a
   step of the hip or the trunk alone moves every limb hanging from it, so a grid over one
   coordinate at a time cannot follow a body that bends at several joints together.
 
@@ -287,8 +287,9 @@ def leg_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
 
 def root_proposals(x: np.ndarray, score: float, model, frame: lk.Frame,
                    steps=ROOT_STEPS, trunk_steps=TRUNK_STEPS):
-    """``x`` with its hip moved and the rest of the body held, or its trunk turned and the arms held
-    (:func:`root_candidates`), when that scores better than ``score``; returns ``(state, score)``."""
+    """``x`` with its hip moved (the feet held, the trunk aimed at the old shoulder), or its trunk
+    turned (:func:`root_candidates`; the arms keep their directions), when that scores better than
+    ``score``; returns ``(state, score)``."""
     return _best(x, score, root_candidates(x, model, steps, trunk_steps), model, frame, keep_root=False)
 
 

@@ -12,8 +12,9 @@ weakest particle (a hybrid of condensation and local optimisation, as in "smart"
 ``refine: 0`` is plain condensation). Before that search (default) the best particle is also tried
 with data-driven jumps (:mod:`fqhma.proposals`): its arms on the arms the silhouette shows and the
 model leaves uncovered (a wave outruns the dynamics, and a thin arm is a needle no grid finds), a
-leg on an uncovered foot (a shank kicked back), and its hip moved with the feet and shoulders held
-(a crouch bends hip, knees and trunk at once, which no search of one limb at a time follows).
+leg on an uncovered foot (a shank kicked back), and its hip moved with the feet held and the trunk
+aimed at the old shoulder (a crouch bends hip, knees and trunk at once, which no search of one limb
+at a time follows).
 Weights are the likelihood times a soft pose
 prior (a joint bent past a free range pays a quadratic penalty, an upper arm a small tilt towards
 hanging, :class:`PriorParams`): a silhouette alone cannot tell a leg folded away behind the body
@@ -85,7 +86,8 @@ class NoiseParams:
 
 #: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
 #: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees). ``auto``:
-#: the way the body travels (:func:`travel_facing`), else as ``pose``: the initial pose search tries both.
+#: the way the body travels (:func:`travel_facing`), else as ``pose``: the initial pose search tries both
+#: (with a manual initial pose, ``auto`` and ``pose`` leave the knees free: facing 0).
 FACINGS = {"auto": None, "pose": "pose", "right": 1, "left": -1, "none": 0}
 
 
@@ -752,6 +754,7 @@ def travel_facing(masks: np.ndarray, frames, distance: float, n: int = 3):
     People walk, jog, run and jump forwards; one staying in place gives no clue (the pose search
     decides)."""
     f = np.asarray(frames)
+    f = f[[masks[t].any() for t in f]] if f.size else f  # an empty frame has no centroid
     if f.size < 2:
         return None
     k = min(n, f.size // 2)

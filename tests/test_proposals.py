@@ -97,21 +97,28 @@ def test_set_leg_puts_that_legs_own_ankle_on_the_target(second):
             np.testing.assert_allclose(lm[other][0], model.landmarks_image(x[None])[other][0])
 
 
-def test_leg_proposals_find_a_shank_kicked_back():
-    """A stride's back leg with its shank kicked up behind: a state with both legs hanging straight
-    leaves that foot uncovered, and the proposal puts one leg's ankle on it."""
+@pytest.mark.parametrize("second", [False, True])
+def test_leg_proposals_find_a_shank_kicked_back(second):
+    """A stride's back leg with its shank kicked up behind: a state with that leg swung forward
+    instead leaves the foot uncovered, and the proposal puts that leg's ankle on it."""
     model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(), facing=1)
     truth = _standing(model)
-    truth[_idx("hip")], truth[_idx("knee")] = np.pi - 0.3, np.pi - 1.6  # thigh back, shank up behind
+    if second:  # mirrored angles: the same thigh back and shank up behind on the other side
+        truth[_idx("hip2")], truth[_idx("knee2")] = np.pi + 0.3, np.pi + 1.6
+    else:
+        truth[_idx("hip")], truth[_idx("knee")] = np.pi - 0.3, np.pi - 1.6
     frame = lk.prepare_frame(_render(model, truth), 8.0)
     x = _standing(model)
+    x[_idx("hip2" if second else "hip")] = np.pi + (-0.25 if second else 0.25)  # that leg forward
+    x[_idx("hip" if second else "hip2")] = truth[_idx("hip" if second else "hip2")]
     score = model.loglik(x[None], frame)[0]
     y, s = pr.leg_proposals(x, score, model, frame)
     assert s > score + 1.0
     np.testing.assert_allclose(model.loglik(y[None], frame)[0], s)
-    foot = model.landmarks_image(truth[None])["A"][0]
+    foot = model.landmarks_image(truth[None])["A2" if second else "A"][0]
     lm = model.landmarks_image(y[None])
-    assert min(np.hypot(*(lm[a][0] - foot)) for a in ("A", "A2")) < 3.0
+    # that leg (the other one, moved there, would leave its own place uncovered)
+    assert np.hypot(*(lm["A2" if second else "A"][0] - foot)) < 3.0
     legs = [_idx(j) for j in ("hip", "knee", "hip2", "knee2")]
     np.testing.assert_array_equal(np.delete(y, legs), np.delete(x, legs))  # the legs only
     y2, _ = pr.leg_proposals(truth, model.loglik(truth[None], frame)[0], model, frame)

@@ -247,6 +247,12 @@ def test_limb_search_returns_the_stats_and_score_of_its_state(walk):
         assert score == model.loglik(x[None], frame)[0]
         np.testing.assert_array_equal(x, tr.limb_sweeps(x0, model, frame, sweeps))
     np.testing.assert_array_equal(tr.limb_sweeps(x0, model, frame, 0), x0)
+    # s rounds are s single rounds in a row (the search stops early only when nothing moved)
+    for start in (x0, x_true + np.random.default_rng(4).normal(0, 0.2, x_true.size)):
+        x = start
+        for _ in range(6):
+            x = tr.limb_search(x, model, frame, 1)[0]
+        np.testing.assert_array_equal(tr.limb_search(start, model, frame, 6)[0], x)
 
 
 def test_systematic_resample_equals_the_searchsorted_formulation():
@@ -495,6 +501,9 @@ def test_travel_facing_is_the_way_the_silhouette_moves():
     assert tr.travel_facing(masks[::-1], frames, 20.0) == -1
     assert tr.travel_facing(masks, frames, 60.0) is None  # not far enough
     assert tr.travel_facing(masks[:1], frames[:1], 0.0) is None  # one frame: no way
+    blank = masks.copy()
+    blank[[0, -1]] = False  # empty frames (possible with min_area 0) have no centroid and are skipped
+    assert tr.travel_facing(blank, frames, 20.0) == 1
     # only the frames given count
     assert tr.travel_facing(masks, np.array([4, 5, 6]), 7.0) is None  # 6 px from frame 4 to 6
     assert tr.travel_facing(masks, np.array([4, 5, 6]), 5.0) == 1

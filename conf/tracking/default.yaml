@@ -31,7 +31,7 @@ init:                     # automatic initialisation (unless pose is given)
   grid: 24                # grid values per joint and sweep (a limb's two joints: grid x grid)
   spread: 0.05            # rad (x20 px for tx, ty): spread of the initial particles
   pose: null              # manual initial pose {tx, ty, height (px), <joint>: rad for every joint}
-  facing: auto            # auto: the way the body travels, else as pose | pose: the pose search tries both | right | left | none: knees bend one way only
+  facing: auto            # auto: the way the body travels, else as pose | pose: the pose search tries both | right | left | none: knees bend one way only (with a manual pose, auto and pose are none)
   facing_travel: 0.5      # auto: body heights the silhouette's centroid must move between the first and last whole frames to face that way
                           # (189 synthetic sequences, N=400: pose -> auto, 3 walkers and 1 jogger no longer face backwards with knees that cannot bend: walk hip/knee 6.3/8.0 -> 3.3/4.5 deg)
   facing_slack: 0.1       # rad a knee may bend the wrong way past straight
@@ -61,5 +61,5 @@ smooth_order: 2           # polynomial order of that smoothing (< smooth)
 arm_proposals: true       # each frame, the best particle's arms are also tried on the arms the silhouette shows and the model leaves uncovered (two-link fits to each side's farthest pixels): fast waves and raised arms outrun the dynamics
                           # (189 synthetic sequences, N=400, with prior.shoulder_tilt and init.height: sequence, against neither: elbows 36/38 -> 19/20 deg, hip/knee 6.6/8.4 -> 6.2/7.2 deg; costs about 5 % of the frame rate)
 leg_proposals: true       # each frame, a leg of the best particle is also tried on the foot the silhouette shows and the model leaves uncovered (two-link fits to the farthest uncovered pixels beyond the hip): a shank kicked back in a stride
-root_proposals: true      # each frame, the best particle's hip is also moved on a 5 x 5 grid (+-0.02, +-0.04 body heights) with the feet, shoulders and arms held (two-link legs to the old ankles), and its trunk turned with the arms held: a crouch or a lean bends several joints at once
+root_proposals: true      # each frame, the best particle's hip is also moved on a 5 x 5 grid (+-0.02, +-0.04 body heights) with the feet held (two-link legs to the old ankles), the trunk aimed at the old shoulder and the arms keeping their directions, and its trunk turned about the hip, the arms keeping theirs: a crouch or a lean bends several joints at once
                           # (189 synthetic sequences, N=400, own seeds, arms only -> arms, legs and root: hip/knee 6.5/7.8 -> 4.8/5.9 deg, trunk 3.8 -> 2.5 deg; jump 10.6/12.1 -> 4.9/6.5 deg)
