@@ -131,6 +131,7 @@ tracking:
     width_scale: 1.0
   init:
     height_frames: 10
+    start: height
     height: sequence
     height_percentile: 75.0
     head_width: 0.11

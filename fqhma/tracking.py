@@ -84,6 +84,9 @@ class NoiseParams:
             raise ValueError(f"noise wide_fraction = {self.wide_fraction!r} must be in [0, 1]")
 
 
+#: Rules for the frame the filter starts from (:func:`start_frame`).
+STARTS = ("height", "first")
+
 #: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
 #: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees). ``auto``:
 #: the way the body travels (:func:`travel_facing`), else as ``pose``: the initial pose search tries both
@@ -110,6 +113,7 @@ class InitParams:
     facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way
     shape: bool = True             # also search the body's height and limb/trunk width scales
     facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
+    start: str = "height"          # height (of the first height_frames whole frames, the one whose box is nearest the body's height) | first
 
     def __post_init__(self):
         for k in ("height_frames", "samples", "keep", "grid"):
@@ -128,6 +132,8 @@ class InitParams:
             raise ValueError(f"init.head_width = {self.head_width!r} must be in [0, 1)")
         if self.facing not in FACINGS:
             raise ValueError(f"init.facing = {self.facing!r}: allowed are {', '.join(FACINGS)}")
+        if self.start not in STARTS:
+            raise ValueError(f"init.start = {self.start!r}: allowed are {', '.join(STARTS)}")
         if not (np.isfinite(self.facing_travel) and self.facing_travel >= 0):
             raise ValueError(f"init.facing_travel = {self.facing_travel!r} must be >= 0 (body heights)")
         if not (np.isfinite(self.facing_slack) and 0 <= self.facing_slack < np.pi):
@@ -748,6 +754,25 @@ def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
     return np.median(np.diff(c, axis=0)[ok], axis=0)
 
 
+def start_frame(masks: np.ndarray, frames, height: float, n: int, rule: str = "height") -> int:
+    """The frame the filter starts from (its pose found by the initial search), of ``frames`` (whole
+    silhouettes, in order): ``first``, or ``height``: of the first ``n`` (as far as they follow each
+    other without a gap), the one whose bounding box's height is nearest ``height`` (px; the first of
+    equals). A box taller than the body has arms raised
+    above the head, a shorter one bent legs: the search does best on an ordinary pose (189 synthetic
+    sequences, N=400, first -> height: hip/knee 4.6/5.2 -> 4.1/4.4 deg, shoulders 26/25 -> 21/26 deg)."""
+    f = np.asarray(frames)
+    if rule not in STARTS:
+        raise ValueError(f"init.start = {rule!r}: allowed are {', '.join(STARTS)}")
+    if rule == "first" or f.size <= 1:
+        return int(f[0])
+    cand = f[:n]
+    cand = cand[:int(np.argmax(np.diff(cand) != 1)) + 1] if np.any(np.diff(cand) != 1) else cand  # one run
+    rows = [np.flatnonzero(masks[t].any(axis=1)) for t in cand]
+    box = np.array([r[-1] - r[0] + 1 if r.size else 0 for r in rows], float)  # (empty: min_area 0)
+    return int(cand[int(np.argmin(np.abs(box - height)))])
+
+
 def travel_facing(masks: np.ndarray, frames, distance: float, n: int = 3):
     """+1 (right) or -1 (left): the way the silhouette travels, if its centroid's column moves at
     least ``distance`` px between the first and the last ``n`` of ``frames`` (medians); else None.
@@ -828,7 +853,8 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     present = np.flatnonzero(areas >= params.min_area)
 
     # --- start frame: the first whose silhouette is whole (clear of the image border: a body
-    # entering the view would give too short a height); a manual pose is for the first seen frame
+    # entering the view would give too short a height), then (start_frame) an ordinary pose near
+    # it; a manual pose is for the first seen frame
     whole = present
     if present.size and params.init.pose is None:
         whole = present[[not touches_border(masks[t]) for t in present]]
@@ -849,6 +875,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             h0 = estimate_height(masks, whole, params.init.height_frames)
         if facing is None:
             facing = travel_facing(masks, whole, params.init.facing_travel * h0)
+        t0 = start_frame(masks, whole, h0, params.init.height_frames, params.init.start)
         best = None
         for f in ((1, -1) if facing in (None, "pose") else (facing,)):
             x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
@@ -870,7 +897,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     spread[:2] = params.init.spread * 20.0
     X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
     V = np.zeros_like(X)
-    V[:, :2] = centroid_velocity(masks, whole, params.init.height_frames)
+    V[:, :2] = centroid_velocity(masks, whole[whole >= t0], params.init.height_frames)
     limb_dims = limb_partition(model)
     # damping applies to the joints only: a body's translation keeps its speed
     damp = np.full(model.dim, params.damping)

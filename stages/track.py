@@ -52,6 +52,7 @@ def tracking_params(cfg) -> dict:
             "null or a mapping {tx, ty, height, <joint>: rad}")
     require(cfg, "tracking.init.facing", lambda v: v in ("auto", "pose", "right", "left", "none"),
             "auto | pose | right | left | none")
+    require(cfg, "tracking.init.start", lambda v: v in ("height", "first"), "height | first")
     require(cfg, "tracking.init.facing_travel", lambda v: is_num(v) and v >= 0, "a number >= 0 (body heights)")
     require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
             "a number in [0, pi) (rad)")

@@ -69,6 +69,7 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.estimate=median", "tracking.estimate"),
     ("++tracking.init.facing=up", "facing"),
     ("tracking.init.facing_travel=-1", "tracking.init.facing_travel"),
+    ("tracking.init.start=last", "tracking.init.start"),
     ("tracking.init.height=tallest", "tracking.init.height"),
     ("tracking.init.height_percentile=101", "tracking.init.height_percentile"),
     ("tracking.init.head_width=1", "tracking.init.head_width"),

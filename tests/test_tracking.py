@@ -541,3 +541,45 @@ def test_auto_facing_searches_one_facing_for_a_traveller_and_both_in_place(monke
     tried.clear()
     tr.track_sequence(np.stack([masks[0]] * 6), fast, 0)  # in place: no clue from travel
     assert tried == [1, -1]
+
+
+def test_start_frame_is_an_ordinary_pose_near_the_start():
+    """Of the first n whole frames, the one whose box height is nearest the body's height."""
+    masks = np.zeros((6, 100, 40), bool)
+    for t, (top, bottom) in enumerate([(5, 90), (15, 90), (20, 90), (12, 90), (40, 90), (19, 90)]):
+        masks[t, top:bottom + 1, 10:20] = True
+    frames = np.arange(6)
+    assert tr.start_frame(masks, frames, 71.0, 4) == 2       # box 71 px: frame 2 (86, 76, 71, 79)
+    assert tr.start_frame(masks, frames, 71.0, 6) == 2       # frame 5 (72) only ties-later: 71 wins
+    assert tr.start_frame(masks, frames, 72.0, 6) == 5
+    assert tr.start_frame(masks, frames, 71.0, 4, "first") == 0
+    assert tr.start_frame(masks, frames[3:], 71.0, 4) == 5   # only the frames given
+    assert tr.start_frame(masks, np.array([0, 1, 3, 4, 5]), 71.0, 6) == 1  # the first run only
+    blank = masks.copy()
+    blank[2] = False  # an empty frame (possible with min_area 0) is never the start
+    assert tr.start_frame(blank, frames, 71.0, 4) == 1
+    with pytest.raises(ValueError, match="init.start"):
+        tr.InitParams(start="middle")
+
+
+def test_tracker_starts_its_search_on_the_ordinary_frame(monkeypatch):
+    """A walk whose first frames have a raised arm: the pose search runs on the first frame without."""
+    masks = walk_truth(12, speed=0.5)[0]
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    raised = _standing(model, tx=75.0, ty=0.5 * H, shoulder=1.45 * np.pi)
+    raised_mask = _render(model, raised)
+    masks = masks.copy()
+    masks[:3] |= raised_mask  # an arm above the head: the boxes of frames 0-2 are taller
+    seen = []
+    orig = tr.initial_pose_search
+
+    def spy(mask, *a, **k):
+        seen.append(next(t for t in range(len(masks)) if np.array_equal(masks[t], mask)))
+        return orig(mask, *a, **k)
+    monkeypatch.setattr(tr, "initial_pose_search", spy)
+    fast = tr.TrackerParams(particles=20, refine=0, init=tr.InitParams(samples=100, rounds=1, sweeps=0, facing="right"))
+    tr.track_sequence(masks, fast, 0)
+    assert seen and seen[0] >= 3
+    seen.clear()
+    tr.track_sequence(masks, replace(fast, init=replace(fast.init, start="first")), 0)
+    assert seen[0] == 0

@@ -20,7 +20,9 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   edge_clip: 8.0          # px: edge distances are clipped here
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
 init:                     # automatic initialisation (unless pose is given)
-  height_frames: 10       # first whole frames for the initial velocity (and the height, with height: first)
+  height_frames: 10       # first whole frames for the initial velocity, the start frame (start: height) and the height (height: first)
+  start: height           # height: the filter starts from the one of the first height_frames whole frames whose bounding box is nearest the body's height (arms down, legs straight: an ordinary pose for the search) | first: the first whole frame
+                          # (189 synthetic sequences, N=400, first -> height: hip/knee 4.6/5.2 -> 4.1/4.4 deg, shoulders 26/25 -> 21/26 deg, run's knees 8.4 -> 6.3 deg)
   height: sequence        # sequence: head top to sole over all whole frames (arms raised above the head do not count) | first: the tallest bounding box of the first height_frames frames
   height_percentile: 75.0 # sequence: percentile of the per-frame heights, in [0, 100]
   head_width: 0.11        # sequence: rows whose longest run is narrower than this x the box height (arms) are above the head, in [0, 1)
