@@ -33,68 +33,64 @@ def test_two_link_solutions_reach_the_target():
             np.testing.assert_allclose(wrist, target, atol=1e-9)
 
 
+def _proposes(propose, model, truth, x, dims):
+    """``propose`` from ``x`` on the silhouette of ``truth``: a clearly better state, scored as it
+    says, that differs from ``x`` in ``dims`` only; from the truth itself, nothing to change."""
+    frame = lk.prepare_frame(_render(model, truth), 8.0)
+    score = model.loglik(x[None], frame)[0]
+    y, s = propose(x, score, model, frame)
+    assert s > score + 1.0
+    np.testing.assert_allclose(model.loglik(y[None], frame)[0], s)
+    np.testing.assert_array_equal(np.delete(y, dims), np.delete(x, dims))
+    y2, _ = propose(truth, model.loglik(truth[None], frame)[0], model, frame)
+    np.testing.assert_array_equal(y2, truth)
+    return y
+
+
 @pytest.mark.parametrize("second", [False, True])
 def test_arm_proposals_find_a_raised_arm_the_state_misses(second):
     model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
     lateral_up = 1.2 * np.pi  # an arm raised a little above lateral, its elbow straight
     # (equal angles on both sides are a mirror image: the second arm goes up on the other side)
     truth = _standing(model, **({"shoulder2": lateral_up} if second else {"shoulder": lateral_up}))
-    frame = lk.prepare_frame(_render(model, truth), 8.0)
     x = _standing(model)  # both arms hanging: the raised arm is left uncovered
-    score = model.loglik(x[None], frame)[0]
-    y, s = pr.arm_proposals(x, score, model, frame)
-    assert s > score + 1.0
-    np.testing.assert_allclose(model.loglik(y[None], frame)[0], s)
+    y = _proposes(pr.arm_proposals, model, truth, x, [3, 4, 7, 8])  # the arms only
     # one of the two arms (they are alike to a silhouette) now ends at the raised wrist
     raised = model.landmarks_image(truth[None])["W2" if second else "W"][0]
     lm = model.landmarks_image(y[None])
     assert min(np.hypot(*(lm[w][0] - raised)) for w in ("W", "W2")) < 2.5
-    np.testing.assert_array_equal(np.delete(y, [3, 4, 7, 8]), np.delete(x, [3, 4, 7, 8]))  # arms only
-    # nothing left uncovered: the state comes back unchanged
-    y2, s2 = pr.arm_proposals(truth, model.loglik(truth[None], frame)[0], model, frame)
-    np.testing.assert_array_equal(y2, truth)
 
 
+@pytest.mark.parametrize("limb", ["arm", "leg"])
 @pytest.mark.parametrize("second", [False, True])
-def test_set_arm_puts_that_arms_own_wrist_on_the_target(second):
-    """Each arm's joint angles from absolute directions, checked by forward kinematics of that arm."""
+def test_set_limb_puts_that_limbs_own_end_on_the_target(limb, second):
+    """Each limb's joint angles from absolute directions, checked by forward kinematics: that limb's
+    wrist or ankle reaches the target, the other side's stays where it was."""
     rng = np.random.default_rng(5)
     model = tr.BodyModel(FULL, 70.0, tr.TrackerParams())
-    l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
-    si, ei = (_idx(j + ("2" if second else "")) for j in ("shoulder", "elbow"))
+    arm = limb == "arm"
+    j1, j2, seg1, seg2, end, base_lm = (("shoulder", "elbow", "upper_arm", "forearm", "W", "S") if arm
+                                        else ("hip", "knee", "thigh", "shank", "A", "H"))
+    side = "2" if second else ""
+    i, k = _idx(j1 + side), _idx(j2 + side)
+    l1, l2 = model.lengths[seg1], model.lengths[seg2]
+    other = end + ("" if second else "2")
     for _ in range(30):
         x = _standing(model)
-        x[2] = rng.uniform(0.7 * np.pi, 1.3 * np.pi)  # a leaning trunk
-        S = model.landmarks_image(x[None])["S"][0]
-        ang, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.4, 0.95) * (l1 + l2)
-        target = S + r * np.array([np.sin(ang), np.cos(ang)])
-        for pu, pl in pr.two_link_solutions(S, target, l1, l2)[1:]:
-            y = x.copy()
-            pr.set_arm(y, (si, ei, second), pu, pl, x[2])
-            wrist = model.landmarks_image(y[None])["W2" if second else "W"][0]
-            np.testing.assert_allclose(wrist, target, atol=1e-9)
-
-
-@pytest.mark.parametrize("second", [False, True])
-def test_set_leg_puts_that_legs_own_ankle_on_the_target(second):
-    rng = np.random.default_rng(6)
-    model = tr.BodyModel(FULL, 70.0, tr.TrackerParams())
-    l1, l2 = model.lengths["thigh"], model.lengths["shank"]
-    hi, ki = (_idx(j + ("2" if second else "")) for j in ("hip", "knee"))
-    for _ in range(30):
-        x = _standing(model)
-        x[2] = rng.uniform(0.8 * np.pi, 1.2 * np.pi)  # the trunk does not move a leg
-        H = x[:2]
+        x[2] = rng.uniform(0.7 * np.pi, 1.3 * np.pi)  # a leaning trunk (it moves the arms, not the legs)
+        lm0 = model.landmarks_image(x[None])
+        base = lm0[base_lm][0]
         ang, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.3, 0.95) * (l1 + l2)
-        target = H + r * np.array([np.sin(ang), np.cos(ang)])
-        for ps, pv in pr.two_link_solutions(H, target, l1, l2)[1:]:
+        target = base + r * np.array([np.sin(ang), np.cos(ang)])
+        for p1, p2 in pr.two_link_solutions(base, target, l1, l2)[1:]:
             y = x.copy()
-            pr.set_leg(y, (hi, ki, second), ps, pv)
+            if arm:
+                pr.set_arm(y, (i, k, second), p1, p2, x[2])
+            else:
+                pr.set_leg(y, (i, k, second), p1, p2)
             lm = model.landmarks_image(y[None])
-            np.testing.assert_allclose(lm["A2" if second else "A"][0], target, atol=1e-9)
-            # the other leg has not moved
-            other = "A" if second else "A2"
-            np.testing.assert_allclose(lm[other][0], model.landmarks_image(x[None])[other][0])
+            np.testing.assert_allclose(lm[end + side][0], target, atol=1e-9)
+            np.testing.assert_allclose(lm[other][0], lm0[other][0])
 
 
 @pytest.mark.parametrize("second", [False, True])
@@ -107,23 +103,14 @@ def test_leg_proposals_find_a_shank_kicked_back(second):
         truth[_idx("hip2")], truth[_idx("knee2")] = np.pi + 0.3, np.pi + 1.6
     else:
         truth[_idx("hip")], truth[_idx("knee")] = np.pi - 0.3, np.pi - 1.6
-    frame = lk.prepare_frame(_render(model, truth), 8.0)
     x = _standing(model)
     x[_idx("hip2" if second else "hip")] = np.pi + (-0.25 if second else 0.25)  # that leg forward
     x[_idx("hip" if second else "hip2")] = truth[_idx("hip" if second else "hip2")]
-    score = model.loglik(x[None], frame)[0]
-    y, s = pr.leg_proposals(x, score, model, frame)
-    assert s > score + 1.0
-    np.testing.assert_allclose(model.loglik(y[None], frame)[0], s)
+    y = _proposes(pr.leg_proposals, model, truth, x, [_idx(j) for j in ("hip", "knee", "hip2", "knee2")])
     foot = model.landmarks_image(truth[None])["A2" if second else "A"][0]
     lm = model.landmarks_image(y[None])
     # that leg (the other one, moved there, would leave its own place uncovered)
     assert np.hypot(*(lm["A2" if second else "A"][0] - foot)) < 3.0
-    legs = [_idx(j) for j in ("hip", "knee", "hip2", "knee2")]
-    np.testing.assert_array_equal(np.delete(y, legs), np.delete(x, legs))  # the legs only
-    y2, _ = pr.leg_proposals(truth, model.loglik(truth[None], frame)[0], model, frame)
-    np.testing.assert_array_equal(y2, truth)
-
 
 def _random_pose(model, rng):
     x = _standing(model, tx=rng.uniform(70, 110), ty=rng.uniform(60, 90))
