@@ -152,7 +152,7 @@ tracking:
     shoulder: null
     elbow: 2.0
     scale: 0.25
-    shoulder_tilt: 0.3
+    shoulder_tilt: 1.0
   limits: null
   min_area: 20
   lost_iou: 0.2

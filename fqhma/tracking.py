@@ -152,7 +152,7 @@ class PriorParams:
     shoulder: float | None = None  # rad: free deviation of an upper arm from hanging down
     elbow: float | None = 2.0      # rad: free elbow flexion
     scale: float = 0.25            # rad of excess that costs one nat
-    shoulder_tilt: float = 0.3     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
+    shoulder_tilt: float = 1.0     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
 
     def __post_init__(self):
         for k in ("hip", "knee", "shoulder", "elbow"):

@@ -45,7 +45,8 @@ prior:                    # soft pose prior log p(x), added to log p(O|x): a joi
   shoulder: null          # rad: free deviation of an upper arm from hanging down (null: arms go overhead)
   elbow: 2.0              # rad: free elbow flexion (115 deg)
   scale: 0.25             # rad of excess that costs one nat
-  shoulder_tilt: 0.3      # nats an upper arm pays pointing straight up rather than down, (1 - cos)/2 in between: an arm hidden by the trunk hangs, any arm the silhouette shows wins (>= 0; 0 = off)
+  shoulder_tilt: 1.0      # nats an upper arm pays pointing straight up rather than down, (1 - cos)/2 in between: an arm hidden by the trunk hangs, any arm the silhouette shows wins (>= 0; 0 = off)
+                          # (189 synthetic sequences, N=400, 0.3 -> 1.0: shoulders 18/26 -> 18/20 deg, wave1's hanging arm 63 -> 33 deg (own seeds), landmarks 3.6 -> 3.2 px, legs within 0.2 deg; 2.0 holds raised arms down: jack's shoulders 35 -> 50 deg)
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
