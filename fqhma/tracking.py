@@ -14,11 +14,10 @@ with data-driven jumps (:mod:`fqhma.proposals`): its arms on the arms the silhou
 model leaves uncovered (a wave outruns the dynamics, and a thin arm is a needle no grid finds), a
 leg on an uncovered foot (a shank kicked back), and its hip moved with the feet held and the trunk
 aimed at the old shoulder (a crouch bends hip, knees and trunk at once, which no search of one limb
-at a time follows).
-Weights are the likelihood times a soft pose
-prior (a joint bent past a free range pays a quadratic penalty, an upper arm a small tilt towards
-hanging, :class:`PriorParams`): a silhouette alone cannot tell a leg folded away behind the body
-from one overlapping the other leg, nor where an arm hidden by the trunk points. Finally (default) the
+at a time follows). Weights are the likelihood times a soft pose prior (a joint bent past a free
+range pays a quadratic penalty, an upper arm a tilt towards hanging, :class:`PriorParams`): a
+silhouette alone cannot tell a leg folded away behind the body from one overlapping the other leg,
+nor where an arm hidden by the trunk points. Finally (default) the
 per-frame estimates are smoothed over past and future frames (Savitzky-Golay, :func:`smooth_estimates`),
 the velocities taken from the same fit. Options: a fraction of particles with
 wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
@@ -46,7 +45,7 @@ import numpy as np
 
 from fqhma import likelihood as lk
 from fqhma import skeleton as sk
-from fqhma.proposals import arm_proposals, leg_proposals, root_proposals
+from fqhma.proposals import ARMS, LEGS, arm_proposals, leg_proposals, root_proposals
 
 #: Keys of ``len_<k>`` columns.
 LENGTH_KEYS = ("trunk", "upper_arm", "forearm", "thigh", "shank", "head_radius", "neck")
@@ -566,7 +565,7 @@ def shape_sweep(x: np.ndarray, shape: BodyShape, skeleton: sk.Skeleton, params: 
 
 
 #: The limbs, each a chain of two joints, in the order the searches and partitions visit them.
-LIMBS = (("shoulder", "elbow"), ("hip", "knee"), ("shoulder2", "elbow2"), ("hip2", "knee2"))
+LIMBS = (ARMS[0], LEGS[0], ARMS[1], LEGS[1])
 
 
 def _limb_dims(model: BodyModel) -> list[tuple[int, int]]:
