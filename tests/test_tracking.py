@@ -583,3 +583,26 @@ def test_tracker_starts_its_search_on_the_ordinary_frame(monkeypatch):
     seen.clear()
     tr.track_sequence(masks, replace(fast, init=replace(fast.init, start="first")), 0)
     assert seen[0] == 0
+
+
+@pytest.mark.parametrize("facing", ["auto", "pose", "none"])
+def test_a_manual_pose_or_nothing_seen_leaves_the_knees_free_with_any_unfixed_facing(facing, monkeypatch):
+    """facing auto / pose / none with a manual start, or with no silhouette at all: facing 0 (the
+    knees' full limits), never a string handed on to the body model."""
+    masks, truth = walk_truth(6)
+    r = truth.iloc[0]
+    pose = {"height": 80.0, **{k: float(r[k]) for k in ["tx", "ty", *FULL.joints]}}
+    free = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    seen = []
+    orig = tr.BodyModel.__init__
+
+    def spy(self, skeleton, shape, params, facing=0):
+        seen.append(facing)
+        orig(self, skeleton, shape, params, facing)
+    monkeypatch.setattr(tr.BodyModel, "__init__", spy)
+    for m, init in ((masks, tr.InitParams(pose=pose, facing=facing)),
+                    (np.zeros_like(masks), tr.InitParams(facing=facing))):
+        seen.clear()
+        out = tr.track_sequence(m, tr.TrackerParams(particles=10, refine=0, init=init), 0)
+        assert seen and set(seen) == {0}
+        assert np.isfinite(out["knee"]).all() and np.all(out["knee"] <= free.hi[6] + 1e-9)
