@@ -10,9 +10,10 @@ of them when it beats ``x`` (``(state, score)``; otherwise ``x`` and its score u
 * :func:`leg_proposals`: a leg moved onto the foot the silhouette shows and the model leaves uncovered
   (a shank kicked back in a stride, a stance leg the model has lifted);
 * :func:`root_proposals`: the hip moved with the feet kept where they are and the trunk aimed at the
-  old shoulder, and the trunk turned about the hip; the arms keep their directions (a crouch, a lean). The state is hierarchical: a
-  step of the hip or the trunk alone moves every limb hanging from it, so a grid over one
-  coordinate at a time cannot follow a body that bends at several joints together.
+  old shoulder, and the trunk turned about the hip; the arms keep their directions (a crouch, a
+  lean). The state is hierarchical: a step of the hip or the trunk alone moves every limb hanging
+  from it, so a grid over one coordinate at a time cannot follow a body that bends at several
+  joints together.
 
 Limbs are placed by two-link inverse kinematics (:func:`two_link_solutions`). Directions ``phi`` are
 those of :mod:`fqhma.skeleton` (radians, 0 down, pi/2 image right); positions are image pixels.
@@ -214,7 +215,7 @@ def arm_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
     if not targets:
         return x, score
     S = caps[0, 2:4]
-    _, wrist = _layout(model.skeleton)
+    _, end = _layout(model.skeleton)
     pt = x[model.names.index("trunk")]
     configs = [two_link_solutions(S, t, l1, l2) for t in targets]
     cands = []
@@ -227,7 +228,7 @@ def arm_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
     if len(arms) == 2 and len(configs) == 2:
         # both arms at once, each to the target nearer its wrist: the arms are interchangeable to
         # the silhouette, and swapping them between frames would break the track's continuity
-        W1, W2 = caps[wrist["W"], 2:4], caps[wrist["W2"], 2:4]
+        W1, W2 = caps[end["W"], 2:4], caps[end["W2"], 2:4]
         cost = [np.hypot(*(W1 - targets[a])) + np.hypot(*(W2 - targets[1 - a])) for a in (0, 1)]
         a = int(np.argmin(cost))
         for pu0, pl0 in configs[a]:
@@ -314,10 +315,10 @@ def root_candidates(x: np.ndarray, model, steps=ROOT_STEPS, trunk_steps=TRUNK_ST
     ankles = np.array([caps[end["A2" if second else "A"], 2:4] for _, _, second in legs]).reshape(-1, 2)
     arms = np.array([names.index(a) if a in names else -1 for a in ("shoulder", "shoulder2")], np.int64)
     bends = 1 if model.facing else 2 ** len(legs)
-    X = np.empty((int(move.sum()) * bends, model.dim))
-    _hip_moves(np.asarray(x, float), dx[move], dy[move], names.index("trunk"), arms, leg, caps[end["S"], 2:4],
-               ankles, model.lengths["thigh"], model.lengths["shank"], model.lo, model.hi, bool(model.facing), X)
     it = names.index("trunk")
+    X = np.empty((int(move.sum()) * bends, model.dim))
+    _hip_moves(np.asarray(x, float), dx[move], dy[move], it, arms, leg, caps[end["S"], 2:4],
+               ankles, model.lengths["thigh"], model.lengths["shank"], model.lo, model.hi, bool(model.facing), X)
     T = np.repeat(x[None], len(trunk_steps), axis=0)
     for n, dt in enumerate(trunk_steps):
         turn_trunk(T[n], model, x[it] + dt)

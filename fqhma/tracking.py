@@ -445,14 +445,16 @@ def touches_border(mask: np.ndarray) -> bool:
     return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
 
 
+def box_height(mask: np.ndarray) -> int:
+    """Rows (px) of a non-empty mask's bounding box."""
+    top, bottom, _, _ = bounding_box(mask)
+    return int(bottom - top + 1)
+
+
 def estimate_height(masks: np.ndarray, frames, n: int) -> float:
     """Body height (pixels) from the bounding boxes of the first ``n`` of ``frames`` (their maximum:
     a walking person's box is shorter than the standing height, never taller)."""
-    hs = []
-    for t in frames[:n]:
-        top, bottom, _, _ = bounding_box(masks[t])
-        hs.append(bottom - top + 1)
-    return float(max(hs))
+    return float(max(box_height(masks[t]) for t in frames[:n]))
 
 
 def head_top(mask: np.ndarray, min_run: float) -> int:
@@ -757,18 +759,19 @@ def start_frame(masks: np.ndarray, frames, height: float, n: int, rule: str = "h
     """The frame the filter starts from (its pose found by the initial search), of ``frames`` (whole
     silhouettes, in order): ``first``, or ``height``: of the first ``n`` (as far as they follow each
     other without a gap), the one whose bounding box's height is nearest ``height`` (px; the first of
-    equals). A box taller than the body has arms raised
-    above the head, a shorter one bent legs: the search does best on an ordinary pose (189 synthetic
-    sequences, N=400, first -> height: hip/knee 4.6/5.2 -> 4.1/4.4 deg, shoulders 26/25 -> 21/26 deg)."""
+    equals; an empty frame, possible with min_area 0, counts as height 0). A box taller than the body
+    has arms raised above the head, a shorter one bent legs: the search does best on an ordinary pose
+    (189 synthetic sequences, N=400, first -> height: hip/knee 4.6/5.2 -> 4.1/4.4 deg)."""
     f = np.asarray(frames)
     if rule not in STARTS:
         raise ValueError(f"init.start = {rule!r}: allowed are {', '.join(STARTS)}")
     if rule == "first" or f.size <= 1:
         return int(f[0])
     cand = f[:n]
-    cand = cand[:int(np.argmax(np.diff(cand) != 1)) + 1] if np.any(np.diff(cand) != 1) else cand  # one run
-    rows = [np.flatnonzero(masks[t].any(axis=1)) for t in cand]
-    box = np.array([r[-1] - r[0] + 1 if r.size else 0 for r in rows], float)  # (empty: min_area 0)
+    gap = np.flatnonzero(np.diff(cand) != 1)
+    if gap.size:  # the first run only
+        cand = cand[:gap[0] + 1]
+    box = np.array([box_height(masks[t]) if masks[t].any() else 0 for t in cand], float)
     return int(cand[int(np.argmin(np.abs(box - height)))])
 
 
@@ -962,7 +965,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             # local search from the best particle; the refined state replaces the weakest
             # particle, with its own likelihood
             b, k = int(np.argmax(ll)), int(np.argmin(ll))
-            x_start, v_start, s_start = X[b], V[b], ll[b]
+            x_start, s_start = X[b], ll[b]
             if params.arm_proposals:
                 x_start, s_start = arm_proposals(x_start, s_start, model, frame)
             # an arm that jumped starts at rest; a leg or the hip keeps its velocity (a stride
