@@ -304,25 +304,46 @@ def root_candidates(x: np.ndarray, model, steps=ROOT_STEPS, trunk_steps=TRUNK_ST
     crouch is the hip going down and back while the feet stay. Trunk turns: each of ``trunk_steps``
     (rad) about the hip, the arms keeping their directions.
     """
-    names = model.names
-    legs = _limbs(model, LEGS)
+    dx, dy, it, arms, leg, ankle_caps, s_cap, bends, trunk_dt = _root_plan(model, steps, trunk_steps)
+    x = np.asarray(x, float)
     caps = model.capsules(x[None])[0]
-    _, end = _layout(model.skeleton)
-    g = np.asarray(steps, float) * model.height
-    dx, dy = (v.ravel() for v in np.meshgrid(g, g))
-    move = (dx != 0) | (dy != 0)
-    leg = np.array([(i, j, second) for i, j, second in legs], np.int64).reshape(-1, 3)
-    ankles = np.array([caps[end["A2" if second else "A"], 2:4] for _, _, second in legs]).reshape(-1, 2)
-    arms = np.array([names.index(a) if a in names else -1 for a in ("shoulder", "shoulder2")], np.int64)
-    bends = 1 if model.facing else 2 ** len(legs)
-    it = names.index("trunk")
-    X = np.empty((int(move.sum()) * bends, model.dim))
-    _hip_moves(np.asarray(x, float), dx[move], dy[move], it, arms, leg, caps[end["S"], 2:4],
-               ankles, model.lengths["thigh"], model.lengths["shank"], model.lo, model.hi, bool(model.facing), X)
-    T = np.repeat(x[None], len(trunk_steps), axis=0)
-    for n, dt in enumerate(trunk_steps):
-        turn_trunk(T[n], model, x[it] + dt)
-    return np.concatenate([X, T])
+    X = np.empty((dx.size * bends + trunk_dt.size, model.dim))
+    _hip_moves(x, dx, dy, it, arms, leg, caps[s_cap, 2:4], caps[ankle_caps, 2:4], model.lengths["thigh"],
+               model.lengths["shank"], model.lo, model.hi, bool(model.facing), X)
+    # the trunk turns (as turn_trunk, every turn at once)
+    T = X[dx.size * bends:]
+    T[:] = x
+    trunk = x[it] + trunk_dt
+    d = trunk - x[it]
+    T[:, it] = trunk
+    if arms[0] >= 0:
+        T[:, arms[0]] -= d
+    if arms[1] >= 0:
+        T[:, arms[1]] += d
+    return X
+
+
+def _root_plan(model, steps, trunk_steps):
+    """The constants of :func:`root_candidates` for one body model (its skeleton, height, facing):
+    the hip moves (px), the trunk and shoulder indices, the legs, the capsules ending at the ankles
+    and at the shoulder, the bends per move, the trunk turns. Cached on the model (asked every frame)."""
+    key = ("root", tuple(steps), tuple(trunk_steps))
+    plan = model._plans.get(key)
+    if plan is None:
+        names = model.names
+        legs = _limbs(model, LEGS)
+        _, end = _layout(model.skeleton)
+        g = np.asarray(steps, float) * model.height
+        dx, dy = (v.ravel() for v in np.meshgrid(g, g))
+        move = (dx != 0) | (dy != 0)
+        leg = np.array([(i, j, second) for i, j, second in legs], np.int64).reshape(-1, 3)
+        ankle_caps = np.array([end["A2" if second else "A"] for _, _, second in legs], np.int64)
+        arms = np.array([names.index(a) if a in names else -1 for a in ("shoulder", "shoulder2")], np.int64)
+        bends = 1 if model.facing else 2 ** len(legs)
+        plan = (np.ascontiguousarray(dx[move]), np.ascontiguousarray(dy[move]), names.index("trunk"), arms, leg,
+                ankle_caps, end["S"], bends, np.asarray(trunk_steps, float))
+        model._plans[key] = plan
+    return plan
 
 
 @nb.njit(cache=True)

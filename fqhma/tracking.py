@@ -656,13 +656,15 @@ def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n
         stats = model.stats(X, frame)
         ll = model.score(stats, X, frame)
         k = _sweep_combine(x, X, ll, block_start, block_dims, model.lo, model.hi, comb[0])
-        stats_c = model.stats(comb, frame)
-        l_comb = model.score(stats_c, comb, frame)[0]
         x_prev = x
-        if l_comb > ll[k]:
-            x, best = comb[0].copy(), (stats_c[0], l_comb)
-        else:
-            x, best = X[k].copy(), (stats[k], ll[k])
+        x, best = X[k].copy(), (stats[k], ll[k])
+        # the state combining every block's best; when it is that candidate itself (one block
+        # moved, or none) it has its score already (bit for bit the same state)
+        if comb[0].tobytes() != x.tobytes():
+            stats_c = model.stats(comb, frame)
+            l_comb = model.score(stats_c, comb, frame)[0]
+            if l_comb > ll[k]:
+                x, best = comb[0].copy(), (stats_c[0], l_comb)
         if np.array_equal(x, x_prev):
             break  # nothing moved: every further round would try the same candidates again
     return x, best[0], best[1]
@@ -925,14 +927,13 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             # predict: constant velocity with noise, limits stop a joint; a fraction of the
             # particles draws wider noise on one body part (they catch fast limb motions)
             wide = params.noise.wide_fraction > 0  # (otherwise the scale is 1: nothing drawn)
-            scale = wide_noise_scale(N, limb_dims, params.noise, rng) if wide else None
-            nv = rng.normal(0, 1, (N, D))
+            part = wide_noise_parts(N, limb_dims, params.noise, rng) if wide else None
+            nv = rng.standard_normal((N, D))
             nv *= sv
-            nx = rng.normal(0, 1, (N, D))
+            nx = rng.standard_normal((N, D))
             nx *= sx
             if wide:
-                nv *= scale
-                nx *= scale
+                widen_noise(nv, nx, part, limb_dims, float(params.noise.wide_factor))
             # the deterministic drift first, for every part: the parts not yet sampled are then
             # at their predicted place while an earlier part is weighed
             V = V * damp
@@ -1089,16 +1090,27 @@ def limb_partition(model: BodyModel) -> np.ndarray:
     return part
 
 
-def wide_noise_scale(n: int, parts: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> np.ndarray:
-    """Noise multipliers (n, D): a ``wide_fraction`` of the particles gets ``wide_factor`` on the
-    dimensions of one body part drawn at random (a limb, or the torso), the rest 1. A whole-body
-    wide step would spoil the other limbs; one part at a time lets a lost limb jump back."""
-    if noise.wide_fraction <= 0:
-        return np.ones((1, parts.size))  # one Gaussian: no draws spent
+def wide_noise_parts(n: int, parts: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> np.ndarray:
+    """Which body part (an index of ``parts``' values) each of ``n`` particles draws wide noise on,
+    -1 for none: a ``wide_fraction`` of them, one part each drawn at random (a limb, or the torso). A
+    whole-body wide step would spoil the other limbs; one part at a time lets a lost limb jump back."""
     n_parts = int(parts.max()) + 1
     wide = rng.random(n) < noise.wide_fraction
     which = rng.integers(0, n_parts, n)
-    return np.where(wide[:, None] & (which[:, None] == parts[None, :]), noise.wide_factor, 1.0)
+    return np.where(wide, which, -1)
+
+
+@nb.njit(cache=True)
+def widen_noise(nv, nv2, part, parts, factor):
+    """Multiply, in place, the noise ``nv`` and ``nv2`` (n, D) of particle ``i`` by ``factor`` on the
+    dimensions ``d`` with ``parts[d] == part[i]`` (:func:`wide_noise_parts`)."""
+    for i in range(nv.shape[0]):
+        if part[i] < 0:
+            continue
+        for d in range(nv.shape[1]):
+            if parts[d] == part[i]:
+                nv[i, d] *= factor
+                nv2[i, d] *= factor
 
 
 def landmark_names(skeleton: sk.Skeleton) -> tuple[str, ...]:
