@@ -115,6 +115,9 @@ _ZERO = np.uint64(0)
 _ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
 #: Span ends are clamped to +-_BIG before conversion to integers (an empty row has lo = inf).
 _BIG = 1e15
+#: Edge distances are rounded to multiples of 1 / _DT_SCALE px (2^-20): sums of them are then exact
+#: in any order, so that the kernel may add and take out rows of a particle's outline.
+_DT_SCALE = 2.0 ** 20
 
 
 # ----------------------------------------------------------------------------------------------
@@ -183,9 +186,10 @@ def _frame_kernel(m, clip, dt, fg_bits, fg_cols):
                 r1 = max(r1, y)
                 c0 = min(c0, 64 * q + np.int64(_trailing_zeros(w)))
                 c1 = max(c1, 64 * q + 63 - np.int64(_leading_zeros(w)))
+    clip_q = np.round(clip * _DT_SCALE) / _DT_SCALE
     for y in range(H):
         for x in range(W):
-            dt[y, x] = clip
+            dt[y, x] = clip_q
     if area == 0:
         return area
     # distances beyond the clip are constant: only the silhouette's box plus the clip is transformed;
@@ -257,7 +261,7 @@ def _frame_kernel(m, clip, dt, fg_bits, fg_cols):
         for x in range(bw):
             # the exact distance sqrt(dx^2 + dy^2) where below the clip
             dd = np.sqrt(float(d2[x]))
-            drow[x] = dd if dd < clip else clip
+            drow[x] = np.round((dd if dd < clip else clip) * _DT_SCALE) / _DT_SCALE
     return area
 
 
@@ -457,20 +461,79 @@ def _extent(caps, p):
     return ylo, yhi, xlo, xhi
 
 
-@nb.njit(cache=True, error_model="numpy", boundscheck=False)
-def _render_stats_kernel(caps, fg_cols, valid, dt, out):
-    """:func:`render_stats` into ``out`` (P, 4); False (and nothing done) if a coordinate is not finite."""
-    P, C, _ = caps.shape
+@nb.njit(cache=True, error_model="numpy", boundscheck=False, inline="always")
+def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
+    """Statistics ``(area, inter, outline_n, outline_dist)`` of the pixels in box rows ``s_lo .. s_hi``
+    and words ``ka .. kb`` of ``bits`` (:func:`_render_stats_kernel`'s box: row ``i`` is image row
+    ``Y0 + i - 1``, word ``k`` image word ``qb + k``); the outline of a row depends on the rows above
+    and below it. ``outline`` is scratch space."""
     nwi = fg_cols.shape[0]
     H = fg_cols.shape[1]
+    area = 0
+    for k in range(ka, kb + 1):
+        col = bits[k, s_lo:s_hi + 1]
+        for j in range(s_hi - s_lo + 1):
+            area += np.int64(_popcount(col[j]))
+    # the rows and words inside the image: off it there is no silhouette and no outline counted
+    inter = 0
+    nout = 0
+    i_lo = max(s_lo, 1 - Y0)
+    i_hi = min(s_hi, H - Y0)
+    k_lo = max(ka, -qb)
+    k_hi = min(kb, nwi - 1 - qb)
+    ni = i_hi - i_lo + 1
+    for k in range(k_lo, k_hi + 1):
+        q = qb + k
+        vq = valid[0, q]
+        # the rows i_lo .. i_hi as views indexed from 0 (no negative-index fix-ups in the loop)
+        cur = bits[k, i_lo:i_hi + 1]
+        up = bits[k, i_lo - 1:i_hi]
+        down = bits[k, i_lo + 1:i_hi + 2]
+        col_left = bits[k - 1, i_lo:i_hi + 1]
+        col_right = bits[k + 1, i_lo:i_hi + 1]
+        ocol = outline[k, i_lo:i_hi + 1]
+        fgc = fg_cols[q, Y0 + i_lo - 1:Y0 + i_hi]
+        for j in range(ni):
+            m = cur[j]
+            inter += np.int64(_popcount(m & fgc[j]))
+            # outline: model pixels with a 4-neighbour outside the model
+            left = (m << np.uint64(1)) | (col_left[j] >> np.uint64(63))
+            right = (m >> np.uint64(1)) | (col_right[j] << np.uint64(63))
+            o = m & ~(up[j] & down[j] & left & right) & vq
+            ocol[j] = o
+            nout += np.int64(_popcount(o))
+    sout = 0.0
+    for i in range(i_lo, i_hi + 1):  # row by row: the outline's few pixels add their edge distances
+        y = Y0 + i - 1
+        for k in range(k_lo, k_hi + 1):
+            o = outline[k, i]
+            c0 = 64 * (qb + k)
+            while o != _ZERO:
+                sout += dt[y, c0 + np.int64(_trailing_zeros(o))]
+                o &= o - np.uint64(1)
+    return area, inter, nout, sout
+
+
+@nb.njit(cache=True, error_model="numpy", boundscheck=False)
+def _render_stats_kernel(caps, fg_cols, valid, dt, out):
+    """:func:`render_stats` into ``out`` (P, 4); False (and nothing done) if a coordinate is not finite.
+
+    The particles are drawn one after another into a box of 64-bit word columns (``bits[k, i]``: word
+    ``k`` of box row ``i``; the outermost words and rows stay empty) that holds a particle with spare
+    rows above and below it and a spare word either side; the box holds the last particle drawn. A
+    particle that fits in the box and differs from the last one in a few rows only (a limb moved: the
+    rows its capsules covered and cover) is drawn by clearing and drawing those rows again, its
+    statistics the last one's minus those rows' before plus after; any other is drawn whole (in a
+    new box if it does not fit). The sums are exact (integer counts; edge distances are multiples of
+    2^-20 px, see :func:`prepare_frame`), so a particle's figures are the same bit for bit whichever
+    way it was drawn and whatever was drawn before it.
+    """
+    P, C, _ = caps.shape
     for p in range(P):
         for c in range(C):
             for m in range(5):
                 if not np.isfinite(caps[p, c, m]):
                     return False
-    # buffers for the tallest and widest particle: word column k of a particle is bits[k + 1]
-    # (columns 0 and nw + 1 stay empty), row i of it bits[:, i + 1] (rows 0 and nrows + 1 empty);
-    # its words start one empty column left of it, aligned with the image's
     rmax = 1
     wmax = 1
     for p in range(P):
@@ -479,12 +542,15 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
             rmax = max(rmax, int(np.floor(yhi)) - int(np.ceil(ylo)) + 1)
             x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
             wmax = max(wmax, ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1)
-    bits = np.zeros((wmax + 2, rmax + 2), np.uint64)
-    outline = np.zeros((wmax + 2, rmax + 2), np.uint64)
+    mr = rmax // 8 + 2  # spare rows above and below a particle in a new box
+    RB = rmax + 2 * mr
+    WB = wmax + 2
+    bits = np.zeros((WB + 2, RB + 2), np.uint64)
+    outline = np.zeros((WB + 2, RB + 2), np.uint64)
     slo = np.empty(rmax + 2)
     shi = np.empty(rmax + 2)
-    # each capsule's spans are kept while the next particles have the same capsule (bit for bit):
-    # particles that differ in one limb (the local search) draw only that limb anew
+    # each capsule's spans (clamped to its own bounding box: independent of the other capsules) are
+    # kept while the next particles have the same capsule (bit for bit)
     span_a = np.empty((C, rmax + 2), np.int64)
     span_b = np.empty((C, rmax + 2), np.int64)
     key = np.full((C, 5), np.nan)
@@ -492,11 +558,24 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
     cn = np.zeros(C, np.int64)
     cmin = np.zeros(C, np.int64)
     cmax = np.zeros(C, np.int64)
+    # the box: row i is image row Y0 + i - 1, word k image word qb + k; the last particle drawn
+    # there: its rows li0 .. li1, words lk0 .. lk1, statistics
+    have = False
+    Y0 = 0
+    X0 = 0
+    li0 = 1
+    li1 = 0
+    lk0 = 1
+    lk1 = 0
+    l_area = 0
+    l_inter = 0
+    l_nout = 0
+    l_sout = 0.0
     for p in range(P):
         ylo, yhi, xlo, xhi = _extent(caps, p)
         y0 = int(np.ceil(ylo))
         nrows = int(np.floor(yhi)) - y0 + 1
-        if nrows <= 0:
+        if nrows <= 0:  # nothing drawn (the box keeps the last particle)
             out[p, 0] = 0.0
             out[p, 1] = 0.0
             out[p, 2] = 0.0
@@ -504,24 +583,24 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
             continue
         x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
         nw = ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1
-        q0 = x0 >> 6
-        xa = int(np.ceil(xlo))
-        xb = int(np.floor(xhi))
-        for k in range(nw + 2):
-            for i in range(nrows + 2):
-                bits[k, i] = _ZERO
+        fits = have and y0 >= Y0 and y0 + nrows <= Y0 + RB and x0 >= X0 and x0 + 64 * nw <= X0 + 64 * WB
+        # the rows of the capsules that changed, before and after (box rows; meaningful if it fits)
+        ra = 1 << 62
+        rb = -(1 << 62)
+        changed = 0
         for c in range(C):
-            sa = span_a[c]
-            sb = span_b[c]
             if not (caps[p, c, 0] == key[c, 0] and caps[p, c, 1] == key[c, 1] and caps[p, c, 2] == key[c, 2]
                     and caps[p, c, 3] == key[c, 3] and caps[p, c, 4] == key[c, 4]):
+                changed += 1
+                ra = min(ra, crow[c] - Y0 + 1)
+                rb = max(rb, crow[c] - Y0 + cn[c])
                 for m in range(5):
                     key[c, m] = caps[p, c, m]
-                # the capsule's row spans: rows cy0 .. cy0 + n - 1, pixel columns sa[j] .. sb[j]
-                # (sa[j] > sb[j]: none). A row's slice of a capsule is one interval, the union of
-                # the two end discs' chords and the slice of the rectangle between them (the band
-                # around the axis within the slab between the end caps, both linear in the row).
-                # (Written out here: numba's inlining of a function made the kernel 15 % slower.)
+                # the capsule's row spans: rows cy0 .. cy0 + n - 1, pixel columns span_a[c, j] ..
+                # span_b[c, j] (a > b: none). A row's slice of a capsule is one interval, the union
+                # of the two end discs' chords and the slice of the rectangle between them (the
+                # band around the axis within the slab between the end caps, both linear in the
+                # row). (Written out here: numba's inlining of a function made the kernel 15 % slower.)
                 ax = caps[p, c, 0]
                 ay = caps[p, c, 1]
                 bx = caps[p, c, 2]
@@ -599,12 +678,18 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
                         h = np.sqrt(r2 - dy * dy)
                         dlo[j] = min(dlo[j], ex - h)
                         dhi[j] = max(dhi[j], ex + h)
-                # integer columns (an empty row, lo = inf > hi = -inf, gets sa > sb)
+                # integer columns within the capsule's bounding box, computed as _extent does (an
+                # empty row, lo = inf > hi = -inf, gets a > b): round-off never puts a pixel outside
+                # it, so a capsule's pixels do not depend on the other capsules
+                cxa = int(np.ceil(min(ax, bx) - r))
+                cxb = int(np.floor(max(ax, bx) + r))
+                sa = span_a[c]
+                sb = span_b[c]
                 amin = 1 << 62
                 bmax = -(1 << 62)
                 for j in range(n):
-                    a = int(np.ceil(min(max(slo[j], -_BIG), _BIG)))
-                    b = int(np.floor(min(max(shi[j], -_BIG), _BIG)))
+                    a = max(int(np.ceil(min(max(slo[j], -_BIG), _BIG))), cxa)
+                    b = min(int(np.floor(min(max(shi[j], -_BIG), _BIG))), cxb)
                     sa[j] = a
                     sb[j] = b
                     amin = min(amin, a)
@@ -613,78 +698,92 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
                 cn[c] = n
                 cmin[c] = amin
                 cmax[c] = bmax
-            # clamped to the particle's extent: round-off must never write past the buffer
-            alo = max(cmin[c], xa) - x0
-            bhi = min(cmax[c], xb) - x0
+                ra = min(ra, cy0 - Y0 + 1)
+                rb = max(rb, cy0 - Y0 + n)
+        if have and changed == 0:  # the last particle again
+            out[p, 0] = float(l_area)
+            out[p, 1] = float(l_inter)
+            out[p, 2] = float(l_nout)
+            out[p, 3] = l_sout
+            continue
+        qb = (X0 >> 6) - 1
+        s_lo = max(ra - 1, 1)
+        s_hi = min(rb + 1, RB)
+        delta = fits and 2 * (s_hi - s_lo + 1) < nrows
+        o_area = 0
+        o_inter = 0
+        o_nout = 0
+        o_sout = 0.0
+        if delta:
+            # a few rows changed: take their statistics out, draw them again, put them back in
+            pi0 = y0 - Y0 + 1
+            pk0 = ((x0 - X0) >> 6) + 1
+            ka = min(pk0, lk0)
+            kb = max(pk0 + nw - 1, lk1)
+            o_area, o_inter, o_nout, o_sout = _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi,
+                                                          ka, kb)
+            row_a = max(ra, 1)
+            row_b = min(rb, RB)
+            for k in range(ka, kb + 1):
+                bits[k, row_a:row_b + 1] = _ZERO
+        else:
+            # the whole particle: clear the last one, in a new box if this one does not fit
+            for k in range(lk0, lk1 + 1):
+                bits[k, li0:li1 + 1] = _ZERO
+            if not fits:
+                Y0 = y0 - mr
+                X0 = x0 - 64
+                qb = (X0 >> 6) - 1
+            pi0 = y0 - Y0 + 1
+            pk0 = ((x0 - X0) >> 6) + 1
+            ka = pk0
+            kb = pk0 + nw - 1
+            s_lo = pi0
+            s_hi = pi0 + nrows - 1
+            row_a = s_lo
+            row_b = s_hi
+        # every capsule's pixels on box rows row_a .. row_b
+        for c in range(C):
+            alo = cmin[c] - X0
+            bhi = cmax[c] - X0
             if alo > bhi:
                 continue
-            n = cn[c]
-            i0 = crow[c] - y0 + 1
-            inside = cmin[c] >= xa and cmax[c] <= xb  # (always, but for round-off)
+            i0 = crow[c] - Y0 + 1
+            ja = max(0, row_a - i0)
+            jb = min(cn[c] - 1, row_b - i0)
+            if ja > jb:
+                continue
+            # (zero-based loops over views: numba vectorises those)
+            sa = span_a[c, ja:jb + 1]
+            sb = span_b[c, ja:jb + 1]
+            nj = jb - ja + 1
             for k in range(alo >> 6, (bhi >> 6) + 1):
-                base = x0 + 64 * k
-                row = bits[k + 1, i0:i0 + n]
-                if inside:
-                    for j in range(n):
-                        # bits lo_b .. hi_b - 1 of word k (shifts by 64 give no bits)
-                        lo_b = np.uint64(min(max(sa[j] - base, 0), 64))
-                        hi_b = np.uint64(min(max(sb[j] - base + 1, 0), 64))
-                        m1 = (_ONES << (lo_b & np.uint64(63))) if lo_b < np.uint64(64) else _ZERO
-                        m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
-                        row[j] |= m1 & ~m2
-                else:
-                    for j in range(n):
-                        lo_b = np.uint64(min(max(max(sa[j], xa) - base, 0), 64))
-                        hi_b = np.uint64(min(max(min(sb[j], xb) - base + 1, 0), 64))
-                        m1 = (_ONES << (lo_b & np.uint64(63))) if lo_b < np.uint64(64) else _ZERO
-                        m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
-                        row[j] |= m1 & ~m2
-        area = _ZERO
-        for k in range(1, nw + 1):
-            col = bits[k]
-            for i in range(1, nrows + 1):
-                area += _popcount(col[i])
-        # the rows and words inside the image: off it there is no silhouette and no outline counted
-        inter = _ZERO
-        nout = _ZERO
-        i_lo = max(1, 1 - y0)
-        i_hi = min(nrows, H - y0)
-        k_lo = max(1, 1 - q0)
-        k_hi = min(nw, nwi - q0)
-        ni = i_hi - i_lo + 1
-        for k in range(k_lo, k_hi + 1):
-            q = q0 + k - 1
-            vq = valid[0, q]
-            # the rows i_lo .. i_hi as views indexed from 0 (no negative-index fix-ups in the loop)
-            cur = bits[k, i_lo:i_hi + 1]
-            up = bits[k, i_lo - 1:i_hi]
-            down = bits[k, i_lo + 1:i_hi + 2]
-            col_left = bits[k - 1, i_lo:i_hi + 1]
-            col_right = bits[k + 1, i_lo:i_hi + 1]
-            ocol = outline[k, i_lo:i_hi + 1]
-            fgc = fg_cols[q, y0 + i_lo - 1:y0 + i_hi]
-            for j in range(ni):
-                m = cur[j]
-                inter += _popcount(m & fgc[j])
-                # outline: model pixels with a 4-neighbour outside the model
-                left = (m << np.uint64(1)) | (col_left[j] >> np.uint64(63))
-                right = (m >> np.uint64(1)) | (col_right[j] << np.uint64(63))
-                o = m & ~(up[j] & down[j] & left & right) & vq
-                ocol[j] = o
-                nout += _popcount(o)
-        sout = 0.0
-        for i in range(i_lo, i_hi + 1):  # row by row: the outline's few pixels add their edge distances
-            y = y0 + i - 1
-            for k in range(k_lo, k_hi + 1):
-                o = outline[k, i]
-                c0 = 64 * (q0 + k - 1)
-                while o != _ZERO:
-                    sout += dt[y, c0 + np.int64(_trailing_zeros(o))]
-                    o &= o - np.uint64(1)
-        out[p, 0] = float(area)
-        out[p, 1] = float(inter)
-        out[p, 2] = float(nout)
-        out[p, 3] = sout
+                base = X0 + 64 * k
+                row = bits[k + 1, i0 + ja:i0 + jb + 1]
+                for j in range(nj):
+                    # bits lo_b .. hi_b - 1 of word k (shifts by 64 give no bits)
+                    lo_b = np.uint64(min(max(sa[j] - base, 0), 64))
+                    hi_b = np.uint64(min(max(sb[j] - base + 1, 0), 64))
+                    m1 = (_ONES << (lo_b & np.uint64(63))) if lo_b < np.uint64(64) else _ZERO
+                    m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
+                    row[j] |= m1 & ~m2
+        n_area, n_inter, n_nout, n_sout = _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb)
+        if delta:
+            l_area = l_area - o_area + n_area
+            l_inter = l_inter - o_inter + n_inter
+            l_nout = l_nout - o_nout + n_nout
+            l_sout = (l_sout - o_sout) + n_sout
+        else:
+            l_area, l_inter, l_nout, l_sout = n_area, n_inter, n_nout, n_sout
+        have = True
+        li0 = pi0
+        li1 = pi0 + nrows - 1
+        lk0 = pk0
+        lk1 = pk0 + nw - 1
+        out[p, 0] = float(l_area)
+        out[p, 1] = float(l_inter)
+        out[p, 2] = float(l_nout)
+        out[p, 3] = l_sout
     return True
 
 
@@ -771,6 +870,7 @@ def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodPa
     edges = silhouette_edges(m)
     dt = (np.minimum(ndimage.distance_transform_edt(~edges), params.edge_clip) if edges.any()
           else np.full(m.shape, float(params.edge_clip)))
+    dt = np.round(dt * _DT_SCALE) / _DT_SCALE  # as prepare_frame keeps it
     fg = int(m.sum())
     out = np.empty(len(caps))
     for p in range(len(caps)):

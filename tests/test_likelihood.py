@@ -112,14 +112,14 @@ def _stats_of_pixels(ys, xs, mask, dt):
 
 def reference_dt(mask, clip):
     """Distance (px) from every pixel to the nearest silhouette edge pixel (a silhouette pixel with a
-    4-neighbour in the background or off the image), clipped at ``clip``: scipy's exact EDT."""
+    4-neighbour in the background or off the image), clipped at ``clip``: scipy's exact EDT, rounded
+    to multiples of 2^-20 px as the module keeps it."""
     m = np.asarray(mask, np.uint8)
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
     eroded = cv2.erode(m, cross, borderType=cv2.BORDER_CONSTANT, borderValue=0)
     edges = (m > 0) & (eroded == 0)
-    if not edges.any():
-        return np.full(m.shape, float(clip))
-    return np.minimum(ndimage.distance_transform_edt(~edges), clip)
+    d = np.minimum(ndimage.distance_transform_edt(~edges), clip) if edges.any() else np.full(m.shape, float(clip))
+    return np.round(d * 2.0 ** 20) / 2.0 ** 20
 
 
 def check_stats(stats, caps, mask, dt):
@@ -200,7 +200,8 @@ def test_reference_dt_is_the_distance_to_the_nearest_edge_pixel():
     m = np.zeros((9, 12), bool)
     m[2:7, 3:9] = True  # edge: the box's border; interior 3 x 4
     dt = reference_dt(m, 10.0)
-    assert dt[4, 5] == 2.0 and dt[3, 4] == 1.0 and dt[2, 3] == 0.0 and dt[0, 0] == np.hypot(2, 3)
+    assert dt[4, 5] == 2.0 and dt[3, 4] == 1.0 and dt[2, 3] == 0.0
+    assert dt[0, 0] == np.round(np.hypot(2, 3) * 2.0 ** 20) / 2.0 ** 20 and abs(dt[0, 0] - np.hypot(2, 3)) <= 2.0 ** -21
     assert dt[4, 11] == 3.0 and reference_dt(m, 1.5)[0, 0] == 1.5
     m[:, :] = True  # a full image: every border pixel is an edge (off the image is background)
     assert reference_dt(m, 10.0)[4, 5] == 4.0
@@ -422,6 +423,43 @@ def test_kept_capsules_do_not_leak_between_particles():
     alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(30)])
     np.testing.assert_array_equal(together, alone)
     check_stats(together, caps, mask, reference_dt(mask, 8.0))
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(["grid", "integer", "free", "huge", "far"]),
+       P=st.integers(2, 24), C=st.integers(1, 11),
+       mask_kind=st.sampled_from(["blobs", "noise", "border", "empty", "full"]))
+def test_batch_equals_each_particle_alone(seed, kind, P, C, mask_kind):
+    # the kernel draws a particle whole, or only the rows that changed since the last one, or takes
+    # the last one's figures: bit for bit the same as the particle drawn alone
+    frame = lk.prepare_frame(_mask(seed, mask_kind), 8.0)
+    caps = _capsule_batch(seed, kind, P, C)
+    together = lk.render_stats(caps, frame)
+    alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(P)])
+    np.testing.assert_array_equal(together, alone)
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), joints=st.lists(st.sampled_from(sorted(POSE)), min_size=1, max_size=3),
+       steps=st.integers(2, 30), span=st.floats(0.01, 1.5), jump=st.floats(0.0, 0.3),
+       clip=st.sampled_from([8.0, 2.5, 11.3]))
+def test_a_moving_limb_is_drawn_as_its_particles_alone(seed, joints, steps, span, jump, clip):
+    # the local search's batches: a body whose limbs move a little from particle to particle (the
+    # rows that changed are drawn again), now and then moved whole or out of the box (drawn whole,
+    # in a new box), against the reference pixels and against each particle alone
+    rng = np.random.default_rng(seed)
+    a = {j: np.full(steps, POSE[j]) for j in POSE}
+    for j in joints:
+        a[j] = a[j] + rng.uniform(-span, span, steps)
+    tx = 90.0 + np.where(rng.random(steps) < jump, rng.normal(0, 40, steps), 0.0)
+    ty = 75.0 + np.where(rng.random(steps) < jump, rng.normal(0, 30, steps), 0.0)
+    caps = _body(a, tx, ty)
+    mask = lk.rasterize(_body(POSE, 92.0, 74.0)[0], (H, W)) | _blob_mask(rng)
+    frame = lk.prepare_frame(mask, clip)
+    together = lk.render_stats(caps, frame)
+    alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(steps)])
+    np.testing.assert_array_equal(together, alone)
+    check_stats(together, caps, mask, reference_dt(mask, clip))
 
 
 @SETTINGS
