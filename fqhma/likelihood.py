@@ -157,8 +157,14 @@ def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
     fg_bits = np.empty((H, nw), np.uint64)
     fg_cols = np.empty((nw, H), np.uint64)
     area = _frame_kernel(m.view(np.uint8), float(edge_clip), dt, fg_bits, fg_cols)
-    valid = _pack_rows(np.ones((1, W), bool))
+    valid = _VALID.get(W)
+    if valid is None:
+        valid = _VALID[W] = _pack_rows(np.ones((1, W), bool))
+        valid.flags.writeable = False  # (shared by every frame of that width)
     return Frame(m, dt, fg_bits, valid, int(area), fg_cols)
+
+
+_VALID: dict = {}  # image width -> the valid-column words of prepare_frame
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
@@ -356,8 +362,7 @@ def state_capsules_with(plan: tuple, X: np.ndarray) -> np.ndarray:
     phi = np.empty((start.shape[0] + 1, P))
     _directions_kernel(X, *dirs, phi)
     out = np.empty((P, start.shape[0] + 1, 5))
-    _capsules_kernel(phi, np.ascontiguousarray(X[:, 0]), np.ascontiguousarray(X[:, 1]), start, end, length,
-                     radius, s_index, neck, head_radius, out)
+    _capsules_kernel(phi, X[:, 0], X[:, 1], start, end, length, radius, s_index, neck, head_radius, out)
     return out
 
 

@@ -40,23 +40,29 @@ _LAYOUTS: dict = {}
 
 
 def _layout(skeleton: sk.Skeleton):
-    """Capsule indices (fqhma.skeleton.capsules order) of the arms, and of the capsule ending at each
-    landmark (``S``: the trunk, ``W``: a forearm, ``A``: a shank, ...); computed once per skeleton
-    (the tracker asks every frame)."""
+    """Capsule indices (fqhma.skeleton.capsules order) of the arms, of the capsule ending at each
+    landmark (``S``: the trunk, ``W``: a forearm, ``A``: a shank, ...), and of the drawn capsules that
+    are not an arm's (the head included); computed once per skeleton (the tracker asks every frame)."""
     lay = _LAYOUTS.get(skeleton.name)
     if lay is None:
         caps = sk.capsules(skeleton)
         arm = [c for c, (k, _, _) in enumerate(caps) if k in ("upper_arm", "forearm")]
         end = {b: c for c, (_, _, b) in enumerate(caps)}
-        lay = _LAYOUTS[skeleton.name] = (np.array(arm, np.int64), end)
+        rest = [c for c in range(len(caps) + 1) if c not in arm]  # (+ 1: the head)
+        lay = _LAYOUTS[skeleton.name] = (np.array(arm, np.int64), end, np.array(rest, np.int64))
     return lay
 
 
 def _limbs(model, pairs):
     """``(first joint index, second joint index, second side?)`` in the state of each limb of ``pairs``
-    the model's skeleton has."""
-    names = model.names
-    return [(names.index(a), names.index(b), a.endswith("2")) for a, b in pairs if a in names]
+    the model's skeleton has (cached on the model)."""
+    key = ("limbs", pairs)
+    limbs = model._plans.get(key)
+    if limbs is None:
+        names = model.names
+        limbs = model._plans[key] = [(names.index(a), names.index(b), a.endswith("2")) for a, b in pairs
+                                     if a in names]
+    return limbs
 
 
 @nb.njit(cache=True)
@@ -180,19 +186,20 @@ def arm_targets(caps: np.ndarray, model, frame: lk.Frame, min_pixels: float) -> 
     ``min_pixels`` of them gives a target: the mean of its pixels in the farthest decile of distance
     from ``S`` (the hand).
     """
-    arm, _ = _layout(model.skeleton)
-    body = np.delete(caps, arm, axis=0)
+    body = caps[_layout(model.skeleton)[2]]  # (a copy: the arms left out)
     body[:, 4] += 2.0 * model.radii["upper_arm"]
     reach = model.lengths["upper_arm"] + model.lengths["forearm"]
-    Hx, Hy, Sx, Sy = caps[0, :4]  # the trunk's capsule runs from the hip H to the shoulder S
+    Hx, Hy, Sx, Sy = caps[0, :4].tolist()  # the trunk's capsule runs from the hip H to the shoulder S
     off = free_pixels(frame.mask, body, (Sx, Sy), 0.5 * model.lengths["upper_arm"], 1.05 * reach)
+    targets = []
+    if len(off) < min_pixels:
+        return targets  # (neither side can have enough)
     dx, dy = off[:, 0], off[:, 1]
     d = np.hypot(dx, dy)
     side = np.sign((Sx - Hx) * dy - (Sy - Hy) * dx)
-    targets = []
     for sgn in (-1.0, 1.0):
         on = side == sgn
-        if on.sum() < min_pixels:
+        if np.count_nonzero(on) < min_pixels:
             continue
         far = d[on] >= np.quantile(d[on], 0.9)
         targets.append(np.array([Sx + dx[on][far].mean(), Sy + dy[on][far].mean()]))
@@ -210,12 +217,12 @@ def arm_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
     arms = _limbs(model, ARMS)
     l1, l2 = model.lengths["upper_arm"], model.lengths["forearm"]
     min_pixels = min_fraction * 2.0 * model.radii["forearm"] * l2
-    caps = model.capsules(x[None])[0]
+    caps = model.state_capsules(x)
     targets = arm_targets(caps, model, frame, min_pixels)
     if not targets:
         return x, score
     S = caps[0, 2:4]
-    _, end = _layout(model.skeleton)
+    end = _layout(model.skeleton)[1]
     pt = x[model.names.index("trunk")]
     configs = [two_link_solutions(S, t, l1, l2) for t in targets]
     cands = []
@@ -256,7 +263,7 @@ def leg_target(caps: np.ndarray, model, frame: lk.Frame, min_pixels: float):
     body = np.array(caps, dtype=float)
     body[:, 4] += model.radii["shank"]
     reach = model.lengths["thigh"] + model.lengths["shank"]
-    Hx, Hy, Sx, Sy = caps[0, :4]
+    Hx, Hy, Sx, Sy = caps[0, :4].tolist()
     off = free_pixels(frame.mask, body, (Hx, Hy), 0.5 * model.lengths["thigh"], 1.05 * reach)
     off = off[off @ np.array([Sx - Hx, Sy - Hy]) < 0]
     if len(off) < max(min_pixels, 1):
@@ -273,7 +280,7 @@ def leg_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
     ``min_fraction`` x the shank's drawn area."""
     legs = _limbs(model, LEGS)
     l1, l2 = model.lengths["thigh"], model.lengths["shank"]
-    caps = model.capsules(x[None])[0]
+    caps = model.state_capsules(x)
     target = leg_target(caps, model, frame, min_fraction * 2.0 * model.radii["shank"] * l2)
     if target is None or not legs:
         return x, score
@@ -306,7 +313,7 @@ def root_candidates(x: np.ndarray, model, steps=ROOT_STEPS, trunk_steps=TRUNK_ST
     """
     dx, dy, it, arms, leg, ankle_caps, s_cap, bends, trunk_dt = _root_plan(model, steps, trunk_steps)
     x = np.asarray(x, float)
-    caps = model.capsules(x[None])[0]
+    caps = model.state_capsules(x)
     X = np.empty((dx.size * bends + trunk_dt.size, model.dim))
     _hip_moves(x, dx, dy, it, arms, leg, caps[s_cap, 2:4], caps[ankle_caps, 2:4], model.lengths["thigh"],
                model.lengths["shank"], model.lo, model.hi, bool(model.facing), X)
@@ -332,7 +339,7 @@ def _root_plan(model, steps, trunk_steps):
     if plan is None:
         names = model.names
         legs = _limbs(model, LEGS)
-        _, end = _layout(model.skeleton)
+        end = _layout(model.skeleton)[1]
         g = np.asarray(steps, float) * model.height
         dx, dy = (v.ravel() for v in np.meshgrid(g, g))
         move = (dx != 0) | (dy != 0)

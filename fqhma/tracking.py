@@ -386,6 +386,7 @@ class BodyModel:
         self._prior_tilt = np.array([p[3] for p in prior], float)
         self._plans = {}  # local-search candidate layouts (:func:`_limb_plan`)
         self._capsule_plan = None  # the drawing's constants (fqhma.likelihood.state_capsule_plan)
+        self._last_caps = None  # (state bytes, its capsules): BodyModel.state_capsules
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
 
@@ -400,6 +401,16 @@ class BodyModel:
         if self._capsule_plan is None:
             self._capsule_plan = lk.state_capsule_plan(self.lengths, self.radii, self.skeleton)
         return lk.state_capsules_with(self._capsule_plan, X)
+
+    def state_capsules(self, x: np.ndarray) -> np.ndarray:
+        """The capsules (C, 5) of one state ``x`` (D,), kept for the last state asked (the proposals
+        ask for the same state in turn). A read-only array."""
+        key = np.asarray(x, float).tobytes()
+        if self._last_caps is None or self._last_caps[0] != key:
+            caps = self.capsules(np.asarray(x, float)[None])[0]
+            caps.flags.writeable = False
+            self._last_caps = (key, caps)
+        return self._last_caps[1]
 
     def landmarks_image(self, X: np.ndarray) -> dict:
         """Landmark -> (P, 2) image pixels (y down), including ``H`` and ``Hd``."""
@@ -426,7 +437,12 @@ class BodyModel:
         return self.score(self.stats(X, frame), X, frame)
 
     def clip(self, X: np.ndarray) -> np.ndarray:
-        return np.clip(X, self.lo, self.hi)
+        """``X`` (P, D) clipped to the limits, as ``np.clip`` (a numba kernel: np.clip's overhead
+        is most of its cost on the tracker's small arrays)."""
+        X = np.asarray(X, float)
+        out = np.empty(X.shape)
+        _clip_kernel(X.reshape(-1, X.shape[-1]), self.lo, self.hi, out.reshape(-1, X.shape[-1]))
+        return out
 
 
 # ----------------------------------------------------------------------------------------------
@@ -665,7 +681,7 @@ def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n
             l_comb = model.score(stats_c, comb, frame)[0]
             if l_comb > ll[k]:
                 x, best = comb[0].copy(), (stats_c[0], l_comb)
-        if np.array_equal(x, x_prev):
+        if (x == x_prev).all():
             break  # nothing moved: every further round would try the same candidates again
     return x, best[0], best[1]
 
@@ -1043,6 +1059,16 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         if v.dtype.kind == "f" and not np.isfinite(v).all():
             raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
     return out
+
+
+@nb.njit(cache=True)
+def _clip_kernel(X, lo, hi, out):
+    """``out = np.clip(X, lo, hi)`` for ``X`` (P, D), ``lo``, ``hi`` (D,) (a NaN stays NaN)."""
+    for i in range(X.shape[0]):
+        for d in range(X.shape[1]):
+            v = X[i, d]
+            v = lo[d] if v < lo[d] else v
+            out[i, d] = hi[d] if v > hi[d] else v
 
 
 @nb.njit(cache=True)

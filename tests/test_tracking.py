@@ -255,6 +255,72 @@ def test_limb_search_returns_the_stats_and_score_of_its_state(walk):
         np.testing.assert_array_equal(tr.limb_search(start, model, frame, 6)[0], x)
 
 
+def test_one_round_of_limb_search_is_its_definition(walk):
+    # one round, written out: every candidate of the plan scored, each block's best (the first of
+    # equal scores) combined; the round keeps the combination if it beats the best candidate
+    masks, truth = walk
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    for t, seed in ((7, 1), (12, 2), (20, 3), (25, 4)):
+        r = truth.iloc[t]
+        x0 = np.array([r.tx, r.ty] + [r[j] for j in FULL.joints])
+        x0 = model.clip(x0 + np.random.default_rng(seed).normal(0, 0.15, x0.size))
+        frame = lk.prepare_frame(masks[t], model.params.likelihood.edge_clip)
+        dims, off, start, bdims = tr._limb_plan(model, 5, 0.15, (0.04, 0.1))
+        X = np.repeat(x0[None], len(dims), axis=0)
+        for c in range(2):
+            sel = dims[:, c] >= 0
+            X[sel, dims[sel, c]] = x0[dims[sel, c]] + off[sel, c]
+        X = np.clip(X, model.lo, model.hi)
+        ll = model.loglik(X, frame)
+        comb = x0.copy()
+        for b in range(len(bdims)):
+            k = start[b] + int(np.argmax(ll[start[b]:start[b + 1]]))
+            comb[bdims[b][bdims[b] >= 0]] = X[k, bdims[b][bdims[b] >= 0]]
+        comb = np.clip(comb, model.lo, model.hi)
+        k = int(np.argmax(ll))
+        want = comb if model.loglik(comb[None], frame)[0] > ll[k] else X[k]
+        np.testing.assert_array_equal(tr.limb_search(x0, model, frame, 1)[0], want)
+
+
+def test_clip_is_np_clip():
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    rng = np.random.default_rng(0)
+    X = rng.normal(np.pi, 4.0, (50, model.dim))
+    X[0, 3], X[1, 4], X[2, 5] = np.nan, -0.0, np.inf
+    X[3] = model.lo
+    np.testing.assert_array_equal(model.clip(X), np.clip(X, model.lo, model.hi))
+    np.testing.assert_array_equal(model.clip(X[7]), np.clip(X[7], model.lo, model.hi))
+    assert np.signbit(model.clip(X)[1, 4]) == np.signbit(np.clip(X, model.lo, model.hi)[1, 4])
+
+
+def test_state_capsules_are_those_of_the_state_asked():
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    rng = np.random.default_rng(1)
+    x1, x2 = (np.r_[60.0, 70.0, rng.uniform(1, 5, model.dim - 2)] for _ in range(2))
+    for x in (x1, x2, x2, x1):
+        caps = model.state_capsules(x)
+        np.testing.assert_array_equal(caps, model.capsules(x[None])[0])
+        assert not caps.flags.writeable
+    y = x1.copy()
+    model.state_capsules(y)
+    y[4] += 0.5  # the same array, changed: its capsules anew
+    np.testing.assert_array_equal(model.state_capsules(y), model.capsules(y[None])[0])
+
+
+def test_wide_noise_multiplies_one_part_of_a_fraction_of_the_particles():
+    noise = tr.NoiseParams(wide_fraction=0.3, wide_factor=4.0)
+    parts = np.array([0, 0, 1, 1, 2, 3, 3])
+    part = tr.wide_noise_parts(2000, parts, noise, np.random.default_rng(0))
+    assert set(np.unique(part)) == {-1, 0, 1, 2, 3} and abs(np.mean(part >= 0) - 0.3) < 0.04
+    rng = np.random.default_rng(1)
+    nv, nx = rng.normal(size=(2, 2000, parts.size))
+    want_v = nv * np.where(part[:, None] == parts[None, :], 4.0, 1.0)
+    want_x = nx * np.where(part[:, None] == parts[None, :], 4.0, 1.0)
+    tr.widen_noise(nv, nx, part, parts, 4.0)
+    np.testing.assert_array_equal(nv, want_v)
+    np.testing.assert_array_equal(nx, want_x)
+
+
 def test_systematic_resample_equals_the_searchsorted_formulation():
     rng = np.random.default_rng(4)
     for k in range(300):
