@@ -521,7 +521,8 @@ def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
 def _render_stats_kernel(caps, fg_cols, valid, dt, out):
-    """:func:`render_stats` into ``out`` (P, 4); False (and nothing done) if a coordinate is not finite.
+    """:func:`render_stats` into ``out`` (P, 4); returns 0, or (nothing done) 1 if a coordinate is not
+    finite, 2 if a radius is negative.
 
     The particles are drawn one after another into a box of 64-bit word columns (``bits[k, i]``: word
     ``k`` of box row ``i``; the outermost words and rows stay empty) that holds a particle with spare
@@ -538,7 +539,9 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
         for c in range(C):
             for m in range(5):
                 if not np.isfinite(caps[p, c, m]):
-                    return False
+                    return 1
+            if caps[p, c, 4] < 0.0:
+                return 2
     rmax = 1
     wmax = 1
     for p in range(P):
@@ -789,7 +792,7 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
         out[p, 1] = float(l_inter)
         out[p, 2] = float(l_nout)
         out[p, 3] = l_sout
-    return True
+    return 0
 
 
 def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
@@ -803,8 +806,9 @@ def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
     if caps.ndim != 3 or caps.shape[2] != 5:
         raise ValueError(f"capsules must have shape (P, C, 5), got {caps.shape}")
     out = np.empty((caps.shape[0], 4))
-    if not _render_stats_kernel(caps, frame.fg_cols, frame.valid_bits, frame.dt, out):
-        raise ValueError("capsules contain non-finite coordinates")
+    bad = _render_stats_kernel(caps, frame.fg_cols, frame.valid_bits, frame.dt, out)
+    if bad:
+        raise ValueError("capsules contain non-finite coordinates" if bad == 1 else "capsules have a negative radius")
     return out
 
 

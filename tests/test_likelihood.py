@@ -317,6 +317,10 @@ def test_bad_input_is_refused():
         lk.render_stats(np.zeros((3, 4)), frame)
     with pytest.raises(ValueError, match="non-finite"):
         lk.render_stats(np.full((1, 2, 5), np.nan), frame)
+    caps = np.ones((3, 2, 5))
+    caps[2, 1, 4] = -0.5
+    with pytest.raises(ValueError, match="negative radius"):
+        lk.render_stats(caps, frame)
     with pytest.raises(ValueError, match="edge_clip"):
         lk.LikelihoodParams(edge_clip=0)
     with pytest.raises(ValueError, match="2-D"):
