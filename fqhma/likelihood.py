@@ -118,6 +118,9 @@ _BIG = 1e15
 #: Edge distances are rounded to multiples of 1 / _DT_SCALE px (2^-20): sums of them are then exact
 #: in any order, so that the kernel may add and take out rows of a particle's outline.
 _DT_SCALE = 2.0 ** 20
+#: Capsule coordinates and radii beyond +-_MAX_COORD px are refused: the kernel's integer rows and
+#: columns would overflow (a body that far from any image is a lost track, not a pose to draw).
+_MAX_COORD = 1e9
 
 
 # ----------------------------------------------------------------------------------------------
@@ -522,7 +525,7 @@ def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
 def _render_stats_kernel(caps, fg_cols, valid, dt, out):
     """:func:`render_stats` into ``out`` (P, 4); returns 0, or (nothing done) 1 if a coordinate is not
-    finite, 2 if a radius is negative.
+    finite, 2 if a radius is negative, 3 if a coordinate is beyond +-_MAX_COORD px.
 
     The particles are drawn one after another into a box of 64-bit word columns (``bits[k, i]``: word
     ``k`` of box row ``i``; the outermost words and rows stay empty) that holds a particle with spare
@@ -540,6 +543,8 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
             for m in range(5):
                 if not np.isfinite(caps[p, c, m]):
                     return 1
+                if abs(caps[p, c, m]) > _MAX_COORD:
+                    return 3
             if caps[p, c, 4] < 0.0:
                 return 2
     rmax = 1
@@ -808,7 +813,8 @@ def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
     out = np.empty((caps.shape[0], 4))
     bad = _render_stats_kernel(caps, frame.fg_cols, frame.valid_bits, frame.dt, out)
     if bad:
-        raise ValueError("capsules contain non-finite coordinates" if bad == 1 else "capsules have a negative radius")
+        raise ValueError({1: "capsules contain non-finite coordinates", 2: "capsules have a negative radius",
+                          3: f"capsule coordinates beyond +-{_MAX_COORD:g} px"}[bad])
     return out
 
 

@@ -321,6 +321,10 @@ def test_bad_input_is_refused():
     caps[2, 1, 4] = -0.5
     with pytest.raises(ValueError, match="negative radius"):
         lk.render_stats(caps, frame)
+    caps[2, 1, 4] = 3.0
+    caps[2, 0, 1] = -2e9
+    with pytest.raises(ValueError, match="beyond"):
+        lk.render_stats(caps, frame)
     with pytest.raises(ValueError, match="edge_clip"):
         lk.LikelihoodParams(edge_clip=0)
     with pytest.raises(ValueError, match="2-D"):
