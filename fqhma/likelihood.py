@@ -42,6 +42,9 @@ from fqhma import skeleton as sk
 
 #: Statistic columns returned by :func:`render_stats`.
 STATS = ("area", "inter", "outline_n", "outline_dist")
+#: Largest edge clip (px): the sums of edge distances (multiples of 2^-20 px) stay exact, whatever
+#: their order, for up to 2^33 / MAX_EDGE_CLIP (8.6 million) outline pixels.
+MAX_EDGE_CLIP = 1000.0
 
 
 @dataclass(frozen=True)
@@ -60,8 +63,8 @@ class LikelihoodParams:
         for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale"):
             if not (np.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
                 raise ValueError(f"likelihood parameter {k} = {getattr(self, k)!r} must be finite and >= 0")
-        if not self.edge_clip > 0:
-            raise ValueError(f"likelihood parameter edge_clip = {self.edge_clip!r} must be > 0 (pixels)")
+        if not 0 < self.edge_clip <= MAX_EDGE_CLIP:
+            raise ValueError(f"likelihood parameter edge_clip = {self.edge_clip!r} must be in (0, {MAX_EDGE_CLIP:g}] (pixels)")
 
 
 @dataclass(frozen=True)
@@ -151,8 +154,8 @@ def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")
-    if not edge_clip > 0:
-        raise ValueError(f"edge_clip = {edge_clip!r} must be > 0 (pixels)")
+    if not 0 < edge_clip <= MAX_EDGE_CLIP:
+        raise ValueError(f"edge_clip = {edge_clip!r} must be in (0, {MAX_EDGE_CLIP:g}] (pixels)")
     H, W = m.shape
     nw = -(-W // 64)
     m = np.ascontiguousarray(m)

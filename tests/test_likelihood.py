@@ -327,6 +327,11 @@ def test_bad_input_is_refused():
         lk.render_stats(caps, frame)
     with pytest.raises(ValueError, match="edge_clip"):
         lk.LikelihoodParams(edge_clip=0)
+    for bad in (np.inf, np.nan, 1e4):
+        with pytest.raises(ValueError, match="edge_clip"):
+            lk.LikelihoodParams(edge_clip=bad)
+        with pytest.raises(ValueError, match="edge_clip"):
+            lk.prepare_frame(np.zeros((H, W), bool), bad)
     with pytest.raises(ValueError, match="2-D"):
         lk.prepare_frame(np.zeros((2, 3, 4), bool), 5.0)
 
@@ -468,6 +473,29 @@ def test_a_moving_limb_is_drawn_as_its_particles_alone(seed, joints, steps, span
     alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(steps)])
     np.testing.assert_array_equal(together, alone)
     check_stats(together, caps, mask, reference_dt(mask, clip))
+
+
+def test_rows_and_words_next_to_the_redrawn_ones_are_counted_again():
+    # directed cases the random batches seldom reach: a disc moving just above and just below a bar
+    # (the bar's edge row is the row next to the redrawn ones: its outline changes), an arm reaching
+    # into the next 64-pixel word and back, either way, and a particle without rows in between
+    mask = np.zeros((80, 130), bool)
+    mask[15:30, 20:50] = True
+    mask[40:60, 60:75] = True
+    frame = lk.prepare_frame(mask, 8.0)
+    batches = []
+    for y in (14.0, 26.0, 20.0):
+        bar, trunk = [10, 20, 60, 20, 3], [80, 20, 80, 70, 2]
+        batches.append([[bar, trunk, [x, y, x, y, 2.5]] for x in (35.0, 35.4, 36.3, 37.5, 36.0, 61.5, 64.2)])
+    for x0, ends in ((30, (100.0, 50.0, 55.0, 99.0, 20.0, 127.0)), (80, (10.0, 70.0, 75.0, 12.0, 90.0, 63.5))):
+        batches.append([[[x0, 10, x0, 75, 3], [x0, 40, xe, 41, 2], [x0, 8, x0, 8, 3]] for xe in ends])
+    nothing = [[0.5, 0.5, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 0.5, 0.0]]
+    batches.append([batches[-1][0], nothing, batches[-1][1], batches[-1][2], nothing, batches[-1][2]])
+    for caps in map(np.array, batches):
+        together = lk.render_stats(caps, frame)
+        alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(len(caps))])
+        np.testing.assert_array_equal(together, alone)
+        check_stats(together, caps, mask, reference_dt(mask, 8.0))
 
 
 @SETTINGS

@@ -66,6 +66,7 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.skeleton=quarter", "tracking.skeleton"),
     ("tracking.noise.angle=-0.1", "tracking.noise.angle"),
     ("tracking.likelihood.edge_clip=0", "tracking.likelihood.edge_clip"),
+    ("tracking.likelihood.edge_clip=2000", "tracking.likelihood.edge_clip"),
     ("tracking.estimate=median", "tracking.estimate"),
     ("++tracking.init.facing=up", "facing"),
     ("tracking.init.facing_travel=-1", "tracking.init.facing_travel"),
