@@ -17,7 +17,7 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   w_bg: 1.0               # weight of the model's fraction on background
   w_fg: 1.0               # weight of the silhouette's fraction left uncovered
   w_edge: 0.5             # weight of the outline's mean distance to silhouette edges
-  edge_clip: 8.0          # px: edge distances are clipped here
+  edge_clip: 8.0          # px, in (0, 1000]: edge distances are clipped here
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
 init:                     # automatic initialisation (unless pose is given)
   height_frames: 10       # first whole frames for the initial velocity, the start frame (start: height) and the height (height: first)
