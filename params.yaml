@@ -187,6 +187,7 @@ qnt:
   velocity_weight: 2.0
   arm_velocity_weight: 0.0
   hip_speed_weight: 4.0
+  symmetry_weight: 0.0
 eval:
   seed: 0
   permutations: 50

@@ -299,10 +299,32 @@ def canonical_sides(seq: dict, parts) -> dict:
     return out
 
 
+def symmetry_features(X: np.ndarray, features, weight: float):
+    """Bilateral symmetry features of QNTs ``X`` (n, m, F) with feature names ``features``: per frame,
+    for each joint the full skeleton has on both sides (shoulder, elbow, hip, knee), ``weight`` times
+    the circular distance (in circle turns, 0 .. 0.5) between the two sides' orientation states.
+
+    The second side's angles are the mirror images of the first's (:mod:`fqhma.skeleton`), so the
+    distance is 0 when the limbs are mirror images of each other about the trunk (both arms of a
+    jack or of a two-handed wave; in a side view, legs in a stride) and large when they move
+    alike or one moves alone (the legs of a jump seen from the side; a one-handed wave). It does not
+    depend on which side is labelled first. Returns ``(features (n, m, k) float32, names)``; none
+    for a half skeleton."""
+    names, cols = [], []
+    for j in ("shoulder", "elbow", "hip", "knee"):
+        a, b = f"{j}.orientation", f"{j}2.orientation"
+        if a in features and b in features:
+            d = np.abs(X[:, :, features.index(a)].astype(float) - X[:, :, features.index(b)])
+            cols.append(weight * np.minimum(d, 1.0 - d))
+            names.append(f"{j}.symmetry")
+    shape = X.shape[:2] + (len(cols),)
+    return (np.stack(cols, axis=2) if cols else np.zeros(shape)).astype(np.float32), names
+
+
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
-               **velocity_kw):
+               symmetry_weight: float = 0.0, **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -315,7 +337,10 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
     angular_velocity_mode``; ``arm_velocity_weight`` replaces ``velocity_weight`` for the arms' joints
     (shoulders, elbows; None: the same), whose tracked velocities are mostly the tracker's noise.
+    ``symmetry_weight`` > 0 appends :func:`symmetry_features` with that weight (a choice of ours).
     """
+    if not (np.isfinite(symmetry_weight) and symmetry_weight >= 0):
+        raise ValueError(f"symmetry_weight must be a number >= 0, got {symmetry_weight!r}")
     if translation not in TRANSLATIONS:
         raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
     if sides not in SIDES:
@@ -350,7 +375,11 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         for k, (p, c) in enumerate(parts):
             if c == "translation":
                 X[:, :, k] = tst[p] / s
-    return ids, X, feature_names(parts, joints, velocity)
+    names = feature_names(parts, joints, velocity)
+    if symmetry_weight > 0:
+        sym, sym_names = symmetry_features(X, names, symmetry_weight)
+        X, names = np.concatenate([X, sym], axis=2), names + sym_names
+    return ids, X, names
 
 
 # --------------------------------------------------------------------------------- qnt.parquet

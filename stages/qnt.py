@@ -2,7 +2,8 @@
 
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
 ``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
-angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight``).
+angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
+symmetry_weight``).
 """
 from __future__ import annotations
 
@@ -38,6 +39,7 @@ def qnt_params(cfg) -> dict:
     arm = require(cfg, "qnt.arm_velocity_weight", lambda v: v is None or (is_num(v) and v >= 0),
                   "null (= velocity_weight) or a number >= 0")
     p["arm_velocity_weight"] = None if arm is None else float(arm)
+    p["symmetry_weight"] = float(require(cfg, "qnt.symmetry_weight", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     return p
 
 
@@ -64,7 +66,7 @@ def run(cfg) -> None:
     except ValueError as e:
         raise ValueError(f"{STATES}: {e}") from None
     info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
-            "sides": p["sides"], "lost_frames": p["lost_frames"],
+            "sides": p["sides"], "lost_frames": p["lost_frames"], "symmetry_weight": p["symmetry_weight"],
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "arm_velocity_weight",

@@ -38,3 +38,7 @@ velocity_weight: 2.0
 arm_velocity_weight: 0.0
 # hip_speed_weight: multiplies the hip-speed feature (repeated on all m frames); >= 0
 hip_speed_weight: 4.0
+# symmetry_weight: > 0 appends per frame, for shoulder, elbow, hip and knee, the circular distance between
+# the two sides' orientation states times this weight (fqhma.qnt.symmetry_features: 0 for limbs that are
+# mirror images, large for limbs that move alike or alone; a choice of ours); 0 = none; >= 0
+symmetry_weight: 0.0
