@@ -233,3 +233,59 @@ def test_canonical_sides_makes_the_qnt_blind_to_which_side_is_which():
     half = [("trunk", "orientation"), ("shoulder", "orientation")]
     one = {"normalized": norm[:, :2], "velocity": norm[:, :2], "hip_speed": np.zeros(T), "frames": t}
     np.testing.assert_array_equal(canonical_sides(one, half)["normalized"], norm[:, :2])
+
+
+def test_symmetry_features_are_the_circular_distance_between_the_sides():
+    from fqhma.qnt import symmetry_features
+
+    names = ["trunk.orientation", "shoulder.orientation", "hip.orientation", "shoulder2.orientation",
+             "hip2.orientation", "S.translation"]
+    X = np.zeros((2, 3, 6), np.float32)
+    X[..., 1], X[..., 3] = 0.1, 0.9    # 0.2 of a turn apart, the short way round
+    X[..., 2], X[..., 4] = 0.55, 0.3
+    X[1, 2, 3] = 0.1                    # mirror images: 0
+    sym, sym_names = symmetry_features(X, names, 2.0)
+    assert sym_names == ["shoulder.symmetry", "hip.symmetry"] and sym.shape == (2, 3, 2)
+    np.testing.assert_allclose(sym[..., 0], np.where(np.arange(3) == 2, [[0.4], [0.0]], 0.4), atol=1e-6)
+    np.testing.assert_allclose(sym[..., 1], 0.5, atol=1e-6)
+    # which side is labelled first does not matter
+    swapped = X[..., [0, 3, 4, 1, 2, 5]]
+    np.testing.assert_array_equal(symmetry_features(swapped, names, 2.0)[0], sym)
+    assert symmetry_features(X[..., [0, 1, 2, 5]], [names[k] for k in (0, 1, 2, 5)], 2.0)[0].shape == (2, 3, 0)
+
+
+def test_equal_angles_on_both_sides_are_mirror_images_about_the_trunk():
+    # the premise of the symmetry features, by forward kinematics: the second side's joint angles
+    # equal to the first's put its limbs at the mirror image about the (upright) trunk's axis
+    from fqhma import skeleton as sk
+
+    rng = np.random.default_rng(0)
+    lengths = sk.segment_lengths(80.0)
+    a = {j: rng.uniform(0, 2 * np.pi, 5) for j in ("shoulder", "elbow", "hip", "knee")}
+    angles = {"trunk": np.full(5, np.pi), **a, **{j + "2": v for j, v in a.items()}}
+    world = sk.forward(angles, lengths)
+    for p in ("E", "W", "K", "A"):
+        np.testing.assert_allclose(world[p + "2"][:, 0], -world[p][:, 0], atol=1e-9)
+        np.testing.assert_allclose(world[p + "2"][:, 1], world[p][:, 1], atol=1e-9)
+
+
+def test_build_qnts_appends_the_weighted_symmetry_features():
+    from fqhma.qnt import symmetry_features
+
+    rows = []
+    rng = np.random.default_rng(9)
+    parts = [("shoulder", "orientation"), ("shoulder2", "orientation"), ("hip", "orientation"),
+             ("hip2", "orientation"), ("K", "translation")]
+    for f in range(12):
+        for p, c in parts:
+            rows.append(dict(sequence_id="s", subject="x", activity="jack", environment="A", frame=f, part=p,
+                             component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.2), hip_speed=0.01))
+    st = pd.DataFrame(rows)
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean")
+    _, X0, n0 = build_qnts(st, **kw)
+    _, X1, n1 = build_qnts(st, symmetry_weight=1.5, **kw)
+    assert n1 == n0 + ["shoulder.symmetry", "hip.symmetry"]
+    np.testing.assert_array_equal(X1[..., :len(n0)], X0)
+    np.testing.assert_array_equal(X1[..., len(n0):], symmetry_features(X0, n0, 1.5)[0])
+    with pytest.raises(ValueError, match="symmetry_weight"):
+        build_qnts(st, symmetry_weight=-1.0, **kw)

@@ -61,7 +61,8 @@ def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
            "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
-                   "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0}}
+                   "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
+                   "symmetry_weight": 0.0}}
     c = OmegaConf.create(cfg)
     for k, v in over.items():
         OmegaConf.update(c, k, v)
@@ -159,7 +160,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
                                        ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
                                        ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"),
-                                       ("qnt.arm_velocity_weight", -0.5),
+                                       ("qnt.arm_velocity_weight", -0.5), ("qnt.symmetry_weight", -1.0),
                                        ("qnt.hip_speed_scale", 0), ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage
