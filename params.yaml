@@ -188,6 +188,11 @@ qnt:
   arm_velocity_weight: 0.0
   hip_speed_weight: 4.0
   symmetry_weight: 0.0
+  symmetry_joints:
+  - shoulder
+  - elbow
+  - hip
+  - knee
 eval:
   seed: 0
   permutations: 50

@@ -299,9 +299,13 @@ def canonical_sides(seq: dict, parts) -> dict:
     return out
 
 
-def symmetry_features(X: np.ndarray, features, weight: float):
+#: Joints the full skeleton has on both sides (the symmetry features' choices).
+SYMMETRY_JOINTS = ("shoulder", "elbow", "hip", "knee")
+
+
+def symmetry_features(X: np.ndarray, features, weight: float, joints=SYMMETRY_JOINTS):
     """Bilateral symmetry features of QNTs ``X`` (n, m, F) with feature names ``features``: per frame,
-    for each joint the full skeleton has on both sides (shoulder, elbow, hip, knee), ``weight`` times
+    for each of ``joints`` (of :data:`SYMMETRY_JOINTS`) the QNT has on both sides, ``weight`` times
     the circular distance (in circle turns, 0 .. 0.5) between the two sides' orientation states.
 
     The second side's angles are the mirror images of the first's (:mod:`fqhma.skeleton`), so the
@@ -310,8 +314,11 @@ def symmetry_features(X: np.ndarray, features, weight: float):
     alike or one moves alone (the legs of a jump seen from the side; a one-handed wave). It does not
     depend on which side is labelled first. Returns ``(features (n, m, k) float32, names)``; none
     for a half skeleton."""
+    bad = sorted(set(joints) - set(SYMMETRY_JOINTS))
+    if bad:
+        raise ValueError(f"symmetry joints {bad} unknown: allowed {SYMMETRY_JOINTS}")
     names, cols = [], []
-    for j in ("shoulder", "elbow", "hip", "knee"):
+    for j in joints:
         a, b = f"{j}.orientation", f"{j}2.orientation"
         if a in features and b in features:
             d = np.abs(X[:, :, features.index(a)].astype(float) - X[:, :, features.index(b)])
@@ -324,7 +331,7 @@ def symmetry_features(X: np.ndarray, features, weight: float):
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
-               symmetry_weight: float = 0.0, **velocity_kw):
+               symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -337,7 +344,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
     angular_velocity_mode``; ``arm_velocity_weight`` replaces ``velocity_weight`` for the arms' joints
     (shoulders, elbows; None: the same), whose tracked velocities are mostly the tracker's noise.
-    ``symmetry_weight`` > 0 appends :func:`symmetry_features` with that weight (a choice of ours).
+    ``symmetry_weight`` > 0 appends :func:`symmetry_features` with that weight, of ``symmetry_joints``
+    (a choice of ours).
     """
     if not (np.isfinite(symmetry_weight) and symmetry_weight >= 0):
         raise ValueError(f"symmetry_weight must be a number >= 0, got {symmetry_weight!r}")
@@ -377,7 +385,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                 X[:, :, k] = tst[p] / s
     names = feature_names(parts, joints, velocity)
     if symmetry_weight > 0:
-        sym, sym_names = symmetry_features(X, names, symmetry_weight)
+        sym, sym_names = symmetry_features(X, names, symmetry_weight, symmetry_joints)
         X, names = np.concatenate([X, sym], axis=2), names + sym_names
     return ids, X, names
 

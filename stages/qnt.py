@@ -3,7 +3,7 @@
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
 ``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
 angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
-symmetry_weight``).
+symmetry_weight, symmetry_joints``).
 """
 from __future__ import annotations
 
@@ -19,7 +19,9 @@ QNT = Path("data/qnt.parquet")
 
 def qnt_params(cfg) -> dict:
     """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.qnt.build_qnts`."""
-    from fqhma.qnt import ANGULAR_VELOCITY_MODES, LOST_FRAMES, NORMALIZATIONS, SIDES, TRANSLATIONS
+    from omegaconf import ListConfig
+
+    from fqhma.qnt import ANGULAR_VELOCITY_MODES, LOST_FRAMES, NORMALIZATIONS, SIDES, SYMMETRY_JOINTS, TRANSLATIONS
 
     p = {
         "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
@@ -40,6 +42,11 @@ def qnt_params(cfg) -> dict:
                   "null (= velocity_weight) or a number >= 0")
     p["arm_velocity_weight"] = None if arm is None else float(arm)
     p["symmetry_weight"] = float(require(cfg, "qnt.symmetry_weight", lambda v: is_num(v) and v >= 0, "a number >= 0"))
+    joints = require(cfg, "qnt.symmetry_joints",
+                     lambda v: isinstance(v, (list, tuple, ListConfig)) and len(v) > 0
+                     and all(j in SYMMETRY_JOINTS for j in v) and len(set(v)) == len(v),
+                     f"a list of distinct joints of {', '.join(SYMMETRY_JOINTS)}")
+    p["symmetry_joints"] = tuple(str(j) for j in joints)
     return p
 
 
@@ -67,6 +74,7 @@ def run(cfg) -> None:
         raise ValueError(f"{STATES}: {e}") from None
     info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
             "sides": p["sides"], "lost_frames": p["lost_frames"], "symmetry_weight": p["symmetry_weight"],
+            "symmetry_joints": list(p["symmetry_joints"]),
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "arm_velocity_weight",

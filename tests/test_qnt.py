@@ -252,6 +252,11 @@ def test_symmetry_features_are_the_circular_distance_between_the_sides():
     swapped = X[..., [0, 3, 4, 1, 2, 5]]
     np.testing.assert_array_equal(symmetry_features(swapped, names, 2.0)[0], sym)
     assert symmetry_features(X[..., [0, 1, 2, 5]], [names[k] for k in (0, 1, 2, 5)], 2.0)[0].shape == (2, 3, 0)
+    legs, leg_names = symmetry_features(X, names, 2.0, joints=("hip",))
+    assert leg_names == ["hip.symmetry"]
+    np.testing.assert_array_equal(legs[..., 0], sym[..., 1])
+    with pytest.raises(ValueError, match="toe"):
+        symmetry_features(X, names, 2.0, joints=("hip", "toe"))
 
 
 def test_equal_angles_on_both_sides_are_mirror_images_about_the_trunk():
@@ -289,3 +294,6 @@ def test_build_qnts_appends_the_weighted_symmetry_features():
     np.testing.assert_array_equal(X1[..., len(n0):], symmetry_features(X0, n0, 1.5)[0])
     with pytest.raises(ValueError, match="symmetry_weight"):
         build_qnts(st, symmetry_weight=-1.0, **kw)
+    _, X2, n2 = build_qnts(st, symmetry_weight=1.5, symmetry_joints=("hip",), **kw)
+    assert n2 == n0 + ["hip.symmetry"]
+    np.testing.assert_array_equal(X2, np.concatenate([X0, X1[..., -1:]], axis=2))

@@ -42,3 +42,5 @@ hip_speed_weight: 4.0
 # the two sides' orientation states times this weight (fqhma.qnt.symmetry_features: 0 for limbs that are
 # mirror images, large for limbs that move alike or alone; a choice of ours); 0 = none; >= 0
 symmetry_weight: 0.0
+# symmetry_joints: the joints of shoulder, elbow, hip, knee the symmetry features are computed for
+symmetry_joints: [shoulder, elbow, hip, knee]
