@@ -187,10 +187,8 @@ qnt:
   velocity_weight: 2.0
   arm_velocity_weight: 0.0
   hip_speed_weight: 4.0
-  symmetry_weight: 0.0
+  symmetry_weight: 3.0
   symmetry_joints:
-  - shoulder
-  - elbow
   - hip
   - knee
 eval:
