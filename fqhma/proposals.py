@@ -146,15 +146,17 @@ def set_leg(x: np.ndarray, leg, ps: float, pv: float) -> None:
         x[i], x[j] = ps + np.pi, pv - ps + np.pi
 
 
-def turn_trunk(x: np.ndarray, model, trunk: float) -> None:
-    """Set the trunk angle of state ``x`` to ``trunk`` (rad), the arms keeping their directions."""
+def turn_trunk(x: np.ndarray, model, trunk) -> None:
+    """Set the trunk angle of state(s) ``x`` (D,) or (K, D) to ``trunk`` (rad; one, or (K,)), the arms
+    keeping their directions."""
     names = model.names
-    d = trunk - x[names.index("trunk")]
-    x[names.index("trunk")] = trunk
+    i = names.index("trunk")
+    d = trunk - x[..., i]
+    x[..., i] = trunk
     if "shoulder" in names:
-        x[names.index("shoulder")] -= d
+        x[..., names.index("shoulder")] -= d
     if "shoulder2" in names:
-        x[names.index("shoulder2")] += d
+        x[..., names.index("shoulder2")] += d
 
 
 def _best(x: np.ndarray, score: float, cands, model, frame: lk.Frame, keep_root: bool = True):
@@ -317,16 +319,9 @@ def root_candidates(x: np.ndarray, model, steps=ROOT_STEPS, trunk_steps=TRUNK_ST
     X = np.empty((dx.size * bends + trunk_dt.size, model.dim))
     _hip_moves(x, dx, dy, it, arms, leg, caps[s_cap, 2:4], caps[ankle_caps, 2:4], model.lengths["thigh"],
                model.lengths["shank"], model.lo, model.hi, bool(model.facing), X)
-    # the trunk turns (as turn_trunk, every turn at once)
-    T = X[dx.size * bends:]
+    T = X[dx.size * bends:]  # the trunk turns, all at once
     T[:] = x
-    trunk = x[it] + trunk_dt
-    d = trunk - x[it]
-    T[:, it] = trunk
-    if arms[0] >= 0:
-        T[:, arms[0]] -= d
-    if arms[1] >= 0:
-        T[:, arms[1]] += d
+    turn_trunk(T, model, x[it] + trunk_dt)
     return X
 
 
