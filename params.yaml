@@ -191,6 +191,7 @@ qnt:
   symmetry_joints:
   - hip
   - knee
+  trunk_weight: 1.0
 eval:
   seed: 0
   permutations: 50

@@ -331,7 +331,8 @@ def symmetry_features(X: np.ndarray, features, weight: float, joints=SYMMETRY_JO
 def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalization: str = "resample",
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
-               symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, **velocity_kw):
+               symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, trunk_weight: float = 1.0,
+               **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -345,8 +346,11 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     angular_velocity_mode``; ``arm_velocity_weight`` replaces ``velocity_weight`` for the arms' joints
     (shoulders, elbows; None: the same), whose tracked velocities are mostly the tracker's noise.
     ``symmetry_weight`` > 0 appends :func:`symmetry_features` with that weight, of ``symmetry_joints``
-    (a choice of ours).
+    (a choice of ours). ``trunk_weight`` multiplies the trunk's orientation states in the metric (a
+    choice of ours: the trunk is the joint the tracker follows best).
     """
+    if not (np.isfinite(trunk_weight) and trunk_weight >= 0):
+        raise ValueError(f"trunk_weight must be a number >= 0, got {trunk_weight!r}")
     if not (np.isfinite(symmetry_weight) and symmetry_weight >= 0):
         raise ValueError(f"symmetry_weight must be a number >= 0, got {symmetry_weight!r}")
     if translation not in TRANSLATIONS:
@@ -384,6 +388,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
             if c == "translation":
                 X[:, :, k] = tst[p] / s
     names = feature_names(parts, joints, velocity)
+    if trunk_weight != 1.0 and "trunk.orientation" in names:
+        X[:, :, names.index("trunk.orientation")] *= trunk_weight
     if symmetry_weight > 0:
         sym, sym_names = symmetry_features(X, names, symmetry_weight, symmetry_joints)
         X, names = np.concatenate([X, sym], axis=2), names + sym_names

@@ -297,3 +297,22 @@ def test_build_qnts_appends_the_weighted_symmetry_features():
     _, X2, n2 = build_qnts(st, symmetry_weight=1.5, symmetry_joints=("hip",), **kw)
     assert n2 == n0 + ["hip.symmetry"]
     np.testing.assert_array_equal(X2, np.concatenate([X0, X1[..., -1:]], axis=2))
+
+
+def test_trunk_weight_scales_only_the_trunk_orientation_states():
+    rows = []
+    rng = np.random.default_rng(10)
+    parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"), ("S", "translation")]
+    for f in range(12):
+        for p, c in parts:
+            rows.append(dict(sequence_id="s", subject="x", activity="bend", environment="A", frame=f, part=p,
+                             component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.2), hip_speed=0.01))
+    st = pd.DataFrame(rows)
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean", symmetry_weight=2.0)
+    _, X1, names = build_qnts(st, **kw)
+    _, X3, names3 = build_qnts(st, trunk_weight=3.0, **kw)
+    assert names3 == names
+    for k, n in enumerate(names):
+        np.testing.assert_allclose(X3[..., k], X1[..., k] * (3.0 if n == "trunk.orientation" else 1.0), rtol=1e-6)
+    with pytest.raises(ValueError, match="trunk_weight"):
+        build_qnts(st, trunk_weight=-1.0, **kw)

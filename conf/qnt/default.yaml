@@ -51,3 +51,6 @@ hip_speed_weight: 4.0
 symmetry_weight: 3.0
 # symmetry_joints: a list of distinct joints of shoulder, elbow, hip, knee
 symmetry_joints: [hip, knee]
+# trunk_weight: multiplies the trunk's orientation states in the Euclidean metric (a choice of ours: the trunk
+# is the joint the tracker follows best); >= 0
+trunk_weight: 1.0
