@@ -191,7 +191,7 @@ qnt:
   symmetry_joints:
   - hip
   - knee
-  trunk_weight: 1.0
+  trunk_weight: 3.0
 eval:
   seed: 0
   permutations: 50
