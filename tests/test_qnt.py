@@ -163,15 +163,20 @@ def test_build_qnts_drops_lost_frames_as_if_they_were_never_there():
         build_qnts(st, lost_frames="skip", **kw)
 
 
-def test_arm_velocity_weight_scales_only_the_arms_velocity_features():
+def _random_states(parts, activity, seed, frames):
+    """A one-sequence states table with random positions and velocities for ``parts`` ((part, component))."""
     rows = []
-    rng = np.random.default_rng(8)
-    parts = [("shoulder", "orientation"), ("hip", "orientation"), ("elbow2", "orientation"), ("K", "translation")]
-    for f in range(10):
+    rng = np.random.default_rng(seed)
+    for f in range(frames):
         for p, c in parts:
-            rows.append(dict(sequence_id="s", subject="x", activity="wave1", environment="A", frame=f, part=p,
+            rows.append(dict(sequence_id="s", subject="x", activity=activity, environment="A", frame=f, part=p,
                              component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.2), hip_speed=0.01))
-    st = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def test_arm_velocity_weight_scales_only_the_arms_velocity_features():
+    parts = [("shoulder", "orientation"), ("hip", "orientation"), ("elbow2", "orientation"), ("K", "translation")]
+    st = _random_states(parts, "wave1", 8, 10)
     kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean",
               velocity_weight=2.0)
     _, X, names = build_qnts(st, **kw)
@@ -277,15 +282,9 @@ def test_equal_angles_on_both_sides_are_mirror_images_about_the_trunk():
 def test_build_qnts_appends_the_weighted_symmetry_features():
     from fqhma.qnt import symmetry_features
 
-    rows = []
-    rng = np.random.default_rng(9)
     parts = [("shoulder", "orientation"), ("shoulder2", "orientation"), ("hip", "orientation"),
              ("hip2", "orientation"), ("K", "translation")]
-    for f in range(12):
-        for p, c in parts:
-            rows.append(dict(sequence_id="s", subject="x", activity="jack", environment="A", frame=f, part=p,
-                             component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.2), hip_speed=0.01))
-    st = pd.DataFrame(rows)
+    st = _random_states(parts, "jack", 9, 12)
     kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean")
     _, X0, n0 = build_qnts(st, **kw)
     _, X1, n1 = build_qnts(st, symmetry_weight=1.5, **kw)
@@ -300,14 +299,8 @@ def test_build_qnts_appends_the_weighted_symmetry_features():
 
 
 def test_trunk_weight_scales_only_the_trunk_orientation_states():
-    rows = []
-    rng = np.random.default_rng(10)
     parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"), ("S", "translation")]
-    for f in range(12):
-        for p, c in parts:
-            rows.append(dict(sequence_id="s", subject="x", activity="bend", environment="A", frame=f, part=p,
-                             component=c, normalized=rng.uniform(), velocity=rng.normal(0, 0.2), hip_speed=0.01))
-    st = pd.DataFrame(rows)
+    st = _random_states(parts, "bend", 10, 12)
     kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean", symmetry_weight=2.0)
     _, X1, names = build_qnts(st, **kw)
     _, X3, names3 = build_qnts(st, trunk_weight=3.0, **kw)
