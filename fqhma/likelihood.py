@@ -20,10 +20,12 @@ particle's capsules row by row (a capsule's slice by a pixel row is one interval
 silhouette and its outline (model pixels with a 4-neighbour outside: shifts and ANDs of the word rows)
 are popcounts; only the outline's few pixels are visited one by one to add their edge distances.
 A capsule's row spans are kept while the following particles carry the same capsule (bit for bit),
-so that particles differing in one limb (the tracker's local search) redraw only that limb.
-:func:`particle_capsules` (forward kinematics) and :func:`prepare_frame` (packing and the exact,
-clipped edge distance transform, separable: column distances, then a row pass) are numba kernels
-too. tests/test_likelihood.py checks them against brute-force references (every pixel centre
+and a particle that differs from the one before it in a limb only (the tracker's local search) has
+only the rows that limb covered and covers cleared, drawn and counted again; edge distances are
+kept to multiples of 2^-20 px so that those sums are exact, and a particle's figures do not depend
+on how it was drawn. :func:`particle_capsules` (forward kinematics) and :func:`prepare_frame`
+(packing and the exact, clipped edge distance transform, separable: column distances, then a row
+pass) are numba kernels too. tests/test_likelihood.py checks them against brute-force references (every pixel centre
 tested against every capsule, scipy's distance transform, :func:`fqhma.skeleton.forward`).
 :func:`loop_log_likelihood` is the straightforward per-particle loop of the same likelihood on
 full-image masks: the speed baseline of benchmarks/bench_tracking.py.
@@ -72,7 +74,7 @@ class Frame:
     """One silhouette prepared for scoring: the mask packed in 64-bit words, and the edge distance."""
 
     mask: np.ndarray        # (H, W) bool
-    dt: np.ndarray          # (H, W) float64: distance to the nearest edge pixel, clipped (px)
+    dt: np.ndarray          # (H, W) float64: distance to the nearest edge pixel, clipped, to 2^-20 (px)
     fg_bits: np.ndarray     # (H, NW) uint64: bit j of word k = column 64 k + j
     valid_bits: np.ndarray  # (1, NW) uint64: the image's columns
     fg_area: int            # silhouette pixels
