@@ -1086,18 +1086,41 @@ def _add_noise(X, V, nv, nx, dims, lo, hi):
             X[i, d] = xc
 
 
+#: Joints whose 0 = 2 pi cut is no physical stop: a shoulder's cut is the upper arm held out level
+#: on one side, which a raised arm passes (the proposals move an arm across it). The other joints'
+#: cuts are a leg pointing up or a limb folded onto itself.
+CIRCULAR_JOINTS = ("shoulder", "shoulder2")
+
+
+def wrap_into_limits(x: np.ndarray, lo, hi) -> np.ndarray:
+    """Angles ``x`` (rad) wrapped into [0, 2 pi), those in the gap outside ``[lo, hi]`` (which
+    straddles the cut) moved to the nearer limit on the circle."""
+    x = np.mod(x, sk.TWO_PI)
+    below, above = np.mod(lo - x, sk.TWO_PI), np.mod(x - hi, sk.TWO_PI)
+    gap = (x < lo) | (x > hi)
+    return np.where(gap, np.where(above < below, hi, lo), x)
+
+
 def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int):
     """Fixed-interval smoothing of the per-frame estimates ``est`` (T, D): a Savitzky-Golay filter
     (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
     angles, velocities from the same fit's derivative (px/frame, rad/frame); the fit held to the joint
     limits. The filter sees past and future frames alike, so the lag of the forward filter on fast
-    limbs cancels. Joint ranges never cross the 0 = 2 pi cut (fqhma.skeleton), so the angles are
-    smoothed as plain numbers: no unwrapping (a jump of more than pi is a real move through pi) and
-    no wrapping (an overshoot below a lower limit must not reappear at the upper one)."""
+    limbs cancels. The shoulders (:data:`CIRCULAR_JOINTS`) are unwrapped first, as an arm crosses
+    their cut, and wrapped back after (an overshoot past a limit goes to the nearer limit on the
+    circle). The other joints' ranges stop at the cut, so they are smoothed as plain numbers: no
+    unwrapping (a jump of more than pi is a real move through pi) and no wrapping (an overshoot below
+    a lower limit must not reappear at the upper one)."""
     from scipy.signal import savgol_filter
 
-    fit = savgol_filter(est, window, order, axis=0, mode="interp")
-    vel = savgol_filter(est, window, order, deriv=1, axis=0, mode="interp")
+    circ = [i for i, n in enumerate(model.names) if n in CIRCULAR_JOINTS]
+    x = np.array(est, dtype=float, copy=True)
+    if circ:
+        x[:, circ] = np.unwrap(x[:, circ], axis=0)
+    fit = savgol_filter(x, window, order, axis=0, mode="interp")
+    vel = savgol_filter(x, window, order, deriv=1, axis=0, mode="interp")
+    if circ:
+        fit[:, circ] = wrap_into_limits(fit[:, circ], model.lo[circ], model.hi[circ])
     return model.clip(fit), vel
 
 

@@ -472,19 +472,50 @@ def test_smoothing_option_validation_and_effect(walk):
 
 
 def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big_move():
-    """A fast swing down to a lower limit overshoots in the fit: it must be held at that limit, not
-    reappear at the upper one; a move of more than pi goes through pi, its velocity has its sign."""
+    """A fast swing of an elbow (a joint whose cut is a physical stop) down to its lower limit
+    overshoots in the fit: it must be held at that limit, not reappear at the upper one; a knee's move
+    of more than pi goes through pi, its velocity has its sign."""
     model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
-    si, ei = 2 + FULL.joint_index("shoulder"), 2 + FULL.joint_index("elbow")
+    ei, ki = 2 + FULL.joint_index("elbow"), 2 + FULL.joint_index("knee")
     est = np.tile(np.r_[50.0, 72.0, [np.pi] * FULL.n_joints], (15, 1))
-    lo = model.lo[si]
-    est[:, si] = [1.5] * 5 + [lo] * 5 + [1.5] * 5
-    est[:, ei] = np.r_[[1.0] * 7, [5.0] * 8]
+    lo = model.lo[ei]
+    est[:, ei] = [3.0] * 5 + [lo] * 5 + [3.0] * 5
+    est[:, ki] = np.r_[[1.0] * 7, [5.0] * 8]
+    from scipy.signal import savgol_filter
+
+    assert savgol_filter(est[:, ei], 7, 2, mode="interp").min() < 0  # the fit does overshoot below 0: wrapping it would land at the top
     fit, vel = tr.smooth_estimates(est, model, 7, 2)
-    assert np.all(fit[:, si] < 2.0) and fit[:, si].min() == pytest.approx(lo)  # upper limit: 6.18
-    assert ((fit[:, ei] > 2.0) & (fit[:, ei] < 4.5)).any() and vel[6:9, ei].min() > 0  # through pi, rising
+    assert np.all(fit[:, ei] < 3.5) and fit[:, ei].min() == pytest.approx(lo)
+    assert ((fit[:, ki] > 2.0) & (fit[:, ki] < 4.5)).any() and vel[6:9, ki].min() > 0  # through pi, rising
     assert tr.smoothing_window(5, 7, 2) == 5 and tr.smoothing_window(6, 7, 2) == 5
     assert tr.smoothing_window(3, 7, 2) == 3 and tr.smoothing_window(2, 7, 2) == 0
+
+
+def test_smoothing_takes_a_shoulder_across_its_cut_the_short_way():
+    """An upper arm raised through its cut (held out level on one side: a shoulder angle going 5.9 ->
+    6.1 -> 0.2 -> 0.4 rad) is smoothed along that short way, not through pi the long way round (as
+    plain numbers would: the arm swung to the other side), with a steady positive velocity; the fit
+    stays within the limits."""
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    for j in ("shoulder", "shoulder2"):
+        si = 2 + FULL.joint_index(j)
+        T = 21
+        est = np.tile(np.r_[50.0, 72.0, [np.pi] * FULL.n_joints], (T, 1))
+        true = 5.5 + 0.1 * np.arange(T)  # crosses 2 pi at frame 8
+        est[:, si] = np.mod(true, 2 * np.pi)
+        est[:, si] = np.clip(est[:, si], model.lo[si], model.hi[si])  # what the filter can hold
+        fit, vel = tr.smooth_estimates(est, model, 7, 2)
+        err = np.abs(sk.angle_difference(fit[:, si], true))
+        assert err.max() < 0.15, err.max()
+        assert np.all((fit[:, si] >= model.lo[si]) & (fit[:, si] <= model.hi[si]))
+        assert np.all(vel[:, si] > 0.05)
+
+
+def test_wrap_into_limits_moves_the_gap_to_the_nearer_limit():
+    lo, hi = 0.1, 2 * np.pi - 0.1
+    x = np.array([-0.02, 0.05, 2 * np.pi - 0.05, 2 * np.pi + 0.3, 3.0, -3.0])
+    out = tr.wrap_into_limits(x, lo, hi)
+    np.testing.assert_allclose(out, [hi, lo, hi, 0.3, 3.0, 2 * np.pi - 3.0])
 
 
 def test_no_frames_is_a_clear_error():
