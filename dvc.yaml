@@ -84,6 +84,7 @@ stages:
       - tracking.likelihood
       - tracking.init
       - tracking.limits
+      - tracking.shoulder_stop
       - tracking.prior
       - tracking.min_area
       - tracking.lost_iou

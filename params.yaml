@@ -154,6 +154,7 @@ tracking:
     scale: 0.25
     shoulder_tilt: 1.0
   limits: null
+  shoulder_stop: up
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5

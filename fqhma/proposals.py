@@ -160,10 +160,12 @@ def turn_trunk(x: np.ndarray, model, trunk) -> None:
 
 
 def _best(x: np.ndarray, score: float, cands, model, frame: lk.Frame, keep_root: bool = True):
-    """The best of the candidate states (wrapped into [0, 2 pi), clipped to the limits) if it beats
+    """The best of the candidate states (wrapped into their ranges, clipped to the limits) if it beats
     ``score``, else ``(x, score)``."""
     C = np.array(cands, dtype=float)
-    X = np.mod(C, sk.TWO_PI)
+    # angles outside their range wrapped into [cut, cut + 2 pi) (fqhma.tracking.range_cut); the
+    # others left bit for bit as they are
+    X = np.where((C >= model.lo) & (C <= model.hi), C, np.mod(C - model.cut, sk.TWO_PI) + model.cut)
     X[:, :2] = x[:2] if keep_root else C[:, :2]
     X = model.clip(X)
     ll = model.loglik(X, frame)
@@ -246,6 +248,17 @@ def arm_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
                 set_arm(y, arms[0], pu0, pl0, pt)
                 set_arm(y, arms[1], pu1, pl1, pt)
                 cands.append(y)
+    if model.params.shoulder_stop == "up":
+        # an arm does not pass over the head: no jump from one side of the stop to the other (in the
+        # range, a move of more than pi). Otherwise the two arms, overlapping above the head, would
+        # change sides there (both come down as they went up: the silhouette cannot tell them apart)
+        C = np.array(cands)
+        W = np.where((C >= model.lo) & (C <= model.hi), C, np.mod(C - model.cut, sk.TWO_PI) + model.cut)
+        sh = [a[0] for a in arms]
+        keep = np.all(np.abs(W[:, sh] - x[sh]) <= np.pi, axis=1)
+        cands = C[keep]
+        if not len(cands):
+            return x, score
     return _best(x, score, cands, model, frame)
 
 

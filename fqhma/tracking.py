@@ -168,6 +168,15 @@ class PriorParams:
 _PRIOR_REST = {"hip": np.pi, "knee": np.pi, "shoulder": 0.5 * np.pi, "elbow": np.pi}
 
 
+#: The shoulders' range in the tracker (rad, fqhma.skeleton's angle: pi/2 hangs, 3 pi/2 points along
+#: the trunk past the head), by where it stops. ``level``: fqhma.skeleton's limits, a stop at the
+#: upper arm held out level on one side, so that an arm raised on that side has to jump the stop
+#: (as in a jumping jack, an arm can be on either side). ``up``: a stop at the arm pointing straight up,
+#: which arms reach but rarely pass (they come down the side they went up); the range then starts
+#: below 0, and angles are wrapped into [0, 2 pi) on output.
+SHOULDER_STOPS = {"up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10), "level": (0.10, sk.TWO_PI - 0.10)}
+
+
 @dataclass(frozen=True)
 class TrackerParams:
     """Everything :func:`track_sequence` needs (see conf/tracking/default.yaml for the meanings)."""
@@ -179,6 +188,7 @@ class TrackerParams:
     likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
     init: InitParams = field(default_factory=InitParams)
     limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
+    shoulder_stop: str = "up"        # where an upper arm's range ends: up (past the head) | level (out on one side)
     prior: PriorParams = field(default_factory=PriorParams)
     min_area: int = 20               # px: smaller silhouettes count as empty
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
@@ -217,6 +227,8 @@ class TrackerParams:
         for name in ("arm_proposals", "leg_proposals", "root_proposals"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be true or false")
+        if self.shoulder_stop not in SHOULDER_STOPS:
+            raise ValueError(f"shoulder_stop = {self.shoulder_stop!r}: allowed are {', '.join(SHOULDER_STOPS)}")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
 
@@ -354,6 +366,9 @@ class BodyModel:
         self.radii["trunk"] *= shape.trunk_scale
         self.names = ("tx", "ty") + skeleton.joints
         limits = dict(skeleton.limits)
+        for j in ("shoulder", "shoulder2"):
+            if j in limits:
+                limits[j] = SHOULDER_STOPS[params.shoulder_stop]
         for j, v in (params.limits or {}).items():
             if j not in limits:
                 raise ValueError(f"tracking.limits: {j!r} is not a joint of skeleton {skeleton.name!r}")
@@ -389,6 +404,8 @@ class BodyModel:
         self._last_caps = None  # (state bytes, its capsules): BodyModel.state_capsules
         self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
         self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
+        # a joint's angles are kept in [cut, cut + 2 pi), the cut in the middle of its range's gap
+        self.cut = np.r_[0.0, 0.0, [range_cut(*limits[j]) for j in skeleton.joints]]
 
     @property
     def dim(self) -> int:
@@ -1037,6 +1054,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     w = smoothing_window(T, params.smooth, params.smooth_order) if params.smooth else 0
     if w:
         est, est_v = smooth_estimates(est, model, w, params.smooth_order)
+    est[:, 2:] = np.mod(est[:, 2:], sk.TWO_PI)  # (the shoulders' range may start below 0)
 
     # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
     caps = model.capsules(est)
@@ -1086,19 +1104,25 @@ def _add_noise(X, V, nv, nx, dims, lo, hi):
             X[i, d] = xc
 
 
-#: Joints whose 0 = 2 pi cut is no physical stop: a shoulder's cut is the upper arm held out level
-#: on one side, which a raised arm passes (the proposals move an arm across it). The other joints'
-#: cuts are a leg pointing up or a limb folded onto itself.
+#: Joints whose jumps the smoothing takes the short way round the circle: a shoulder is a ball joint,
+#: and the arm proposals move an upper arm anywhere at once, across its stop too (SHOULDER_STOPS).
+#: The other joints' stops are a leg pointing up or a limb folded onto itself, which no move crosses.
 CIRCULAR_JOINTS = ("shoulder", "shoulder2")
 
 
+def range_cut(lo: float, hi: float) -> float:
+    """The angle (rad) in the middle of the gap a joint range ``[lo, hi]`` leaves on the circle,
+    below ``lo``: 0 for a range within (0, 2 pi) centred on pi."""
+    c = 0.5 * (lo + hi) - np.pi
+    return 0.0 if abs(c) < 1e-9 else float(c)
+
+
 def wrap_into_limits(x: np.ndarray, lo, hi) -> np.ndarray:
-    """Angles ``x`` (rad) wrapped into [0, 2 pi), those in the gap outside ``[lo, hi]`` (which
-    straddles the cut) moved to the nearer limit on the circle."""
-    x = np.mod(x, sk.TWO_PI)
-    below, above = np.mod(lo - x, sk.TWO_PI), np.mod(x - hi, sk.TWO_PI)
-    gap = (x < lo) | (x > hi)
-    return np.where(gap, np.where(above < below, hi, lo), x)
+    """Angles ``x`` (rad) wrapped into the joint ranges ``[lo, hi]`` (broadcast with ``x``): those in
+    the gap a range leaves on the circle moved to the nearer limit."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    cut = np.vectorize(range_cut)(lo, hi) if lo.ndim else range_cut(float(lo), float(hi))
+    return np.clip(np.mod(x - cut, sk.TWO_PI) + cut, lo, hi)
 
 
 def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int):
@@ -1106,9 +1130,9 @@ def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int)
     (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
     angles, velocities from the same fit's derivative (px/frame, rad/frame); the fit held to the joint
     limits. The filter sees past and future frames alike, so the lag of the forward filter on fast
-    limbs cancels. The shoulders (:data:`CIRCULAR_JOINTS`) are unwrapped first, as an arm crosses
-    their cut, and wrapped back after (an overshoot past a limit goes to the nearer limit on the
-    circle). The other joints' ranges stop at the cut, so they are smoothed as plain numbers: no
+    limbs cancels. The shoulders (:data:`CIRCULAR_JOINTS`) are unwrapped first, as an arm may jump
+    across its stop, and wrapped back into their range after (:func:`wrap_into_limits`: a fit in the
+    gap goes to the nearer limit on the circle). The other joints are smoothed as plain numbers: no
     unwrapping (a jump of more than pi is a real move through pi) and no wrapping (an overshoot below
     a lower limit must not reappear at the upper one)."""
     from scipy.signal import savgol_filter

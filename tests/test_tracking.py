@@ -118,6 +118,44 @@ def test_track_recovers_position_and_legs(walk, walk_track):
     assert ((df.ess >= 1 - 1e-9) & (df.ess <= 300 + 1e-9)).all()
 
 
+def jack_truth(T, height=80.0, period=24):
+    """Both arms of a jumping jack seen from the front, rising out to the side and up over the head,
+    and back down the same way; each arm rises on the side where its shoulder angle goes through 0
+    (fqhma.skeleton's cut: the arm held out level on that side)."""
+    t = np.arange(T)
+    u = 0.5 * np.pi * (1 - np.cos(2 * np.pi * t / period))  # 0 (hanging) .. pi (straight up) .. 0
+    s = np.pi / 2 - u  # (mirror images: both sides' shoulder angles are equal)
+    a = {"trunk": np.full(T, np.pi), "shoulder": s, "elbow": np.full(T, np.pi), "shoulder2": s,
+         "elbow2": np.full(T, np.pi), "hip": np.pi + 0.15 * np.sin(u), "knee": np.full(T, np.pi),
+         "hip2": np.pi + 0.15 * np.sin(u), "knee2": np.full(T, np.pi)}
+    tx, ty = np.full(T, 90.0), np.full(T, 0.5 * H)
+    L, R = lk.body_dimensions(height)
+    masks = np.stack([lk.rasterize(c, (H, W)) for c in lk.particle_capsules(a, tx, ty, L, R, FULL)])
+    df = pd.DataFrame({"sequence_id": "jack", "frame": t.astype(np.int32), "tx": tx, "ty": ty,
+                       **{j: sk.wrap(a[j]) for j in FULL.joints}})
+    for k, v in sk.forward(a, L).items():
+        im = sk.to_image(v, tx, ty)
+        df[f"{k}_x"], df[f"{k}_y"] = im[:, 0], im[:, 1]
+    return masks, df
+
+
+def test_arms_of_a_jack_come_down_the_side_they_went_up():
+    """With the shoulders' stop straight up (the default) the arms rise out to either side and come
+    down as they went up; with the stop out level on one side an arm rising on that side has to jump
+    it, and the arms, overlapping above the head, change sides there (shoulders 30+ deg off)."""
+    masks, truth = jack_truth(48)
+    err = {}
+    for stop in ("up", "level"):
+        out = tr.track_sequence(masks, _params(shoulder_stop=stop), 3)
+        df = pd.DataFrame(out).assign(sequence_id="jack")
+        assert df[["shoulder", "shoulder2"]].apply(lambda c: c.between(0, 2 * np.pi)).all().all()
+        err[stop] = tracking_errors(truth, df, "full")["angle_error_deg"]
+    assert max(err["up"]["shoulder"], err["up"]["shoulder2"]) < 12.0, err["up"]
+    assert min(err["level"]["shoulder"], err["level"]["shoulder2"]) > 20.0, err["level"]
+    with pytest.raises(ValueError, match="shoulder_stop"):
+        tr.TrackerParams(shoulder_stop="down")
+
+
 def test_plain_condensation_tracks(walk):
     masks, truth = walk
     out = tr.track_sequence(masks[:30], _params(refine=0), 4)
@@ -491,19 +529,21 @@ def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big
     assert tr.smoothing_window(3, 7, 2) == 3 and tr.smoothing_window(2, 7, 2) == 0
 
 
-def test_smoothing_takes_a_shoulder_across_its_cut_the_short_way():
-    """An upper arm raised through its cut (held out level on one side: a shoulder angle going 5.9 ->
-    6.1 -> 0.2 -> 0.4 rad) is smoothed along that short way, not through pi the long way round (as
+@pytest.mark.parametrize("stop, start", [("level", 5.5), ("up", 3.9)])
+def test_smoothing_takes_a_shoulder_across_its_stop_the_short_way(stop, start):
+    """An upper arm moved across its stop (``level``: held out on one side, the shoulder angle going
+    5.9 -> 6.1 -> 0.2 -> 0.4 rad; ``up``: past the head, 4.5 -> 4.6 -> -1.5 rad), as the arm
+    proposals can, is smoothed along that short way, not the long way round through the range (as
     plain numbers would: the arm swung to the other side), with a steady positive velocity; the fit
     stays within the limits."""
-    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop))
     for j in ("shoulder", "shoulder2"):
         si = 2 + FULL.joint_index(j)
         T = 21
         est = np.tile(np.r_[50.0, 72.0, [np.pi] * FULL.n_joints], (T, 1))
-        true = 5.5 + 0.1 * np.arange(T)  # crosses 2 pi at frame 8
-        est[:, si] = np.mod(true, 2 * np.pi)
-        est[:, si] = np.clip(est[:, si], model.lo[si], model.hi[si])  # what the filter can hold
+        true = start + 0.1 * np.arange(T)  # crosses the stop near frame 8
+        est[:, si] = tr.wrap_into_limits(true, model.lo[si], model.hi[si])  # what the filter can hold
+        assert np.ptp(est[:, si]) > 5.0  # (a jump from one limit to the other)
         fit, vel = tr.smooth_estimates(est, model, 7, 2)
         err = np.abs(sk.angle_difference(fit[:, si], true))
         assert err.max() < 0.15, err.max()
@@ -516,6 +556,11 @@ def test_wrap_into_limits_moves_the_gap_to_the_nearer_limit():
     x = np.array([-0.02, 0.05, 2 * np.pi - 0.05, 2 * np.pi + 0.3, 3.0, -3.0])
     out = tr.wrap_into_limits(x, lo, hi)
     np.testing.assert_allclose(out, [hi, lo, hi, 0.3, 3.0, 2 * np.pi - 3.0])
+    # a range across 0 (the shoulders' "up" stop): its angles stay below 0, its gap is near 3 pi / 2
+    lo, hi = tr.SHOULDER_STOPS["up"]
+    x = np.array([-0.3, 2 * np.pi - 0.3, 1.5 * np.pi - 0.05, 1.5 * np.pi + 0.05, 4.0, 10.0])
+    np.testing.assert_allclose(tr.wrap_into_limits(x, lo, hi), [-0.3, -0.3, hi, lo, 4.0, 10.0 - 2 * np.pi])
+    assert tr.range_cut(lo, hi) == pytest.approx(-0.5 * np.pi) and tr.range_cut(0.1, 2 * np.pi - 0.1) == 0.0
 
 
 def test_no_frames_is_a_clear_error():

@@ -48,6 +48,8 @@ prior:                    # soft pose prior log p(x), added to log p(O|x): a joi
   shoulder_tilt: 1.0      # nats an upper arm pays pointing straight up rather than down, (1 - cos)/2 in between: an arm hidden by the trunk hangs, any arm the silhouette shows wins (>= 0; 0 = off)
                           # (189 synthetic sequences, N=400, 0.3 -> 1.0: shoulders 18/26 -> 18/20 deg, wave1's hanging arm 63 -> 33 deg (own seeds), landmarks 3.6 -> 3.2 px, legs within 0.2 deg; 2.0 holds raised arms down: jack's shoulders 35 -> 50 deg)
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
+shoulder_stop: up         # where an upper arm's range stops: up (pointing straight up past the head: arms come down the side they went up, either side) | level (fqhma.skeleton's limits: held out level on one side, so an arm raised on that side must jump the stop)
+                          # (the shoulders' range in the tracker, unless limits sets it; a choice of ours. 189 synthetic sequences, N=400, level -> up: see the README)
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
