@@ -3,7 +3,8 @@
 State ``phi_t`` of every particle: the hip position ``(tx, ty)`` (image pixels, y down) and the joint
 angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with their velocities
 (pixels/frame, rad/frame). Dynamics: constant velocity plus Gaussian noise, joint limits enforced (a
-joint that hits its limit stops there). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
+joint that hits its limit stops there). An upper arm's range stops where it points straight up
+(:data:`SHOULDER_STOPS`): arms rise out to either side and come down the side they went up. Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
 :mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
 
 Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
