@@ -98,6 +98,7 @@ stages:
       - tracking.layer_noise
       - tracking.smooth
       - tracking.smooth_order
+      - tracking.smooth_wrap
       - tracking.arm_proposals
       - tracking.leg_proposals
       - tracking.root_proposals

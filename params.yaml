@@ -154,7 +154,7 @@ tracking:
     scale: 0.25
     shoulder_tilt: 1.0
   limits: null
-  shoulder_stop: up
+  shoulder_stop: level
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5
@@ -167,6 +167,7 @@ tracking:
   refine_by: limb
   smooth: 7
   smooth_order: 2
+  smooth_wrap: plain
   arm_proposals: true
   leg_proposals: true
   root_proposals: true

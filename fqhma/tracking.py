@@ -3,8 +3,8 @@
 State ``phi_t`` of every particle: the hip position ``(tx, ty)`` (image pixels, y down) and the joint
 angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with their velocities
 (pixels/frame, rad/frame). Dynamics: constant velocity plus Gaussian noise, joint limits enforced (a
-joint that hits its limit stops there). An upper arm's range stops where it points straight up
-(:data:`SHOULDER_STOPS`): arms rise out to either side and come down the side they went up. Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
+joint that hits its limit stops there). An upper arm's range stops where it is held out level on one
+side, or (``shoulder_stop: up``) where it points straight up (:data:`SHOULDER_STOPS`). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
 :mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
 
 Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
@@ -172,10 +172,13 @@ _PRIOR_REST = {"hip": np.pi, "knee": np.pi, "shoulder": 0.5 * np.pi, "elbow": np
 #: The shoulders' range in the tracker (rad, fqhma.skeleton's angle: pi/2 hangs, 3 pi/2 points along
 #: the trunk past the head), by where it stops. ``level``: fqhma.skeleton's limits, a stop at the
 #: upper arm held out level on one side, so that an arm raised on that side has to jump the stop
-#: (as in a jumping jack, an arm can be on either side). ``up``: a stop at the arm pointing straight up,
-#: which arms reach but rarely pass (they come down the side they went up); the range then starts
-#: below 0, and angles are wrapped into [0, 2 pi) on output.
-SHOULDER_STOPS = {"up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10), "level": (0.10, sk.TWO_PI - 0.10)}
+#: (in a jumping jack an arm may be on either side). ``up``: a stop at the arm pointing straight up,
+#: which arms reach but rarely pass (they come down the side they went up; the arm proposals then
+#: do not move an arm over the head either); the range then starts below 0, and angles are wrapped
+#: into [0, 2 pi) on output.
+SHOULDER_STOPS = {"level": (0.10, sk.TWO_PI - 0.10), "up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10)}
+#: How :func:`smooth_estimates` treats the angles: ``plain`` numbers, or the ``shoulders`` unwrapped.
+SMOOTH_WRAPS = ("plain", "shoulders")
 
 
 @dataclass(frozen=True)
@@ -189,7 +192,8 @@ class TrackerParams:
     likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
     init: InitParams = field(default_factory=InitParams)
     limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
-    shoulder_stop: str = "up"        # where an upper arm's range ends: up (past the head) | level (out on one side)
+    shoulder_stop: str = "level"     # where an upper arm's range ends: level (out on one side) | up (past the head)
+    smooth_wrap: str = "plain"       # plain (angles smoothed as plain numbers) | shoulders (the shoulders unwrapped first)
     prior: PriorParams = field(default_factory=PriorParams)
     min_area: int = 20               # px: smaller silhouettes count as empty
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
@@ -228,6 +232,8 @@ class TrackerParams:
         for name in ("arm_proposals", "leg_proposals", "root_proposals"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be true or false")
+        if self.smooth_wrap not in SMOOTH_WRAPS:
+            raise ValueError(f"smooth_wrap = {self.smooth_wrap!r}: allowed are {', '.join(SMOOTH_WRAPS)}")
         if self.shoulder_stop not in SHOULDER_STOPS:
             raise ValueError(f"shoulder_stop = {self.shoulder_stop!r}: allowed are {', '.join(SHOULDER_STOPS)}")
         if not (0.0 <= self.resample_threshold <= 1.0):
@@ -1131,14 +1137,16 @@ def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int)
     (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
     angles, velocities from the same fit's derivative (px/frame, rad/frame); the fit held to the joint
     limits. The filter sees past and future frames alike, so the lag of the forward filter on fast
-    limbs cancels. The shoulders (:data:`CIRCULAR_JOINTS`) are unwrapped first, as an arm may jump
-    across its stop, and wrapped back into their range after (:func:`wrap_into_limits`: a fit in the
-    gap goes to the nearer limit on the circle). The other joints are smoothed as plain numbers: no
+    limbs cancels. With ``smooth_wrap: shoulders`` the shoulders (:data:`CIRCULAR_JOINTS`) are
+    unwrapped first, as an arm may jump across its stop, and wrapped back into their range after
+    (:func:`wrap_into_limits`: a fit in the gap goes to the nearer limit on the circle). The other
+    joints (by default all) are smoothed as plain numbers: no
     unwrapping (a jump of more than pi is a real move through pi) and no wrapping (an overshoot below
     a lower limit must not reappear at the upper one)."""
     from scipy.signal import savgol_filter
 
-    circ = [i for i, n in enumerate(model.names) if n in CIRCULAR_JOINTS]
+    circ = [i for i, n in enumerate(model.names) if n in CIRCULAR_JOINTS] \
+        if model.params.smooth_wrap == "shoulders" else []
     x = np.array(est, dtype=float, copy=True)
     if circ:
         x[:, circ] = np.unwrap(x[:, circ], axis=0)

@@ -2,7 +2,7 @@
 
 Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
 limits, shoulder_stop, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, refine_by, partitioned,
-layers, layer_noise, smooth, smooth_order, arm_proposals, leg_proposals, root_proposals).
+layers, layer_noise, smooth, smooth_order, smooth_wrap, arm_proposals, leg_proposals, root_proposals).
 """
 from __future__ import annotations
 
@@ -67,7 +67,8 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {joint: [lo, hi]}")
-    require(cfg, "tracking.shoulder_stop", lambda v: v in ("up", "level"), "up | level")
+    require(cfg, "tracking.shoulder_stop", lambda v: v in ("level", "up"), "level | up")
+    require(cfg, "tracking.smooth_wrap", lambda v: v in ("plain", "shoulders"), "plain | shoulders")
     for k in ("hip", "knee", "shoulder", "elbow"):
         require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
                 "null or a number in [0, pi] (rad)")

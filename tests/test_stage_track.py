@@ -76,6 +76,7 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.init.head_width=1", "tracking.init.head_width"),
     ("tracking.prior.shoulder_tilt=-1", "tracking.prior.shoulder_tilt"),
     ("tracking.shoulder_stop=down", "tracking.shoulder_stop"),
+    ("tracking.smooth_wrap=circular", "tracking.smooth_wrap"),
     ("tracking.arm_proposals=1", "tracking.arm_proposals"),
     ("tracking.leg_proposals=yes", "tracking.leg_proposals"),
     ("tracking.root_proposals=0", "tracking.root_proposals"),

@@ -140,9 +140,10 @@ def jack_truth(T, height=80.0, period=24):
 
 
 def test_arms_of_a_jack_come_down_the_side_they_went_up():
-    """With the shoulders' stop straight up (the default) the arms rise out to either side and come
-    down as they went up; with the stop out level on one side an arm rising on that side has to jump
-    it, and the arms, overlapping above the head, change sides there (shoulders 30+ deg off)."""
+    """With the shoulders' stop straight up (``shoulder_stop: up``) the arms rise out to either side
+    and come down as they went up; with the stop out level on one side (the default) an arm rising
+    on that side has to jump it, and the arms, overlapping above the head, change sides there
+    (shoulders 30+ deg off)."""
     masks, truth = jack_truth(48)
     err = {}
     for stop in ("up", "level"):
@@ -154,6 +155,8 @@ def test_arms_of_a_jack_come_down_the_side_they_went_up():
     assert min(err["level"]["shoulder"], err["level"]["shoulder2"]) > 20.0, err["level"]
     with pytest.raises(ValueError, match="shoulder_stop"):
         tr.TrackerParams(shoulder_stop="down")
+    with pytest.raises(ValueError, match="smooth_wrap"):
+        tr.TrackerParams(smooth_wrap="circular")
 
 
 def test_plain_condensation_tracks(walk):
@@ -531,12 +534,13 @@ def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big
 
 @pytest.mark.parametrize("stop, start", [("level", 5.5), ("up", 3.9)])
 def test_smoothing_takes_a_shoulder_across_its_stop_the_short_way(stop, start):
-    """An upper arm moved across its stop (``level``: held out on one side, the shoulder angle going
-    5.9 -> 6.1 -> 0.2 -> 0.4 rad; ``up``: past the head, 4.5 -> 4.6 -> -1.5 rad), as the arm
-    proposals can, is smoothed along that short way, not the long way round through the range (as
-    plain numbers would: the arm swung to the other side), with a steady positive velocity; the fit
-    stays within the limits."""
-    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop))
+    """With ``smooth_wrap: shoulders`` an upper arm moved across its stop (``level``: held out on one
+    side, the shoulder angle going 5.9 -> 6.1 -> 0.2 -> 0.4 rad; ``up``: past the head, 4.5 -> 4.6 ->
+    -1.5 rad), as the arm proposals can, is smoothed along that short way, not the long way round
+    through the range (as plain numbers are, the default: the arm swung to the other side), with a
+    steady positive velocity; the fit stays within the limits."""
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop, smooth_wrap="shoulders"))
+    plain = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop))  # (the default)
     for j in ("shoulder", "shoulder2"):
         si = 2 + FULL.joint_index(j)
         T = 21
@@ -549,6 +553,8 @@ def test_smoothing_takes_a_shoulder_across_its_stop_the_short_way(stop, start):
         assert err.max() < 0.15, err.max()
         assert np.all((fit[:, si] >= model.lo[si]) & (fit[:, si] <= model.hi[si]))
         assert np.all(vel[:, si] > 0.05)
+        fit, _ = tr.smooth_estimates(est, plain, 7, 2)
+        assert np.abs(sk.angle_difference(fit[:, si], true)).max() > 1.0  # swung round the long way
 
 
 def test_wrap_into_limits_moves_the_gap_to_the_nearer_limit():

@@ -48,8 +48,8 @@ prior:                    # soft pose prior log p(x), added to log p(O|x): a joi
   shoulder_tilt: 1.0      # nats an upper arm pays pointing straight up rather than down, (1 - cos)/2 in between: an arm hidden by the trunk hangs, any arm the silhouette shows wins (>= 0; 0 = off)
                           # (189 synthetic sequences, N=400, 0.3 -> 1.0: shoulders 18/26 -> 18/20 deg, wave1's hanging arm 63 -> 33 deg (own seeds), landmarks 3.6 -> 3.2 px, legs within 0.2 deg; 2.0 holds raised arms down: jack's shoulders 35 -> 50 deg)
 limits: null              # joint limits override {joint: [lo, hi]} rad; null = fqhma.skeleton's
-shoulder_stop: up         # where an upper arm's range stops: up (pointing straight up past the head: arms come down the side they went up, either side) | level (fqhma.skeleton's limits: held out level on one side, so an arm raised on that side must jump the stop)
-                          # (the shoulders' range in the tracker, unless limits sets it; a choice of ours. 189 synthetic sequences, N=400, level -> up: see the README)
+shoulder_stop: level      # where an upper arm's range stops: level (fqhma.skeleton's limits: held out level on one side, so an arm raised on that side must jump the stop) | up (pointing straight up past the head: arms come down the side they went up, either side; the arm proposals do not move an arm over the head)
+                          # (a choice of ours; see fqhma.tracking.SHOULDER_STOPS. level -> up, both with smooth_wrap shoulders: 189 synthetic sequences, N=400, FIGS_SYN; real Weizmann masks, 5 seeds, FIGS_WZ)
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
@@ -63,6 +63,7 @@ refine: 4                 # rounds of local search on the best particle per fram
 refine_by: limb           # (coordinate -> limb, same data: hip 7.5 -> 5.8, knee 10.5 -> 7.5 deg, same cost) limb: each limb's two joints on a 5 x 5 grid (+-0.15 rad), tx, ty, trunk one at a time | coordinate: every coordinate alone (+-0.25 rad / +-0.04 height, 9 values)
 smooth: 7                 # frames (odd): Savitzky-Golay smoothing of the estimates over past and future frames, velocities from its derivative (0 = off: the filter's estimates as they are)
 smooth_order: 2           # polynomial order of that smoothing (< smooth)
+smooth_wrap: plain        # plain (every angle smoothed as a plain number) | shoulders (the shoulders unwrapped first: an arm the proposals moved across its stop is smoothed the short way, not swung round to the other side; FIGS_UNWRAP)
 arm_proposals: true       # each frame, the best particle's arms are also tried on the arms the silhouette shows and the model leaves uncovered (two-link fits to each side's farthest pixels): fast waves and raised arms outrun the dynamics
                           # (189 synthetic sequences, N=400, with prior.shoulder_tilt and init.height: sequence, against neither: elbows 36/38 -> 19/20 deg, hip/knee 6.6/8.4 -> 6.2/7.2 deg; costs about 5 % of the frame rate)
 leg_proposals: true       # each frame, a leg of the best particle is also tried on the foot the silhouette shows and the model leaves uncovered (two-link fits to the farthest uncovered pixels beyond the hip): a shank kicked back in a stride
