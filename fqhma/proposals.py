@@ -163,9 +163,7 @@ def _best(x: np.ndarray, score: float, cands, model, frame: lk.Frame, keep_root:
     """The best of the candidate states (wrapped into their ranges, clipped to the limits) if it beats
     ``score``, else ``(x, score)``."""
     C = np.array(cands, dtype=float)
-    # angles outside their range wrapped into [cut, cut + 2 pi) (fqhma.tracking.range_cut); the
-    # others left bit for bit as they are
-    X = np.where((C >= model.lo) & (C <= model.hi), C, np.mod(C - model.cut, sk.TWO_PI) + model.cut)
+    X = model.wrap(C)
     X[:, :2] = x[:2] if keep_root else C[:, :2]
     X = model.clip(X)
     ll = model.loglik(X, frame)
@@ -252,11 +250,9 @@ def arm_proposals(x: np.ndarray, score: float, model, frame: lk.Frame, min_fract
         # an arm does not pass over the head: no jump from one side of the stop to the other (in the
         # range, a move of more than pi). Otherwise the two arms, overlapping above the head, would
         # change sides there (both come down as they went up: the silhouette cannot tell them apart)
-        C = np.array(cands)
-        W = np.where((C >= model.lo) & (C <= model.hi), C, np.mod(C - model.cut, sk.TWO_PI) + model.cut)
+        C = model.wrap(np.array(cands))
         sh = [a[0] for a in arms]
-        keep = np.all(np.abs(W[:, sh] - x[sh]) <= np.pi, axis=1)
-        cands = C[keep]
+        cands = C[np.all(np.abs(C[:, sh] - x[sh]) <= np.pi, axis=1)]
         if not len(cands):
             return x, score
     return _best(x, score, cands, model, frame)

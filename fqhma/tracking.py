@@ -4,8 +4,9 @@ State ``phi_t`` of every particle: the hip position ``(tx, ty)`` (image pixels, 
 angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with their velocities
 (pixels/frame, rad/frame). Dynamics: constant velocity plus Gaussian noise, joint limits enforced (a
 joint that hits its limit stops there). An upper arm's range stops where it is held out level on one
-side, or (``shoulder_stop: up``) where it points straight up (:data:`SHOULDER_STOPS`). Weights ``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of
-:mod:`fqhma.likelihood`, normalised; systematic resampling driven by the caller's seed.
+side, or (``shoulder_stop: up``) where it points straight up (:data:`SHOULDER_STOPS`). Weights
+``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of :mod:`fqhma.likelihood`, normalised;
+systematic resampling driven by the caller's seed.
 
 Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
 two joints on a small grid, the torso's coordinates one at a time), and the result replaces the
@@ -459,6 +460,12 @@ class BodyModel:
     def loglik(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
         """Posterior score ``log p(O | x) + log p(x)`` (P,) of states ``X`` against ``frame``."""
         return self.score(self.stats(X, frame), X, frame)
+
+    def wrap(self, X: np.ndarray) -> np.ndarray:
+        """States ``X`` (P, D) with every angle outside its range wrapped into ``[cut, cut + 2 pi)``
+        (:func:`range_cut`; still to be clipped); the others left bit for bit as they are."""
+        X = np.asarray(X, float)
+        return np.where((X >= self.lo) & (X <= self.hi), X, np.mod(X - self.cut, sk.TWO_PI) + self.cut)
 
     def clip(self, X: np.ndarray) -> np.ndarray:
         """``X`` (P, D) clipped to the limits, as ``np.clip`` (a numba kernel: np.clip's overhead
@@ -1140,9 +1147,9 @@ def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int)
     limbs cancels. With ``smooth_wrap: shoulders`` the shoulders (:data:`CIRCULAR_JOINTS`) are
     unwrapped first, as an arm may jump across its stop, and wrapped back into their range after
     (:func:`wrap_into_limits`: a fit in the gap goes to the nearer limit on the circle). The other
-    joints (by default all) are smoothed as plain numbers: no
-    unwrapping (a jump of more than pi is a real move through pi) and no wrapping (an overshoot below
-    a lower limit must not reappear at the upper one)."""
+    joints (by default all) are smoothed as plain numbers: no unwrapping (a jump of more than pi is a
+    real move through pi) and no wrapping (an overshoot below a lower limit must not reappear at the
+    upper one)."""
     from scipy.signal import savgol_filter
 
     circ = [i for i, n in enumerate(model.names) if n in CIRCULAR_JOINTS] \
