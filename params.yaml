@@ -167,7 +167,7 @@ tracking:
   refine_by: limb
   smooth: 7
   smooth_order: 2
-  smooth_wrap: plain
+  smooth_wrap: shoulders
   arm_proposals: true
   leg_proposals: true
   root_proposals: true

@@ -194,7 +194,7 @@ class TrackerParams:
     init: InitParams = field(default_factory=InitParams)
     limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
     shoulder_stop: str = "level"     # where an upper arm's range ends: level (out on one side) | up (past the head)
-    smooth_wrap: str = "plain"       # plain (angles smoothed as plain numbers) | shoulders (the shoulders unwrapped first)
+    smooth_wrap: str = "shoulders"   # shoulders (the shoulders unwrapped first) | plain (every angle a plain number)
     prior: PriorParams = field(default_factory=PriorParams)
     min_area: int = 20               # px: smaller silhouettes count as empty
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
@@ -1144,12 +1144,12 @@ def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int)
     (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
     angles, velocities from the same fit's derivative (px/frame, rad/frame); the fit held to the joint
     limits. The filter sees past and future frames alike, so the lag of the forward filter on fast
-    limbs cancels. With ``smooth_wrap: shoulders`` the shoulders (:data:`CIRCULAR_JOINTS`) are
-    unwrapped first, as an arm may jump across its stop, and wrapped back into their range after
-    (:func:`wrap_into_limits`: a fit in the gap goes to the nearer limit on the circle). The other
-    joints (by default all) are smoothed as plain numbers: no unwrapping (a jump of more than pi is a
-    real move through pi) and no wrapping (an overshoot below a lower limit must not reappear at the
-    upper one)."""
+    limbs cancels. With ``smooth_wrap: shoulders`` (the default) the shoulders
+    (:data:`CIRCULAR_JOINTS`) are unwrapped first, as an arm may jump across its stop, and wrapped
+    back into their range after (:func:`wrap_into_limits`: a fit in the gap goes to the nearer limit
+    on the circle). The other joints (with ``plain``, all) are smoothed as plain numbers: no
+    unwrapping (a jump of more than pi is a real move through pi) and no wrapping (an overshoot below
+    a lower limit must not reappear at the upper one)."""
     from scipy.signal import savgol_filter
 
     circ = [i for i, n in enumerate(model.names) if n in CIRCULAR_JOINTS] \

@@ -534,13 +534,13 @@ def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big
 
 @pytest.mark.parametrize("stop, start", [("level", 5.5), ("up", 3.9)])
 def test_smoothing_takes_a_shoulder_across_its_stop_the_short_way(stop, start):
-    """With ``smooth_wrap: shoulders`` an upper arm moved across its stop (``level``: held out on one
-    side, the shoulder angle going 5.9 -> 6.1 -> 0.2 -> 0.4 rad; ``up``: past the head, 4.5 -> 4.6 ->
-    -1.5 rad), as the arm proposals can, is smoothed along that short way, not the long way round
-    through the range (as plain numbers are, the default: the arm swung to the other side), with a
+    """With ``smooth_wrap: shoulders`` (the default) an upper arm moved across its stop (``level``:
+    held out on one side, the shoulder angle going 5.9 -> 6.1 -> 0.2 -> 0.4 rad; ``up``: past the
+    head, 4.5 -> 4.6 -> -1.5 rad), as the arm proposals can, is smoothed along that short way, not the
+    long way round through the range (as with ``plain``: the arm swung to the other side), with a
     steady positive velocity; the fit stays within the limits."""
-    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop, smooth_wrap="shoulders"))
-    plain = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop))  # (the default)
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop))  # (smooth_wrap: the default)
+    plain = tr.BodyModel(FULL, 80.0, tr.TrackerParams(shoulder_stop=stop, smooth_wrap="plain"))
     for j in ("shoulder", "shoulder2"):
         si = 2 + FULL.joint_index(j)
         T = 21
