@@ -524,7 +524,8 @@ def test_smoothing_never_wraps_an_overshoot_to_the_other_limit_nor_unwraps_a_big
     est[:, ki] = np.r_[[1.0] * 7, [5.0] * 8]
     from scipy.signal import savgol_filter
 
-    assert savgol_filter(est[:, ei], 7, 2, mode="interp").min() < 0  # the fit does overshoot below 0: wrapping it would land at the top
+    # the fit does overshoot below 0: wrapping it would land at the top
+    assert savgol_filter(est[:, ei], 7, 2, mode="interp").min() < 0
     fit, vel = tr.smooth_estimates(est, model, 7, 2)
     assert np.all(fit[:, ei] < 3.5) and fit[:, ei].min() == pytest.approx(lo)
     assert ((fit[:, ki] > 2.0) & (fit[:, ki] < 4.5)).any() and vel[6:9, ki].min() > 0  # through pi, rising
