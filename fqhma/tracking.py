@@ -177,7 +177,7 @@ _PRIOR_REST = {"hip": np.pi, "knee": np.pi, "shoulder": 0.5 * np.pi, "elbow": np
 #: which arms reach but rarely pass (they come down the side they went up; the arm proposals then
 #: do not move an arm over the head either); the range then starts below 0, and angles are wrapped
 #: into [0, 2 pi) on output.
-SHOULDER_STOPS = {"level": (0.10, sk.TWO_PI - 0.10), "up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10)}
+SHOULDER_STOPS = {"level": None, "up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10)}  # (None: the skeleton's)
 #: How :func:`smooth_estimates` treats the angles: ``plain`` numbers, or the ``shoulders`` unwrapped.
 SMOOTH_WRAPS = ("plain", "shoulders")
 
@@ -374,9 +374,10 @@ class BodyModel:
         self.radii["trunk"] *= shape.trunk_scale
         self.names = ("tx", "ty") + skeleton.joints
         limits = dict(skeleton.limits)
+        stop = SHOULDER_STOPS[params.shoulder_stop]
         for j in ("shoulder", "shoulder2"):
-            if j in limits:
-                limits[j] = SHOULDER_STOPS[params.shoulder_stop]
+            if j in limits and stop is not None:
+                limits[j] = stop
         for j, v in (params.limits or {}).items():
             if j not in limits:
                 raise ValueError(f"tracking.limits: {j!r} is not a joint of skeleton {skeleton.name!r}")
