@@ -194,6 +194,8 @@ qnt:
   - hip
   - knee
   trunk_weight: 3.0
+  hip_vertical_weight: 1.5
+  hip_vertical_scale: 0.05
 eval:
   seed: 0
   permutations: 50

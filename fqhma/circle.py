@@ -155,8 +155,8 @@ def quantize_arrays(tracks, skeleton: Skeleton, circle: UnitCircle) -> dict:
 
     Returns a dict of arrays over the frames in (sequence_id, frame) order: ``frame_index`` (row
     order into ``tracks``), ``value``, ``normalized``, ``velocity`` (float, (N, P)), ``state``
-    (int, (N, P)), ``membership`` (N, P), ``hip_speed`` (N,) and ``parts`` (the P (part, component)
-    pairs). Joint columns are radians, landmark columns image pixels.
+    (int, (N, P)), ``membership`` (N, P), ``hip_speed`` and ``hip_vertical_speed`` (N,) and ``parts``
+    (the P (part, component) pairs). Joint columns are radians, landmark columns image pixels.
     """
     missing = [c for c in required_columns(skeleton) if c not in tracks.columns]
     if missing:
@@ -196,7 +196,8 @@ def quantize_arrays(tracks, skeleton: Skeleton, circle: UnitCircle) -> dict:
     t_vel = _central_difference(t_norm, seq_codes, frames, circular=False)
 
     hip_v = _central_difference(np.stack([hx, hy], axis=1), seq_codes, frames, circular=False)
-    hip_speed = np.hypot(hip_v[:, 0], hip_v[:, 1]) / chain_length("leg", lengths)
+    leg = chain_length("leg", lengths)
+    hip_speed = np.hypot(hip_v[:, 0], hip_v[:, 1]) / leg
 
     return {
         "frame_index": order,
@@ -207,6 +208,7 @@ def quantize_arrays(tracks, skeleton: Skeleton, circle: UnitCircle) -> dict:
         "membership": np.concatenate([o_mu, t_mu], axis=1),
         "velocity": np.concatenate([o_vel, t_vel], axis=1),
         "hip_speed": hip_speed,
+        "hip_vertical_speed": np.abs(hip_v[:, 1]) / leg,
     }
 
 
@@ -224,6 +226,8 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
         "membership": "membership degree of the value in its state, in [0, 1]",
         "velocity": "orientation: rad/frame; translation: normalized units/frame (central difference)",
         "hip_speed": "hip speed in leg lengths (thigh + shank) per frame (central difference)",
+        "hip_vertical_speed": "absolute vertical component of the hip's velocity, leg lengths per frame "
+                              "(central difference): the body's bounce",
         "lost": "the tracker's flag: the frame's silhouette was empty or the body lost (the track coasts there)",
     }
     meta = {
@@ -240,7 +244,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
         ("environment", pa.string()), ("frame", pa.int32()), ("part", pa.string()),
         ("component", pa.string()), ("value", pa.float64()), ("state", pa.int16()),
         ("membership", pa.float64()), ("normalized", pa.float64()), ("velocity", pa.float64()),
-        ("hip_speed", pa.float64()), ("lost", pa.bool_()),
+        ("hip_speed", pa.float64()), ("hip_vertical_speed", pa.float64()), ("lost", pa.bool_()),
     ], metadata=meta)
 
 
@@ -267,6 +271,7 @@ def quantize_track(tracks, skeleton, circle: UnitCircle):
     cols["normalized"] = q["normalized"].ravel()
     cols["velocity"] = q["velocity"].ravel()
     cols["hip_speed"] = np.repeat(q["hip_speed"], p)
+    cols["hip_vertical_speed"] = np.repeat(q["hip_vertical_speed"], p)
     lost = t["lost"].to_numpy(bool) if "lost" in t else np.zeros(n, bool)
     cols["lost"] = np.repeat(lost, p)
     schema = states_schema(circle, sk)

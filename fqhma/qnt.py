@@ -38,6 +38,7 @@ LOST_FRAMES = ("drop", "keep")
 #: Defaults of the velocity features (the stage passes the config's values).
 DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
 DEFAULT_HIP_SPEED_SCALE = 0.25  # leg lengths/frame: faster than a sprint at 25 fps
+DEFAULT_HIP_VERTICAL_SCALE = 0.05  # leg lengths/frame: above the real Weizmann jumps' mean bounce (0.03)
 
 
 # ------------------------------------------------------------------------------- time normalisation
@@ -117,11 +118,12 @@ def cut_cycle(x, periodic=None, min_period: int = 4) -> slice:
 
 
 # ------------------------------------------------------------------------------------- the QNT
-def feature_names(parts, joints, velocity: bool) -> list[str]:
-    """Names of the ``F`` features of a QNT frame: ``<part>.<component>`` then velocity features."""
+def feature_names(parts, joints, velocity: bool, vertical: bool = False) -> list[str]:
+    """Names of the ``F`` features of a QNT frame: ``<part>.<component>`` then velocity features
+    (``vertical``: with the hip's vertical speed last)."""
     names = [f"{p}.{c}" for p, c in parts]
     if velocity:
-        names += [f"{j}.velocity" for j in joints] + ["hip.speed"]
+        names += [f"{j}.velocity" for j in joints] + ["hip.speed"] + (["hip.vertical_speed"] if vertical else [])
     return names
 
 
@@ -129,7 +131,8 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
               normalization: str = "resample", angular_velocity=None, hip_speed=None,
               angular_velocity_scale: float = DEFAULT_ANGULAR_VELOCITY_SCALE,
               hip_speed_scale: float = DEFAULT_HIP_SPEED_SCALE, velocity_weight: float = 1.0,
-              hip_speed_weight: float = 1.0, angular_velocity_mode: str = "frame") -> np.ndarray:
+              hip_speed_weight: float = 1.0, angular_velocity_mode: str = "frame", hip_vertical_speed=None,
+              hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE, hip_vertical_weight: float = 1.0) -> np.ndarray:
     """The QNT ``(m, F)`` (float32) of one sequence (eq. 15 as read in the note, section 5).
 
     ``normalized``: ``(T, P)`` crisp positions on the circle in ``[0, 1]`` (angle / 2 pi, distance /
@@ -138,7 +141,9 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
     ``(T, J)`` rad/frame and ``hip_speed`` ``(T,)`` leg lengths/frame the velocity features are appended:
     ``angular_velocity_mode = frame`` the signed per-frame velocities (time-normalised with the states),
     ``mean`` each joint's mean absolute velocity over the sequence, ``clip(mean / scale, 0, 1)``,
-    repeated on every frame (a phase-free cadence).
+    repeated on every frame (a phase-free cadence). ``hip_vertical_speed`` ``(T,)`` (leg lengths/frame,
+    with the velocity features) appends ``hip_vertical_weight * clip(mean / hip_vertical_scale, 0, 1)`` on
+    every frame: how much the body bounces (a choice of ours, not the paper's).
     """
     if angular_velocity_mode not in ANGULAR_VELOCITY_MODES:
         raise ValueError(f"angular_velocity_mode {angular_velocity_mode!r} unknown: "
@@ -181,6 +186,11 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
         feats.append(velocity_weight * wv)
         hs = float(np.clip(np.mean(hip_speed) / hip_speed_scale, 0.0, 1.0))
         feats.append(np.full((m, 1), hip_speed_weight * hs))
+        if hip_vertical_speed is not None:
+            if np.shape(hip_vertical_speed) != (x.shape[0],):
+                raise ValueError("build_qnt: hip_vertical_speed (T,) must match normalized's T")
+            hv = float(np.clip(np.mean(hip_vertical_speed) / hip_vertical_scale, 0.0, 1.0))
+            feats.append(np.full((m, 1), hip_vertical_weight * hv))
     return np.concatenate(feats, axis=1).astype(np.float32)
 
 
@@ -189,8 +199,9 @@ def sequences_from_states(states, parts=None):
 
     Returns ``(ids, seqs, parts)``: ``ids`` a DataFrame (sequence_id, subject, activity, environment,
     n_frames) in sequence_id order; ``seqs`` a list of dicts with ``normalized`` ``(T, P)``,
-    ``velocity`` ``(T, P)``, ``hip_speed`` ``(T,)``, ``frames`` and ``lost`` ``(T,)`` (the tracker's flag;
-    all False when the table has no ``lost`` column); ``parts`` the P (part, component) pairs.
+    ``velocity`` ``(T, P)``, ``hip_speed`` and ``hip_vertical_speed`` ``(T,)`` (the latter None when the
+    table has no such column: one written before it existed), ``frames`` and ``lost`` ``(T,)`` (the
+    tracker's flag; all False when the table has no ``lost`` column); ``parts`` the P (part, component) pairs.
     """
     import pandas as pd
 
@@ -217,6 +228,7 @@ def sequences_from_states(states, parts=None):
     norm = states["normalized"].to_numpy(float)[order]
     velo = states["velocity"].to_numpy(float)[order]
     hips = states["hip_speed"].to_numpy(float)[order]
+    hipv = states["hip_vertical_speed"].to_numpy(float)[order] if "hip_vertical_speed" in states.columns else None
     lost = (states["lost"].to_numpy(bool) if "lost" in states.columns else np.zeros(len(states), bool))[order]
     seqs, rows = [], []
     meta = states.iloc[order[start]]
@@ -227,6 +239,7 @@ def sequences_from_states(states, parts=None):
         sl = slice(s0, s0 + c)
         seqs.append({"normalized": norm[sl].reshape(T, P), "velocity": velo[sl].reshape(T, P),
                      "hip_speed": hips[sl].reshape(T, P)[:, 0], "frames": frame[sl].reshape(T, P)[:, 0],
+                     "hip_vertical_speed": None if hipv is None else hipv[sl].reshape(T, P)[:, 0],
                      "lost": lost[sl].reshape(T, P)[:, 0]})
         r = meta.iloc[k]
         rows.append({"sequence_id": sid, "subject": str(r["subject"]), "activity": str(r["activity"]),
@@ -332,6 +345,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                velocity: bool = True, translation: str = "tracked", orientation_offset: float = 0.0,
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
                symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, trunk_weight: float = 1.0,
+               hip_vertical_weight: float = 0.0, hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE,
                **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
@@ -347,8 +361,13 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     (shoulders, elbows; None: the same), whose tracked velocities are mostly the tracker's noise.
     ``symmetry_weight`` > 0 appends :func:`symmetry_features` with that weight, of ``symmetry_joints``
     (a choice of ours). ``trunk_weight`` multiplies the trunk's orientation states in the metric (a
-    choice of ours: the trunk is the joint the tracker follows best).
+    choice of ours: the trunk is the joint the tracker follows best). ``hip_vertical_weight`` > 0 (with
+    ``velocity``) appends the hip's mean vertical speed (:func:`build_qnt`; the states table must have
+    the ``hip_vertical_speed`` column); 0 = none.
     """
+    for key, val, lo in (("hip_vertical_weight", hip_vertical_weight, 0.0), ("hip_vertical_scale", hip_vertical_scale, None)):
+        if not (np.isfinite(val) and (val >= 0 if lo is not None else val > 0)):
+            raise ValueError(f"{key} must be a number {'>= 0' if lo is not None else '> 0'}, got {val!r}")
     if not (np.isfinite(trunk_weight) and trunk_weight >= 0):
         raise ValueError(f"trunk_weight must be a number >= 0, got {trunk_weight!r}")
     if not (np.isfinite(symmetry_weight) and symmetry_weight >= 0):
@@ -360,6 +379,10 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     if lost_frames not in LOST_FRAMES:
         raise ValueError(f"lost_frames {lost_frames!r} unknown: allowed {LOST_FRAMES}")
     ids, seqs, parts = sequences_from_states(states)
+    vertical = bool(velocity and hip_vertical_weight > 0)
+    if vertical and seqs and seqs[0]["hip_vertical_speed"] is None:
+        raise ValueError("states table lacks the hip_vertical_speed column (an older quantize stage wrote it): "
+                         "rerun the quantize stage, or set qnt.hip_vertical_weight = 0")
     if lost_frames == "drop":
         seqs = [drop_lost(q) for q in seqs]
         ids = ids.assign(n_frames=[len(q["frames"]) for q in seqs])
@@ -378,7 +401,9 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     X = np.stack([
         build_qnt(q["normalized"], periodic, n_states, kappa0=kappa0, m=m, normalization=normalization,
                   angular_velocity=q["velocity"][:, periodic] if velocity else None,
-                  hip_speed=q["hip_speed"] if velocity else None, **velocity_kw)
+                  hip_speed=q["hip_speed"] if velocity else None,
+                  hip_vertical_speed=q["hip_vertical_speed"] if vertical else None,
+                  hip_vertical_scale=hip_vertical_scale, hip_vertical_weight=hip_vertical_weight, **velocity_kw)
         for q in seqs]) if seqs else np.zeros((0, m, 0), np.float32)
     if translation == "kinematics" and len(X):
         ost = {p: np.rint(X[:, :, k].astype(float) * r).astype(int) for k, (p, c) in enumerate(parts) if periodic[k]}
@@ -387,7 +412,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         for k, (p, c) in enumerate(parts):
             if c == "translation":
                 X[:, :, k] = tst[p] / s
-    names = feature_names(parts, joints, velocity)
+    names = feature_names(parts, joints, velocity, vertical)
     if trunk_weight != 1.0 and "trunk.orientation" in names:
         X[:, :, names.index("trunk.orientation")] *= trunk_weight
     if symmetry_weight > 0:

@@ -3,7 +3,7 @@
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
 ``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
 angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
-symmetry_weight, symmetry_joints, trunk_weight``).
+symmetry_weight, symmetry_joints, trunk_weight, hip_vertical_weight, hip_vertical_scale``).
 """
 from __future__ import annotations
 
@@ -34,9 +34,9 @@ def qnt_params(cfg) -> dict:
         "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
                                          " | ".join(ANGULAR_VELOCITY_MODES)),
     }
-    for key in ("angular_velocity_scale", "hip_speed_scale"):
+    for key in ("angular_velocity_scale", "hip_speed_scale", "hip_vertical_scale"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
-    for key in ("velocity_weight", "hip_speed_weight"):
+    for key in ("velocity_weight", "hip_speed_weight", "hip_vertical_weight"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     arm = require(cfg, "qnt.arm_velocity_weight", lambda v: v is None or (is_num(v) and v >= 0),
                   "null (= velocity_weight) or a number >= 0")
@@ -79,7 +79,8 @@ def run(cfg) -> None:
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "arm_velocity_weight",
-                                                     "hip_speed_weight")}}
+                                                     "hip_speed_weight", "hip_vertical_weight",
+                                                     "hip_vertical_scale")}}
     write_parquet(QNT, qnt_table(ids, X, features, info))
     log.info("qnt: %d sequences -> %s (m=%d, F=%d, %s)", len(ids), QNT, p["m"], X.shape[-1],
              json.dumps(p))

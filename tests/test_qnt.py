@@ -72,6 +72,47 @@ def test_build_qnt_states_and_velocity_features():
         build_qnt(x, periodic, n_states, normalization="dtw")
 
 
+def test_build_qnt_hip_vertical_speed_feature():
+    """The bounce feature: weight * clip(mean |v_y| / scale, 0, 1) on every frame, after the hip speed."""
+    rng = np.random.default_rng(2)
+    T, m = 30, 12
+    x = rng.uniform(0.2, 0.8, (T, 2))
+    periodic, n_states = np.array([True, False]), np.array([16, 12])
+    w, hip = rng.normal(0, 0.2, (T, 1)), rng.uniform(0, 0.1, T)
+    vy = rng.uniform(0, 0.04, T)
+    base = build_qnt(x, periodic, n_states, m=m, angular_velocity=w, hip_speed=hip)
+    q = build_qnt(x, periodic, n_states, m=m, angular_velocity=w, hip_speed=hip, hip_vertical_speed=vy,
+                  hip_vertical_scale=0.05, hip_vertical_weight=1.5)
+    assert q.shape == (m, base.shape[1] + 1) and np.array_equal(q[:, :-1], base)
+    assert np.allclose(q[:, -1], 1.5 * vy.mean() / 0.05, atol=1e-6)
+    fast = build_qnt(x, periodic, n_states, m=m, angular_velocity=w, hip_speed=hip, hip_vertical_speed=vy + 1.0,
+                     hip_vertical_scale=0.05, hip_vertical_weight=1.5)
+    assert np.allclose(fast[:, -1], 1.5)  # clipped at 1
+    with pytest.raises(ValueError, match="hip_vertical_speed"):
+        build_qnt(x, periodic, n_states, m=m, angular_velocity=w, hip_speed=hip, hip_vertical_speed=vy[:-1])
+
+
+def test_build_qnts_hip_vertical_weight():
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", velocity=True)
+    st = _states()
+    st_v = st.assign(hip_vertical_speed=0.01 * st["frame"])
+    _, X0, names0 = build_qnts(st_v, hip_vertical_weight=0.0, **kw)
+    assert "hip.vertical_speed" not in names0
+    _, X0_old, _ = build_qnts(st, hip_vertical_weight=0.0, **kw)  # a table without the column: no feature, fine
+    np.testing.assert_array_equal(X0, X0_old)
+    _, X, names = build_qnts(st_v, hip_vertical_weight=2.0, hip_vertical_scale=0.05, **kw)
+    assert names[-1] == "hip.vertical_speed" and names[:-1] == names0
+    np.testing.assert_array_equal(X[:, :, :-1], X0)
+    assert np.allclose(X[:, :, -1], 2.0 * min(0.01 * 3.5 / 0.05, 1.0))  # mean of 0.01 f over frames 0..7
+    with pytest.raises(ValueError, match="hip_vertical_speed column"):
+        build_qnts(st, hip_vertical_weight=2.0, **kw)
+    _, Xn, namesn = build_qnts(st, hip_vertical_weight=2.0, **{**kw, "velocity": False})  # needs the velocity features
+    assert "hip.vertical_speed" not in namesn
+    for bad in (dict(hip_vertical_weight=-1.0), dict(hip_vertical_scale=0.0), dict(hip_vertical_weight=np.nan)):
+        with pytest.raises(ValueError, match="hip_vertical"):
+            build_qnts(st_v, **bad, **kw)
+
+
 def test_classifier_against_brute_force():
     rng = np.random.default_rng(2)
     n, m, F = 30, 8, 5

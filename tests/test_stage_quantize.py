@@ -38,11 +38,11 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
                             "knee2": np.pi - 0.3 * leg * (1 + np.sin(ph + np.pi + 1.0))})
             ang = {k: sk.wrap(v + noise * rng.standard_normal(T)) for k, v in ang.items()}
             tx = 30 + speed * height * 0.53 * t
-            ty = np.full(T, 70.0)
+            ty = 70.0 - (3.0 if act == "run" else 0.0) * np.abs(np.sin(ph))  # a runner bounces
             pts = sk.forward(ang, L)
             d = {"sequence_id": f"{act}_{rep:02d}", "subject": f"p{rep}", "activity": act,
                  "environment": "A", "frame": t.astype(np.int32), "tx": tx, "ty": ty,
-                 "tx_vel": np.gradient(tx), "ty_vel": np.zeros(T)}
+                 "tx_vel": np.gradient(tx), "ty_vel": np.gradient(ty)}
             for j in skel.joints:
                 d[j] = ang[j]
                 d[f"{j}_vel"] = np.gradient(np.unwrap(ang[j]))
@@ -62,7 +62,8 @@ def _write_cfg(path, **over):
            "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
-                   "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0}}
+                   "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0,
+                   "hip_vertical_weight": 1.0, "hip_vertical_scale": 0.05}}
     c = OmegaConf.create(cfg)
     for k, v in over.items():
         OmegaConf.update(c, k, v)
@@ -122,8 +123,10 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     from fqhma.qnt import QNTClassifier, read_qnt
 
     X, ids, info = read_qnt("data/qnt.parquet")
-    assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + 1)
+    assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + 2)  # + hip speed, vertical speed
     assert info["normalization"] == "resample" and len(info["features"]) == X.shape[2]
+    assert info["features"][-2:] == ["hip.speed", "hip.vertical_speed"]
+    assert info["velocity_features"]["hip_vertical_weight"] == 1.0
     assert list(ids.columns) == ["sequence_id", "subject", "activity", "environment", "n_frames"]
     n_frames = (~tracks["lost"]).groupby(tracks["sequence_id"]).sum()  # qnt.lost_frames = drop
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
@@ -163,7 +166,9 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
                                        ("qnt.arm_velocity_weight", -0.5), ("qnt.symmetry_weight", -1.0),
                                        ("qnt.symmetry_joints", ["hip", "toe"]), ("qnt.symmetry_joints", []),
                                        ("qnt.symmetry_joints", "hip"), ("qnt.trunk_weight", -2.0),
-                                       ("qnt.hip_speed_scale", 0), ("circle.r", 0)])
+                                       ("qnt.hip_speed_scale", 0), ("qnt.hip_vertical_weight", -1),
+                                       ("qnt.hip_vertical_scale", 0), ("qnt.hip_vertical_scale", "fast"),
+                                       ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage
     from stages._common import ConfigError
@@ -205,7 +210,8 @@ def test_qnt_refuses_states_of_another_circle(workdir):
 
 
 def test_states_velocity_and_hip_speed_columns(workdir):
-    """velocity = central difference of the crisp value; hip_speed = hip speed / leg length."""
+    """velocity = central difference of the crisp value; hip_speed = hip speed / leg length;
+    hip_vertical_speed = |vertical hip velocity| / leg length."""
     from fqhma.circle import quantize_track
 
     tracks = make_tracks(n_per_class=1, noise=0.0)
@@ -217,3 +223,5 @@ def test_states_velocity_and_hip_speed_columns(workdir):
     hs = np.hypot(np.gradient(one["H_x"].to_numpy()), np.gradient(one["H_y"].to_numpy()))
     leg = chain_length("leg", {"thigh": one.len_thigh.to_numpy(), "shank": one.len_shank.to_numpy()})
     assert np.allclose(s1["hip_speed"].to_numpy(), hs / leg, atol=1e-9)
+    assert np.allclose(s1["hip_vertical_speed"].to_numpy(), np.abs(np.gradient(one["H_y"].to_numpy())) / leg, atol=1e-9)
+    assert (s1["hip_vertical_speed"] <= s1["hip_speed"] + 1e-12).all() and s1["hip_vertical_speed"].max() > 0.01
