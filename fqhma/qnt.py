@@ -312,6 +312,9 @@ def canonical_sides(seq: dict, parts) -> dict:
     return out
 
 
+#: The arms' joints, both sides (``qnt.arm_weight``, ``qnt.arm_velocity_weight``).
+ARM_JOINTS = ("shoulder", "elbow", "shoulder2", "elbow2")
+
 #: Joints the full skeleton has on both sides (the symmetry features' choices).
 SYMMETRY_JOINTS = ("shoulder", "elbow", "hip", "knee")
 
@@ -346,7 +349,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
                symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, trunk_weight: float = 1.0,
                hip_vertical_weight: float = 0.0, hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE,
-               **velocity_kw):
+               arm_weight: float = 1.0, **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -361,15 +364,18 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     (shoulders, elbows; None: the same), whose tracked velocities are mostly the tracker's noise.
     ``symmetry_weight`` > 0 appends :func:`symmetry_features` with that weight, of ``symmetry_joints``
     (a choice of ours). ``trunk_weight`` multiplies the trunk's orientation states in the metric (a
-    choice of ours: the trunk is the joint the tracker follows best). ``hip_vertical_weight`` > 0 (with
+    choice of ours: the trunk is the joint the tracker follows best); ``arm_weight`` those of the
+    shoulders and elbows (both sides; a choice of ours: the joints it follows worst), after the symmetry
+    features are taken from them. ``hip_vertical_weight`` > 0 (with
     ``velocity``) appends the hip's mean vertical speed (:func:`build_qnt`; the states table must have
     the ``hip_vertical_speed`` column); 0 = none.
     """
     for key, val, lo in (("hip_vertical_weight", hip_vertical_weight, 0.0), ("hip_vertical_scale", hip_vertical_scale, None)):
         if not (np.isfinite(val) and (val >= 0 if lo is not None else val > 0)):
             raise ValueError(f"{key} must be a number {'>= 0' if lo is not None else '> 0'}, got {val!r}")
-    if not (np.isfinite(trunk_weight) and trunk_weight >= 0):
-        raise ValueError(f"trunk_weight must be a number >= 0, got {trunk_weight!r}")
+    for key, val in (("trunk_weight", trunk_weight), ("arm_weight", arm_weight)):
+        if not (np.isfinite(val) and val >= 0):
+            raise ValueError(f"{key} must be a number >= 0, got {val!r}")
     if not (np.isfinite(symmetry_weight) and symmetry_weight >= 0):
         raise ValueError(f"symmetry_weight must be a number >= 0, got {symmetry_weight!r}")
     if translation not in TRANSLATIONS:
@@ -397,7 +403,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     if arm_velocity_weight is not None:
         w = float(velocity_kw.pop("velocity_weight", 1.0))
         velocity_kw["velocity_weight"] = np.array(
-            [arm_velocity_weight if j.rstrip("2") in ("shoulder", "elbow") else w for j in joints])
+            [arm_velocity_weight if j in ARM_JOINTS else w for j in joints])
     X = np.stack([
         build_qnt(q["normalized"], periodic, n_states, kappa0=kappa0, m=m, normalization=normalization,
                   angular_velocity=q["velocity"][:, periodic] if velocity else None,
@@ -413,11 +419,14 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
             if c == "translation":
                 X[:, :, k] = tst[p] / s
     names = feature_names(parts, joints, velocity, vertical)
-    if trunk_weight != 1.0 and "trunk.orientation" in names:
-        X[:, :, names.index("trunk.orientation")] *= trunk_weight
-    if symmetry_weight > 0:
+    if symmetry_weight > 0:  # from the unweighted states: their distances are in circle turns
         sym, sym_names = symmetry_features(X, names, symmetry_weight, symmetry_joints)
         X, names = np.concatenate([X, sym], axis=2), names + sym_names
+    if trunk_weight != 1.0 and "trunk.orientation" in names:
+        X[:, :, names.index("trunk.orientation")] *= trunk_weight
+    arms = [k for k, n in enumerate(names) if n.split(".")[0] in ARM_JOINTS and n.endswith(".orientation")]
+    if arm_weight != 1.0 and arms:
+        X[:, :, arms] *= arm_weight
     return ids, X, names
 
 

@@ -3,7 +3,7 @@
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
 ``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
 angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
-symmetry_weight, symmetry_joints, trunk_weight, hip_vertical_weight, hip_vertical_scale``).
+symmetry_weight, symmetry_joints, trunk_weight, arm_weight, hip_vertical_weight, hip_vertical_scale``).
 """
 from __future__ import annotations
 
@@ -47,7 +47,8 @@ def qnt_params(cfg) -> dict:
                      and all(j in SYMMETRY_JOINTS for j in v) and len(set(v)) == len(v),
                      f"a list of distinct joints of {', '.join(SYMMETRY_JOINTS)}")
     p["symmetry_joints"] = tuple(str(j) for j in joints)
-    p["trunk_weight"] = float(require(cfg, "qnt.trunk_weight", lambda v: is_num(v) and v >= 0, "a number >= 0"))
+    for key in ("trunk_weight", "arm_weight"):
+        p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     return p
 
 
@@ -76,6 +77,7 @@ def run(cfg) -> None:
     info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
             "sides": p["sides"], "lost_frames": p["lost_frames"], "symmetry_weight": p["symmetry_weight"],
             "symmetry_joints": list(p["symmetry_joints"]), "trunk_weight": p["trunk_weight"],
+            "arm_weight": p["arm_weight"],
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "arm_velocity_weight",

@@ -350,3 +350,22 @@ def test_trunk_weight_scales_only_the_trunk_orientation_states():
         np.testing.assert_allclose(X3[..., k], X1[..., k] * (3.0 if n == "trunk.orientation" else 1.0), rtol=1e-6)
     with pytest.raises(ValueError, match="trunk_weight"):
         build_qnts(st, trunk_weight=-1.0, **kw)
+
+
+def test_arm_weight_scales_the_arms_orientation_states_not_their_symmetry():
+    parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("elbow", "orientation"),
+             ("shoulder2", "orientation"), ("elbow2", "orientation"), ("hip", "orientation"), ("W", "translation")]
+    st = _random_states(parts, "wave2", 10, 12)
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean", symmetry_weight=2.0,
+              symmetry_joints=("shoulder", "elbow"))
+    _, X1, names = build_qnts(st, **kw)
+    _, Xh, namesh = build_qnts(st, arm_weight=0.5, trunk_weight=2.0, **kw)
+    assert namesh == names and "shoulder.symmetry" in names
+    arm = {"shoulder.orientation", "elbow.orientation", "shoulder2.orientation", "elbow2.orientation"}
+    for k, n in enumerate(names):
+        f = 0.5 if n in arm else 2.0 if n == "trunk.orientation" else 1.0  # velocities, W, symmetry: as they were
+        np.testing.assert_allclose(Xh[..., k], X1[..., k] * f, rtol=1e-6)
+    _, X0, _ = build_qnts(st, arm_weight=0.0, **kw)
+    assert not X0[..., [names.index(n) for n in arm]].any()
+    with pytest.raises(ValueError, match="arm_weight"):
+        build_qnts(st, arm_weight=-0.5, **kw)

@@ -62,7 +62,7 @@ def _write_cfg(path, **over):
            "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
-                   "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0,
+                   "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0, "arm_weight": 1.0,
                    "hip_vertical_weight": 1.0, "hip_vertical_scale": 0.05}}
     c = OmegaConf.create(cfg)
     for k, v in over.items():
@@ -165,7 +165,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
                                        ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"),
                                        ("qnt.arm_velocity_weight", -0.5), ("qnt.symmetry_weight", -1.0),
                                        ("qnt.symmetry_joints", ["hip", "toe"]), ("qnt.symmetry_joints", []),
-                                       ("qnt.symmetry_joints", "hip"), ("qnt.trunk_weight", -2.0),
+                                       ("qnt.symmetry_joints", "hip"), ("qnt.trunk_weight", -2.0), ("qnt.arm_weight", -1),
                                        ("qnt.hip_speed_scale", 0), ("qnt.hip_vertical_weight", -1),
                                        ("qnt.hip_vertical_scale", 0), ("qnt.hip_vertical_scale", "fast"),
                                        ("circle.r", 0)])

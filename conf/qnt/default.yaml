@@ -70,3 +70,7 @@ trunk_weight: 3.0
 hip_vertical_weight: 1.5
 # hip_vertical_scale: leg lengths/frame mapped to 1; > 0
 hip_vertical_scale: 0.05
+# arm_weight: multiplies the shoulders' and elbows' orientation states (both sides) in the metric, as
+# trunk_weight the trunk's (a choice of ours: the arms are the joints the tracker follows worst, 16-19 deg;
+# the arm landmarks' distances from the hip, which carry where the hands are, keep their weight); >= 0.
+arm_weight: 1.0
