@@ -196,7 +196,7 @@ qnt:
   trunk_weight: 3.0
   hip_vertical_weight: 1.5
   hip_vertical_scale: 0.05
-  arm_weight: 1.0
+  arm_weight: 0.5
 eval:
   seed: 0
   permutations: 50

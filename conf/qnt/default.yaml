@@ -63,14 +63,18 @@ trunk_weight: 3.0
 # jacks and the skips against a walk or a run; a choice of ours), clip(mean / hip_vertical_scale, 0, 1) times
 # this weight on every frame (needs qnt.velocity); 0 = none; >= 0.
 # Chosen on the real data, so the real figures with it are optimistic (as trunk_weight). Real Weizmann masks,
-# 50 permutations, 5 tracker seeds, S2 / all 10, weight 0 / 1 / 1.5 / 2 / 3: 90.1/84.7, 94.5/90.0, 95.1/90.6,
-# 94.4/90.5, 93.9/89.6 (walk -> jump and jump -> walk vanish; every seed gains); real KTH S1 71.6 at 0, 71.3
-# at 1.5 (spread over the seeds 3.4 -> 7.7). The synthetic bodies hardly bounce but in the jump (synthetic N=400, seed 0,
-# s1/s2/s3: 92.4/98.2/93.3 at 0, 92.5/97.7/93.2 at 1.5).
+# 50 permutations, 5 tracker seeds, S2 / all 10 (with arm_weight 1), weight 0 / 1 / 1.5 / 2 / 3: 90.1/84.7,
+# 94.5/90.0, 95.1/90.6, 94.4/90.5, 93.9/89.6 (walk -> jump and jump -> walk vanish; every seed gains). With
+# arm_weight 0.5, weight 0 -> 1.5: real S2 91.8 -> 95.4, all 10 85.7 -> 92.2, real KTH S1 70.0 +- 2.9 ->
+# 70.5 +- 7.6; synthetic N=400, tracker seeds 0-2, s1/s2/s3: 93.9/97.8/91.8 -> 94.8/97.8/92.9.
 hip_vertical_weight: 1.5
 # hip_vertical_scale: leg lengths/frame mapped to 1; > 0
 hip_vertical_scale: 0.05
 # arm_weight: multiplies the shoulders' and elbows' orientation states (both sides) in the metric, as
 # trunk_weight the trunk's (a choice of ours: the arms are the joints the tracker follows worst, 16-19 deg;
 # the arm landmarks' distances from the hip, which carry where the hands are, keep their weight); >= 0.
-arm_weight: 1.0
+# Chosen on the synthetic N=400 tracks, tracker seeds 0-2, 50 permutations, s1/s2/s3: weight 1 92.3/96.2/91.6,
+# 0.5 94.8/97.8/92.9 (every set gains on every seed), 0.25 95.5/97.9/92.8, 0 95.2/97.9/93.0; the least change
+# that takes the gain. For information, real Weizmann masks (5 tracker seeds) S2 / all 10, 1 -> 0.5: 95.1/90.6
+# -> 95.4/92.2; real KTH S1 71.3 -> 70.5.
+arm_weight: 0.5
