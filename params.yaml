@@ -180,7 +180,7 @@ qnt:
   m: 24
   normalization: shift
   translation: tracked
-  sides: canonical
+  sides: sorted
   lost_frames: drop
   velocity: true
   angular_velocity: mean

@@ -28,7 +28,9 @@ import json
 
 import numpy as np
 
+from fqhma.circle import UnitCircle
 from fqhma.fuzzy import quantity_space
+from fqhma.skeleton import TWO_PI
 
 NORMALIZATIONS = ("resample", "shift", "cycle")
 ANGULAR_VELOCITY_MODES = ("frame", "mean")
@@ -266,8 +268,9 @@ def kinematic_translation_states(orientation_states: dict, landmarks, r: int, s:
     return {lm: fz[lm]["translation_state"] for lm in landmarks}
 
 
-#: ``qnt.sides``: keep the tracker's left/right labels, or put the more mobile limb of each pair first.
-SIDES = ("tracked", "canonical")
+#: ``qnt.sides``: keep the tracker's left/right labels, put the more mobile limb of each pair first
+#: (per sequence), or the more raised limb of each pair first (per frame).
+SIDES = ("tracked", "canonical", "sorted")
 _SIDE_PAIRS = (("shoulder", "shoulder2"), ("elbow", "elbow2"), ("E", "E2"), ("W", "W2"),
                ("hip", "hip2"), ("knee", "knee2"), ("K", "K2"), ("A", "A2"))
 
@@ -309,6 +312,41 @@ def canonical_sides(seq: dict, parts) -> dict:
             for a, b in pairs:
                 for key in ("normalized", "velocity"):
                     out[key][:, [a, b]] = seq[key][:, [b, a]]
+    return out
+
+
+#: Per limb group of :data:`_SIDE_PAIRS`, the joint whose angle orders the sides with ``sides = sorted``
+#: and that angle's value when the limb hangs straight down (fqhma.skeleton: upper arm down = pi/2,
+#: thigh down = pi, on both sides).
+_SORT_KEYS = (("shoulder", np.pi / 2), ("hip", np.pi))
+
+
+def sorted_sides(seq: dict, parts, orientation_shift: float = 0.0) -> dict:
+    """A sequence's arrays with, in every frame and for the arms and separately the legs, side 1 and
+    side 2 exchanged when side 2's limb is raised further from hanging straight down (the circular
+    distance of its shoulder or hip angle from the downward one). Ties keep :func:`canonical_sides`'
+    order, which is applied first.
+
+    Per frame, so that it also undoes the tracker's side labels swapping within a sequence (an arm in
+    front of the body, legs crossing), which no per-sequence order can: the QNT then follows the raised
+    arm and the swinging leg, whichever they are. ``orientation_shift``: the circle's
+    (:attr:`fqhma.circle.UnitCircle.orientation_shift`, normalised units), taken off ``normalized`` to
+    get the angles back. A half skeleton is returned unchanged.
+    """
+    out = canonical_sides(seq, parts)
+    col = {p: k for k, (p, _) in enumerate(parts)}
+    for group, (key, down) in zip((_SIDE_PAIRS[:4], _SIDE_PAIRS[4:]), _SORT_KEYS):
+        pairs = [(col[a], col[b]) for a, b in group if a in col and b in col]
+        if not pairs or key not in col or f"{key}2" not in col:
+            continue
+        ang = TWO_PI * (out["normalized"][:, [col[key], col[f"{key}2"]]] - orientation_shift)
+        d = np.abs(np.mod(ang - down + np.pi, TWO_PI) - np.pi)  # circular distance from hanging down
+        swap = d[:, 1] > d[:, 0]
+        if not swap.any():
+            continue
+        for a, b in pairs:
+            for k in ("normalized", "velocity"):
+                out[k][np.ix_(swap, [a, b])] = out[k][np.ix_(swap, [b, a])]
     return out
 
 
@@ -356,7 +394,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     (the landmarks' states derived from the QNT's own orientation states by fuzzy qualitative
     kinematics, :func:`kinematic_translation_states`: eq. 15 read literally, ``g(QS(theta))``);
     ``orientation_offset``: that of the circle the states were quantised with (``circle.orientation_offset``).
-    ``sides``: ``tracked`` or ``canonical`` (:func:`canonical_sides`). ``lost_frames``: ``keep``, or
+    ``sides``: ``tracked``, ``canonical`` (:func:`canonical_sides`) or ``sorted`` (:func:`sorted_sides`). ``lost_frames``: ``keep``, or
     ``drop`` the frames the tracker flagged lost (it coasts there: no evidence of the motion), unless
     fewer than two frames would remain (then the sequence keeps all; see :func:`drop_lost`).
     ``velocity_kw``: ``angular_velocity_scale, hip_speed_scale, velocity_weight, hip_speed_weight,
@@ -394,6 +432,9 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         ids = ids.assign(n_frames=[len(q["frames"]) for q in seqs])
     if sides == "canonical":
         seqs = [canonical_sides(q, parts) for q in seqs]
+    elif sides == "sorted":
+        shift = UnitCircle(r=r, s=s, kappa0=kappa0, orientation_offset=orientation_offset).orientation_shift
+        seqs = [sorted_sides(q, parts, shift) for q in seqs]
     comp = np.array([c for _, c in parts])
     if not set(comp) <= {"orientation", "translation"}:
         raise ValueError(f"states table has unknown components {sorted(set(comp))}")

@@ -281,6 +281,65 @@ def test_canonical_sides_makes_the_qnt_blind_to_which_side_is_which():
     np.testing.assert_array_equal(canonical_sides(one, half)["normalized"], norm[:, :2])
 
 
+def test_sorted_sides_follow_the_raised_limb_frame_by_frame():
+    """Per frame the arm raised further from hanging down (and the thigh further from vertical) comes
+    first, with its landmarks; the tracker's labels swapped in any frames change nothing."""
+    from fqhma.circle import UnitCircle
+    from fqhma.qnt import sorted_sides
+
+    circle = UnitCircle(orientation_offset=0.5)
+    rng = np.random.default_rng(5)
+    parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"),
+             ("hip", "orientation"), ("hip2", "orientation"), ("W", "translation"), ("W2", "translation")]
+    T = 40
+    t = np.arange(T)
+    # a one-handed wave (arm 1 up and down from lateral, arm 2 hanging) and a stride (thighs swinging
+    # either side of vertical), in fqhma.skeleton's angles
+    wave = np.pi + 0.6 * np.sin(t / 3)
+    hang = np.pi / 2 + 0.05 * rng.standard_normal(T)
+    hip1, hip2 = np.pi + 0.4 * np.sin(t / 4), np.pi + 0.4 * np.sin(t / 4 + 2.0)
+    ang = np.column_stack([np.full(T, np.pi), wave, hang, hip1, hip2])
+    norm = np.column_stack([circle.normalize_orientation(ang), 0.9 + 0.01 * rng.random(T), np.full(T, 0.3)])
+    seq = {"normalized": norm, "velocity": rng.random((T, 7)), "hip_speed": np.zeros(T), "frames": t}
+    out = sorted_sides(seq, parts, circle.orientation_shift)
+    np.testing.assert_array_equal(out["normalized"][:, [1, 2, 5, 6]], norm[:, [1, 2, 5, 6]])  # the wave first
+    raised = np.abs(hip2 - np.pi) > np.abs(hip1 - np.pi)
+    assert 0 < raised.sum() < T
+    np.testing.assert_array_equal(out["normalized"][raised][:, [3, 4]], norm[raised][:, [4, 3]])
+    np.testing.assert_array_equal(out["normalized"][~raised][:, [3, 4]], norm[~raised][:, [3, 4]])
+    np.testing.assert_array_equal(out["velocity"][raised][:, [3, 4]], seq["velocity"][raised][:, [4, 3]])
+    # the tracker's labels swapped in random frames: the same sorted arrays
+    flip = rng.random(T) < 0.5
+    perm = np.array([0, 2, 1, 4, 3, 6, 5])
+    swapped = {k: (np.where(flip[:, None], v[:, perm], v) if k in ("normalized", "velocity") else v)
+               for k, v in seq.items()}
+    again = sorted_sides(swapped, parts, circle.orientation_shift)
+    np.testing.assert_array_equal(again["normalized"], out["normalized"])
+    np.testing.assert_array_equal(again["velocity"], out["velocity"])
+    assert not np.shares_memory(out["normalized"], seq["normalized"])  # the input is left alone
+    half = [("trunk", "orientation"), ("shoulder", "orientation")]
+    one = {"normalized": norm[:, :2], "velocity": norm[:, :2], "hip_speed": np.zeros(T), "frames": t}
+    np.testing.assert_array_equal(sorted_sides(one, half)["normalized"], norm[:, :2])
+
+
+def test_build_qnts_sorted_sides_is_blind_to_the_side_labels():
+    parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("elbow", "orientation"),
+             ("shoulder2", "orientation"), ("elbow2", "orientation"), ("hip", "orientation"), ("hip2", "orientation"),
+             ("W", "translation"), ("W2", "translation")]
+    st = _random_states(parts, "wave1", 6, 16)
+    other = {"shoulder": "shoulder2", "elbow": "elbow2", "hip": "hip2", "W": "W2"}
+    other.update({v: k for k, v in other.items()})
+    flip = st["frame"] % 3 == 1
+    st_swapped = st.assign(part=np.where(flip, st["part"].map(lambda p: other.get(p, p)), st["part"]))
+    kw = dict(r=16, s=12, kappa0=5.0, m=8, normalization="resample", orientation_offset=0.5, sides="sorted")
+    _, X, names = build_qnts(st, **kw)
+    _, X2, names2 = build_qnts(st_swapped, **kw)
+    assert names2 == names
+    np.testing.assert_allclose(X2, X)  # states and velocities: each frame's values go with their limb
+    _, Xc, _ = build_qnts(st_swapped, **{**kw, "sides": "canonical"})
+    assert not np.allclose(Xc[..., :len(parts)], X[..., :len(parts)])
+
+
 def test_symmetry_features_are_the_circular_distance_between_the_sides():
     from fqhma.qnt import symmetry_features
 

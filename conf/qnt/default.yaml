@@ -10,10 +10,16 @@ normalization: shift
 # states by fuzzy qualitative kinematics of the QNT's orientation states: eq. 15 read literally)
 translation: tracked
 # sides (full skeleton): tracked (the tracker's left/right labels) | canonical (per sequence, the arm
-# and the leg that move more come first: a silhouette cannot tell left from right, people wave either hand).
-# QNT mean CCR %, tracked -> canonical: real Weizmann S2 (N=400) 65.8 -> 72.0,
-# all 10 actions 52.1 -> 56.2, real KTH S1 44.2 -> 45.3; synthetic (N=2000) s1 80.5 -> 76.6, s2 84.8 -> 86.9, s3 78.8 -> 79.5
-sides: canonical
+# and the leg that move more come first: a silhouette cannot tell left from right, people wave either hand)
+# | sorted (per frame, the arm and the thigh raised further from hanging straight down come first: this also
+# undoes the tracker's labels swapping within a sequence, as when an arm passes in front of the body).
+# QNT mean CCR %, tracked -> canonical (an older stop's tracks and options): real Weizmann S2 (N=400) 65.8 -> 72.0,
+# all 10 actions 52.1 -> 56.2, real KTH S1 44.2 -> 45.3; synthetic (N=2000) s1 80.5 -> 76.6, s2 84.8 -> 86.9, s3 78.8 -> 79.5.
+# canonical -> sorted (the other defaults as here), chosen on the synthetic N=400 tracks, tracker seeds 0-2,
+# s1/s2/s3: 94.8/97.8/92.9 -> 97.0/97.9/94.0 (s1 gains on every seed). For information, real Weizmann masks
+# (5 tracker seeds) S2 95.4 +- 2.6 -> 96.6 +- 2.4, all 10 92.2 +- 2.5 -> 93.5 +- 1.8 (wave1 82 -> 94, wave2 92 -> 87);
+# real KTH S1 70.5 -> 69.9.
+sides: sorted
 # lost_frames: drop (the frames the tracker flagged lost, where it coasts on its dynamics: a body out of
 # view, an empty silhouette; a sequence keeps all its frames if fewer than two would remain) | keep
 lost_frames: drop
