@@ -180,6 +180,10 @@ _PRIOR_REST = {"hip": np.pi, "knee": np.pi, "shoulder": 0.5 * np.pi, "elbow": np
 SHOULDER_STOPS = {"level": None, "up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10)}  # (None: the skeleton's)
 #: How :func:`smooth_estimates` treats the angles: ``plain`` numbers, or the ``shoulders`` unwrapped.
 SMOOTH_WRAPS = ("plain", "shoulders")
+#: The local search's moves (``refine_by``): a ``limb``'s two joints on a grid, or one ``coordinate`` at a time.
+REFINE_BYS = ("limb", "coordinate")
+#: Estimates of a frame's pose: the weighted ``mean`` of the particles or the ``map`` (best) particle.
+ESTIMATES = ("mean", "map")
 
 
 @dataclass(frozen=True)
@@ -216,10 +220,10 @@ class TrackerParams:
         if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
             raise ValueError(f"particles = {self.particles!r} must be an integer >= 1")
         sk.get_skeleton(self.skeleton)
-        if self.refine_by not in ("coordinate", "limb"):
-            raise ValueError(f"refine_by = {self.refine_by!r}: allowed are coordinate, limb")
-        if self.estimate not in ("mean", "map"):
-            raise ValueError(f"estimate = {self.estimate!r}: allowed are mean, map")
+        if self.refine_by not in REFINE_BYS:
+            raise ValueError(f"refine_by = {self.refine_by!r}: allowed are {', '.join(REFINE_BYS)}")
+        if self.estimate not in ESTIMATES:
+            raise ValueError(f"estimate = {self.estimate!r}: allowed are {', '.join(ESTIMATES)}")
         if not (0.0 <= self.damping <= 1.0):
             raise ValueError(f"damping = {self.damping!r} must be in [0, 1]")
         if not (isinstance(self.refine, (int, np.integer)) and self.refine >= 0):

@@ -31,6 +31,8 @@ def tracking_params(cfg) -> dict:
     """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.TrackerParams`."""
     from omegaconf import OmegaConf
 
+    from fqhma.tracking import ESTIMATES, REFINE_BYS, SHOULDER_STOPS, SMOOTH_WRAPS, STARTS
+
     require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.seed", is_int, "an integer")
     require(cfg, "tracking.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
@@ -52,7 +54,7 @@ def tracking_params(cfg) -> dict:
             "null or a mapping {tx, ty, height, <joint>: rad}")
     require(cfg, "tracking.init.facing", lambda v: v in ("auto", "pose", "right", "left", "none"),
             "auto | pose | right | left | none")
-    require(cfg, "tracking.init.start", lambda v: v in ("height", "first"), "height | first")
+    require(cfg, "tracking.init.start", lambda v: v in STARTS, " | ".join(STARTS))
     require(cfg, "tracking.init.facing_travel", lambda v: is_num(v) and v >= 0, "a number >= 0 (body heights)")
     require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
             "a number in [0, pi) (rad)")
@@ -61,14 +63,14 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.init.height_percentile", lambda v: is_num(v) and 0 <= v <= 100, "a number in [0, 100]")
     require(cfg, "tracking.init.head_width", lambda v: is_num(v) and 0 <= v < 1, "a number in [0, 1)")
     require(cfg, "tracking.refine", lambda v: is_int(v) and v >= 0, "an integer >= 0")
-    require(cfg, "tracking.refine_by", lambda v: v in ("limb", "coordinate"), "limb | coordinate")
+    require(cfg, "tracking.refine_by", lambda v: v in REFINE_BYS, " | ".join(REFINE_BYS))
     require(cfg, "tracking.partitioned", lambda v: isinstance(v, bool), "true | false")
     require(cfg, "tracking.layers", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {joint: [lo, hi]}")
-    require(cfg, "tracking.shoulder_stop", lambda v: v in ("level", "up"), "level | up")
-    require(cfg, "tracking.smooth_wrap", lambda v: v in ("plain", "shoulders"), "plain | shoulders")
+    require(cfg, "tracking.shoulder_stop", lambda v: v in SHOULDER_STOPS, " | ".join(SHOULDER_STOPS))
+    require(cfg, "tracking.smooth_wrap", lambda v: v in SMOOTH_WRAPS, " | ".join(SMOOTH_WRAPS))
     for k in ("hip", "knee", "shoulder", "elbow"):
         require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
                 "null or a number in [0, pi] (rad)")
@@ -83,7 +85,7 @@ def tracking_params(cfg) -> dict:
     for k in ("arm_proposals", "leg_proposals", "root_proposals"):
         require(cfg, f"tracking.{k}", lambda v: isinstance(v, bool), "true or false")
     require(cfg, "tracking.smooth_order", lambda v: is_int(v) and v >= 0, "an integer >= 0 (< smooth)")
-    require(cfg, "tracking.estimate", lambda v: v in ("mean", "map"), "mean | map")
+    require(cfg, "tracking.estimate", lambda v: v in ESTIMATES, " | ".join(ESTIMATES))
     d = OmegaConf.to_container(cfg.tracking, resolve=True)
     seed, n_jobs = d.pop("seed"), d.pop("n_jobs")
     from fqhma.tracking import TrackerParams
