@@ -10,10 +10,11 @@ the average, of eq. 7): arm = trunk + upper arm + forearm, leg = thigh + shank; 
 ``part`` is a joint (``component = orientation``) or a landmark (``component = translation``);
 ``value`` is the crisp input (radians, or pixels from the hip), ``normalized`` its position on the
 circle in ``[0, 1]``, ``state`` the 1-based state of largest membership and ``membership`` its degree.
-Two extra columns carry the speed that time normalisation of the QNT would throw away (the paper's
+Three extra columns carry the speed that time normalisation of the QNT would throw away (the paper's
 ``phi_t`` holds velocities): ``velocity`` (central difference over frames of the crisp input:
-rad/frame for orientation, normalised-length/frame for translation) and ``hip_speed`` (speed of the
-hip in leg lengths per frame).
+rad/frame for orientation, normalised-length/frame for translation), ``hip_speed`` (speed of the
+hip in leg lengths per frame) and ``hip_vertical_speed`` (the absolute vertical component of that
+velocity, in the same unit).
 """
 from __future__ import annotations
 

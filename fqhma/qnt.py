@@ -18,9 +18,15 @@ Velocity features (``qnt.velocity``), because time normalisation throws speed aw
 angular velocity (rad/frame), per frame mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale,
 -1, 1)`` (``qnt.angular_velocity = frame``) or as the sequence's mean absolute value ``clip(mean
 |omega| / angular_velocity_scale, 0, 1)`` repeated on every frame (``mean``), and the sequence's mean
-hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)`` repeated on every frame;
-each block multiplied by its weight (the angular velocities' may be one per joint). Recognition: nearest template with the Euclidean metric on
-these arrays; score of a class = minus the distance to its nearest template.
+hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)`` repeated on every frame,
+and (``qnt.hip_vertical_weight`` > 0; ours) its mean absolute vertical speed likewise; each block
+multiplied by its weight (the angular velocities' may be one per joint).
+
+Choices of ours on top: which limb of each pair comes first (``qnt.sides``: :func:`canonical_sides`
+per sequence, :func:`sorted_sides` per frame), the legs' symmetry features (:func:`symmetry_features`),
+and the weights of the trunk's and the arms' orientation states in the metric (``qnt.trunk_weight``,
+``qnt.arm_weight``). Recognition: nearest template with the Euclidean metric on these arrays; score of
+a class = minus the distance to its nearest template.
 """
 from __future__ import annotations
 

@@ -49,6 +49,9 @@ def qnt_params(cfg) -> dict:
     p["symmetry_joints"] = tuple(str(j) for j in joints)
     for key in ("trunk_weight", "arm_weight"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
+    if p["hip_vertical_weight"] > 0 and not p["velocity"]:
+        log.warning("qnt.hip_vertical_weight = %g does nothing with qnt.velocity = false (the vertical speed is "
+                    "one of the velocity features)", p["hip_vertical_weight"])
     return p
 
 

@@ -31,7 +31,7 @@ def tracking_params(cfg) -> dict:
     """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.TrackerParams`."""
     from omegaconf import OmegaConf
 
-    from fqhma.tracking import ESTIMATES, REFINE_BYS, SHOULDER_STOPS, SMOOTH_WRAPS, STARTS
+    from fqhma.tracking import ESTIMATES, FACINGS, REFINE_BYS, SHOULDER_STOPS, SMOOTH_WRAPS, STARTS
 
     require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.seed", is_int, "an integer")
@@ -52,8 +52,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.init.spread", lambda v: is_num(v) and v >= 0, "a number >= 0")
     require(cfg, "tracking.init.pose", lambda v: v is None or hasattr(v, "keys"),
             "null or a mapping {tx, ty, height, <joint>: rad}")
-    require(cfg, "tracking.init.facing", lambda v: v in ("auto", "pose", "right", "left", "none"),
-            "auto | pose | right | left | none")
+    require(cfg, "tracking.init.facing", lambda v: v in FACINGS, " | ".join(FACINGS))
     require(cfg, "tracking.init.start", lambda v: v in STARTS, " | ".join(STARTS))
     require(cfg, "tracking.init.facing_travel", lambda v: is_num(v) and v >= 0, "a number >= 0 (body heights)")
     require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,

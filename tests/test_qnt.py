@@ -283,34 +283,39 @@ def test_canonical_sides_makes_the_qnt_blind_to_which_side_is_which():
 
 def test_sorted_sides_follow_the_raised_limb_frame_by_frame():
     """Per frame the arm raised further from hanging down (and the thigh further from vertical) comes
-    first, with its landmarks; the tracker's labels swapped in any frames change nothing."""
+    first, with its other joints and landmarks; the tracker's labels swapped in any frames change nothing."""
     from fqhma.circle import UnitCircle
     from fqhma.qnt import sorted_sides
 
     circle = UnitCircle(orientation_offset=0.5)
     rng = np.random.default_rng(5)
     parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"),
-             ("hip", "orientation"), ("hip2", "orientation"), ("W", "translation"), ("W2", "translation")]
+             ("hip", "orientation"), ("knee", "orientation"), ("hip2", "orientation"), ("knee2", "orientation"),
+             ("W", "translation"), ("W2", "translation"), ("K", "translation"), ("K2", "translation")]
     T = 40
-    t = np.arange(T)
-    # a one-handed wave (arm 1 up and down from lateral, arm 2 hanging) and a stride (thighs swinging
-    # either side of vertical), in fqhma.skeleton's angles
-    wave = np.pi + 0.6 * np.sin(t / 3)
-    hang = np.pi / 2 + 0.05 * rng.standard_normal(T)
+    t = np.arange(T) + 0.5  # (no frame where a swing passes through hanging straight down: no ties)
+    # arms swinging either side of hanging down (pi/2), arm 1 the wider swing; thighs swinging either
+    # side of vertical (pi) out of phase, in fqhma.skeleton's angles
+    arm1, arm2 = np.pi / 2 + 0.6 * np.sin(t / 3), np.pi / 2 - 0.3 * np.sin(t / 3)
     hip1, hip2 = np.pi + 0.4 * np.sin(t / 4), np.pi + 0.4 * np.sin(t / 4 + 2.0)
-    ang = np.column_stack([np.full(T, np.pi), wave, hang, hip1, hip2])
-    norm = np.column_stack([circle.normalize_orientation(ang), 0.9 + 0.01 * rng.random(T), np.full(T, 0.3)])
-    seq = {"normalized": norm, "velocity": rng.random((T, 7)), "hip_speed": np.zeros(T), "frames": t}
+    knee1, knee2 = np.full(T, np.pi - 0.2), np.full(T, np.pi - 0.5)
+    ang = np.column_stack([np.full(T, np.pi), arm1, arm2, hip1, knee1, hip2, knee2])
+    lms = np.column_stack([np.full(T, 0.9), np.full(T, 0.3), np.full(T, 0.45), np.full(T, 0.55)])
+    norm = np.column_stack([circle.normalize_orientation(ang), lms])
+    seq = {"normalized": norm, "velocity": rng.random((T, 11)), "hip_speed": np.zeros(T), "frames": t}
     out = sorted_sides(seq, parts, circle.orientation_shift)
-    np.testing.assert_array_equal(out["normalized"][:, [1, 2, 5, 6]], norm[:, [1, 2, 5, 6]])  # the wave first
+    # the wider swing first in every frame, behind as well as in front (a reference other than
+    # hanging down would put the arm swung back below the other)
+    np.testing.assert_array_equal(out["normalized"][:, [1, 2, 7, 8]], norm[:, [1, 2, 7, 8]])
     raised = np.abs(hip2 - np.pi) > np.abs(hip1 - np.pi)
     assert 0 < raised.sum() < T
-    np.testing.assert_array_equal(out["normalized"][raised][:, [3, 4]], norm[raised][:, [4, 3]])
-    np.testing.assert_array_equal(out["normalized"][~raised][:, [3, 4]], norm[~raised][:, [3, 4]])
-    np.testing.assert_array_equal(out["velocity"][raised][:, [3, 4]], seq["velocity"][raised][:, [4, 3]])
+    leg1, leg2 = [3, 4, 9], [5, 6, 10]  # hip, knee, K of each side
+    np.testing.assert_array_equal(out["normalized"][raised][:, leg1 + leg2], norm[raised][:, leg2 + leg1])
+    np.testing.assert_array_equal(out["normalized"][~raised][:, leg1 + leg2], norm[~raised][:, leg1 + leg2])
+    np.testing.assert_array_equal(out["velocity"][raised][:, leg1 + leg2], seq["velocity"][raised][:, leg2 + leg1])
     # the tracker's labels swapped in random frames: the same sorted arrays
     flip = rng.random(T) < 0.5
-    perm = np.array([0, 2, 1, 4, 3, 6, 5])
+    perm = np.array([0, 2, 1, 5, 6, 3, 4, 8, 7, 10, 9])
     swapped = {k: (np.where(flip[:, None], v[:, perm], v) if k in ("normalized", "velocity") else v)
                for k, v in seq.items()}
     again = sorted_sides(swapped, parts, circle.orientation_shift)

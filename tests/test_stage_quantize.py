@@ -168,6 +168,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
                                        ("qnt.symmetry_joints", "hip"), ("qnt.trunk_weight", -2.0), ("qnt.arm_weight", -1),
                                        ("qnt.hip_speed_scale", 0), ("qnt.hip_vertical_weight", -1),
                                        ("qnt.hip_vertical_scale", 0), ("qnt.hip_vertical_scale", "fast"),
+                                       ("qnt.hip_vertical_scale", float("inf")), ("qnt.arm_weight", float("nan")),
                                        ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage
