@@ -414,14 +414,12 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     ``velocity``) appends the hip's mean vertical speed (:func:`build_qnt`; the states table must have
     the ``hip_vertical_speed`` column); 0 = none.
     """
-    for key, val, lo in (("hip_vertical_weight", hip_vertical_weight, 0.0), ("hip_vertical_scale", hip_vertical_scale, None)):
-        if not (np.isfinite(val) and (val >= 0 if lo is not None else val > 0)):
-            raise ValueError(f"{key} must be a number {'>= 0' if lo is not None else '> 0'}, got {val!r}")
-    for key, val in (("trunk_weight", trunk_weight), ("arm_weight", arm_weight)):
+    for key, val in (("trunk_weight", trunk_weight), ("arm_weight", arm_weight),
+                     ("symmetry_weight", symmetry_weight), ("hip_vertical_weight", hip_vertical_weight)):
         if not (np.isfinite(val) and val >= 0):
             raise ValueError(f"{key} must be a number >= 0, got {val!r}")
-    if not (np.isfinite(symmetry_weight) and symmetry_weight >= 0):
-        raise ValueError(f"symmetry_weight must be a number >= 0, got {symmetry_weight!r}")
+    if not (np.isfinite(hip_vertical_scale) and hip_vertical_scale > 0):
+        raise ValueError(f"hip_vertical_scale must be a number > 0, got {hip_vertical_scale!r}")
     if translation not in TRANSLATIONS:
         raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
     if sides not in SIDES:
