@@ -264,6 +264,9 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
          f"(skeleton `{tr.get('skeleton')}`), circle r = {params.get('circle', {}).get('r')}, "
          f"s = {params.get('circle', {}).get('s')}, kappa0 = {params.get('circle', {}).get('kappa0')}; "
          f"QNT m = {params.get('qnt', {}).get('m')}, normalization `{params.get('qnt', {}).get('normalization')}`",
+         "- the QNT's other options (`qnt.*`; several are choices of ours, not the paper's: "
+         "conf/qnt/default.yaml says which): "
+         + ", ".join(f"{k} = {v}" for k, v in params.get("qnt", {}).items() if k not in ("m", "normalization")),
          f"- protocol: {ev.get('permutations')} subject-disjoint random permutations (seed {ev.get('seed')}), "
          f"training fraction {ev.get('train_fraction')} for Tables III-V, {ev.get('train_fractions')} for "
          f"Table VI; methods {methods}"]

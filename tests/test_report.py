@@ -49,6 +49,9 @@ def _table(text, title):
 
 def test_every_cell_has_the_papers_number_beside_ours():
     text = render_results(_metrics(), _params())
+    options = next(line for line in text.splitlines() if line.startswith("- the QNT's other options"))
+    assert "sides = " in options and "arm_weight = " in options and "hip_vertical_weight = " in options
+    assert "m = 24," not in options  # m and normalization are on the line before
     t3 = _table(text, "III")
     assert t3[2] == "| (400) | 80 / 50.0 | 81 / 50.2 | 92 / 50.1 |"  # walk, run, jog columns; our jog is index 1
     assert t3[3].startswith("| (800) | 82 / – |")
