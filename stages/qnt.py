@@ -36,19 +36,17 @@ def qnt_params(cfg) -> dict:
     }
     for key in ("angular_velocity_scale", "hip_speed_scale", "hip_vertical_scale"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
-    for key in ("velocity_weight", "hip_speed_weight", "hip_vertical_weight"):
+    for key in ("velocity_weight", "hip_speed_weight", "hip_vertical_weight", "symmetry_weight", "trunk_weight",
+                "arm_weight"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     arm = require(cfg, "qnt.arm_velocity_weight", lambda v: v is None or (is_num(v) and v >= 0),
                   "null (= velocity_weight) or a number >= 0")
     p["arm_velocity_weight"] = None if arm is None else float(arm)
-    p["symmetry_weight"] = float(require(cfg, "qnt.symmetry_weight", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     joints = require(cfg, "qnt.symmetry_joints",
                      lambda v: isinstance(v, (list, tuple, ListConfig)) and len(v) > 0
                      and all(j in SYMMETRY_JOINTS for j in v) and len(set(v)) == len(v),
                      f"a list of distinct joints of {', '.join(SYMMETRY_JOINTS)}")
     p["symmetry_joints"] = tuple(str(j) for j in joints)
-    for key in ("trunk_weight", "arm_weight"):
-        p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     if p["hip_vertical_weight"] > 0 and not p["velocity"]:
         log.warning("qnt.hip_vertical_weight = %g does nothing with qnt.velocity = false (the vertical speed is "
                     "one of the velocity features)", p["hip_vertical_weight"])
