@@ -197,6 +197,10 @@ qnt:
   hip_vertical_weight: 1.5
   hip_vertical_scale: 0.05
   arm_weight: 0.5
+  asymmetry_weight: 1.0
+  asymmetry_joints:
+  - knee
+  asymmetry_scale: 1.0
 eval:
   seed: 0
   permutations: 50
@@ -218,6 +222,7 @@ eval:
     tol: 0.01
     pseudocount: 0.1
     lost_frames: drop
+    sides: sorted
   fhmm:
     lambdas:
     - -0.5

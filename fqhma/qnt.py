@@ -47,6 +47,9 @@ LOST_FRAMES = ("drop", "keep")
 DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
 DEFAULT_HIP_SPEED_SCALE = 0.25  # leg lengths/frame: faster than a sprint at 25 fps
 DEFAULT_HIP_VERTICAL_SCALE = 0.05  # leg lengths/frame: above the real Weizmann jumps' mean bounce (0.03)
+#: Joints whose two sides' difference in the image the asymmetry features summarise (``qnt.asymmetry_joints``).
+ASYMMETRY_JOINTS = ("shoulder", "elbow", "hip", "knee")
+DEFAULT_ASYMMETRY_SCALE = 1.0  # rad: above the real Weizmann skips' median knee asymmetry (0.9)
 
 
 # ------------------------------------------------------------------------------- time normalisation
@@ -327,6 +330,15 @@ def canonical_sides(seq: dict, parts) -> dict:
 _SORT_KEYS = (("shoulder", np.pi / 2), ("hip", np.pi))
 
 
+def second_raised_further(a1, a2, down: float) -> np.ndarray:
+    """Per frame, whether side 2's limb is raised further from hanging straight down than side 1's:
+    the circular distance of its angle ``a2`` (rad) from ``down`` larger than that of ``a1`` (the rule of
+    :func:`sorted_sides`, shared with the HMMs' features)."""
+    d1 = np.abs(np.mod(np.asarray(a1, float) - down + np.pi, TWO_PI) - np.pi)
+    d2 = np.abs(np.mod(np.asarray(a2, float) - down + np.pi, TWO_PI) - np.pi)
+    return d2 > d1
+
+
 def sorted_sides(seq: dict, parts, orientation_shift: float = 0.0) -> dict:
     """A sequence's arrays with, in every frame and for the arms and separately the legs, side 1 and
     side 2 exchanged when side 2's limb is raised further from hanging straight down (the circular
@@ -346,8 +358,7 @@ def sorted_sides(seq: dict, parts, orientation_shift: float = 0.0) -> dict:
         if not pairs or key not in col or f"{key}2" not in col:
             continue
         ang = TWO_PI * (out["normalized"][:, [col[key], col[f"{key}2"]]] - orientation_shift)
-        d = np.abs(np.mod(ang - down + np.pi, TWO_PI) - np.pi)  # circular distance from hanging down
-        swap = d[:, 1] > d[:, 0]
+        swap = second_raised_further(ang[:, 0], ang[:, 1], down)
         if not swap.any():
             continue
         for a, b in pairs:
@@ -393,7 +404,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
                symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, trunk_weight: float = 1.0,
                hip_vertical_weight: float = 0.0, hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE,
-               arm_weight: float = 1.0, **velocity_kw):
+               arm_weight: float = 1.0, asymmetry_weight: float = 0.0, asymmetry_joints=("knee",),
+               asymmetry_scale: float = DEFAULT_ASYMMETRY_SCALE, **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -412,10 +424,13 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     shoulders and elbows (both sides; a choice of ours: the joints it follows worst), after the symmetry
     features are taken from them. ``hip_vertical_weight`` > 0 (with
     ``velocity``) appends the hip's mean vertical speed (:func:`build_qnt`; the states table must have
-    the ``hip_vertical_speed`` column); 0 = none.
+    the ``hip_vertical_speed`` column); 0 = none. ``asymmetry_weight`` > 0 appends
+    :func:`asymmetry_features` of ``asymmetry_joints`` (scale ``asymmetry_scale`` rad) times that weight,
+    repeated on every frame (a choice of ours); 0 = none.
     """
     for key, val in (("trunk_weight", trunk_weight), ("arm_weight", arm_weight),
-                     ("symmetry_weight", symmetry_weight), ("hip_vertical_weight", hip_vertical_weight)):
+                     ("symmetry_weight", symmetry_weight), ("hip_vertical_weight", hip_vertical_weight),
+                     ("asymmetry_weight", asymmetry_weight)):
         if not (np.isfinite(val) and val >= 0):
             raise ValueError(f"{key} must be a number >= 0, got {val!r}")
     if not (np.isfinite(hip_vertical_scale) and hip_vertical_scale > 0):
@@ -434,10 +449,12 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     if lost_frames == "drop":
         seqs = [drop_lost(q) for q in seqs]
         ids = ids.assign(n_frames=[len(q["frames"]) for q in seqs])
+    shift = UnitCircle(r=r, s=s, kappa0=kappa0, orientation_offset=orientation_offset).orientation_shift
+    if asymmetry_weight > 0:  # (before the sides are ordered: it does not depend on their order)
+        asym = [asymmetry_features(q, parts, shift, asymmetry_joints, asymmetry_scale) for q in seqs]
     if sides == "canonical":
         seqs = [canonical_sides(q, parts) for q in seqs]
     elif sides == "sorted":
-        shift = UnitCircle(r=r, s=s, kappa0=kappa0, orientation_offset=orientation_offset).orientation_shift
         seqs = [sorted_sides(q, parts, shift) for q in seqs]
     comp = np.array([c for _, c in parts])
     if not set(comp) <= {"orientation", "translation"}:
@@ -467,6 +484,10 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     if symmetry_weight > 0:  # from the unweighted states: their distances are in circle turns
         sym, sym_names = symmetry_features(X, names, symmetry_weight, symmetry_joints)
         X, names = np.concatenate([X, sym], axis=2), names + sym_names
+    if asymmetry_weight > 0 and asym and asym[0][1]:
+        A = asymmetry_weight * np.stack([a for a, _ in asym])
+        X = np.concatenate([X, np.repeat(A[:, None, :], X.shape[1], axis=1).astype(X.dtype)], axis=2)
+        names = names + asym[0][1]
     if trunk_weight != 1.0 and "trunk.orientation" in names:
         X[:, :, names.index("trunk.orientation")] *= trunk_weight
     arms = [k for k, n in enumerate(names) if n.split(".")[0] in ARM_JOINTS and n.endswith(".orientation")]
@@ -474,6 +495,39 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         X[:, :, arms] *= arm_weight
     return ids, X, names
 
+
+
+def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=("knee",),
+                       scale: float = DEFAULT_ASYMMETRY_SCALE):
+    """The limbs' asymmetry over one sequence (a choice of ours): for each of ``joints`` the skeleton
+    has on both sides, the mean over the frames of ``|a1 - mirror(a2)|`` (rad, the circular distance),
+    ``a1`` the first side's angle and ``mirror(a2)`` the second's in the first side's convention
+    (:func:`fqhma.skeleton.mirror_angle`), mapped to ``clip(mean / scale, 0, 1)``.
+
+    The distance is 0 when the two limbs look the same in the image (the knees of a jump seen from
+    the side) and large when one is bent while the other is straight (a skip's knees; a run's).
+    Averaged over the sequence it does not depend on the phase, nor on which side is labelled first.
+    ``seq``: :func:`sequences_from_states`' arrays; ``orientation_shift`` (normalised units) as in
+    :func:`sorted_sides`. Returns ``(values (k,), names)``, ``<joint>.asymmetry``; none for a half skeleton.
+    """
+    from fqhma.skeleton import angle_difference, mirror_angle
+
+    if not (np.isfinite(scale) and scale > 0):
+        raise ValueError(f"asymmetry scale must be a number > 0 (rad), got {scale!r}")
+    bad = sorted(set(joints) - set(ASYMMETRY_JOINTS))
+    if bad:
+        raise ValueError(f"asymmetry joints {bad} unknown: allowed {ASYMMETRY_JOINTS}")
+    col = {(p, c): k for k, (p, c) in enumerate(parts)}
+    vals, names = [], []
+    for j in joints:
+        a, b = (j, "orientation"), (f"{j}2", "orientation")
+        if a not in col or b not in col:
+            continue
+        ang = TWO_PI * (seq["normalized"][:, [col[a], col[b]]] - orientation_shift)
+        d = np.abs(angle_difference(ang[:, 0], mirror_angle(f"{j}2", ang[:, 1])))
+        vals.append(float(np.clip(np.mean(d) / scale, 0.0, 1.0)))
+        names.append(f"{j}.asymmetry")
+    return np.array(vals, float), names
 
 # --------------------------------------------------------------------------------- qnt.parquet
 def qnt_table(ids, X, features, info: dict):

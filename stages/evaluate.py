@@ -58,6 +58,9 @@ def _validate(cfg, set_name):
         from fqhma.qnt import LOST_FRAMES
 
         v["lost_frames"] = require(cfg, "eval.hmm.lost_frames", lambda x: x in LOST_FRAMES, " | ".join(LOST_FRAMES))
+        from fqhma.baselines import SIDES
+
+        v["hmm_sides"] = require(cfg, "eval.hmm.sides", lambda x: x in SIDES, " | ".join(SIDES))
     if "fhmm" in v["methods"]:
         v["fhmm"] = {
             "lambdas": list(require(cfg, "eval.fhmm.lambdas", lambda a: len(a) >= 1 and all(is_num(x) and x > -1 for x in a),
@@ -88,7 +91,7 @@ def _read_qnt(path: Path):
     return ids[_META], X.astype(np.float64), info
 
 
-def _read_tracks(path: Path, lost_frames: str = "keep"):
+def _read_tracks(path: Path, lost_frames: str = "keep", sides: str = "tracked"):
     import pandas as pd
 
     from fqhma.baselines import frame_features
@@ -97,7 +100,7 @@ def _read_tracks(path: Path, lost_frames: str = "keep"):
         raise FileNotFoundError(f"{path}: missing (run the track stage)")
     tracks = pd.read_parquet(path)
     try:
-        feats = frame_features(tracks, lost_frames=lost_frames)
+        feats = frame_features(tracks, lost_frames=lost_frames, sides=sides)
     except ValueError as e:
         raise ValueError(f"{path}: {e}") from None
     meta = tracks[_META].drop_duplicates("sequence_id").reset_index(drop=True)
@@ -208,7 +211,7 @@ def run(cfg, set_name=None):
         metas["qnt"], X, qnt_info = _read_qnt(DATA / "qnt.parquet")
         raw["qnt"] = dict(zip(metas["qnt"]["sequence_id"], X))
     if any(m in v["methods"] for m in ("hmm", "fhmm")):
-        metas["tracks"], feats = _read_tracks(DATA / "tracks.parquet", v["lost_frames"])
+        metas["tracks"], feats = _read_tracks(DATA / "tracks.parquet", v["lost_frames"], v["hmm_sides"])
         raw["hmm"] = raw["fhmm"] = feats
     if "mhi" in v["methods"]:
         metas["mhi"] = _read_silhouette_index(DATA / "silhouettes")

@@ -3,7 +3,8 @@
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
 ``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
 angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
-symmetry_weight, symmetry_joints, trunk_weight, arm_weight, hip_vertical_weight, hip_vertical_scale``).
+symmetry_weight, symmetry_joints, trunk_weight, arm_weight, hip_vertical_weight, hip_vertical_scale,
+asymmetry_weight, asymmetry_joints, asymmetry_scale``).
 """
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ def qnt_params(cfg) -> dict:
     """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.qnt.build_qnts`."""
     from omegaconf import ListConfig
 
-    from fqhma.qnt import ANGULAR_VELOCITY_MODES, LOST_FRAMES, NORMALIZATIONS, SIDES, SYMMETRY_JOINTS, TRANSLATIONS
+    from fqhma.qnt import (ANGULAR_VELOCITY_MODES, ASYMMETRY_JOINTS, LOST_FRAMES, NORMALIZATIONS, SIDES,
+                           SYMMETRY_JOINTS, TRANSLATIONS)
 
     p = {
         "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
@@ -34,19 +36,20 @@ def qnt_params(cfg) -> dict:
         "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
                                          " | ".join(ANGULAR_VELOCITY_MODES)),
     }
-    for key in ("angular_velocity_scale", "hip_speed_scale", "hip_vertical_scale"):
+    for key in ("angular_velocity_scale", "hip_speed_scale", "hip_vertical_scale", "asymmetry_scale"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
     for key in ("velocity_weight", "hip_speed_weight", "hip_vertical_weight", "symmetry_weight", "trunk_weight",
-                "arm_weight"):
+                "arm_weight", "asymmetry_weight"):
         p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
     arm = require(cfg, "qnt.arm_velocity_weight", lambda v: v is None or (is_num(v) and v >= 0),
                   "null (= velocity_weight) or a number >= 0")
     p["arm_velocity_weight"] = None if arm is None else float(arm)
-    joints = require(cfg, "qnt.symmetry_joints",
-                     lambda v: isinstance(v, (list, tuple, ListConfig)) and len(v) > 0
-                     and all(j in SYMMETRY_JOINTS for j in v) and len(set(v)) == len(v),
-                     f"a list of distinct joints of {', '.join(SYMMETRY_JOINTS)}")
-    p["symmetry_joints"] = tuple(str(j) for j in joints)
+    for key, allowed in (("symmetry_joints", SYMMETRY_JOINTS), ("asymmetry_joints", ASYMMETRY_JOINTS)):
+        joints = require(cfg, f"qnt.{key}",
+                         lambda v: isinstance(v, (list, tuple, ListConfig)) and len(v) > 0
+                         and all(j in allowed for j in v) and len(set(v)) == len(v),
+                         f"a list of distinct joints of {', '.join(allowed)}")
+        p[key] = tuple(str(j) for j in joints)
     if p["hip_vertical_weight"] > 0 and not p["velocity"]:
         log.warning("qnt.hip_vertical_weight = %g does nothing with qnt.velocity = false (the vertical speed is "
                     "one of the velocity features)", p["hip_vertical_weight"])
@@ -78,7 +81,8 @@ def run(cfg) -> None:
     info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
             "sides": p["sides"], "lost_frames": p["lost_frames"], "symmetry_weight": p["symmetry_weight"],
             "symmetry_joints": list(p["symmetry_joints"]), "trunk_weight": p["trunk_weight"],
-            "arm_weight": p["arm_weight"],
+            "arm_weight": p["arm_weight"], "asymmetry_weight": p["asymmetry_weight"],
+            "asymmetry_joints": list(p["asymmetry_joints"]), "asymmetry_scale": p["asymmetry_scale"],
             **circle, "skeleton": md.get("skeleton", ""),
             "velocity_features": {k: p[k] for k in ("angular_velocity_mode", "angular_velocity_scale",
                                                      "hip_speed_scale", "velocity_weight", "arm_velocity_weight",

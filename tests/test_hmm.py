@@ -118,3 +118,40 @@ def test_frame_features_drop_lost_frames_unless_too_few_remain():
     assert frame_features(df.drop(columns=["lost"]), lost_frames="drop")["a"].shape == kept["a"].shape
     with pytest.raises(ValueError, match="lost_frames"):
         frame_features(df, lost_frames="skip")
+
+
+def test_frame_features_sorted_sides_follow_the_raised_limb_and_ignore_the_labels():
+    """Per frame the upper arm and the thigh raised further from hanging down come first, each limb with
+    its other joint and velocities; the tracker's labels swapped in random frames give the same features."""
+    df, joints = _tracks(3)
+    J = len(joints)
+    col = {j: k for k, j in enumerate(joints)}
+    feats = frame_features(df, sides="sorted")["a"]
+    ang = np.arctan2(feats[:, J:2 * J], feats[:, :J])  # back from (cos, sin)
+    far = lambda a, down: np.abs(np.angle(np.exp(1j * (a - down))))  # noqa: E731
+    assert np.all(far(ang[:, col["shoulder"]], np.pi / 2) >= far(ang[:, col["shoulder2"]], np.pi / 2) - 1e-9)
+    assert np.all(far(ang[:, col["hip"]], np.pi) >= far(ang[:, col["hip2"]], np.pi) - 1e-9)
+    # the labels exchanged in random frames: the same sorted features
+    rng = np.random.default_rng(4)
+    flip = rng.random(len(df)) < 0.5
+    sw = df.copy()
+    for a in ("shoulder", "elbow", "hip", "knee"):
+        for suf in ("", "_vel"):
+            x, y = f"{a}{suf}", f"{a}2{suf}"
+            sw.loc[flip, [x, y]] = df.loc[flip, [y, x]].to_numpy()
+    np.testing.assert_allclose(frame_features(sw, sides="sorted")["a"], feats)
+    # each limb keeps its own elbow / knee and velocities: the tracked features with the limbs' columns
+    # (cos, sin, velocity) exchanged in the frames where side 2 was raised further
+    tracked = frame_features(df)["a"]
+    ref = df[df.sequence_id == "a"].sort_values("frame")
+    want = tracked.copy()
+    for key, down, group in (("shoulder", np.pi / 2, ("shoulder", "elbow")), ("hip", np.pi, ("hip", "knee"))):
+        swap = far(ref[f"{key}2"].to_numpy(), down) > far(ref[key].to_numpy(), down)
+        assert 0 < swap.sum() < len(swap)
+        for j in group:
+            for off in (0, J, 2 * J):
+                a, b = off + col[j], off + col[f"{j}2"]
+                want[np.ix_(swap, [a, b])] = tracked[np.ix_(swap, [b, a])]
+    np.testing.assert_allclose(feats, want)
+    with pytest.raises(ValueError, match="sides"):
+        frame_features(df, sides="canonical")

@@ -433,3 +433,88 @@ def test_arm_weight_scales_the_arms_orientation_states_not_their_symmetry():
     assert not X0[..., [names.index(n) for n in arm]].any()
     with pytest.raises(ValueError, match="arm_weight"):
         build_qnts(st, arm_weight=-0.5, **kw)
+
+
+def _legs_seq(hip1, knee1, hip2, knee2, circle):
+    parts = [("trunk", "orientation"), ("hip", "orientation"), ("knee", "orientation"), ("hip2", "orientation"),
+             ("knee2", "orientation"), ("K", "translation")]
+    T = len(hip1)
+    ang = np.column_stack([np.full(T, np.pi), hip1, knee1, hip2, knee2])
+    norm = np.column_stack([circle.normalize_orientation(ang), np.full(T, 0.5)])
+    return {"normalized": norm, "velocity": np.zeros_like(norm), "hip_speed": np.zeros(T), "frames": np.arange(T)}, parts
+
+
+def test_asymmetry_features_are_zero_for_limbs_that_look_alike_and_the_bend_of_one_alone():
+    """Oracle: forward kinematics. Legs whose angles are each other's mirror images coincide in the image
+    (a jump seen from the side) and score 0; one knee bent by ``a`` with the other straight (a skip) scores
+    ``a``; the side labels, swapped in any frames, change nothing."""
+    from fqhma import skeleton as sk
+    from fqhma.circle import UnitCircle
+    from fqhma.qnt import asymmetry_features
+
+    circle = UnitCircle(orientation_offset=0.5)
+    rng = np.random.default_rng(7)
+    T = 30
+    hip = np.pi + rng.uniform(-0.6, 0.6, T)
+    knee = np.pi - rng.uniform(0.0, 1.2, T)
+    hip2, knee2 = sk.mirror_angle("hip2", hip), sk.mirror_angle("knee2", knee)
+    world = sk.forward({"trunk": np.full(T, np.pi), "hip": hip, "knee": knee, "hip2": hip2, "knee2": knee2},
+                       sk.segment_lengths(80.0))
+    np.testing.assert_allclose(world["A2"], world["A"], atol=1e-9)  # the premise: the legs coincide
+    seq, parts = _legs_seq(hip, knee, hip2, knee2, circle)
+    vals, names = asymmetry_features(seq, parts, circle.orientation_shift, ("hip", "knee"))
+    assert names == ["hip.asymmetry", "knee.asymmetry"]
+    np.testing.assert_allclose(vals, 0.0, atol=1e-9)
+    # one knee bent by a, the other straight; the thighs together
+    a = rng.uniform(0.1, 0.9, T)
+    seq, parts = _legs_seq(hip, np.pi - a, hip2, np.full(T, np.pi), circle)
+    vals, _ = asymmetry_features(seq, parts, circle.orientation_shift, ("hip", "knee"), scale=2.0)
+    np.testing.assert_allclose(vals, [0.0, np.mean(a) / 2.0], atol=1e-9)
+    # the labels swapped in random frames: the same values
+    flip = rng.random(T) < 0.5
+    sw = dict(seq, normalized=np.where(flip[:, None], seq["normalized"][:, [0, 3, 4, 1, 2, 5]], seq["normalized"]))
+    np.testing.assert_allclose(asymmetry_features(sw, parts, circle.orientation_shift, ("hip", "knee"), 2.0)[0],
+                               vals, atol=1e-9)
+    # clipped at the scale; the short way round the circle (0.1 against mirror(0.2) = 2 pi - 0.2: 0.3 apart)
+    seq, parts = _legs_seq(hip, np.pi - a, hip2, np.full(T, np.pi), circle)
+    assert asymmetry_features(seq, parts, circle.orientation_shift, ("knee",), scale=0.05)[0].tolist() == [1.0]
+    seq, parts = _legs_seq(hip, np.full(T, 0.1), hip2, np.full(T, 0.2), circle)
+    np.testing.assert_allclose(asymmetry_features(seq, parts, circle.orientation_shift, ("knee",), 1.0)[0], [0.3])
+    # a half skeleton has none; bad arguments are named
+    half = {"normalized": seq["normalized"][:, :3], "velocity": seq["velocity"][:, :3]}
+    v, n = asymmetry_features(half, parts[:3], circle.orientation_shift)
+    assert n == [] and v.shape == (0,)
+    with pytest.raises(ValueError, match="toe"):
+        asymmetry_features(seq, parts, 0.0, ("knee", "toe"))
+    with pytest.raises(ValueError, match="scale"):
+        asymmetry_features(seq, parts, 0.0, ("knee",), scale=0.0)
+
+
+def test_build_qnts_appends_the_weighted_asymmetry_on_every_frame():
+    from fqhma.circle import UnitCircle
+    from fqhma.qnt import asymmetry_features, drop_lost, sequences_from_states
+
+    parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"),
+             ("hip", "orientation"), ("knee", "orientation"), ("hip2", "orientation"), ("knee2", "orientation"),
+             ("K", "translation"), ("K2", "translation")]
+    st = _random_states(parts, "skip", 11, 14)
+    st = st.assign(lost=st["frame"].isin([2, 3]))
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean",
+              orientation_offset=0.5, lost_frames="drop")
+    _, X0, n0 = build_qnts(st, **kw)
+    kw1 = dict(asymmetry_weight=2.0, asymmetry_joints=("knee", "hip"), asymmetry_scale=4.0)  # (random angles: no clip)
+    _, X1, n1 = build_qnts(st, **kw1, **kw)
+    assert n1 == n0 + ["knee.asymmetry", "hip.asymmetry"]
+    np.testing.assert_array_equal(X1[..., :len(n0)], X0)
+    shift = UnitCircle(orientation_offset=0.5).orientation_shift
+    _, seqs, ps = sequences_from_states(st)
+    want = 2.0 * asymmetry_features(drop_lost(seqs[0]), ps, shift, ("knee", "hip"), 4.0)[0]  # the lost frames left out
+    assert 0 < want.min() and want.max() < 2.0
+    assert not np.allclose(want, 2.0 * asymmetry_features(seqs[0], ps, shift, ("knee", "hip"), 4.0)[0])
+    np.testing.assert_allclose(X1[0, :, len(n0):], np.tile(want, (6, 1)), rtol=1e-6)
+    # it does not depend on how the sides are ordered
+    for sides in ("canonical", "sorted"):
+        _, Xs, ns = build_qnts(st, sides=sides, **kw1, **kw)
+        np.testing.assert_allclose(Xs[..., len(n0):], X1[..., len(n0):], rtol=1e-6)
+    with pytest.raises(ValueError, match="asymmetry_weight"):
+        build_qnts(st, asymmetry_weight=-1.0, **kw)

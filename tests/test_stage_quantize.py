@@ -63,7 +63,8 @@ def _write_cfg(path, **over):
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
                    "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0, "arm_weight": 1.0,
-                   "hip_vertical_weight": 1.0, "hip_vertical_scale": 0.05}}
+                   "hip_vertical_weight": 1.0, "hip_vertical_scale": 0.05, "asymmetry_weight": 1.0,
+                   "asymmetry_joints": ["knee"], "asymmetry_scale": 1.0}}
     c = OmegaConf.create(cfg)
     for k, v in over.items():
         OmegaConf.update(c, k, v)
@@ -123,10 +124,12 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     from fqhma.qnt import QNTClassifier, read_qnt
 
     X, ids, info = read_qnt("data/qnt.parquet")
-    assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + 2)  # + hip speed, vertical speed
+    full = skeleton == "full"  # + hip speed, vertical speed (+ the knees' asymmetry: both sides)
+    assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + 2 + full)
     assert info["normalization"] == "resample" and len(info["features"]) == X.shape[2]
-    assert info["features"][-2:] == ["hip.speed", "hip.vertical_speed"]
+    assert info["features"][-2 - full:] == ["hip.speed", "hip.vertical_speed"] + ["knee.asymmetry"] * full
     assert info["velocity_features"]["hip_vertical_weight"] == 1.0
+    assert (info["asymmetry_weight"], info["asymmetry_joints"], info["asymmetry_scale"]) == (1.0, ["knee"], 1.0)
     assert list(ids.columns) == ["sequence_id", "subject", "activity", "environment", "n_frames"]
     n_frames = (~tracks["lost"]).groupby(tracks["sequence_id"]).sum()  # qnt.lost_frames = drop
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
@@ -169,6 +172,9 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
                                        ("qnt.hip_speed_scale", 0), ("qnt.hip_vertical_weight", -1),
                                        ("qnt.hip_vertical_scale", 0), ("qnt.hip_vertical_scale", "fast"),
                                        ("qnt.hip_vertical_scale", float("inf")), ("qnt.arm_weight", float("nan")),
+                                       ("qnt.asymmetry_weight", -1), ("qnt.asymmetry_weight", float("inf")),
+                                       ("qnt.asymmetry_scale", 0), ("qnt.asymmetry_joints", ["knee", "knee"]),
+                                       ("qnt.asymmetry_joints", ["ankle"]), ("qnt.asymmetry_joints", []),
                                        ("circle.r", 0)])
 def test_qnt_rejects_bad_config_before_work(workdir, key, value):
     from stages import qnt as qnt_stage

@@ -24,6 +24,13 @@ hmm:
   # lost_frames (HMM and FHMM features): drop the frames the tracker flagged lost (it coasts there;
   # a sequence keeps all if fewer than two would remain) | keep. The QNT's is qnt.lost_frames.
   lost_frames: drop
+  # sides (HMM and FHMM features): tracked (the tracker's left/right labels) | sorted (per frame the arm and
+  # the thigh raised further from hanging down first, as the QNT's qnt.sides = sorted: the same help for
+  # every method). HMM, 50 permutations, 5 tracker seeds, tracked -> sorted: real Weizmann S2 80.2 +- 2.8 ->
+  # 81.6 +- 1.7, all 10 67.3 +- 5.5 -> 71.9 +- 2.6, real KTH S1 45.7 +- 3.1 -> 47.1 +- 6.0; synthetic N=400,
+  # tracker seeds 0-2, s1/s2/s3 90.4/97.2/91.8 -> 87.6/98.0/90.1. Sorted because the QNT's are (the same input
+  # for both), not for the figures.
+  sides: sorted
 # Fuzzy HMM baseline (fqhma/baselines/fhmm.py), same states/codebook/iterations as `hmm`:
 fhmm:
   # Sugeno lambda values tried (> -1; 0 is the HMM), chosen by inner cross-validation on training subjects,

@@ -20,7 +20,32 @@ from fqhma.skeleton import SKELETONS
 _BODY = ("len_trunk", "len_thigh", "len_shank")
 
 
-def frame_features(tracks, joints=None, lost_frames: str = "keep") -> dict:
+#: ``eval.hmm.sides``: the tracker's side labels, or per frame the more raised arm and thigh first (as the
+#: QNT's ``qnt.sides = sorted``).
+SIDES = ("tracked", "sorted")
+
+
+def sort_sides(ang: np.ndarray, vel: np.ndarray, joints) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles and velocities ``(T, J)`` (columns ``joints``) with, per frame, the two arms'
+    columns (shoulder, elbow) and separately the two legs' (hip, knee) exchanged when side 2's upper arm
+    or thigh is raised further from hanging down (:func:`fqhma.qnt.second_raised_further`; the second
+    side's angles are mirrored, so the columns compare like with like). New arrays."""
+    from fqhma.qnt import _SORT_KEYS, second_raised_further
+
+    ang, vel = np.array(ang, float), np.array(vel, float)
+    col = {j: k for k, j in enumerate(joints)}
+    for (key, down), group in zip(_SORT_KEYS, (("shoulder", "elbow"), ("hip", "knee"))):
+        if key not in col or f"{key}2" not in col:
+            continue
+        swap = second_raised_further(ang[:, col[key]], ang[:, col[f"{key}2"]], down)
+        pairs = [(col[j], col[f"{j}2"]) for j in group if j in col and f"{j}2" in col]
+        for a, b in pairs:
+            for arr in (ang, vel):
+                arr[np.ix_(swap, [a, b])] = arr[np.ix_(swap, [b, a])]
+    return ang, vel
+
+
+def frame_features(tracks, joints=None, lost_frames: str = "keep", sides: str = "tracked") -> dict:
     """Per-frame features of every tracked sequence: ``sequence_id -> (T, D)`` float64, frames in order.
 
     Per frame: ``cos`` and ``sin`` of every joint angle (circular, so no cut at 0 = 2 pi), every joint
@@ -30,11 +55,14 @@ def frame_features(tracks, joints=None, lost_frames: str = "keep") -> dict:
     docs/architecture.md); ``joints`` defaults to those of the ``full`` skeleton present in it.
     ``lost_frames``: ``keep``, or ``drop`` the frames the tracker flagged ``lost`` (it coasts there),
     unless fewer than two of a sequence's frames would remain (:func:`fqhma.qnt.observed_frames`).
+    ``sides``: ``tracked`` (the tracker's labels) or ``sorted`` (:func:`sort_sides`, per frame).
     """
     from fqhma.qnt import LOST_FRAMES, observed_frames
 
     if lost_frames not in LOST_FRAMES:
         raise ValueError(f"lost_frames {lost_frames!r} unknown: allowed {', '.join(LOST_FRAMES)}")
+    if sides not in SIDES:
+        raise ValueError(f"sides {sides!r} unknown: allowed {', '.join(SIDES)}")
     if joints is None:
         joints = [j for j in SKELETONS["full"].joints if j in tracks.columns]
     need = ["sequence_id", "frame", "tx_vel", "ty_vel", *_BODY, *joints, *(f"{j}_vel" for j in joints)]
@@ -44,6 +72,8 @@ def frame_features(tracks, joints=None, lost_frames: str = "keep") -> dict:
     t = tracks.sort_values(["sequence_id", "frame"], kind="stable")
     ang = t[list(joints)].to_numpy(float)
     vel = t[[f"{j}_vel" for j in joints]].to_numpy(float)
+    if sides == "sorted":
+        ang, vel = sort_sides(ang, vel, joints)
     body = t[list(_BODY)].to_numpy(float).sum(axis=1)
     if np.any(body <= 0):
         raise ValueError("tracks table: non-positive body length (len_trunk + len_thigh + len_shank)")
