@@ -496,7 +496,6 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     return ids, X, names
 
 
-
 def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=("knee",),
                        scale: float = DEFAULT_ASYMMETRY_SCALE):
     """The limbs' asymmetry over one sequence (a choice of ours): for each of ``joints`` the skeleton

@@ -435,12 +435,17 @@ def test_arm_weight_scales_the_arms_orientation_states_not_their_symmetry():
         build_qnts(st, arm_weight=-0.5, **kw)
 
 
-def _legs_seq(hip1, knee1, hip2, knee2, circle):
+def _legs_seq(hip1, knee1, hip2, knee2, circle, arms=None):
+    """A one-sequence arrays dict (:func:`sequences_from_states`' layout) of two legs, and with ``arms``
+    ``(shoulder, elbow, shoulder2, elbow2)`` two arms after them."""
     parts = [("trunk", "orientation"), ("hip", "orientation"), ("knee", "orientation"), ("hip2", "orientation"),
              ("knee2", "orientation"), ("K", "translation")]
     T = len(hip1)
     ang = np.column_stack([np.full(T, np.pi), hip1, knee1, hip2, knee2])
     norm = np.column_stack([circle.normalize_orientation(ang), np.full(T, 0.5)])
+    if arms is not None:
+        parts += [(j, "orientation") for j in ("shoulder", "elbow", "shoulder2", "elbow2")]
+        norm = np.column_stack([norm, circle.normalize_orientation(np.column_stack(arms))])
     return {"normalized": norm, "velocity": np.zeros_like(norm), "hip_speed": np.zeros(T), "frames": np.arange(T)}, parts
 
 
@@ -458,12 +463,15 @@ def test_asymmetry_features_are_zero_for_limbs_that_look_alike_and_the_bend_of_o
     hip = np.pi + rng.uniform(-0.6, 0.6, T)
     knee = np.pi - rng.uniform(0.0, 1.2, T)
     hip2, knee2 = sk.mirror_angle("hip2", hip), sk.mirror_angle("knee2", knee)
-    world = sk.forward({"trunk": np.full(T, np.pi), "hip": hip, "knee": knee, "hip2": hip2, "knee2": knee2},
-                       sk.segment_lengths(80.0))
-    np.testing.assert_allclose(world["A2"], world["A"], atol=1e-9)  # the premise: the legs coincide
-    seq, parts = _legs_seq(hip, knee, hip2, knee2, circle)
-    vals, names = asymmetry_features(seq, parts, circle.orientation_shift, ("hip", "knee"))
-    assert names == ["hip.asymmetry", "knee.asymmetry"]
+    sh, el = rng.uniform(0, 2 * np.pi, T), rng.uniform(0, 2 * np.pi, T)  # the arms too (a shoulder mirrors as pi - a)
+    sh2, el2 = sk.mirror_angle("shoulder2", sh), sk.mirror_angle("elbow2", el)
+    world = sk.forward({"trunk": np.full(T, np.pi), "hip": hip, "knee": knee, "hip2": hip2, "knee2": knee2,
+                        "shoulder": sh, "elbow": el, "shoulder2": sh2, "elbow2": el2}, sk.segment_lengths(80.0))
+    for p in ("K", "A", "E", "W"):  # the premise: the limbs coincide
+        np.testing.assert_allclose(world[p + "2"], world[p], atol=1e-9)
+    seq, parts = _legs_seq(hip, knee, hip2, knee2, circle, arms=(sh, el, sh2, el2))
+    vals, names = asymmetry_features(seq, parts, circle.orientation_shift, ("hip", "knee", "shoulder", "elbow"))
+    assert names == ["hip.asymmetry", "knee.asymmetry", "shoulder.asymmetry", "elbow.asymmetry"]
     np.testing.assert_allclose(vals, 0.0, atol=1e-9)
     # one knee bent by a, the other straight; the thighs together
     a = rng.uniform(0.1, 0.9, T)

@@ -78,6 +78,8 @@ def test_cross_environment_set(workdir, monkeypatch):
     ("fhmm.lambdas", [-1.0], "eval.fhmm.lambdas"),
     ("hmm.codebook_size", 1, "eval.hmm.codebook_size"),
     ("hmm.lost_frames", "skip", "eval.hmm.lost_frames"),
+    ("hmm.sides", "canonical", "eval.hmm.sides"),
+    ("hmm.sides", None, "eval.hmm.sides"),
 ])
 def test_validates_before_any_work(tmp_path, monkeypatch, key, value, match):
     monkeypatch.chdir(tmp_path)  # no data here: a ConfigError, not a missing file, proves the order
@@ -85,6 +87,23 @@ def test_validates_before_any_work(tmp_path, monkeypatch, key, value, match):
         run(_cfg(**{key: value}), "t")
     with pytest.raises(ConfigError, match="dataset.sets"):
         run(_cfg(), "s9")
+
+
+@pytest.mark.parametrize("sides", ["tracked", "sorted"])
+def test_hmm_sides_reach_the_track_features(workdir, monkeypatch, sides):
+    import fqhma.baselines as B
+
+    seen = []
+    real = B.frame_features
+
+    def spy(*args, **kw):
+        seen.append(kw.get("sides"))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(B, "frame_features", spy)
+    monkeypatch.chdir(workdir)
+    run(_cfg(methods=["hmm"], **{"hmm.sides": sides}), "t")
+    assert seen == [sides]
 
 
 def test_missing_input_is_named(tmp_path, monkeypatch):

@@ -90,8 +90,8 @@ arm_weight: 0.5
 # or a run's), clip(mean / asymmetry_scale, 0, 1) times this weight on every frame (a choice of ours); 0 = none;
 # >= 0. Chosen on the real data (the synthetic data has no skip), so the real figures with it are optimistic.
 # Real Weizmann masks, 50 permutations, 5 tracker seeds, S2 / all 10, weight 0 / 0.5 / 0.75 / 1 / 1.5 / 2 (knee):
-# 96.6/93.5, 96.6/95.2, 96.3/95.8, 96.2/96.1, 96.1/96.1, 95.6/95.5 (skip 68.5 -> 91.7 at 1: skip -> jump and
-# skip <-> run vanish); hip and knee at 1: 96.2/96.4; the thighs alone: 96.6/93.9. Weight 0 -> 1: real KTH S1
+# 96.6/93.5, 96.6/95.2, 96.3/95.8, 96.2/96.1, 96.1/96.1, 95.6/95.5 (skip 68.5 -> 91.7 at 1: skip -> jump 226 ->
+# 13 of 880 tests, skip -> run 51 -> 53); hip and knee at 1: 96.2/96.4; the thighs alone: 96.6/93.9. Weight 0 -> 1: real KTH S1
 # 69.9 +- 6.9 -> 70.3 +- 6.5; synthetic N=400, tracker seeds 0-2, s1/s2/s3 97.0/97.9/94.0 -> 97.2/97.8/95.9.
 asymmetry_weight: 1.0
 # asymmetry_joints: a list of distinct joints of shoulder, elbow, hip, knee

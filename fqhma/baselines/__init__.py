@@ -29,7 +29,8 @@ def sort_sides(ang: np.ndarray, vel: np.ndarray, joints) -> tuple[np.ndarray, np
     """Joint angles and velocities ``(T, J)`` (columns ``joints``) with, per frame, the two arms'
     columns (shoulder, elbow) and separately the two legs' (hip, knee) exchanged when side 2's upper arm
     or thigh is raised further from hanging down (:func:`fqhma.qnt.second_raised_further`; the second
-    side's angles are mirrored, so the columns compare like with like). New arrays."""
+    side's angles are mirrored, so the columns compare like with like). Ties keep the tracker's order
+    (the QNT's :func:`fqhma.qnt.sorted_sides` breaks them by its per-sequence canonical order). New arrays."""
     from fqhma.qnt import _SORT_KEYS, second_raised_further
 
     ang, vel = np.array(ang, float), np.array(vel, float)
