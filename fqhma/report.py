@@ -269,7 +269,8 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
          + ", ".join(f"{k} = {v}" for k, v in params.get("qnt", {}).items() if k not in ("m", "normalization")),
          f"- protocol: {ev.get('permutations')} subject-disjoint random permutations (seed {ev.get('seed')}), "
          f"training fraction {ev.get('train_fraction')} for Tables III-V, {ev.get('train_fractions')} for "
-         f"Table VI; methods {methods}"]
+         f"Table VI; methods {methods}; the HMMs' track features: sides `{ev.get('hmm', {}).get('sides')}`, "
+         f"lost frames `{ev.get('hmm', {}).get('lost_frames')}` (`eval.hmm.*`)"]
     for s, m in sorted(metrics_by_set.items()):
         sd = ds.get("sets", {}).get(s, {})
         L.append(f"- set `{s}`: {m.get('n_sequences')} sequences of {m.get('n_subjects')} subjects, "

@@ -51,6 +51,9 @@ def test_every_cell_has_the_papers_number_beside_ours():
     text = render_results(_metrics(), _params())
     options = next(line for line in text.splitlines() if line.startswith("- the QNT's other options"))
     assert "sides = " in options and "arm_weight = " in options and "hip_vertical_weight = " in options
+    assert "asymmetry_weight = " in options
+    protocol = next(line for line in text.splitlines() if line.startswith("- protocol:"))
+    assert "sides `sorted`" in protocol and "lost frames `drop`" in protocol  # the HMMs' features
     assert "m = 24," not in options  # m and normalization are on the line before
     t3 = _table(text, "III")
     assert t3[2] == "| (400) | 80 / 50.0 | 81 / 50.2 | 92 / 50.1 |"  # walk, run, jog columns; our jog is index 1
