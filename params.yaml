@@ -199,6 +199,7 @@ qnt:
   arm_weight: 0.5
   asymmetry_weight: 1.0
   asymmetry_joints:
+  - hip
   - knee
   asymmetry_scale: 1.0
 eval:

@@ -404,7 +404,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                sides: str = "tracked", lost_frames: str = "keep", arm_velocity_weight: float | None = None,
                symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, trunk_weight: float = 1.0,
                hip_vertical_weight: float = 0.0, hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE,
-               arm_weight: float = 1.0, asymmetry_weight: float = 0.0, asymmetry_joints=("knee",),
+               arm_weight: float = 1.0, asymmetry_weight: float = 0.0, asymmetry_joints=("hip", "knee"),
                asymmetry_scale: float = DEFAULT_ASYMMETRY_SCALE, **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
@@ -496,7 +496,7 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     return ids, X, names
 
 
-def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=("knee",),
+def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=("hip", "knee"),
                        scale: float = DEFAULT_ASYMMETRY_SCALE):
     """The limbs' asymmetry over one sequence (a choice of ours): for each of ``joints`` the skeleton
     has on both sides, the mean over the frames of ``|a1 - mirror(a2)|`` (rad, the circular distance),

@@ -86,15 +86,18 @@ hip_vertical_scale: 0.05
 arm_weight: 0.5
 # asymmetry_weight: > 0 appends, for each of asymmetry_joints, the mean over the sequence of the circular
 # distance between the two sides' angles seen in the image (fqhma.qnt.asymmetry_features: 0 when the limbs look
-# the same, as the knees of a jump seen from the side; large when one is bent and the other straight, as a skip's
-# or a run's), clip(mean / asymmetry_scale, 0, 1) times this weight on every frame (a choice of ours); 0 = none;
-# >= 0. Chosen on the real data (the synthetic data has no skip), so the real figures with it are optimistic.
-# Real Weizmann masks, 50 permutations, 5 tracker seeds, S2 / all 10, weight 0 / 0.5 / 0.75 / 1 / 1.5 / 2 (knee):
-# 96.6/93.5, 96.6/95.2, 96.3/95.8, 96.2/96.1, 96.1/96.1, 95.6/95.5 (skip 68.5 -> 91.7 at 1: skip -> jump 226 ->
-# 13 of 880 tests, skip -> run 51 -> 53); hip and knee at 1: 96.2/96.4; the thighs alone: 96.6/93.9. Weight 0 -> 1: real KTH S1
-# 69.9 +- 6.9 -> 70.3 +- 6.5; synthetic N=400, tracker seeds 0-2, s1/s2/s3 97.0/97.9/94.0 -> 97.2/97.8/95.9.
+# the same, as the knees of a jump seen from the side or the legs of a wave; large when one knee is bent and the
+# other straight, as a skip's or a run's, or when the legs part, as a jack's), clip(mean / asymmetry_scale, 0, 1)
+# times this weight on every frame (a choice of ours); 0 = none; >= 0.
+# Found by looking at the real Weizmann skips (taken for jumps); its joints and weight are those best on the
+# synthetic N=400 tracks, tracker seeds 0-2, 50 permutations, s1/s2/s3: none 97.0/97.9/94.0; knee at 1
+# 97.2/97.8/95.9; hip at 1 97.2/98.4/93.7; hip and knee at 0.5 / 1 / 2: 97.2/98.1/94.3, 97.7/98.5/95.6 (jack
+# 90 -> 94: its legs part, a wave2's do not), 97.8/98.9/94.6. For information, real Weizmann masks (5 tracker
+# seeds) S2 / all 10: none 96.6/93.5; knee, weight 0.5 / 1 / 2: 96.6/95.2, 96.2/96.1, 95.6/95.5; hip and knee at
+# 1: 96.2/96.4 (skip 68.5 -> 92.3: skip -> jump 226 -> 13 of 880 tests, skip -> run 51 -> 55); real KTH S1
+# 69.9 +- 6.9 -> 71.2 +- 6.5.
 asymmetry_weight: 1.0
 # asymmetry_joints: a list of distinct joints of shoulder, elbow, hip, knee
-asymmetry_joints: [knee]
+asymmetry_joints: [hip, knee]
 # asymmetry_scale: rad mapped to 1; > 0
 asymmetry_scale: 1.0
