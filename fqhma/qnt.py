@@ -327,7 +327,7 @@ def canonical_sides(seq: dict, parts) -> dict:
 #: Per limb group of :data:`_SIDE_PAIRS`, the joint whose angle orders the sides with ``sides = sorted``
 #: and that angle's value when the limb hangs straight down (fqhma.skeleton: upper arm down = pi/2,
 #: thigh down = pi, on both sides).
-_SORT_KEYS = (("shoulder", np.pi / 2), ("hip", np.pi))
+SORT_KEYS = (("shoulder", np.pi / 2), ("hip", np.pi))
 
 
 def second_raised_further(a1, a2, down: float) -> np.ndarray:
@@ -353,7 +353,7 @@ def sorted_sides(seq: dict, parts, orientation_shift: float = 0.0) -> dict:
     """
     out = canonical_sides(seq, parts)
     col = {p: k for k, (p, _) in enumerate(parts)}
-    for group, (key, down) in zip((_SIDE_PAIRS[:4], _SIDE_PAIRS[4:]), _SORT_KEYS):
+    for group, (key, down) in zip((_SIDE_PAIRS[:4], _SIDE_PAIRS[4:]), SORT_KEYS):
         pairs = [(col[a], col[b]) for a, b in group if a in col and b in col]
         if not pairs or key not in col or f"{key}2" not in col:
             continue
@@ -504,7 +504,8 @@ def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=
     (:func:`fqhma.skeleton.mirror_angle`), mapped to ``clip(mean / scale, 0, 1)``.
 
     The distance is 0 when the two limbs look the same in the image (the knees of a jump seen from
-    the side) and large when one is bent while the other is straight (a skip's knees; a run's).
+    the side, the legs of a wave) and large when one is bent while the other is straight (a skip's
+    knees; a run's) or when they part (a jack's hips).
     Averaged over the sequence it does not depend on the phase, nor on which side is labelled first.
     ``seq``: :func:`sequences_from_states`' arrays; ``orientation_shift`` (normalised units) as in
     :func:`sorted_sides`. Returns ``(values (k,), names)``, ``<joint>.asymmetry``; none for a half skeleton.
@@ -527,6 +528,7 @@ def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=
         vals.append(float(np.clip(np.mean(d) / scale, 0.0, 1.0)))
         names.append(f"{j}.asymmetry")
     return np.array(vals, float), names
+
 
 # --------------------------------------------------------------------------------- qnt.parquet
 def qnt_table(ids, X, features, info: dict):
