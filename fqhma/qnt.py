@@ -282,6 +282,9 @@ def kinematic_translation_states(orientation_states: dict, landmarks, r: int, s:
 SIDES = ("tracked", "canonical", "sorted")
 _SIDE_PAIRS = (("shoulder", "shoulder2"), ("elbow", "elbow2"), ("E", "E2"), ("W", "W2"),
                ("hip", "hip2"), ("knee", "knee2"), ("K", "K2"), ("A", "A2"))
+#: The arms' pairs and the legs' pairs of :data:`_SIDE_PAIRS` (joints and landmarks), one group per limb kind:
+#: the columns that move together when the sides are exchanged.
+SIDE_GROUPS = (_SIDE_PAIRS[:4], _SIDE_PAIRS[4:])
 
 
 def observed_frames(lost) -> np.ndarray:
@@ -312,7 +315,7 @@ def canonical_sides(seq: dict, parts) -> dict:
     """
     col = {p: k for k, (p, _) in enumerate(parts)}
     out = {k: (v.copy() if isinstance(v, np.ndarray) and v.ndim == 2 else v) for k, v in seq.items()}
-    for group in (_SIDE_PAIRS[:4], _SIDE_PAIRS[4:]):
+    for group in SIDE_GROUPS:
         pairs = [(col[a], col[b]) for a, b in group if a in col and b in col]
         if not pairs:
             continue
@@ -324,7 +327,7 @@ def canonical_sides(seq: dict, parts) -> dict:
     return out
 
 
-#: Per limb group of :data:`_SIDE_PAIRS`, the joint whose angle orders the sides with ``sides = sorted``
+#: Per limb group of :data:`SIDE_GROUPS`, the joint whose angle orders the sides with ``sides = sorted``
 #: and that angle's value when the limb hangs straight down (fqhma.skeleton: upper arm down = pi/2,
 #: thigh down = pi, on both sides).
 SORT_KEYS = (("shoulder", np.pi / 2), ("hip", np.pi))
@@ -353,7 +356,7 @@ def sorted_sides(seq: dict, parts, orientation_shift: float = 0.0) -> dict:
     """
     out = canonical_sides(seq, parts)
     col = {p: k for k, (p, _) in enumerate(parts)}
-    for group, (key, down) in zip((_SIDE_PAIRS[:4], _SIDE_PAIRS[4:]), SORT_KEYS):
+    for group, (key, down) in zip(SIDE_GROUPS, SORT_KEYS):
         pairs = [(col[a], col[b]) for a, b in group if a in col and b in col]
         if not pairs or key not in col or f"{key}2" not in col:
             continue

@@ -31,15 +31,15 @@ def sort_sides(ang: np.ndarray, vel: np.ndarray, joints) -> tuple[np.ndarray, np
     or thigh is raised further from hanging down (:func:`fqhma.qnt.second_raised_further`; the second
     side's angles are mirrored, so the columns compare like with like). Ties keep the tracker's order
     (the QNT's :func:`fqhma.qnt.sorted_sides` breaks them by its per-sequence canonical order). New arrays."""
-    from fqhma.qnt import SORT_KEYS, second_raised_further
+    from fqhma.qnt import SIDE_GROUPS, SORT_KEYS, second_raised_further
 
     ang, vel = np.array(ang, float), np.array(vel, float)
     col = {j: k for k, j in enumerate(joints)}
-    for (key, down), group in zip(SORT_KEYS, (("shoulder", "elbow"), ("hip", "knee"))):
+    for group, (key, down) in zip(SIDE_GROUPS, SORT_KEYS):
         if key not in col or f"{key}2" not in col:
             continue
         swap = second_raised_further(ang[:, col[key]], ang[:, col[f"{key}2"]], down)
-        pairs = [(col[j], col[f"{j}2"]) for j in group if j in col and f"{j}2" in col]
+        pairs = [(col[a], col[b]) for a, b in group if a in col and b in col]  # (its joints: no landmarks here)
         for a, b in pairs:
             for arr in (ang, vel):
                 arr[np.ix_(swap, [a, b])] = arr[np.ix_(swap, [b, a])]
