@@ -590,7 +590,9 @@ class QNTClassifier:
 
     ``fit(X (n, m, F), y)`` keeps every training QNT as a template of its class;
     ``decision_function(X) -> (n, n_classes)`` is minus the distance to the class's nearest
-    template; ``predict`` the class of largest score (ties to the first class). ``shift=True``
+    template; ``predict`` the class of largest score (ties to the first class). After ``fit``,
+    ``templates_`` holds the QNTs ordered by class, ``template_index_`` their rows of fit's ``X`` and
+    ``template_codes_`` their classes' indices into ``classes_``. ``shift=True``
     takes the minimum over the ``m`` circular time shifts of each template (``qnt.normalization =
     shift``).
     """
@@ -626,7 +628,8 @@ class QNTClassifier:
         self.classes_, codes = np.unique(y, return_inverse=True)
         order = np.argsort(codes, kind="stable")
         self.templates_ = X[order]
-        self._codes = codes[order]
+        self.template_index_ = order  # templates_[i] is fit's X[template_index_[i]]
+        self._codes = self.template_codes_ = codes[order]
         self._starts = np.searchsorted(self._codes, np.arange(len(self.classes_)))
         m, F = X.shape[1:]
         self._shape = (m, F)

@@ -70,6 +70,13 @@ def _check_params(cfg):
             part_sources(OmegaConf.to_container(cfg.dataset, resolve=True), source)
         except DatasetError:
             require(cfg, "extract.source", lambda v: False, f"video (dataset {name!r} has no official masks)")
+    params, isolate, timeout = subtraction_params(cfg)
+    return name, on_error, source, params, isolate, timeout
+
+
+def subtraction_params(cfg):
+    """Validated ``extract.*`` of background subtraction and decoding: ``(SubtractionParams,
+    isolate_decoder, decode_timeout)`` (also the recogniser's, ``stages/recognise.py``)."""
     kw = {}
     for f in fields(SubtractionParams):
         key = f"extract.{f.name}"
@@ -84,7 +91,7 @@ def _check_params(cfg):
     isolate = require(cfg, "extract.isolate_decoder", lambda v: isinstance(v, bool), "true or false")
     timeout = require(cfg, "extract.decode_timeout", lambda v: v is None or (is_num(v) and v > 0),
                       "null or seconds > 0")
-    return name, on_error, source, params, isolate, timeout
+    return params, isolate, timeout
 
 
 def _row(seq: Sequence, n, h, w, root: Path, empty: int) -> dict:

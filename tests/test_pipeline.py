@@ -104,3 +104,71 @@ def test_eval_change_reruns_evaluation_only(repo):
     _run([sys.executable, "-m", "dvc", "exp", "run"], path, env)  # back to the committed config
     ran = _ran(_exp(path, env, "eval.seed=7"))
     assert ran and all(s.startswith(("evaluate", "report")) for s in ran), ran
+
+
+# ------------------------------------------------------------------ stages.recognise on the tiny run
+def _recognise(repo, env, *args):
+    return _run([sys.executable, "-m", "stages.recognise", *args], repo, env, check=False)
+
+
+def test_recognise_reproduces_the_pipelines_template(repo, tmp_path):
+    """A video of the dataset, recognised by the command, has the very QNT the pipeline built for it:
+    silhouettes, track, states and template come out the same, so its nearest template is its own."""
+    path, env, _ = repo
+    out = tmp_path / "r.json"
+    video = "data/synthetic/videos/s01_walk_A_1.avi"
+    p = _recognise(path, env, video, "--out", str(out), "--sheet", str(tmp_path / "sheets"))
+    assert p.returncode == 0, p.stderr
+    ans = json.loads(out.read_text())["answers"][0]
+    assert ans["activity"] == "walk" and ans["nearest"]["sequence_id"] == "s01_walk_A_1"
+    assert ans["nearest"]["distance"] < 1e-4 and not ans["novel"]
+    assert ans["frames"] == ans["source_frames"] and ans["fps"] == 25.0
+    assert (tmp_path / "sheets" / "s01_walk_A_1.png").stat().st_size > 0
+    assert "s01_walk_A_1.avi: walk" in p.stdout
+    # without its own subject's templates the answer comes from the other subjects
+    p = _recognise(path, env, video, "--exclude-subject", "s01", "--set", "s1", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    d = json.loads(out.read_text())
+    ans = d["answers"][0]
+    assert d["templates"]["classes"] == ["jog", "run", "walk"] and d["templates"]["excluded_subjects"] == ["s01"]
+    assert ans["nearest"]["subject"] != "s01" and set(ans["distances"]) == {"jog", "run", "walk"}
+    assert ans["nearest"]["distance"] > 0 and ans["margin"] >= 0
+
+
+def test_recognise_reports_bad_inputs_and_goes_on(repo, tmp_path):
+    path, env, _ = repo
+    bad = tmp_path / "broken.avi"
+    bad.write_bytes(b"RIFF\x00\x00not a video at all")
+    masks = "data/silhouettes/s02_jack_A_1.npz"
+    out = tmp_path / "r.json"
+    p = _recognise(path, env, str(bad), masks, str(tmp_path / "missing.avi"), "--out", str(out))
+    assert p.returncode == 2
+    a = json.loads(out.read_text())["answers"]
+    assert [x.get("error", "") != "" for x in a] == [True, False, True]
+    assert str(bad) in a[0]["error"] and "missing.avi" in a[2]["error"]
+    assert a[1]["activity"] == "jack" and a[1]["silhouettes"] == "given"
+    assert str(bad) in p.stderr
+    # a person who stays in place is in the video's own median: a clear error, and with the empty
+    # scene given (--background) the answer
+    video = "data/synthetic/videos/s02_wave2_A_1.avi"
+    p = _recognise(path, env, video, "--exclude-subject", "s02")
+    assert p.returncode == 2 and "--background" in p.stderr
+    p = _recognise(path, env, video, "--exclude-subject", "s02", "--background", "data/synthetic/backgrounds/A.png",
+                   "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert json.loads(out.read_text())["answers"][0]["silhouettes"].startswith("against data/synthetic/backgrounds")
+
+
+def test_recognise_refuses_stale_templates(repo):
+    path, env, _ = repo
+    params = path / "params.yaml"
+    text = params.read_text()
+    try:
+        params.write_text(text.replace("trunk_weight: 3.0", "trunk_weight: 2.0", 1))
+        assert params.read_text() != text
+        p = _recognise(path, env, "data/silhouettes/s02_jack_A_1.npz")
+        assert p.returncode == 2 and "out of date" in p.stderr and "qnt" in p.stderr
+        p = _recognise(path, env, "data/silhouettes/s02_jack_A_1.npz", "--allow-stale")
+        assert p.returncode == 2 and "trunk_weight" in p.stderr  # the templates' own record disagrees
+    finally:
+        params.write_text(text)
