@@ -78,6 +78,7 @@ stages:
     params:
       - tracking.particles
       - tracking.seed
+      - tracking.runs
       - tracking.skeleton
       - tracking.noise
       - tracking.damping

@@ -111,6 +111,7 @@ extract:
 tracking:
   particles: 400
   seed: 0
+  runs: 1
   n_jobs: 2
   skeleton: full
   noise:

@@ -154,7 +154,8 @@ def _central_difference(x, seq_codes, frames, circular: bool):
 def quantize_arrays(tracks, skeleton: Skeleton, circle: UnitCircle) -> dict:
     """Quantise a track table (pandas DataFrame, docs/architecture.md) into wide per-frame arrays.
 
-    Returns a dict of arrays over the frames in (sequence_id, frame) order: ``frame_index`` (row
+    Returns a dict of arrays over the frames in (sequence_id, run, frame) order (``run``: the tracker
+    run, 0 when the table has no such column): ``frame_index`` (row
     order into ``tracks``), ``value``, ``normalized``, ``velocity`` (float, (N, P)), ``state``
     (int, (N, P)), ``membership`` (N, P), ``hip_speed`` and ``hip_vertical_speed`` (N,) and ``parts``
     (the P (part, component) pairs). Joint columns are radians, landmark columns image pixels.
@@ -164,15 +165,18 @@ def quantize_arrays(tracks, skeleton: Skeleton, circle: UnitCircle) -> dict:
         raise ValueError(f"track table lacks columns {missing} needed for skeleton {skeleton.name!r}")
     seq = tracks["sequence_id"].to_numpy()
     frames = tracks["frame"].to_numpy().astype(np.int64)
-    order = np.lexsort((frames, seq))
+    runs = tracks["run"].to_numpy().astype(np.int64) if "run" in tracks.columns else np.zeros(len(seq), np.int64)
+    order = np.lexsort((frames, runs, seq))
     t = tracks.iloc[order]
-    seq = seq[order]
-    frames = frames[order]
-    _, seq_codes = np.unique(seq, return_inverse=True)
+    seq, frames, runs = seq[order], frames[order], runs[order]
+    # a tracker run of a sequence is a sequence of its own for the velocities
+    _, seq_codes = np.unique(np.stack([np.unique(seq, return_inverse=True)[1].ravel(), runs]), axis=1,
+                             return_inverse=True)
+    seq_codes = seq_codes.ravel()
     dup = (seq_codes[1:] == seq_codes[:-1]) & (frames[1:] == frames[:-1])
     if np.any(dup):
         i = int(np.flatnonzero(dup)[0])
-        raise ValueError(f"track table has duplicate rows for sequence {seq[i]!r} frame {frames[i]}")
+        raise ValueError(f"track table has duplicate rows for sequence {seq[i]!r} run {runs[i]} frame {frames[i]}")
 
     num = [c for c in required_columns(skeleton) if c not in ID_COLUMNS]
     block = t[num].to_numpy(dtype=float)
@@ -218,6 +222,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
     import pyarrow as pa
 
     units = {
+        "run": "tracker run of the sequence (tracking.runs), 0-based",
         "frame": "frame index, 0-based",
         "value": "orientation: radians in [0, 2 pi) (joint angle, fqhma.skeleton conventions); "
                  "translation: pixels (landmark distance from the hip H)",
@@ -242,7 +247,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
     }
     return pa.schema([
         ("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
-        ("environment", pa.string()), ("frame", pa.int32()), ("part", pa.string()),
+        ("environment", pa.string()), ("run", pa.int32()), ("frame", pa.int32()), ("part", pa.string()),
         ("component", pa.string()), ("value", pa.float64()), ("state", pa.int16()),
         ("membership", pa.float64()), ("normalized", pa.float64()), ("velocity", pa.float64()),
         ("hip_speed", pa.float64()), ("hip_vertical_speed", pa.float64()), ("lost", pa.bool_()),
@@ -254,7 +259,7 @@ def quantize_track(tracks, skeleton, circle: UnitCircle):
 
     ``tracks``: pandas DataFrame following docs/architecture.md (one or many sequences);
     ``skeleton``: a :class:`~fqhma.skeleton.Skeleton` or its name. Rows are ordered by
-    (sequence_id, frame, part) with the parts of :func:`parts`; schema :func:`states_schema`.
+    (sequence_id, run, frame, part) with the parts of :func:`parts`; schema :func:`states_schema`.
     """
     import pyarrow as pa
 
@@ -263,6 +268,7 @@ def quantize_track(tracks, skeleton, circle: UnitCircle):
     n, p = q["value"].shape
     t = tracks.iloc[q["frame_index"]]
     cols = {c: np.repeat(t[c].astype(str).to_numpy(), p) for c in ID_COLUMNS}
+    cols["run"] = np.repeat(t["run"].to_numpy().astype(np.int32) if "run" in t.columns else np.zeros(n, np.int32), p)
     cols["frame"] = np.repeat(t["frame"].to_numpy().astype(np.int32), p)
     cols["part"] = np.tile(np.array([a for a, _ in q["parts"]], dtype=object), n)
     cols["component"] = np.tile(np.array([b for _, b in q["parts"]], dtype=object), n)

@@ -139,6 +139,52 @@ def leave_one_subject_out(subjects, labels, train_pool, test_pool) -> list[Split
     return out
 
 
+class RunEnsemble:
+    """A recogniser of sequences tracked several times (``tracking.runs``), around any estimator.
+
+    ``X[i]`` holds the ``K`` runs of sequence ``i`` (an array ``(n, K, ...)`` or a list of K-lists).
+    ``fit``: every run of every training sequence is a training example of its class (``groups``
+    repeated with it); ``decision_function``: a query's scores summed over its runs (the QNT's minus
+    nearest-template distances, the HMMs' log-likelihoods: the runs as independent observations).
+    With K = 1 it answers as the estimator does.
+    """
+
+    def __init__(self, factory):
+        self.factory = factory
+
+    @staticmethod
+    def _runs(X) -> int:
+        k = {len(x) for x in X}
+        if len(k) != 1:
+            raise ValueError(f"RunEnsemble: every sequence needs the same number of runs, got {sorted(k)}")
+        return k.pop()
+
+    @staticmethod
+    def _run(X, r):
+        return X[:, r] if isinstance(X, np.ndarray) else [x[r] for x in X]
+
+    def fit(self, X, y, groups=None):
+        K = self._runs(X)
+        y = np.asarray(y)
+        flat = (X.reshape(-1, *X.shape[2:]) if isinstance(X, np.ndarray) else [r for x in X for r in x])
+        self.estimator_ = self.factory()
+        if groups is not None and "groups" in inspect.signature(self.estimator_.fit).parameters:
+            self.estimator_.fit(flat, np.repeat(y, K), groups=np.repeat(np.asarray(groups), K))
+        else:
+            self.estimator_.fit(flat, np.repeat(y, K))
+        self.classes_ = self.estimator_.classes_
+        if hasattr(self.estimator_, "lambda_"):
+            self.lambda_ = self.estimator_.lambda_
+        return self
+
+    def decision_function(self, X) -> np.ndarray:
+        K = self._runs(X)
+        return sum(np.asarray(self.estimator_.decision_function(self._run(X, r)), float) for r in range(K))
+
+    def predict(self, X) -> np.ndarray:
+        return np.asarray(self.classes_)[np.argmax(self.decision_function(X), axis=1)]
+
+
 def _take(X, idx):
     if isinstance(X, np.ndarray):
         return X[idx]

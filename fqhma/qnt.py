@@ -209,7 +209,8 @@ def sequences_from_states(states, parts=None):
     """Wide per-sequence arrays from a states table (pandas DataFrame of data/states.parquet).
 
     Returns ``(ids, seqs, parts)``: ``ids`` a DataFrame (sequence_id, subject, activity, environment,
-    n_frames) in sequence_id order; ``seqs`` a list of dicts with ``normalized`` ``(T, P)``,
+    run, n_frames) in (sequence_id, run) order, one row per tracker run of a sequence (``run`` 0 when
+    the table has no such column); ``seqs`` a list of dicts with ``normalized`` ``(T, P)``,
     ``velocity`` ``(T, P)``, ``hip_speed`` and ``hip_vertical_speed`` ``(T,)`` (the latter None when the
     table has no such column: one written before it existed), ``frames`` and ``lost`` ``(T,)`` (the
     tracker's flag; all False when the table has no ``lost`` column); ``parts`` the P (part, component) pairs.
@@ -232,10 +233,14 @@ def sequences_from_states(states, parts=None):
     pidx = pc.to_numpy(dtype=int)
     seq = states["sequence_id"].to_numpy().astype(str)
     frame = states["frame"].to_numpy().astype(np.int64)
-    order = np.lexsort((pidx, frame, seq))
-    seq, frame, pidx = seq[order], frame[order], pidx[order]
+    run = states["run"].to_numpy().astype(np.int64) if "run" in states.columns else np.zeros(len(seq), np.int64)
+    order = np.lexsort((pidx, frame, run, seq))
+    seq, frame, pidx, run = seq[order], frame[order], pidx[order], run[order]
     P = len(parts)
-    uniq, start, counts = np.unique(seq, return_index=True, return_counts=True)
+    # one group per (sequence, tracker run), in that order
+    code = np.unique(seq, return_inverse=True)[1].ravel() * (int(run.max(initial=0)) + 1) + run
+    _, start, counts = np.unique(code, return_index=True, return_counts=True)
+    uniq = seq[start]
     norm = states["normalized"].to_numpy(float)[order]
     velo = states["velocity"].to_numpy(float)[order]
     hips = states["hip_speed"].to_numpy(float)[order]
@@ -254,7 +259,7 @@ def sequences_from_states(states, parts=None):
                      "lost": lost[sl].reshape(T, P)[:, 0]})
         r = meta.iloc[k]
         rows.append({"sequence_id": sid, "subject": str(r["subject"]), "activity": str(r["activity"]),
-                     "environment": str(r["environment"]), "n_frames": int(T)})
+                     "environment": str(r["environment"]), "run": int(run[s0]), "n_frames": int(T)})
     return pd.DataFrame(rows), seqs, parts
 
 
@@ -535,7 +540,8 @@ def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=
 
 # --------------------------------------------------------------------------------- qnt.parquet
 def qnt_table(ids, X, features, info: dict):
-    """pyarrow Table of data/qnt.parquet: one row per sequence, ``qnt`` list<float32> row-major (m, F)."""
+    """pyarrow Table of data/qnt.parquet: one row per tracker run of a sequence, ``qnt`` list<float32>
+    row-major (m, F)."""
     import pyarrow as pa
 
     n, m, F = X.shape
@@ -547,13 +553,14 @@ def qnt_table(ids, X, features, info: dict):
                                        "(fqhma.qnt docstring), row-major (m, F)",
                                 "n_frames": "frames the template was built from (lost ones dropped with qnt.lost_frames = drop)"})
     schema = pa.schema([("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
-                        ("environment", pa.string()), ("n_frames", pa.int32()),
+                        ("environment", pa.string()), ("run", pa.int32()), ("n_frames", pa.int32()),
                         ("qnt", pa.list_(pa.float32()))], metadata=meta)
     flat = np.asarray(X, np.float32).reshape(n, m * F)
     qarr = pa.ListArray.from_arrays(pa.array(np.arange(0, n * m * F + 1, m * F, dtype=np.int32)),
                                     pa.array(flat.ravel(), pa.float32()))
     cols = [pa.array(ids[c].astype(str).tolist(), pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
-    cols += [pa.array(ids["n_frames"].to_numpy().astype(np.int32)), qarr]
+    run = ids["run"].to_numpy() if "run" in ids.columns else np.zeros(n)
+    cols += [pa.array(run.astype(np.int32)), pa.array(ids["n_frames"].to_numpy().astype(np.int32)), qarr]
     return pa.Table.from_arrays(cols, schema=schema)
 
 
@@ -581,6 +588,8 @@ def read_qnt(path):
         raise ValueError(f"{path}: qnt lists are not all of length m*F = {m * F}")
     X = flat.astype(np.float32).reshape(t.num_rows, m, F)
     ids = t.drop_columns(["qnt"]).to_pandas()
+    if "run" not in ids.columns:  # a table written before tracking.runs: one run
+        ids.insert(4, "run", np.zeros(len(ids), np.int32))
     return X, ids, info
 
 

@@ -126,15 +126,19 @@ class Recognition:
 
 
 def recognise(clf: QNTClassifier, templates, qnt: np.ndarray, threshold: float = float("nan")) -> Recognition:
-    """Nearest-template recognition of one QNT ``(m, F)`` by a fitted ``clf``; ``templates``: the
-    DataFrame of its training rows (the columns of :data:`ID_COLUMNS`, in ``fit``'s order)."""
-    q = np.asarray(qnt)[None]
-    per_class = -clf.decision_function(q)[0]
+    """Nearest-template recognition of one query by a fitted ``clf``; ``templates``: the DataFrame of
+    its training rows (the columns of :data:`ID_COLUMNS`, in ``fit``'s order). ``qnt``: the query's QNT
+    ``(m, F)``, or those of its K tracker runs ``(K, m, F)``: then a class's distance is the mean over
+    the runs of the distance to its nearest template (the evaluation's sum, :class:`fqhma.protocol.RunEnsemble`,
+    divided by K), and the nearest template is the one of least mean distance."""
+    q = np.asarray(qnt)
+    q = q[None] if q.ndim == 2 else q
+    per_class = (-clf.decision_function(q)).mean(axis=0)
     order = np.argsort(per_class, kind="stable")
     best = int(order[0])
     margin = float(per_class[order[1]] - per_class[best]) if len(order) > 1 else float("inf")
-    # the nearest template of all is the nearest class's (ties: the first of that class)
-    D = clf.distances(q)[0]
+    # one run: the nearest template of all is the nearest class's (ties: the first of that class)
+    D = clf.distances(q).mean(axis=0)
     within = np.flatnonzero(clf.template_codes_ == best)
     k = int(clf.template_index_[within[np.argmin(D[within])]])
     row = templates.iloc[k]

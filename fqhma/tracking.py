@@ -1228,10 +1228,12 @@ def tracks_schema(skeleton_name: str):
 
     skel = sk.get_skeleton(skeleton_name)
     flds = [pa.field(c, pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
+    flds.append(pa.field("run", pa.int32()))
     for c in track_columns(skeleton_name):
         typ = pa.int32() if c == "frame" else pa.bool_() if c == "lost" else pa.float64()
         flds.append(pa.field(c, typ))
-    units = {"frame": "index (0-based)", "tx": "px", "ty": "px (y down)", "tx_vel": "px/frame",
+    units = {"run": "tracker run of the sequence (tracking.runs; 0-based, each with its own seed)",
+             "frame": "index (0-based)", "tx": "px", "ty": "px (y down)", "tx_vel": "px/frame",
              "ty_vel": "px/frame", "joint angles": "rad in [0, 2 pi)", "<joint>_vel": "rad/frame",
              "len_*": "px", "<L>_x, <L>_y": "image px (y down)",
              "ess": "effective sample size (particles)",

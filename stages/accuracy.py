@@ -36,6 +36,8 @@ def run(cfg) -> None:
         raise FileNotFoundError(f"{TRACKS}: no track table; run the track stage first")
     truth_path = root / "truth.parquet"
     tracks = pq.read_table(TRACKS).to_pandas()
+    if "run" in tracks.columns:  # with tracking.runs > 1, the figures of the first run (the one-run tracks)
+        tracks = tracks[tracks["run"] == 0].drop(columns="run").reset_index(drop=True)
     base = {"particles": particles, "skeleton": skeleton, "n_sequences": int(tracks["sequence_id"].nunique())}
     tracking = dict(base, mean_iou=float(tracks["iou"].mean()) if "iou" in tracks else None,
                     lost_pct=float(100 * tracks["lost"].mean()) if "lost" in tracks else None)

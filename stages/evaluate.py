@@ -88,7 +88,25 @@ def _read_qnt(path: Path):
     missing = [c for c in _META if c not in ids.columns]
     if missing:
         raise ValueError(f"{path}: lacks columns {missing}")
-    return ids[_META], X.astype(np.float64), info
+    runs = _check_runs(path, ids)
+    if runs == 1:
+        return ids[_META], X.astype(np.float64), info
+    # several tracker runs: one (K, m, F) array per sequence, runs in order
+    order = np.lexsort((ids["run"].to_numpy(), ids["sequence_id"].to_numpy()))
+    X = X[order].astype(np.float64).reshape(-1, runs, *X.shape[1:])
+    meta = ids.iloc[order[::runs]][_META].reset_index(drop=True)
+    return meta, X, info
+
+
+def _check_runs(path, table) -> int:
+    """The number of tracker runs per sequence of a table with a ``run`` column (the same for all)."""
+    if "run" not in table.columns:
+        return 1
+    per = table.drop_duplicates(["sequence_id", "run"]).groupby("sequence_id")["run"].agg(["count", "max"])
+    k = set(per["count"])
+    if len(k) != 1 or (per["max"] + 1 != per["count"]).any():
+        raise ValueError(f"{path}: sequences have different tracker runs ({sorted(k)}); rerun the track stage")
+    return k.pop()
 
 
 def _read_tracks(path: Path, lost_frames: str = "keep", sides: str = "tracked"):
@@ -99,8 +117,14 @@ def _read_tracks(path: Path, lost_frames: str = "keep", sides: str = "tracked"):
     if not path.exists():
         raise FileNotFoundError(f"{path}: missing (run the track stage)")
     tracks = pd.read_parquet(path)
+    runs = _check_runs(path, tracks)
     try:
-        feats = frame_features(tracks, lost_frames=lost_frames, sides=sides)
+        if runs == 1:
+            feats = frame_features(tracks, lost_frames=lost_frames, sides=sides)
+        else:  # sequence_id -> the list of its runs' features
+            per_run = [frame_features(tracks[tracks["run"] == r], lost_frames=lost_frames, sides=sides)
+                       for r in range(runs)]
+            feats = {sid: [f[sid] for f in per_run] for sid in per_run[0]}
     except ValueError as e:
         raise ValueError(f"{path}: {e}") from None
     meta = tracks[_META].drop_duplicates("sequence_id").reset_index(drop=True)
@@ -253,9 +277,18 @@ def run(cfg, set_name=None):
             t_desc += time.perf_counter() - t0
         inputs["mhi"] = np.stack(desc)
         extra_time["mhi"] = t_desc / len(ids)  # building the template is part of recognising
+    runs = 1
+    for k in ("qnt", "hmm", "fhmm"):  # several tracker runs per sequence (tracking.runs): ensembles of runs
+        multi = k in inputs and (inputs[k].ndim == 4 if k == "qnt" else isinstance(inputs[k][0], list))
+        if multi:
+            from fqhma.protocol import RunEnsemble
+
+            runs = len(inputs[k][0])
+            factories[k] = functools.partial(RunEnsemble, factories[k])
     log.info("set %s: %d sequences, %d subjects, methods %s", set_name, len(meta),
              meta["subject"].nunique(), v["methods"])
     metrics, details, classes = evaluate_set(meta, inputs, {k: factories[k] for k in v["methods"]}, v, extra_time)
+    metrics["tracker_runs"] = runs
     metrics["n_untrained_test_sequences"] = int(drop.sum())
     metrics.update({f"untrained.{c}": int(n) for c, n in untrained.items()})
     metrics["time_evaluate_s"] = time.perf_counter() - t_start

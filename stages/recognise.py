@@ -285,7 +285,7 @@ def run(cfg, args) -> int:
     from stages.extract import subtraction_params
     from stages.qnt import qnt_params
     from stages.quantize import circle_params
-    from stages.track import sequence_seed, tracking_params
+    from stages.track import run_seed, tracking_params
 
     extract = subtraction_params(cfg)
     tp = tracking_params(cfg)
@@ -313,14 +313,19 @@ def run(cfg, args) -> int:
             if seen == 0:
                 raise InputError(f"{path}: no silhouette in any frame ({sinfo['silhouettes']}): a person who stays "
                                  "in place is part of the median background; give --background")
-            out = track_sequence(masks, tracker, sequence_seed(tp["seed"], sid))
-            track = track_table(out, sid, skeleton)
-            if not np.isfinite(track.drop(columns=["sequence_id", "subject", "activity", "environment"])
-                               .to_numpy(float)).all():
-                raise InputError(f"{path}: the track has non-finite values")
-            q, _ = sequence_qnt(track, skeleton, circle, qnt)
-            res = recognise(clf, ids, q, threshold)
-            quality, warn = track_quality(out)
+            tracks, qs = [], []
+            for r in range(tp["runs"]):  # tracking.runs, seeded as the track stage seeds them
+                out = track_sequence(masks, tracker, run_seed(tp["seed"], sid, r))
+                track = track_table(out, sid, skeleton)
+                if not np.isfinite(track.drop(columns=["sequence_id", "subject", "activity", "environment"])
+                                   .to_numpy(float)).all():
+                    raise InputError(f"{path}: the track has non-finite values")
+                tracks.append((out, track))
+                qs.append(sequence_qnt(track, skeleton, circle, qnt)[0])
+            res = recognise(clf, ids, np.stack(qs), threshold)
+            out, track = tracks[0]
+            quality, warn = track_quality(out)  # of the first run
+            quality["runs"] = len(qs)
             if res.novel:
                 warn.append(f"unlike every template: nearest at {res.nearest['distance']:.3g}, beyond the "
                             f"templates' own {threshold:.3g} (the activity may be none of {', '.join(clf.classes_)})")

@@ -1,6 +1,6 @@
 """Stage track: data/silhouettes/ -> data/tracks.parquet (condensation tracking, Sec. II-B).
 
-Params: ``tracking.*`` (particles, seed, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
+Params: ``tracking.*`` (particles, seed, runs, n_jobs, skeleton, noise.*, damping, likelihood.*, init.*,
 limits, shoulder_stop, prior.*, min_area, lost_iou, reinit_after, resample_threshold, estimate, refine, refine_by, partitioned,
 layers, layer_noise, smooth, smooth_order, smooth_wrap, arm_proposals, leg_proposals, root_proposals).
 """
@@ -25,6 +25,13 @@ def sequence_seed(seed: int, sequence_id: str) -> np.random.SeedSequence:
     digest = hashlib.sha256(sequence_id.encode()).digest()
     return np.random.SeedSequence([int(seed)] + [int.from_bytes(digest[i:i + 4], "little")
                                                  for i in range(0, 16, 4)])
+
+
+def run_seed(seed: int, sequence_id: str, run: int) -> np.random.SeedSequence:
+    """Seed of one tracker run of a sequence (``tracking.runs``): run 0 is :func:`sequence_seed`'s, so one
+    run gives the tracks it always gave; run k > 0 appends k to its entropy."""
+    base = sequence_seed(seed, sequence_id)
+    return base if run == 0 else np.random.SeedSequence(list(base.entropy) + [int(run)])
 
 
 def tracking_params(cfg) -> dict:
@@ -85,28 +92,29 @@ def tracking_params(cfg) -> dict:
         require(cfg, f"tracking.{k}", lambda v: isinstance(v, bool), "true or false")
     require(cfg, "tracking.smooth_order", lambda v: is_int(v) and v >= 0, "an integer >= 0 (< smooth)")
     require(cfg, "tracking.estimate", lambda v: v in ESTIMATES, " | ".join(ESTIMATES))
+    require(cfg, "tracking.runs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     d = OmegaConf.to_container(cfg.tracking, resolve=True)
-    seed, n_jobs = d.pop("seed"), d.pop("n_jobs")
+    seed, n_jobs, runs = d.pop("seed"), d.pop("n_jobs"), d.pop("runs")
     from fqhma.tracking import TrackerParams
 
     try:
         TrackerParams.from_dict(d)  # every remaining check, before any work
     except (TypeError, ValueError) as e:
         raise ConfigError(f"tracking: {e}") from None
-    return {"params": d, "seed": seed, "n_jobs": n_jobs}
+    return {"params": d, "seed": seed, "n_jobs": n_jobs, "runs": runs}
 
 
 def _track_one(job):
-    """Worker: track one sequence (path, params dict, seed, row of the index) -> column dict."""
-    path, params, seed, row = job
+    """Worker: one tracker run of one sequence (path, params dict, seed, row of the index, run) -> column dict."""
+    path, params, seed, row, run = job
     from fqhma.silhouettes import load_masks
     from fqhma.tracking import TrackerParams, track_sequence
 
     masks = load_masks(path)
     if masks.shape[0] != row["n_frames"]:
         raise ValueError(f"{path}: {masks.shape[0]} frames, index says {row['n_frames']}")
-    out = track_sequence(masks, TrackerParams.from_dict(params), sequence_seed(seed, row["sequence_id"]))
-    return row, out
+    out = track_sequence(masks, TrackerParams.from_dict(params), run_seed(seed, row["sequence_id"], run))
+    return row, run, out
 
 
 def run(cfg) -> None:
@@ -130,7 +138,7 @@ def run(cfg) -> None:
         path = SILHOUETTES / f"{row['sequence_id']}.npz"
         if not path.exists():
             raise FileNotFoundError(f"{path}: listed in {index_path} but missing")
-        jobs.append((str(path), tp["params"], tp["seed"], row))
+        jobs += [(str(path), tp["params"], tp["seed"], row, run) for run in range(tp["runs"])]
 
     if tp["n_jobs"] == 1 or len(jobs) <= 1:
         results = map(_track_one, jobs)
@@ -145,9 +153,10 @@ def run(cfg) -> None:
     schema = tracks_schema(skeleton)
     parts = []
     try:
-        for row, out in progress(results, total=len(jobs), desc="track", unit="seq"):
+        for row, run, out in progress(results, total=len(jobs), desc="track", unit="run"):
             n = len(out["frame"])
             part = {c: np.full(n, row[c], dtype=object) for c in SEQ_COLS}
+            part["run"] = np.full(n, run, dtype=np.int32)
             part.update({c: out[c] for c in cols})
             parts.append(pa.table(part, schema=schema))
     finally:
@@ -156,10 +165,11 @@ def run(cfg) -> None:
     table = pa.concat_tables(parts) if parts else schema.empty_table()
     write_parquet(TRACKS, table)
     n_lost = int(np.sum(table.column("lost").to_numpy())) if table.num_rows else 0
-    log.info("track: %d sequences, %d frames (%d lost) -> %s", len(parts), table.num_rows, n_lost, TRACKS)
+    log.info("track: %d sequences x %d runs, %d frames (%d lost) -> %s", len(index), tp["runs"], table.num_rows,
+             n_lost, TRACKS)
 
 
-__all__ = ["run", "tracking_params", "sequence_seed", "ConfigError"]
+__all__ = ["run", "tracking_params", "sequence_seed", "run_seed", "ConfigError"]
 
 if __name__ == "__main__":
     main(run)

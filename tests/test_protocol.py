@@ -155,3 +155,41 @@ def test_untrained_test_marks_test_classes_the_training_environments_lack():
     assert not P.untrained_test(env, lab, ["d1", "d2", "weizmann"], ["d1", "d2"]).any()
     # the other direction: jog trains but has no test sequence: nothing to leave out
     assert not P.untrained_test(env, lab, ["d1", "d2"], ["weizmann"]).any()
+
+
+def test_run_ensemble_sums_the_runs_scores():
+    """RunEnsemble: every run trains; a query's scores are its runs' scores summed (oracle: the base
+    estimator on the flattened runs, scored run by run)."""
+    from fqhma.protocol import RunEnsemble
+    from fqhma.qnt import QNTClassifier
+
+    rng = np.random.default_rng(2)
+    n, K = 9, 3
+    y = np.array(["a", "b", "c"] * 3)
+    X = rng.normal(size=(n, K, 5, 2)) + (np.searchsorted(["a", "b", "c"], y) * 0.7)[:, None, None, None]
+    ens = RunEnsemble(QNTClassifier).fit(X[:6], y[:6])
+    base = QNTClassifier().fit(X[:6].reshape(-1, 5, 2), np.repeat(y[:6], K))
+    want = sum(base.decision_function(X[6:, r]) for r in range(K))
+    np.testing.assert_allclose(ens.decision_function(X[6:]), want)
+    assert list(ens.predict(X[6:])) == list(base.classes_[np.argmax(want, axis=1)])
+    # one run: the estimator itself
+    one = RunEnsemble(QNTClassifier).fit(X[:6, :1], y[:6])
+    np.testing.assert_allclose(one.decision_function(X[6:, :1]),
+                               QNTClassifier().fit(X[:6, 0], y[:6]).decision_function(X[6:, 0]))
+    # lists of runs (the HMMs' inputs), and groups repeated with the runs
+    seen = {}
+
+    class Probe:
+        def fit(self, X, y, groups=None):
+            seen.update(n=len(X), groups=list(groups))
+            self.classes_ = np.unique(y)
+            return self
+
+        def decision_function(self, X):
+            return np.ones((len(X), len(self.classes_)))
+
+    lists = [[np.zeros((4, 2))] * 2 for _ in range(3)]
+    RunEnsemble(Probe).fit(lists, np.array(["a", "b", "a"]), groups=np.array(["s1", "s2", "s3"]))
+    assert seen == {"n": 6, "groups": ["s1", "s1", "s2", "s2", "s3", "s3"]}
+    with pytest.raises(ValueError, match="same number of runs"):
+        RunEnsemble(Probe).fit([[1, 2], [1]], np.array(["a", "b"]))

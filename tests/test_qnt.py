@@ -152,11 +152,15 @@ def test_qnt_table_roundtrip(tmp_path):
     rng = np.random.default_rng(4)
     X = rng.uniform(size=(3, 6, 2)).astype(np.float32)
     ids = pd.DataFrame({"sequence_id": ["a", "b", "c"], "subject": ["s1", "s2", "s3"], "activity": ["walk"] * 3,
-                        "environment": ["A"] * 3, "n_frames": [10, 11, 12]})
+                        "environment": ["A"] * 3, "run": [0, 1, 0], "n_frames": [10, 11, 12]})
     t = qnt_table(ids, X, ["hip.orientation", "K.translation"], {"normalization": "shift", "velocity": False})
     pq.write_table(t, tmp_path / "q.parquet")
     X2, ids2, info = read_qnt(tmp_path / "q.parquet")
-    assert np.array_equal(X, X2) and ids2.equals(ids.astype({"n_frames": "int32"}))
+    assert np.array_equal(X, X2) and ids2.equals(ids.astype({"run": "int32", "n_frames": "int32"}))
+    # a table of ids without runs (one run) reads back with run 0
+    t = qnt_table(ids.drop(columns="run"), X, ["hip.orientation", "K.translation"], {"normalization": "shift"})
+    pq.write_table(t.drop_columns(["run"]), tmp_path / "old.parquet")
+    assert read_qnt(tmp_path / "old.parquet")[1]["run"].tolist() == [0, 0, 0]
     assert info["m"] == 6 and info["features"] == ["hip.orientation", "K.translation"]
     assert QNTClassifier.from_info(info).shift is True
 

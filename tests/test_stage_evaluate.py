@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pyarrow as pa
 import pytest
 from omegaconf import OmegaConf
 
@@ -157,3 +158,36 @@ def test_cross_set_with_a_class_only_one_side_has(tmp_path_factory, monkeypatch)
         assert saved[f"{p}ccr_mean"] == pytest.approx((saved[f"{p}ccr.walk"] + saved[f"{p}ccr.run"]) / 2)
     rows = list(csv.DictReader(open(d / "plots" / "a_to_b" / "confusion.csv")))
     assert {r["actual"] for r in rows} == {"walk", "run"}  # a B sequence may still be taken for jog
+
+
+def test_tracker_runs_are_ensembled(workdir, tmp_path, monkeypatch):
+    """With every sequence tracked twice (tracking.runs = 2; here the second run a copy of the first)
+    the QNT answers as with one run (its distances doubled), and every tracked method takes both."""
+    import shutil
+
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    monkeypatch.chdir(workdir)
+    one = run(_cfg(), "t")
+    shutil.copytree(workdir / "data", tmp_path / "data")
+    for name in ("qnt.parquet", "tracks.parquet"):
+        t = pq.read_table(workdir / "data" / name)
+        df = t.to_pandas()
+        df = pd.concat([df.assign(run=0), df.assign(run=1)], ignore_index=True)
+        pq.write_table(pa.Table.from_pandas(df, preserve_index=False).replace_schema_metadata(t.schema.metadata),
+                       tmp_path / "data" / name)
+    monkeypatch.chdir(tmp_path)
+    two = run(_cfg(), "t")
+    assert one["tracker_runs"] == 1 and two["tracker_runs"] == 2
+    for k in ("ccr_mean", "one_subject.mean", "train_pct_1.ccr_mean"):
+        assert two[k] == pytest.approx(one[k])
+    assert 0 <= two["hmm.ccr_mean"] <= 1 and 0 <= two["fhmm.ccr_mean"] <= 1
+    # runs missing for one sequence: named, not guessed
+    df = pq.read_table(tmp_path / "data" / "qnt.parquet")
+    bad = df.to_pandas()
+    bad = bad[~((bad["run"] == 1) & (bad["sequence_id"] == bad["sequence_id"].iloc[0]))]
+    pq.write_table(pa.Table.from_pandas(bad, preserve_index=False).replace_schema_metadata(df.schema.metadata),
+                   tmp_path / "data" / "qnt.parquet")
+    with pytest.raises(ValueError, match="different tracker runs"):
+        run(_cfg(), "t")

@@ -130,7 +130,7 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     assert info["features"][-2 - full:] == ["hip.speed", "hip.vertical_speed"] + ["knee.asymmetry"] * full
     assert info["velocity_features"]["hip_vertical_weight"] == 1.0
     assert (info["asymmetry_weight"], info["asymmetry_joints"], info["asymmetry_scale"]) == (1.0, ["knee"], 1.0)
-    assert list(ids.columns) == ["sequence_id", "subject", "activity", "environment", "n_frames"]
+    assert list(ids.columns) == ["sequence_id", "subject", "activity", "environment", "run", "n_frames"]
     n_frames = (~tracks["lost"]).groupby(tracks["sequence_id"]).sum()  # qnt.lost_frames = drop
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
     # circular shifts align the random phases: leave-one-out recognition of the toy activities is perfect
@@ -232,3 +232,31 @@ def test_states_velocity_and_hip_speed_columns(workdir):
     assert np.allclose(s1["hip_speed"].to_numpy(), hs / leg, atol=1e-9)
     assert np.allclose(s1["hip_vertical_speed"].to_numpy(), np.abs(np.gradient(one["H_y"].to_numpy())) / leg, atol=1e-9)
     assert (s1["hip_vertical_speed"] <= s1["hip_speed"] + 1e-12).all() and s1["hip_vertical_speed"].max() > 0.01
+
+
+def test_tracker_runs_stay_apart():
+    """Two tracker runs of each sequence (tracking.runs): quantised and templated each on its own, as
+    if they were separate sequences (velocities do not run from one run's last frame into the next's)."""
+    from fqhma.circle import quantize_track
+    from fqhma.qnt import build_qnts
+
+    one = make_tracks(n_per_class=2, n_frames=30)
+    other = make_tracks(n_per_class=2, n_frames=30, seed=1).assign(sequence_id=lambda d: "x" + d["sequence_id"])
+    two = pd.concat([one.assign(run=0), other.assign(run=1, sequence_id=other["sequence_id"].str[1:])],
+                    ignore_index=True)
+    two = two[two["sequence_id"].isin(set(one["sequence_id"]))].sample(frac=1.0, random_state=0)  # any row order
+    circle = UnitCircle()
+    kw = dict(r=circle.r, s=circle.s, kappa0=circle.kappa0, orientation_offset=circle.orientation_offset)
+    st2 = quantize_track(two, "full", circle).to_pandas()
+    assert sorted(st2["run"].unique()) == [0, 1]
+    for r, alone in ((0, one), (1, other.assign(sequence_id=other["sequence_id"].str[1:]))):
+        st1 = quantize_track(alone[alone["sequence_id"].isin(set(one["sequence_id"]))], "full", circle).to_pandas()
+        part = st2[st2["run"] == r].reset_index(drop=True)
+        pd.testing.assert_frame_equal(part.drop(columns="run"), st1.drop(columns="run"))
+        ids2, X2, _ = build_qnts(part, **kw)
+        ids1, X1, _ = build_qnts(st1, **kw)
+        np.testing.assert_array_equal(X2, X1)
+    ids, X, _ = build_qnts(st2, **kw)
+    assert len(ids) == 2 * one["sequence_id"].nunique() and list(ids.columns)[4] == "run"
+    assert (ids.groupby("sequence_id")["run"].apply(list) == pd.Series([[0, 1]] * len(ids.sequence_id.unique()),
+                                                                        index=sorted(ids.sequence_id.unique()))).all()

@@ -63,6 +63,7 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
 @pytest.mark.parametrize("override,key", [
     ("tracking.particles=0", "tracking.particles"),
     ("tracking.n_jobs=0", "tracking.n_jobs"),
+    ("tracking.runs=0", "tracking.runs"),
     ("tracking.skeleton=quarter", "tracking.skeleton"),
     ("tracking.noise.angle=-0.1", "tracking.noise.angle"),
     ("tracking.likelihood.edge_clip=0", "tracking.likelihood.edge_clip"),
@@ -91,3 +92,21 @@ def test_track_stage_reports_missing_input(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(FileNotFoundError, match="index.parquet"):
         track.run(_cfg())
+
+
+def test_track_stage_runs(tmp_path, monkeypatch):
+    """tracking.runs: run 0 is the one-run track; the other runs have seeds of their own."""
+    _silhouettes(tmp_path, n_seq=2, T=8)
+    monkeypatch.chdir(tmp_path)
+    track.run(_cfg("tracking.n_jobs=1"))
+    one = pd.read_parquet("data/tracks.parquet")
+    track.run(_cfg("tracking.n_jobs=2", "tracking.runs=3"))
+    three = pd.read_parquet("data/tracks.parquet")
+    assert (one["run"] == 0).all() and sorted(three["run"].unique()) == [0, 1, 2]
+    assert len(three) == 3 * len(one)
+    first = three[three["run"] == 0].reset_index(drop=True)
+    pd.testing.assert_frame_equal(first, one)
+    poses = [three[three["run"] == r]["hip"].to_numpy() for r in range(3)]
+    assert not np.array_equal(poses[0], poses[1]) and not np.array_equal(poses[1], poses[2])
+    assert len({str(track.run_seed(0, "a", r).entropy) for r in range(3)}) == 3
+    assert track.run_seed(0, "a", 0).entropy == track.sequence_seed(0, "a").entropy

@@ -1,6 +1,7 @@
 # Condensation tracking (stage `track`; fqhma/tracking.py, fqhma/likelihood.py).
 particles: 400            # particles per frame (the paper's 400, 800, 2000)
 seed: 0                   # root seed; each sequence's seed is derived from it and its sequence_id
+runs: 1                   # tracker runs per sequence, each with its own seed (run 0: the one-run seed); every run is a template, a query's class distances are summed over its runs (QNT; the HMMs: log-likelihoods)
 n_jobs: 2                 # sequences tracked in parallel (results identical for any value)
 skeleton: full            # half (the paper's 5 DOF) | full (both arms and both legs)
 noise:                    # dynamics: constant velocity + Gaussian noise (std per frame)
