@@ -192,11 +192,13 @@ def parse_experiments(exp_show: list) -> list[dict]:
 
 def _by_particles(experiments, params, metrics_by_set) -> dict:
     """Particle count -> {set: metrics}, from the runs whose dataset and circle/qnt/eval config are
-    this run's (only ``tracking.particles`` may differ); the current run wins at its own count."""
+    this run's (``tracking.particles`` may differ, ``tracking.runs`` may not); the current run wins at its own count."""
     runs = {}
     for e in experiments or []:
         p = e.get("params") or {}
+        runs_of = (p.get("tracking") or {}).get("runs", 1)
         if any(k in p and p[k] != params.get(k) for k in ("circle", "qnt", "eval")) or \
+                runs_of != (params.get("tracking") or {}).get("runs", 1) or \
                 (p.get("dataset") or {}).get("name", params.get("dataset", {}).get("name")) != \
                 params.get("dataset", {}).get("name"):
             continue
@@ -261,7 +263,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
          "as read in the project's notes). `–`: no figure (the paper has none, or this run did not produce one).", "",
          "## Data and configuration behind our figures", "",
          f"- dataset `{ds.get('name')}` (root `{ds.get('root')}`), tracking with N = {N} particles "
-         f"(skeleton `{tr.get('skeleton')}`), circle r = {params.get('circle', {}).get('r')}, "
+         f"(skeleton `{tr.get('skeleton')}`, {tr.get('runs', 1)} tracker run(s) per sequence), circle r = {params.get('circle', {}).get('r')}, "
          f"s = {params.get('circle', {}).get('s')}, kappa0 = {params.get('circle', {}).get('kappa0')}; "
          f"QNT m = {params.get('qnt', {}).get('m')}, normalization `{params.get('qnt', {}).get('normalization')}`",
          "- the QNT's other options (`qnt.*`; several are choices of ours, not the paper's: "

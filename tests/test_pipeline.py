@@ -172,3 +172,18 @@ def test_recognise_refuses_stale_templates(repo):
         assert p.returncode == 2 and "trunk_weight" in p.stderr  # the templates' own record disagrees
     finally:
         params.write_text(text)
+
+
+def test_tracker_runs_rerun_track_and_reach_the_recogniser(repo, tmp_path):
+    """tracking.runs = 2: track and what follows rerun; evaluate ensembles the runs; the recogniser tracks
+    its query twice, seeded as the track stage seeds the runs, so a dataset video matches its own
+    templates in both runs (class distance 0)."""
+    path, env, _ = repo
+    ran = _ran(_exp(path, env, "tracking.runs=2"))
+    assert "track" in ran and not {"synthesize", "extract"} & ran
+    assert json.loads((path / "metrics" / "s1.json").read_text())["tracker_runs"] == 2
+    out = tmp_path / "r.json"
+    p = _recognise(path, env, "data/synthetic/videos/s01_walk_A_1.avi", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    ans = json.loads(out.read_text())["answers"][0]
+    assert ans["runs"] == 2 and ans["activity"] == "walk" and ans["distances"]["walk"] < 1e-4
