@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 
 import numpy as np
 import pandas as pd
@@ -62,6 +63,9 @@ def main(argv=None):
     from fqhma.qnt import build_qnts
 
     tracks = pd.read_parquet(args.tracks)
+    if "run" in tracks.columns and tracks["run"].nunique() > 1:  # (each run would count as a test sequence)
+        print(f"{args.tracks}: several tracker runs; taking run 0", file=sys.stderr)
+        tracks = tracks[tracks["run"] == 0]
     circ = UnitCircle(orientation_offset=args.orientation_offset)
     print(f"{'skeleton':8s} {'normalization':13s} {'velocity':8s} " + " ".join(f"{k:>6s}" for k in SETS))
     for skel in ("half", "full"):

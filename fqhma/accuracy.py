@@ -25,6 +25,8 @@ def _check_columns(truth_df, tracks_df, skel):
     miss = [c for c in ["sequence_id", "frame"] + need_k if c not in tracks_df.columns]
     if miss:
         raise ValueError(f"tracks lack columns {miss}")
+    if "run" in tracks_df.columns and tracks_df["run"].nunique() > 1:
+        raise ValueError("tracks have several tracker runs: pass one run at a time (each truth row would match every run)")
     return need_t, need_k
 
 

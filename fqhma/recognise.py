@@ -36,7 +36,8 @@ def match_frame_rate(n_frames: int, fps: float, target_fps: float, tolerance: fl
     duration = n_frames / fps  # seconds
     n_out = max(1, int(round(duration * target_fps)))
     t = np.arange(n_out) / target_fps  # the output frames' times, s
-    return np.minimum(np.rint(t * fps).astype(np.int64), n_frames - 1)
+    # nearest frame, halves up (not to even: 12.5 -> 25 frames/s repeats every frame twice)
+    return np.minimum(np.floor(t * fps + 0.5 + 1e-9).astype(np.int64), n_frames - 1)
 
 
 def resize_frames(frames: np.ndarray, height: int) -> np.ndarray:
@@ -106,9 +107,11 @@ class Recognition:
     """The answer for one query: the class of the nearest template and how sure it is.
 
     ``distances``: per class, the distance of the query's QNT to the class's nearest template (the
-    metric of :class:`~fqhma.qnt.QNTClassifier`); ``nearest``: that template's row (sequence_id,
-    subject, activity, environment); ``margin``: second-nearest class's distance minus the nearest's
-    (0 = a tie); ``novel``: the nearest distance exceeds ``novelty_threshold``.
+    metric of :class:`~fqhma.qnt.QNTClassifier`; several tracker runs: the mean over the runs);
+    ``nearest``: the row (sequence_id, subject, activity, environment, run) of the nearest template
+    of the nearest class and the query's (mean) ``distance`` to it; ``margin``: second-nearest
+    class's distance minus the nearest's (0 = a tie); ``novel``: the nearest class's distance
+    exceeds ``novelty_threshold``.
     """
 
     activity: str
@@ -130,7 +133,8 @@ def recognise(clf: QNTClassifier, templates, qnt: np.ndarray, threshold: float =
     its training rows (the columns of :data:`ID_COLUMNS`, in ``fit``'s order). ``qnt``: the query's QNT
     ``(m, F)``, or those of its K tracker runs ``(K, m, F)``: then a class's distance is the mean over
     the runs of the distance to its nearest template (the evaluation's sum, :class:`fqhma.protocol.RunEnsemble`,
-    divided by K), and the nearest template is the one of least mean distance."""
+    divided by K), and ``nearest`` is the template of that class of least mean distance (with one run,
+    the nearest template of all)."""
     q = np.asarray(qnt)
     q = q[None] if q.ndim == 2 else q
     per_class = (-clf.decision_function(q)).mean(axis=0)
@@ -143,7 +147,9 @@ def recognise(clf: QNTClassifier, templates, qnt: np.ndarray, threshold: float =
     k = int(clf.template_index_[within[np.argmin(D[within])]])
     row = templates.iloc[k]
     nearest = {c: str(row[c]) for c in ID_COLUMNS if c in templates.columns}
-    nearest["distance"] = float(per_class[best])
+    if "run" in templates.columns:
+        nearest["run"] = int(row["run"])
+    nearest["distance"] = float(D[within].min())  # (the query's mean distance to this template)
     novel = bool(np.isfinite(threshold) and per_class[best] > threshold)
     return Recognition(str(clf.classes_[best]), {str(c): float(d) for c, d in zip(clf.classes_, per_class)},
                        nearest, margin, float(threshold), novel)

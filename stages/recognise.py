@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
+import re
 import sys
 from pathlib import Path
 
@@ -40,10 +42,11 @@ class InputError(ValueError):
 
 # ----------------------------------------------------------------------------- inputs
 def read_mask_folder(folder: Path) -> np.ndarray:
-    """Mask images of a folder, one per frame in name order -> bool (T, H, W) (non-zero = foreground)."""
+    """Mask images of a folder, one per frame in name order (numbers as numbers: frame_2 before frame_10)
+    -> bool (T, H, W); foreground: grey level >= 128."""
     import cv2
 
-    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    files = sorted((p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES), key=_natural)
     if not files:
         raise InputError(f"{folder}: no mask images ({', '.join(IMAGE_SUFFIXES)}) in the folder")
     masks = []
@@ -54,11 +57,16 @@ def read_mask_folder(folder: Path) -> np.ndarray:
         if masks and m.shape != masks[0].shape:
             raise InputError(f"{f}: {m.shape[1]}x{m.shape[0]} px, the folder's first mask is "
                              f"{masks[0].shape[1]}x{masks[0].shape[0]}")
-        masks.append(m > 0)
+        masks.append(m >= 128)  # (not > 0: JPEG noise around a black background)
     return np.stack(masks)
 
 
-def read_background(path: Path, shape, dec=None) -> np.ndarray:
+def _natural(path: Path):
+    """Sort key that puts frame_2 before frame_10."""
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
+
+
+def read_background(path: Path, shape, dec=None, max_frames: int = 300) -> np.ndarray:
     """The empty scene, BGR float32 (H, W, 3), scaled to the frames' ``shape`` (H, W): an image, or
     the median of a video of the same scene (``dec`` decodes it)."""
     import cv2
@@ -75,7 +83,7 @@ def read_background(path: Path, shape, dec=None) -> np.ndarray:
         frames = dec.read(path)
         if frames.ndim != 4 or len(frames) == 0:
             raise InputError(f"{path}: no colour frames to take a background from")
-        bg = np.clip(median_background(frames), 0, 255).astype(np.uint8)
+        bg = np.clip(median_background(frames, max_frames), 0, 255).astype(np.uint8)
     H, W = shape
     if bg.shape[:2] != (H, W):
         if abs(bg.shape[1] / bg.shape[0] - W / H) > 0.02:
@@ -106,10 +114,11 @@ def silhouettes(path: Path, args, extract, templates_fps: float, templates_heigh
     else:
         with Decoder(isolate=isolate, timeout=timeout) as dec:
             container_fps = dec.call(probe, path, what=str(path)).fps
-            frames = dec.read(path)
+            # (only as far as --frames needs: a long clip at full size need not fit in memory)
+            frames = dec.read(path, max_frames=None if args.frames is None else args.frames[1])
             bg = None
             if args.background:  # read now, with the same decoder; scaled once the frames are
-                bg = read_background(Path(args.background), frames.shape[1:3], dec)
+                bg = read_background(Path(args.background), frames.shape[1:3], dec, params.background_frames)
         fps = args.fps or container_fps
         if not (np.isfinite(fps) and fps > 0):
             log.warning("%s: the container gives no frame rate; taken as the templates' %.3g frames/s (--fps sets it)",
@@ -123,6 +132,8 @@ def silhouettes(path: Path, args, extract, templates_fps: float, templates_heigh
         if start >= T:
             raise InputError(f"{path}: --frames starts at {start}, the input has {T} frames")
         stop = T if stop is None else min(stop, T)
+        if stop - start < 2:
+            raise InputError(f"{path}: --frames {start}:{stop} leaves {stop - start} frame(s) of {T}: at least 2 needed")
         if masks is not None:
             masks = masks[start:stop]
         else:
@@ -150,6 +161,9 @@ def silhouettes(path: Path, args, extract, templates_fps: float, templates_heigh
             return segment(frames, bg, params), info
         # a video of the scene: its median repairs this video's median where the person stood (the
         # extract stage's donors, registered to this view)
+        if params.donors == 0:
+            raise InputError(f"{args.background}: a background video is used as a donor, and extract.donors = 0 "
+                             "turns donors off; give an image of the empty scene instead")
         masks, rinfo = extract_silhouettes(frames, params, donors=[bg.astype(np.uint8)])
         info["silhouettes"] = (f"against the video's median background repaired from {args.background}"
                                if rinfo["donors_used"] else
@@ -162,7 +176,8 @@ def silhouettes(path: Path, args, extract, templates_fps: float, templates_heigh
 
 # ----------------------------------------------------------------------------- templates
 def load_templates(cfg, set_name, exclude_subjects):
-    """The templates to recognise with: ``(QNTClassifier, ids DataFrame, fps, frame height)``."""
+    """The templates to recognise with: ``(QNTClassifier, ids DataFrame, the qnt table's info, fps, frame
+    height)``; fps and height are the medians over the chosen templates' sequences."""
     import pandas as pd
 
     from fqhma.qnt import QNTClassifier, read_qnt
@@ -185,7 +200,7 @@ def load_templates(cfg, set_name, exclude_subjects):
             raise ConfigError(f"--exclude-subject {unknown}: no template has that subject")
         keep &= ~ids["subject"].isin(exclude_subjects).to_numpy()
     ids = ids[keep].reset_index(drop=True)
-    if ids["activity"].nunique() < 1 or len(ids) == 0:
+    if len(ids) == 0:
         raise ConfigError(f"{QNT}: no templates left for --set {set_name!r} without subjects {exclude_subjects}")
     clf = QNTClassifier.from_info(info).fit(X[keep], ids["activity"].to_numpy())
     fps, height = 25.0, 144
@@ -229,11 +244,17 @@ def stale_stages() -> list[str] | None:
         from dvc.repo import Repo
     except ImportError:  # pragma: no cover - dvc is a dependency
         return None
+    from dvc.exceptions import DvcException
+
     try:
         with Repo(".") as repo:
             status = repo.status(targets=["qnt"], with_deps=True)
     except NotDvcRepoError:
+        log.warning("not in a DVC project: cannot check that %s is up to date with params.yaml and the code", QNT)
         return None
+    except DvcException as e:  # a running `dvc repro` holds the lock, a broken dvc.yaml, ...
+        raise ConfigError(f"cannot ask DVC whether {QNT} is up to date ({type(e).__name__}: {e}); "
+                          "wait for the other DVC command, or pass --allow-stale") from None
     return sorted(status)
 
 
@@ -299,6 +320,11 @@ def run(cfg, args) -> int:
                               "run `dvc repro`, or pass --allow-stale")
     clf, ids, info, fps, height = load_templates(cfg, args.set_name, args.exclude_subject)
     check_templates(info, circle, qnt, skeleton)
+    have = sorted(set(ids.groupby("sequence_id")["run"].nunique()))
+    if have != [tp["runs"]]:
+        raise ConfigError(f"{QNT} holds {have} tracker run(s) per sequence, tracking.runs = {tp['runs']}: "
+                          "run `dvc repro` to rebuild the templates")
+    log.info("templates' frame rate %.3g frames/s, frame height %d px (queries are brought to these)", fps, height)
     threshold = novelty_threshold(clf, ids["subject"].to_numpy())
     tracker = TrackerParams.from_dict(tp["params"])
     log.info("templates: %d of %d classes (%s) from %s", len(ids), len(clf.classes_), ", ".join(clf.classes_), QNT)
@@ -327,7 +353,7 @@ def run(cfg, args) -> int:
             quality, warn = track_quality(out)  # of the first run
             quality["runs"] = len(qs)
             if res.novel:
-                warn.append(f"unlike every template: nearest at {res.nearest['distance']:.3g}, beyond the "
+                warn.append(f"unlike every template: nearest at {res.distances[res.activity]:.3g}, beyond the "
                             f"templates' own {threshold:.3g} (the activity may be none of {', '.join(clf.classes_)})")
             res.warnings = warn
             if args.sheet is not None:
@@ -345,14 +371,30 @@ def run(cfg, args) -> int:
             failed += 1
             log.error("%s", e)
             ans = {"input": str(path), "sequence_id": sid, "error": str(e)}
+        except Exception as e:  # anything else about this input (unreadable folder, decoder, memory): go on
+            failed += 1
+            log.debug("%s", path, exc_info=True)
+            msg = f"{path}: {type(e).__name__}: {e}"
+            log.error("%s", msg)
+            ans = {"input": str(path), "sequence_id": sid, "error": msg}
         answers.append(ans)
-    if args.out is not None:
-        write_json(args.out, {"templates": {"file": str(QNT), "set": args.set_name, "n": int(len(ids)),
-                                            "classes": [str(c) for c in clf.classes_],
-                                            "excluded_subjects": list(args.exclude_subject),
-                                            "fps": fps, "height": height},
-                              "answers": answers})
+        if args.out is not None:  # after every input: what is done is not lost
+            write_json(args.out, _finite({"templates": {
+                "file": str(QNT), "set": args.set_name, "n": int(len(ids)), "classes": [str(c) for c in clf.classes_],
+                "excluded_subjects": list(args.exclude_subject), "fps": fps, "height": height,
+                "runs": int(tp["runs"])}, "answers": answers}))
     return 2 if failed else 0
+
+
+def _finite(obj):
+    """JSON without NaN or infinities (null instead): a margin with one class, a threshold with one subject."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def main(argv=None) -> int:

@@ -25,7 +25,9 @@ def test_match_frame_rate_picks_the_nearest_frame_in_time(fps, target):
     # each output frame is the input frame nearest its time (oracle: search every input frame)
     t_in = np.arange(n) / fps
     best = np.abs(t_in[None, :] - t_out[:, None]).min(axis=1)
-    np.testing.assert_allclose(np.abs(t_in[idx] - t_out), best, atol=1e-9)  # ties either way
+    np.testing.assert_allclose(np.abs(t_in[idx] - t_out), best, atol=1e-9)
+    if fps == 12.5:  # halves round up: every frame twice, evenly
+        assert (np.bincount(idx)[1:-1] == 2).all()
 
 
 def test_match_frame_rate_rejects_bad_rates():
@@ -108,3 +110,23 @@ def test_track_quality_warns_on_lost_frames_and_poor_overlap():
     q, warn = track_quality(bad)
     assert q["lost_frames"] == 4 and q["mean_iou"] == pytest.approx(0.3)  # over the frames not lost
     assert len(warn) == 2 and "4 of 10" in warn[0] and "0.30" in warn[1]
+
+
+def test_recognise_with_several_tracker_runs_averages_the_runs():
+    rng = np.random.default_rng(8)
+    X, y, ids = _templates(rng)
+    ids = ids.assign(run=np.arange(len(ids)) % 2)
+    clf = QNTClassifier().fit(X, y)
+    Q = rng.normal(size=(3, *X.shape[1:])) + 1.0  # three runs of one query
+    res = recognise(clf, ids, Q)
+    d = np.array([[np.linalg.norm(q - x) for x in X] for q in Q])  # (runs, templates)
+    per = {c: d[:, y == c].min(axis=1).mean() for c in np.unique(y)}  # a class: mean over runs of its nearest
+    best = min(per, key=per.get)
+    assert res.activity == best and all(res.distances[c] == pytest.approx(v) for c, v in per.items())
+    within = np.flatnonzero(y == best)
+    k = within[np.argmin(d[:, within].mean(axis=0))]  # that class's template of least mean distance
+    assert res.nearest["sequence_id"] == f"seq{k}" and res.nearest["run"] == k % 2
+    assert res.nearest["distance"] == pytest.approx(d[:, k].mean())
+    # one run given as (1, m, F) is the (m, F) answer
+    one = recognise(clf, ids, Q[0])
+    assert one.as_dict() == recognise(clf, ids, Q[:1]).as_dict()

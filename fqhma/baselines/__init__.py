@@ -70,6 +70,8 @@ def frame_features(tracks, joints=None, lost_frames: str = "keep", sides: str = 
     missing = [c for c in need if c not in tracks.columns]
     if missing or not joints:
         raise ValueError(f"tracks table lacks columns {missing or ['<joint angles>']}")
+    if "run" in tracks.columns and tracks["run"].nunique() > 1:
+        raise ValueError("tracks table has several tracker runs: pass one run at a time (frames would interleave)")
     t = tracks.sort_values(["sequence_id", "frame"], kind="stable")
     ang = t[list(joints)].to_numpy(float)
     vel = t[[f"{j}_vel" for j in joints]].to_numpy(float)
