@@ -111,7 +111,7 @@ extract:
 tracking:
   particles: 400
   seed: 0
-  runs: 1
+  runs: 3
   n_jobs: 2
   skeleton: full
   noise:

@@ -1,7 +1,9 @@
 # Condensation tracking (stage `track`; fqhma/tracking.py, fqhma/likelihood.py).
 particles: 400            # particles per frame (the paper's 400, 800, 2000)
 seed: 0                   # root seed; each sequence's seed is derived from it and its sequence_id
-runs: 1                   # tracker runs per sequence, each with its own seed (run 0: the one-run seed); every run is a template, a query's class distances are summed over its runs (QNT; the HMMs: log-likelihoods)
+runs: 3                   # tracker runs per sequence, each with its own seed (run 0: the one-run seed); every run is a template, a query's class distances are summed over its runs (QNT; the HMMs: log-likelihoods); 1 = the paper's one track
+                          # (a choice of ours. Leave-one-subject-out nearest template, templates and queries of 1 -> 3 runs, synthetic tracker seeds 0-2 as the runs: s1/s2/s3 96.3/99.1/96.3 -> 98.1/100/100;
+                          #  real, for information: Weizmann S2 95.5 -> 97.3, all 10 95.8 -> 98.4, KTH 73.3 -> 80.0; costs 3 times the tracking)
 n_jobs: 2                 # sequences tracked in parallel (results identical for any value)
 skeleton: full            # half (the paper's 5 DOF) | full (both arms and both legs)
 noise:                    # dynamics: constant velocity + Gaussian noise (std per frame)
