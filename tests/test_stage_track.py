@@ -11,7 +11,7 @@ from stages import track
 from stages.compose import composed
 from tests.test_tracking import walk_truth
 
-SMALL = ["tracking.particles=60", "tracking.init.samples=200", "tracking.init.rounds=1",
+SMALL = ["tracking.particles=60", "tracking.runs=1", "tracking.init.samples=200", "tracking.init.rounds=1",
          "tracking.init.sweeps=1", "tracking.init.grid=6"]
 
 
