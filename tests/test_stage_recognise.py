@@ -64,3 +64,75 @@ def test_check_templates_names_the_differing_key():
         check_templates(info, circle, {**qnt, "hip_speed_weight": 2.0}, "full")
     with pytest.raises(ConfigError, match="skeleton"):
         check_templates(info, circle, qnt, "half")
+
+
+def _scene(T=40, H=144, W=180, fps=50.0):
+    """A grey scene with a dark box walking across it: frames, the empty background, the box's masks."""
+    bg = np.full((H, W, 3), 170, np.uint8)
+    bg[:, :, 1] = 150
+    frames = np.repeat(bg[None], T, axis=0)
+    masks = np.zeros((T, H, W), bool)
+    for t in range(T):
+        x = 10 + 3 * t
+        frames[t, 40:110, x:x + 18] = 30
+        masks[t, 40:110, x:x + 18] = True
+    return frames, bg, masks, fps
+
+
+def _args(*argv):
+    return parse_args(["in.avi", *argv])
+
+
+@pytest.fixture
+def extract_params():
+    from omegaconf import OmegaConf
+
+    from stages.extract import subtraction_params
+    from tests.conftest import ROOT
+
+    return subtraction_params(OmegaConf.load(ROOT / "params.yaml"))
+
+
+def test_silhouettes_of_a_video_at_the_templates_rate_and_size(tmp_path, extract_params):
+    from fqhma.silhouettes import iou
+    from fqhma.video import write_dib_avi
+    from stages.recognise import silhouettes
+
+    frames, bg, masks, fps = _scene()
+    video = tmp_path / "walk.avi"
+    write_dib_avi(video, frames, fps=fps)
+    m, info = silhouettes(video, _args(), extract_params, 25.0, 144)
+    assert m.shape == (20, 144, 180) and info["source_fps"] == 50.0 and info["fps"] == 25.0
+    assert iou(m, masks[::2]).mean() > 0.9  # 50 -> 25 frames/s: every other frame
+    # a frame range (0-based, end excluded) of the source, then the rate; a numeric height
+    m, info = silhouettes(video, _args("--frames", "10:30", "--height", "72"), extract_params, 25.0, 144)
+    assert m.shape == (10, 72, 90) and info["frames_range"] == [10, 30]
+    assert iou(m[0], masks[10, ::2, ::2]).mean() > 0.8
+    # the templates' rate kept out: every frame; auto height never enlarges
+    m, info = silhouettes(video, _args("--no-match-fps"), extract_params, 25.0, 288)
+    assert m.shape == (40, 144, 180) and info["fps"] == 50.0
+    # an empty-scene image: segmented against it
+    cv2.imwrite(str(tmp_path / "empty.png"), bg)
+    m, info = silhouettes(video, _args("--background", str(tmp_path / "empty.png")), extract_params, 25.0, 144)
+    assert info["silhouettes"].startswith("against") and iou(m, masks[::2]).mean() > 0.9
+    with pytest.raises(InputError, match="leaves 1 frame"):
+        silhouettes(video, _args("--frames", "39:"), extract_params, 25.0, 144)
+
+
+def test_silhouettes_of_a_mask_folder_and_file(tmp_path, extract_params):
+    from fqhma.io import save_masks
+    from stages.recognise import silhouettes
+
+    _, _, masks, _ = _scene(T=12)
+    folder = tmp_path / "masks"
+    folder.mkdir()
+    for i, m in enumerate(masks):  # unpadded numbers: frame_10 after frame_9
+        cv2.imwrite(str(folder / f"frame_{i}.png"), m.astype(np.uint8) * 255)
+    got, info = silhouettes(folder, _args("--fps", "25"), extract_params, 25.0, 144)
+    np.testing.assert_array_equal(got, masks)
+    assert info["silhouettes"] == "given"
+    save_masks(tmp_path / "m.npz", masks)
+    got, _ = silhouettes(tmp_path / "m.npz", _args("--height", "72"), extract_params, 25.0, 144)
+    assert got.shape == (12, 72, 90)
+    with pytest.raises(InputError, match="applies to videos"):
+        silhouettes(folder, _args("--background", "x.png"), extract_params, 25.0, 144)
