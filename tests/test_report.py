@@ -75,7 +75,9 @@ def test_every_cell_has_the_papers_number_beside_ours():
 
 
 def test_particle_sweeps_from_dvc_exp_show_fill_table_viii():
-    def node(name, particles, offset, dataset="synthetic", runs=1):
+    runs_now = _params()["tracking"]["runs"]
+
+    def node(name, particles, offset, dataset="synthetic", runs=runs_now):
         return {"rev": name, "name": name, "data": {
             "params": {"params.yaml": {"data": {"tracking": {"particles": particles, "runs": runs},
                                                 "dataset": {"name": dataset}}}},
@@ -84,13 +86,13 @@ def test_particle_sweeps_from_dvc_exp_show_fill_table_viii():
             {**node("main", 400, 0.0), "experiments": [
                 {"revs": [node("exp-a", 800, 0.2)], "name": "exp-a"},
                 {"revs": [node("exp-b", 2000, 0.3, dataset="weizmann")], "name": "exp-b"},
-                {"revs": [node("exp-c", 2000, 0.4, runs=3)], "name": "exp-c"}]}]
+                {"revs": [node("exp-c", 2000, 0.4, runs=runs_now + 1)], "name": "exp-c"}]}]
     recs = parse_experiments(json.loads(json.dumps(show)))
     assert [r["name"] for r in recs] == ["workspace", "main", "exp-a", "exp-b", "exp-c"]
     assert recs[2]["params"]["tracking"]["particles"] == 800 and set(recs[2]["metrics"]) == set(SETS)
     text = render_results(_metrics(), _params(), recs)
     t8 = _table(text, "VIII")
-    # neither the weizmann run nor the one of 3 tracker runs is mixed in
+    # neither the weizmann run nor the one of another tracker-run count is mixed in
     assert t8[2].split(" | ")[1:4] == ["38 / 60.0", "78 / 80.0", "82 / –"]
     t3 = _table(text, "III")
     assert t3[3] == "| (800) | 82 / 70.0 | 81 / 70.2 | 92 / 70.1 |"
