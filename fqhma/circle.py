@@ -37,6 +37,22 @@ CHAIN_SEGMENTS = {
 ID_COLUMNS = ("sequence_id", "subject", "activity", "environment")
 
 
+def tracker_runs(table) -> np.ndarray:
+    """The ``run`` column of a tracks, states or QNT table (``tracking.runs``) as int64; all 0 for a
+    table without one (written before there were runs: one run)."""
+    if "run" in table.columns:
+        return table["run"].to_numpy().astype(np.int64)
+    return np.zeros(len(table), np.int64)
+
+
+def sequence_run_codes(sequence_ids, runs) -> np.ndarray:
+    """One integer per row for each (sequence_id, run) pair, increasing in (sequence_id, run) order:
+    each tracker run of a sequence is a sequence of its own for what follows."""
+    seq_codes = np.unique(np.asarray(sequence_ids), return_inverse=True)[1].ravel()
+    runs = np.asarray(runs, np.int64)
+    return seq_codes * (int(runs.max(initial=0)) + 1) + runs
+
+
 @dataclass(frozen=True)
 class UnitCircle:
     """The fuzzy qualitative unit circle: ``r`` orientation and ``s`` translation states (eq. 3).
@@ -165,14 +181,11 @@ def quantize_arrays(tracks, skeleton: Skeleton, circle: UnitCircle) -> dict:
         raise ValueError(f"track table lacks columns {missing} needed for skeleton {skeleton.name!r}")
     seq = tracks["sequence_id"].to_numpy()
     frames = tracks["frame"].to_numpy().astype(np.int64)
-    runs = tracks["run"].to_numpy().astype(np.int64) if "run" in tracks.columns else np.zeros(len(seq), np.int64)
+    runs = tracker_runs(tracks)
     order = np.lexsort((frames, runs, seq))
     t = tracks.iloc[order]
     seq, frames, runs = seq[order], frames[order], runs[order]
-    # a tracker run of a sequence is a sequence of its own for the velocities
-    _, seq_codes = np.unique(np.stack([np.unique(seq, return_inverse=True)[1].ravel(), runs]), axis=1,
-                             return_inverse=True)
-    seq_codes = seq_codes.ravel()
+    seq_codes = sequence_run_codes(seq, runs)  # (the velocities stay within a run)
     dup = (seq_codes[1:] == seq_codes[:-1]) & (frames[1:] == frames[:-1])
     if np.any(dup):
         i = int(np.flatnonzero(dup)[0])
@@ -268,7 +281,7 @@ def quantize_track(tracks, skeleton, circle: UnitCircle):
     n, p = q["value"].shape
     t = tracks.iloc[q["frame_index"]]
     cols = {c: np.repeat(t[c].astype(str).to_numpy(), p) for c in ID_COLUMNS}
-    cols["run"] = np.repeat(t["run"].to_numpy().astype(np.int32) if "run" in t.columns else np.zeros(n, np.int32), p)
+    cols["run"] = np.repeat(tracker_runs(t).astype(np.int32), p)
     cols["frame"] = np.repeat(t["frame"].to_numpy().astype(np.int32), p)
     cols["part"] = np.tile(np.array([a for a, _ in q["parts"]], dtype=object), n)
     cols["component"] = np.tile(np.array([b for _, b in q["parts"]], dtype=object), n)

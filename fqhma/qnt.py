@@ -34,7 +34,7 @@ import json
 
 import numpy as np
 
-from fqhma.circle import UnitCircle
+from fqhma.circle import UnitCircle, sequence_run_codes, tracker_runs
 from fqhma.fuzzy import quantity_space
 from fqhma.skeleton import TWO_PI
 
@@ -233,13 +233,12 @@ def sequences_from_states(states, parts=None):
     pidx = pc.to_numpy(dtype=int)
     seq = states["sequence_id"].to_numpy().astype(str)
     frame = states["frame"].to_numpy().astype(np.int64)
-    run = states["run"].to_numpy().astype(np.int64) if "run" in states.columns else np.zeros(len(seq), np.int64)
+    run = tracker_runs(states)
     order = np.lexsort((pidx, frame, run, seq))
     seq, frame, pidx, run = seq[order], frame[order], pidx[order], run[order]
     P = len(parts)
     # one group per (sequence, tracker run), in that order
-    code = np.unique(seq, return_inverse=True)[1].ravel() * (int(run.max(initial=0)) + 1) + run
-    _, start, counts = np.unique(code, return_index=True, return_counts=True)
+    _, start, counts = np.unique(sequence_run_codes(seq, run), return_index=True, return_counts=True)
     uniq = seq[start]
     norm = states["normalized"].to_numpy(float)[order]
     velo = states["velocity"].to_numpy(float)[order]
@@ -559,8 +558,7 @@ def qnt_table(ids, X, features, info: dict):
     qarr = pa.ListArray.from_arrays(pa.array(np.arange(0, n * m * F + 1, m * F, dtype=np.int32)),
                                     pa.array(flat.ravel(), pa.float32()))
     cols = [pa.array(ids[c].astype(str).tolist(), pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
-    run = ids["run"].to_numpy() if "run" in ids.columns else np.zeros(n)
-    cols += [pa.array(run.astype(np.int32)), pa.array(ids["n_frames"].to_numpy().astype(np.int32)), qarr]
+    cols += [pa.array(tracker_runs(ids).astype(np.int32)), pa.array(ids["n_frames"].to_numpy().astype(np.int32)), qarr]
     return pa.Table.from_arrays(cols, schema=schema)
 
 
@@ -665,9 +663,13 @@ class QNTClassifier:
         d2 = np.einsum("ij,ij->i", q, q)[:, None] + self._sq[None, :] - 2.0 * cross
         return np.sqrt(np.maximum(d2, 0.0))
 
+    def class_distances(self, D) -> np.ndarray:
+        """``(..., n_classes)``: each class's least distance of ``D`` ``(..., n_templates)`` (as :meth:`distances`)."""
+        return np.minimum.reduceat(D, self._starts, axis=-1)
+
     def decision_function(self, X) -> np.ndarray:
         """Scores ``(n, n_classes)``: minus the distance to each class's nearest template."""
-        return -np.minimum.reduceat(self.distances(X), self._starts, axis=1)
+        return -self.class_distances(self.distances(X))
 
     def predict(self, X) -> np.ndarray:
         return self.classes_[np.argmax(self.decision_function(X), axis=1)]

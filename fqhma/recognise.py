@@ -18,10 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fqhma.circle import ID_COLUMNS
 from fqhma.qnt import QNTClassifier
-
-#: Track columns that identify a sequence (as in ``data/tracks.parquet``).
-ID_COLUMNS = ("sequence_id", "subject", "activity", "environment")
 
 
 def match_frame_rate(n_frames: int, fps: float, target_fps: float, tolerance: float = 0.05) -> np.ndarray:
@@ -137,12 +135,13 @@ def recognise(clf: QNTClassifier, templates, qnt: np.ndarray, threshold: float =
     the nearest template of all)."""
     q = np.asarray(qnt)
     q = q[None] if q.ndim == 2 else q
-    per_class = (-clf.decision_function(q)).mean(axis=0)
+    D_runs = clf.distances(q)  # (runs, templates)
+    per_class = clf.class_distances(D_runs).mean(axis=0)
     order = np.argsort(per_class, kind="stable")
     best = int(order[0])
     margin = float(per_class[order[1]] - per_class[best]) if len(order) > 1 else float("inf")
     # one run: the nearest template of all is the nearest class's (ties: the first of that class)
-    D = clf.distances(q).mean(axis=0)
+    D = D_runs.mean(axis=0)
     within = np.flatnonzero(clf.template_codes_ == best)
     k = int(clf.template_index_[within[np.argmin(D[within])]])
     row = templates.iloc[k]

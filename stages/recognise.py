@@ -301,6 +301,7 @@ def parse_args(argv):
 
 def run(cfg, args) -> int:
     from fqhma.io import write_json
+    from fqhma.circle import ID_COLUMNS
     from fqhma.recognise import novelty_threshold, recognise, sequence_qnt, track_quality, track_table
     from fqhma.tracking import TrackerParams, track_sequence
     from stages.extract import subtraction_params
@@ -343,7 +344,7 @@ def run(cfg, args) -> int:
             for r in range(tp["runs"]):  # tracking.runs, seeded as the track stage seeds them
                 out = track_sequence(masks, tracker, run_seed(tp["seed"], sid, r))
                 track = track_table(out, sid, skeleton)
-                if not np.isfinite(track.drop(columns=["sequence_id", "subject", "activity", "environment"])
+                if not np.isfinite(track.drop(columns=list(ID_COLUMNS))
                                    .to_numpy(float)).all():
                     raise InputError(f"{path}: the track has non-finite values")
                 tracks.append((out, track))
