@@ -191,3 +191,35 @@ def test_tracker_runs_are_ensembled(workdir, tmp_path, monkeypatch):
                    tmp_path / "data" / "qnt.parquet")
     with pytest.raises(ValueError, match="different tracker runs"):
         run(_cfg(), "t")
+
+
+def test_tracker_runs_reach_the_hmms_with_their_own_sequence(workdir, tmp_path):
+    """Each run's frame features go to its own sequence, in run order: run 1 of every sequence is here
+    the track of another sequence (a derangement), so a run attached to the wrong sequence, or runs
+    exchanged, would show (oracle: the one-run features of the sequence the rows came from)."""
+    import pandas as pd
+
+    from fqhma.baselines import frame_features
+    from stages.evaluate import _read_tracks
+
+    tracks = pd.read_parquet(workdir / "data" / "tracks.parquet")
+    ids = sorted(tracks["sequence_id"].unique())
+    donor = dict(zip(ids, ids[1:] + ids[:1]))  # run 1 of sequence i: the rows of the next one
+    per_seq = {i: g for i, g in tracks.groupby("sequence_id")}
+    run1 = []
+    for i in ids:
+        rows = per_seq[donor[i]].copy()
+        rows[["sequence_id", "subject", "activity", "environment"]] = per_seq[i][
+            ["sequence_id", "subject", "activity", "environment"]].iloc[0].to_numpy()
+        run1.append(rows.assign(run=1))
+    both = pd.concat([tracks.assign(run=0), *run1], ignore_index=True).sample(frac=1.0, random_state=0)
+    path = tmp_path / "tracks.parquet"
+    both.to_parquet(path, index=False)
+    for sides in ("tracked", "sorted"):
+        meta, feats = _read_tracks(path, "keep", sides)
+        assert sorted(meta["sequence_id"]) == ids
+        one = frame_features(tracks, sides=sides)
+        for i in ids:
+            assert len(feats[i]) == 2
+            np.testing.assert_array_equal(feats[i][0], one[i])
+            np.testing.assert_array_equal(feats[i][1], one[donor[i]])
