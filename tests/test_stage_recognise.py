@@ -119,6 +119,44 @@ def test_silhouettes_of_a_video_at_the_templates_rate_and_size(tmp_path, extract
         silhouettes(video, _args("--frames", "39:"), extract_params, 25.0, 144)
 
 
+def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp_path, extract_params):
+    """--background given a video: its median (the scene, the walker gone) repairs the median of a video
+    in which the body never leaves its place (there the median holds the body, and its silhouette
+    is lost); with extract.donors = 0 that is refused with the reason."""
+    from dataclasses import replace
+
+    from fqhma.silhouettes import iou
+    from fqhma.video import write_dib_avi
+    from stages.recognise import silhouettes
+
+    rng = np.random.default_rng(0)
+    T, H, W = 40, 144, 180
+    scene = np.clip(120 + 60 * rng.random((H // 8, W // 8, 3)), 0, 255).astype(np.uint8)  # a textured wall
+    scene = cv2.resize(scene, (W, H), interpolation=cv2.INTER_LINEAR)
+    walker = np.repeat(scene[None], T, axis=0)
+    for t in range(T):  # another person crossing the same scene
+        walker[t, 40:110, 10 + 3 * t:28 + 3 * t] = 30
+    still = np.repeat(scene[None], T, axis=0)
+    masks = np.zeros((T, H, W), bool)
+    for t in range(T):  # a body in place, one arm up and down
+        masks[t, 40:110, 80:98] = True
+        arm = 45 + int(20 * abs(np.sin(0.3 * t)))
+        masks[t, arm:arm + 25, 98:103] = True
+    still[masks] = 30
+    write_dib_avi(tmp_path / "still.avi", still, fps=25.0)
+    write_dib_avi(tmp_path / "walker.avi", walker, fps=25.0)
+    alone, info = silhouettes(tmp_path / "still.avi", _args(), extract_params, 25.0, 144)
+    assert info["silhouettes"] == "against the video's median background"
+    assert iou(alone, masks).mean() < 0.5  # the trunk is part of the median
+    m, info = silhouettes(tmp_path / "still.avi", _args("--background", str(tmp_path / "walker.avi")),
+                          extract_params, 25.0, 144)
+    assert info["silhouettes"] == f"against the video's median background repaired from {tmp_path / 'walker.avi'}"
+    assert iou(m, masks).mean() > 0.9
+    with pytest.raises(InputError, match="donors = 0"):
+        silhouettes(tmp_path / "still.avi", _args("--background", str(tmp_path / "walker.avi")),
+                    (replace(extract_params[0], donors=0), *extract_params[1:]), 25.0, 144)
+
+
 def test_silhouettes_of_a_mask_folder_and_file(tmp_path, extract_params):
     from fqhma.io import save_masks
     from stages.recognise import silhouettes
