@@ -188,7 +188,7 @@ qnt:
   angular_velocity_scale: 0.3
   hip_speed_scale: 0.25
   velocity_weight: 2.0
-  arm_velocity_weight: 0.0
+  arm_velocity_weight: 0.75
   hip_speed_weight: 4.0
   symmetry_weight: 3.0
   symmetry_joints:

@@ -35,13 +35,14 @@ angular_velocity_scale: 0.3
 hip_speed_scale: 0.25
 # velocity_weight: multiplies the angular-velocity features in the Euclidean metric; >= 0
 velocity_weight: 2.0
-# arm_velocity_weight: replaces velocity_weight for the arms' joints (shoulders, elbows); null = the same.
-# Their tracked velocities are mostly the tracker's noise (fast proposals, arms hidden by the trunk).
-# Chosen by leave-one-subject-out recognition on the synthetic N=400 tracks (as the other defaults):
-# arm weight 2 -> 1 -> 0.5 -> 0.25 -> 0: s1 90.7 -> 94.4 -> 96.3 -> 96.3 -> 96.3, s2 89.8 -> 91.7 -> 94.4
-# -> 95.4 -> 96.3, s3 86.7 -> 88.9 -> 91.1 -> 91.1 -> 91.1 (real Weizmann S2, same protocol, for
-# information: 59.1 -> 81.3 -> 84.1 -> 81.3 -> 81.3)
-arm_velocity_weight: 0.0
+# arm_velocity_weight: replaces velocity_weight for the arms' joints (shoulders, elbows); null = the same; >= 0.
+# Their tracked velocities carry much of the tracker's noise (fast proposals, arms hidden by the trunk), so they
+# weigh less than the legs'. Chosen on the synthetic N=400 tracks, tracker seeds 0-2, three runs, 50 permutations,
+# the mean of the nine cells s1/s2/s3 x 1/20/50 % training: weight 0 95.9, 0.25 96.1, 0.5 96.4, 0.75 96.6,
+# 1 96.4, 2 95.6 (at 50 %, s1/s2/s3: 0 98.0/99.1/98.6, 0.75 98.4/99.9/98.2). For information, real data, five
+# tracker seeds, 50 %: Weizmann S2 / all 10 0 -> 0.75: 96.7/97.2 -> 97.8/98.2 (wave1 89.6 -> 91.3, wave2 90.5
+# -> 95.6); KTH S1 81.2 -> 83.3. (With one tracker run and an earlier tracker, leave-one-subject-out, 0 was best.)
+arm_velocity_weight: 0.75
 # hip_speed_weight: multiplies the hip-speed feature (repeated on all m frames); >= 0
 hip_speed_weight: 4.0
 # symmetry_weight: > 0 appends per frame, for each of symmetry_joints, the circular distance between the two
