@@ -193,10 +193,11 @@ def test_tracker_runs_are_ensembled(workdir, tmp_path, monkeypatch):
         run(_cfg(), "t")
 
 
-def test_tracker_runs_reach_the_hmms_with_their_own_sequence(workdir, tmp_path):
-    """Each run's frame features go to its own sequence, in run order: run 1 of every sequence is here
-    the track of another sequence (a derangement), so a run attached to the wrong sequence, or runs
-    exchanged, would show (oracle: the one-run features of the sequence the rows came from)."""
+def test_read_tracks_gives_each_run_to_its_own_sequence(workdir, tmp_path):
+    """The HMMs' inputs (``_read_tracks``): each run's frame features go to its own sequence, in run
+    order. Run 1 of every sequence is here the track of another sequence (a derangement), so a run
+    attached to the wrong sequence, or runs exchanged, would show (oracle: the one-run features of the
+    sequence the rows came from)."""
     import pandas as pd
 
     from fqhma.baselines import frame_features

@@ -119,16 +119,28 @@ def test_silhouettes_of_a_video_at_the_templates_rate_and_size(tmp_path, extract
         silhouettes(video, _args("--frames", "39:"), extract_params, 25.0, 144)
 
 
-def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp_path, extract_params):
+@pytest.mark.parametrize("scale", [1, 2])
+def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp_path, extract_params, scale,
+                                                                            monkeypatch):
     """--background given a video: its median (the scene, the walker gone) repairs the median of a video
     in which the body never leaves its place (there the median holds the body, and its silhouette
-    is lost); with extract.donors = 0 that is refused with the reason."""
+    is lost), as the extract stage's donors do; with extract.donors = 0 that is refused with the reason.
+    ``scale`` 2: both videos twice the templates' height, brought down to it."""
     from dataclasses import replace
 
+    import fqhma.silhouettes
     from fqhma.silhouettes import iou
     from fqhma.video import write_dib_avi
     from stages.recognise import silhouettes
 
+    given = []
+    extract = fqhma.silhouettes.extract_silhouettes
+
+    def spy(frames, params, **kw):
+        given.append(kw.get("donors"))
+        return extract(frames, params, **kw)
+
+    monkeypatch.setattr(fqhma.silhouettes, "extract_silhouettes", spy)
     rng = np.random.default_rng(0)
     T, H, W = 40, 144, 180
     scene = np.clip(120 + 60 * rng.random((H // 8, W // 8, 3)), 0, 255).astype(np.uint8)  # a textured wall
@@ -143,15 +155,19 @@ def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp
         arm = 45 + int(20 * abs(np.sin(0.3 * t)))
         masks[t, arm:arm + 25, 98:103] = True
     still[masks] = 30
-    write_dib_avi(tmp_path / "still.avi", still, fps=25.0)
-    write_dib_avi(tmp_path / "walker.avi", walker, fps=25.0)
+    big = lambda v: np.repeat(np.repeat(v, scale, axis=1), scale, axis=2)  # noqa: E731
+    write_dib_avi(tmp_path / "still.avi", big(still), fps=25.0)
+    write_dib_avi(tmp_path / "walker.avi", big(walker), fps=25.0)
     alone, info = silhouettes(tmp_path / "still.avi", _args(), extract_params, 25.0, 144)
-    assert info["silhouettes"] == "against the video's median background"
-    assert iou(alone, masks).mean() < 0.5  # the trunk is part of the median
+    assert info["silhouettes"] == "against the video's median background" and given == [None]
+    assert alone.shape == masks.shape and iou(alone, masks).mean() < 0.5  # the trunk is part of the median
     m, info = silhouettes(tmp_path / "still.avi", _args("--background", str(tmp_path / "walker.avi")),
                           extract_params, 25.0, 144)
     assert info["silhouettes"] == f"against the video's median background repaired from {tmp_path / 'walker.avi'}"
-    assert iou(m, masks).mean() > 0.9
+    assert m.shape == masks.shape and iou(m, masks).mean() > 0.9
+    # the donor is the background video's median, at the frames' size
+    assert len(given) == 2 and len(given[1]) == 1 and given[1][0].shape == (H, W, 3)
+    assert np.abs(given[1][0].astype(float) - scene).mean() < 3.0
     with pytest.raises(InputError, match="donors = 0"):
         silhouettes(tmp_path / "still.avi", _args("--background", str(tmp_path / "walker.avi")),
                     (replace(extract_params[0], donors=0), *extract_params[1:]), 25.0, 144)

@@ -4,7 +4,8 @@ seed: 0                   # root seed; each sequence's seed is derived from it a
 runs: 3                   # tracker runs per sequence, each with its own seed (run 0: the one-run seed); every run is a template, a query's class distances are summed over its runs (QNT; the HMMs: log-likelihoods); 1 = the paper's one track
                           # (a choice of ours. Leave-one-subject-out nearest template, templates and queries of 1 -> 3 runs, synthetic tracker seeds 0-2 as the runs: s1/s2/s3 96.3/99.1/96.3 -> 98.1/100/100;
                           #  real, for information: Weizmann S2 95.5 -> 97.3, all 10 95.8 -> 98.4, KTH 73.3 -> 80.0. The pipeline, 50 permutations: synthetic seed 0 s1/s2/s3 97.3/99.0/94.2 -> 98.0/99.1/97.8;
-                          #  real, tracker seeds 0-4: Weizmann S2 96.2 -> 96.7, all 10 96.4 -> 97.2, KTH 71.2 -> 81.2 (the HMM 81.6/71.9/47.1 -> 90.9/85.6/51.9); costs 3 times the tracking)
+                          #  real, tracker seeds 0-4: Weizmann S2 96.2 -> 96.7, all 10 96.4 -> 97.2, KTH 71.2 -> 81.2 (the HMM 81.6/71.9/47.1 -> 90.9/85.6/51.9); costs 3 times the tracking;
+                          #  these QNT figures with qnt.arm_velocity_weight 0, before it became 0.75)
 n_jobs: 2                 # sequences tracked in parallel (results identical for any value)
 skeleton: full            # half (the paper's 5 DOF) | full (both arms and both legs)
 noise:                    # dynamics: constant velocity + Gaussian noise (std per frame)
