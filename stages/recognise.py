@@ -6,7 +6,8 @@ Each input is one person doing one activity: a video (any format OpenCV decodes)
 (``.npz`` as ``data/silhouettes/`` holds them) or a folder of mask images (one per frame, in name
 order, foreground non-zero). It goes the pipeline's way with the configuration of ``params.yaml``
 (``FQHMA_PARAMS``; the same ``extract.*``, ``tracking.*``, ``circle.*`` and ``qnt.*`` that built the
-templates): background subtraction, condensation tracking, quantisation, its QNT; then the nearest
+templates): background subtraction, condensation tracking (``tracking.runs`` times, the runs in
+parallel over ``tracking.n_jobs`` processes), quantisation, its QNT; then the nearest
 of the templates in ``data/qnt.parquet`` (those of ``--set``'s activities and training environments,
 else all). Before any work it asks DVC whether ``data/qnt.parquet`` is up to date with the
 configuration and the code (``--allow-stale`` goes on regardless).
@@ -299,15 +300,33 @@ def parse_args(argv):
     return a
 
 
+def _track_run(job):
+    """Worker: one tracker run of a query (masks, tracker params dict, seed) -> column dict."""
+    from fqhma.tracking import TrackerParams, track_sequence
+
+    masks, params, seed = job
+    return track_sequence(masks, TrackerParams.from_dict(params), seed)
+
+
+def track_runs(masks: np.ndarray, tp: dict, sequence_id: str, pool=None) -> list[dict]:
+    """The ``tracking.runs`` tracks of one query, seeded as the track stage seeds its runs
+    (``tp``: :func:`stages.track.tracking_params`); in ``pool``'s processes when one is given (the same
+    tracks: each run is a function of its seed only)."""
+    from stages.track import run_seed
+
+    jobs = [(masks, tp["params"], run_seed(tp["seed"], sequence_id, r)) for r in range(tp["runs"])]
+    return list(pool.map(_track_run, jobs) if pool is not None and len(jobs) > 1 else map(_track_run, jobs))
+
+
 def run(cfg, args) -> int:
     from fqhma.io import write_json
     from fqhma.circle import ID_COLUMNS
     from fqhma.recognise import novelty_threshold, recognise, sequence_qnt, track_quality, track_table
-    from fqhma.tracking import TrackerParams, track_sequence
+    from fqhma.tracking import TrackerParams
     from stages.extract import subtraction_params
     from stages.qnt import qnt_params
     from stages.quantize import circle_params
-    from stages.track import run_seed, tracking_params
+    from stages.track import tracking_params
 
     extract = subtraction_params(cfg)
     tp = tracking_params(cfg)
@@ -329,6 +348,12 @@ def run(cfg, args) -> int:
     threshold = novelty_threshold(clf, ids["subject"].to_numpy())
     tracker = TrackerParams.from_dict(tp["params"])
     log.info("templates: %d of %d classes (%s) from %s", len(ids), len(clf.classes_), ", ".join(clf.classes_), QNT)
+    pool = None
+    if tp["n_jobs"] > 1 and tp["runs"] > 1:  # a query's runs in parallel (tracking.n_jobs); the same tracks
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        pool = ProcessPoolExecutor(max_workers=min(tp["n_jobs"], tp["runs"]), mp_context=mp.get_context("spawn"))
     answers, failed = [], 0
     for path in args.inputs:
         sid = args.sequence_id or path.stem
@@ -341,8 +366,7 @@ def run(cfg, args) -> int:
                 raise InputError(f"{path}: no silhouette in any frame ({sinfo['silhouettes']}): a person who stays "
                                  "in place is part of the median background; give --background")
             tracks, qs = [], []
-            for r in range(tp["runs"]):  # tracking.runs, seeded as the track stage seeds them
-                out = track_sequence(masks, tracker, run_seed(tp["seed"], sid, r))
+            for out in track_runs(masks, tp, sid, pool):
                 track = track_table(out, sid, skeleton)
                 if not np.isfinite(track.drop(columns=list(ID_COLUMNS))
                                    .to_numpy(float)).all():
@@ -384,6 +408,8 @@ def run(cfg, args) -> int:
                 "file": str(QNT), "set": args.set_name, "n": int(len(ids)), "classes": [str(c) for c in clf.classes_],
                 "excluded_subjects": list(args.exclude_subject), "fps": fps, "height": height,
                 "runs": int(tp["runs"])}, "answers": answers}))
+    if pool is not None:
+        pool.shutdown()
     return 2 if failed else 0
 
 

@@ -177,9 +177,10 @@ def test_recognise_refuses_stale_templates(repo):
 def test_tracker_runs_rerun_track_and_reach_the_recogniser(repo, tmp_path):
     """tracking.runs = 2: track and what follows rerun; evaluate ensembles the runs; the recogniser tracks
     its query twice, seeded as the track stage seeds the runs, so a dataset video matches its own
-    templates in both runs (class distance 0)."""
+    templates in both runs (class distance 0). With tracking.n_jobs = 2 (no stage depends on it) the
+    track stage and the recogniser track in two processes."""
     path, env, _ = repo
-    ran = _ran(_exp(path, env, "tracking.runs=2"))
+    ran = _ran(_exp(path, env, "tracking.runs=2", "tracking.n_jobs=2"))
     assert "track" in ran and not {"synthesize", "extract"} & ran
     assert json.loads((path / "metrics" / "s1.json").read_text())["tracker_runs"] == 2
     out = tmp_path / "r.json"

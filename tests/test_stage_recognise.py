@@ -190,3 +190,35 @@ def test_silhouettes_of_a_mask_folder_and_file(tmp_path, extract_params):
     assert got.shape == (12, 72, 90)
     with pytest.raises(InputError, match="applies to videos"):
         silhouettes(folder, _args("--background", "x.png"), extract_params, 25.0, 144)
+
+
+def test_a_querys_runs_tracked_in_parallel_are_the_serial_ones():
+    """track_runs: the tracking.runs tracks of a query, seeded as the track stage seeds them (run r of
+    sequence q is stages.track.run_seed(seed, q, r)); in a process pool they come out the same, in order."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    from omegaconf import OmegaConf
+
+    from fqhma.tracking import TrackerParams, track_sequence
+    from stages.recognise import track_runs
+    from stages.track import run_seed, tracking_params
+    from tests.conftest import ROOT
+
+    cfg = OmegaConf.load(ROOT / "params.yaml")
+    cfg.tracking.particles, cfg.tracking.runs = 40, 3
+    cfg.tracking.init.samples, cfg.tracking.init.rounds = 200, 1
+    tp = tracking_params(cfg)
+    _, _, masks, _ = _scene(T=6)
+    serial = track_runs(masks, tp, "q")
+    assert len(serial) == 3
+    direct = track_sequence(masks, TrackerParams.from_dict(tp["params"]), run_seed(tp["seed"], "q", 2))
+    for k in direct:
+        np.testing.assert_array_equal(serial[2][k], direct[k])
+    assert not np.array_equal(serial[0]["tx"], serial[1]["tx"])  # the runs differ
+    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
+        parallel = track_runs(masks, tp, "q", pool)
+    for a, b in zip(serial, parallel, strict=True):
+        assert a.keys() == b.keys()
+        for k in a:
+            np.testing.assert_array_equal(a[k], b[k])
