@@ -146,7 +146,8 @@ def median_background(frames, max_frames: int = 300) -> np.ndarray:
 def register_background(donor, target):
     """Register ``donor`` (H, W, 3) onto ``target``: identity when the grey images already agree
     (median difference < 2 grey levels), else ECC affine at half resolution refined at full resolution
-    without the 15 % of pixels that disagree most; then a least-squares gain and offset per channel over
+    without the 15 % of pixels that disagree most (an image under 2 x :data:`ECC_MIN_SIDE` px: both at
+    full resolution); then a least-squares gain and offset per channel over
     the better-agreeing 60 % of the pixels.
 
     Returns ``(warped float32 (H, W, 3), ecc correlation)``; correlation -1 when ECC fails.
@@ -176,31 +177,57 @@ def register_background(donor, target):
     return out, float(cc)
 
 
+#: Least side (px) of the half-resolution image of :func:`_ecc`'s coarse pass; a smaller image is
+#: registered at full resolution only.
+ECC_MIN_SIDE = 48
+
+
 def _ecc(donor, g_d, g_t, warp):
     """ECC affine registration of grey ``g_d`` onto ``g_t``; returns (warped donor, correlation)."""
     import cv2
 
     h, w = g_t.shape
-    try:
-        # coarse at half resolution (ECC costs per pixel and iteration), then refined at full resolution
-        # without the 15 % of pixels that disagree most (the target's own person)
-        small = (max(w // 2, 8), max(h // 2, 8))
-        cc, warp = cv2.findTransformECC(cv2.resize(g_t, small, interpolation=cv2.INTER_AREA),
-                                        cv2.resize(g_d, small, interpolation=cv2.INTER_AREA), warp,
-                                        cv2.MOTION_AFFINE,
-                                        (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-4), None, 3)
-        warp[:, 2] *= 2.0
-        g_w = cv2.warpAffine(g_d, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
-                             borderMode=cv2.BORDER_REPLICATE)
-        res = cv2.GaussianBlur(np.abs(g_w - g_t), (0, 0), 2.0)
-        mask = (res <= np.percentile(res, 85)).astype(np.uint8)
-        cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE,
-                                        (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 25, 1e-4), mask, 5)
-    except cv2.error:
-        return None, -1.0
+    crit = cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT
+    if min(h, w) >= 2 * ECC_MIN_SIDE:
+        try:
+            # coarse at half resolution (ECC costs per pixel and iteration), then refined at full
+            # resolution without the 15 % of pixels that disagree most (the target's own person)
+            small = (w // 2, h // 2)
+            cc, warp = cv2.findTransformECC(cv2.resize(g_t, small, interpolation=cv2.INTER_AREA),
+                                            cv2.resize(g_d, small, interpolation=cv2.INTER_AREA), warp,
+                                            cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
+            warp[:, 2] *= 2.0
+            cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 25, 1e-4),
+                                            _agreeing(g_d, g_t, warp), 5)
+        except cv2.error:
+            return None, -1.0
+    else:
+        # a small image (the recogniser at a small --height): both passes at full resolution with the
+        # narrower smoothing (at 36 x 45 px the coarse pass, and at 48 x 64 the 5 px smoothing, do not
+        # converge); the first pass's warp stands when the refinement does not converge
+        try:
+            cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
+        except cv2.error:
+            return None, -1.0
+        try:
+            cc, warp = cv2.findTransformECC(g_t, g_d, warp.copy(), cv2.MOTION_AFFINE, (crit, 25, 1e-4),
+                                            _agreeing(g_d, g_t, warp), 3)
+        except cv2.error:
+            pass
     out = cv2.warpAffine(donor, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
                          borderMode=cv2.BORDER_REPLICATE)
     return out, float(cc)
+
+
+def _agreeing(g_d, g_t, warp) -> np.ndarray:
+    """uint8 mask of the 85 % of pixels where ``g_d`` warped by ``warp`` agrees best with ``g_t``."""
+    import cv2
+
+    h, w = g_t.shape
+    g_w = cv2.warpAffine(g_d, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_REPLICATE)
+    res = cv2.GaussianBlur(np.abs(g_w - g_t), (0, 0), 2.0)
+    return (res <= np.percentile(res, 85)).astype(np.uint8)
 
 
 def repair_background(background, donors, params: SubtractionParams = SubtractionParams()):

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fqhma.silhouettes import (SubtractionParams, _fill_small_holes, extract_silhouettes, iou, load_masks,
-                               median_background, motion_span, register_background, repair_background,
-                               save_masks, segment)
+from fqhma.silhouettes import (ECC_MIN_SIDE, SubtractionParams, _fill_small_holes, extract_silhouettes, iou,
+                               load_masks, median_background, motion_span, register_background,
+                               repair_background, save_masks, segment)
 from tests._scenes import render
 
 P = SubtractionParams()
@@ -151,6 +151,24 @@ def test_registration_recovers_shift_and_gain():
     inner = (slice(8, -8), slice(8, -8))
     assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
     assert register_background(ba, bb[:-1])[1] == -1.0
+
+
+@pytest.mark.parametrize("scale", [0.75, 0.5])
+def test_registration_of_small_images(scale):
+    """Backgrounds brought down to 72 x 96 and 48 x 64 px (the recogniser at a small --height): the
+    half-resolution pass would be under ECC_MIN_SIDE px, so both passes run at full resolution, and the
+    shift and gain are still recovered (the half-resolution pass does not converge there)."""
+    import cv2
+
+    a, _ = render("walk", t=25, seed=8)
+    b, _ = render("walk", t=25, seed=9, shift=(2, -3), gain=1.1)
+    size = (round(a.shape[2] * scale), round(a.shape[1] * scale))
+    ba, bb = (cv2.resize(median_background(v), size, interpolation=cv2.INTER_AREA) for v in (a, b))
+    assert min(ba.shape[:2]) < 2 * ECC_MIN_SIDE
+    warped, cc = register_background(ba, bb)
+    assert cc > 0.8
+    inner = (slice(6, -6), slice(6, -6))
+    assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
 
 
 def test_stationary_person_needs_donors():
