@@ -146,8 +146,9 @@ def median_background(frames, max_frames: int = 300) -> np.ndarray:
 def register_background(donor, target):
     """Register ``donor`` (H, W, 3) onto ``target``: identity when the grey images already agree
     (median difference < 2 grey levels), else ECC affine at half resolution refined at full resolution
-    without the 15 % of pixels that disagree most (an image under 2 x :data:`ECC_MIN_SIDE` px: both at
-    full resolution); then a least-squares gain and offset per channel over
+    without the 15 % of pixels that disagree most (an image with a side under 2 x :data:`ECC_MIN_SIDE` px:
+    both passes at full resolution with 3 px smoothing, and the first pass's warp stands when the second
+    does not converge); then a least-squares gain and offset per channel over
     the better-agreeing 60 % of the pixels.
 
     Returns ``(warped float32 (H, W, 3), ecc correlation)``; correlation -1 when ECC fails.
@@ -203,8 +204,9 @@ def _ecc(donor, g_d, g_t, warp):
             return None, -1.0
     else:
         # a small image (the recogniser at a small --height): both passes at full resolution with the
-        # narrower smoothing (at 36 x 45 px the coarse pass, and at 48 x 64 the 5 px smoothing, do not
-        # converge); the first pass's warp stands when the refinement does not converge
+        # narrower smoothing (on test scenes the half-resolution pass failed at 36 x 45 and 24 x 32 px, and
+        # 5 px smoothing at 48 x 64); the first pass's warp stands when the refinement does not converge
+        # (findTransformECC changes the warp it is given, hence the copy)
         try:
             cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
         except cv2.error:

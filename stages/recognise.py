@@ -319,6 +319,8 @@ def track_runs(masks: np.ndarray, tp: dict, sequence_id: str, pool=None) -> list
 
 
 def run(cfg, args) -> int:
+    from concurrent.futures.process import BrokenProcessPool
+
     from fqhma.io import write_json
     from fqhma.circle import ID_COLUMNS
     from fqhma.recognise import novelty_threshold, recognise, sequence_qnt, track_quality, track_table
@@ -355,61 +357,73 @@ def run(cfg, args) -> int:
 
         pool = ProcessPoolExecutor(max_workers=min(tp["n_jobs"], tp["runs"]), mp_context=mp.get_context("spawn"))
     answers, failed = [], 0
-    for path in args.inputs:
-        sid = args.sequence_id or path.stem
-        try:
-            if not path.exists():
-                raise InputError(f"{path}: no such file or folder")
-            masks, sinfo = silhouettes(path, args, extract, fps, height)
-            seen = int((masks.reshape(len(masks), -1).sum(1) >= tracker.min_area).sum())
-            if seen == 0:
-                raise InputError(f"{path}: no silhouette in any frame ({sinfo['silhouettes']}): a person who stays "
-                                 "in place is part of the median background; give --background")
-            tracks, qs = [], []
-            for out in track_runs(masks, tp, sid, pool):
-                track = track_table(out, sid, skeleton)
-                if not np.isfinite(track.drop(columns=list(ID_COLUMNS))
-                                   .to_numpy(float)).all():
-                    raise InputError(f"{path}: the track has non-finite values")
-                tracks.append((out, track))
-                qs.append(sequence_qnt(track, skeleton, circle, qnt)[0])
-            res = recognise(clf, ids, np.stack(qs), threshold)
-            out, track = tracks[0]
-            quality, warn = track_quality(out)  # of the first run
-            quality["runs"] = len(qs)
-            if res.novel:
-                warn.append(f"unlike every template: nearest at {res.distances[res.activity]:.3g}, beyond the "
-                            f"templates' own {threshold:.3g} (the activity may be none of {', '.join(clf.classes_)})")
-            res.warnings = warn
-            if args.sheet is not None:
-                from fqhma.visualize import track_contact_sheet, write_png
+    try:
+        for path in args.inputs:
+            sid = args.sequence_id or path.stem
+            try:
+                if not path.exists():
+                    raise InputError(f"{path}: no such file or folder")
+                masks, sinfo = silhouettes(path, args, extract, fps, height)
+                seen = int((masks.reshape(len(masks), -1).sum(1) >= tracker.min_area).sum())
+                if seen == 0:
+                    raise InputError(f"{path}: no silhouette in any frame ({sinfo['silhouettes']}): a person who stays "
+                                     "in place is part of the median background; give --background")
+                tracks, qs = [], []
+                try:
+                    outs = track_runs(masks, tp, sid, pool)
+                except BrokenProcessPool:  # a worker died (out of memory?): serially from here on
+                    log.warning("%s: a tracker process died; the runs are tracked one after another from here on",
+                                path)
+                    pool.shutdown(cancel_futures=True)
+                    pool = None
+                    outs = track_runs(masks, tp, sid)
+                for out in outs:
+                    track = track_table(out, sid, skeleton)
+                    if not np.isfinite(track.drop(columns=list(ID_COLUMNS))
+                                       .to_numpy(float)).all():
+                        raise InputError(f"{path}: the track has non-finite values")
+                    tracks.append((out, track))
+                    qs.append(sequence_qnt(track, skeleton, circle, qnt)[0])
+                res = recognise(clf, ids, np.stack(qs), threshold)
+                out, track = tracks[0]
+                quality, warn = track_quality(out)  # of the first run
+                quality["runs"] = len(qs)
+                if res.novel:
+                    warn.append(f"unlike every template: nearest at {res.distances[res.activity]:.3g}, beyond the "
+                                f"templates' own {threshold:.3g} (the activity may be none of "
+                                f"{', '.join(clf.classes_)})")
+                res.warnings = warn
+                if args.sheet is not None:
+                    from fqhma.visualize import track_contact_sheet, write_png
 
-                args.sheet.mkdir(parents=True, exist_ok=True)
-                write_png(args.sheet / f"{sid}.png", track_contact_sheet(
-                    masks, track, skeleton, width_scale=tracker.likelihood.width_scale, title=sid))
-            ans = {"input": str(path), "sequence_id": sid, **res.as_dict(), **quality, **sinfo}
-            nxt = sorted(res.distances.items(), key=lambda kv: kv[1])[1:2]
-            print(f"{path}: {res.activity} (nearest {res.nearest['sequence_id']} at {res.nearest['distance']:.3g}"
-                  + (f"; next {nxt[0][0]} at {nxt[0][1]:.3g}" if nxt else "") + ")"
-                  + "".join(f"\n  warning: {w}" for w in warn), flush=True)
-        except (InputError, ValueError, FileNotFoundError) as e:
-            failed += 1
-            log.error("%s", e)
-            ans = {"input": str(path), "sequence_id": sid, "error": str(e)}
-        except Exception as e:  # anything else about this input (unreadable folder, decoder, memory): go on
-            failed += 1
-            log.debug("%s", path, exc_info=True)
-            msg = f"{path}: {type(e).__name__}: {e}"
-            log.error("%s", msg)
-            ans = {"input": str(path), "sequence_id": sid, "error": msg}
-        answers.append(ans)
-        if args.out is not None:  # after every input: what is done is not lost
-            write_json(args.out, _finite({"templates": {
-                "file": str(QNT), "set": args.set_name, "n": int(len(ids)), "classes": [str(c) for c in clf.classes_],
-                "excluded_subjects": list(args.exclude_subject), "fps": fps, "height": height,
-                "runs": int(tp["runs"])}, "answers": answers}))
-    if pool is not None:
-        pool.shutdown()
+                    args.sheet.mkdir(parents=True, exist_ok=True)
+                    write_png(args.sheet / f"{sid}.png", track_contact_sheet(
+                        masks, track, skeleton, width_scale=tracker.likelihood.width_scale, title=sid))
+                ans = {"input": str(path), "sequence_id": sid, **res.as_dict(), **quality, **sinfo}
+                nxt = sorted(res.distances.items(), key=lambda kv: kv[1])[1:2]
+                print(f"{path}: {res.activity} (nearest {res.nearest['sequence_id']} at {res.nearest['distance']:.3g}"
+                      + (f"; next {nxt[0][0]} at {nxt[0][1]:.3g}" if nxt else "") + ")"
+                      + "".join(f"\n  warning: {w}" for w in warn), flush=True)
+            except (InputError, ValueError, FileNotFoundError) as e:
+                failed += 1
+                log.error("%s", e)
+                ans = {"input": str(path), "sequence_id": sid, "error": str(e)}
+            except Exception as e:  # anything else about this input (unreadable folder, decoder, memory): go on
+                failed += 1
+                log.debug("%s", path, exc_info=True)
+                msg = f"{path}: {type(e).__name__}: {e}"
+                log.error("%s", msg)
+                ans = {"input": str(path), "sequence_id": sid, "error": msg}
+            answers.append(ans)
+            if args.out is not None:  # after every input: what is done is not lost
+                write_json(args.out, _finite({"templates": {
+                    "file": str(QNT), "set": args.set_name, "n": int(len(ids)),
+                    "classes": [str(c) for c in clf.classes_],
+                    "excluded_subjects": list(args.exclude_subject), "fps": fps, "height": height,
+                    "runs": int(tp["runs"])}, "answers": answers}))
+    finally:  # (also when an error escapes the loop)
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
     return 2 if failed else 0
 
 

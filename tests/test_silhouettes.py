@@ -153,12 +153,25 @@ def test_registration_recovers_shift_and_gain():
     assert register_background(ba, bb[:-1])[1] == -1.0
 
 
-@pytest.mark.parametrize("scale", [0.75, 0.5])
-def test_registration_of_small_images(scale):
-    """Backgrounds brought down to 72 x 96 and 48 x 64 px (the recogniser at a small --height): the
-    half-resolution pass would be under ECC_MIN_SIDE px, so both passes run at full resolution, and the
-    shift and gain are still recovered (the half-resolution pass does not converge there)."""
+@pytest.mark.parametrize("scale, refine_fails", [(0.75, False), (0.5, False), (0.5, True)])
+def test_registration_of_small_images(scale, refine_fails, monkeypatch):
+    """Backgrounds brought down to 72 x 96 and 48 x 64 px (the recogniser at a small --height): a side's
+    half would be under ECC_MIN_SIDE px, so both ECC passes run at full resolution, and the shift and gain
+    are still recovered (at 48 x 64 the half-resolution pass, as before, does not). When the refinement
+    does not converge, the first pass's warp stands."""
     import cv2
+
+    if refine_fails:
+        ecc, calls = cv2.findTransformECC, []
+
+        def second_fails(*a, **k):
+            calls.append(1)
+            if len(calls) == 2:
+                a[2][:] = 0.0  # (OpenCV changes the warp in place before it gives up)
+                raise cv2.error("did not converge")
+            return ecc(*a, **k)
+
+        monkeypatch.setattr(cv2, "findTransformECC", second_fails)
 
     a, _ = render("walk", t=25, seed=8)
     b, _ = render("walk", t=25, seed=9, shift=(2, -3), gain=1.1)
@@ -169,6 +182,8 @@ def test_registration_of_small_images(scale):
     assert cc > 0.8
     inner = (slice(6, -6), slice(6, -6))
     assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
+    if refine_fails:
+        assert len(calls) == 2
 
 
 def test_stationary_person_needs_donors():

@@ -216,8 +216,19 @@ def test_a_querys_runs_tracked_in_parallel_are_the_serial_ones():
     for k in direct:
         np.testing.assert_array_equal(serial[2][k], direct[k])
     assert not np.array_equal(serial[0]["tx"], serial[1]["tx"])  # the runs differ
+    calls = []
+
+    class Spy:  # the pool's map, counted
+        def __init__(self, pool):
+            self.pool = pool
+
+        def map(self, fn, jobs):
+            calls.append(len(jobs))
+            return self.pool.map(fn, jobs)
+
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
-        parallel = track_runs(masks, tp, "q", pool)
+        parallel = track_runs(masks, tp, "q", Spy(pool))
+    assert calls == [3]
     for a, b in zip(serial, parallel, strict=True):
         assert a.keys() == b.keys()
         for k in a:
