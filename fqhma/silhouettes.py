@@ -189,33 +189,30 @@ def _ecc(donor, g_d, g_t, warp):
 
     h, w = g_t.shape
     crit = cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT
-    if min(h, w) >= 2 * ECC_MIN_SIDE:
-        try:
-            # coarse at half resolution (ECC costs per pixel and iteration), then refined at full
-            # resolution without the 15 % of pixels that disagree most (the target's own person)
-            small = (w // 2, h // 2)
-            cc, warp = cv2.findTransformECC(cv2.resize(g_t, small, interpolation=cv2.INTER_AREA),
-                                            cv2.resize(g_d, small, interpolation=cv2.INTER_AREA), warp,
+    # coarse at half resolution (ECC costs per pixel and iteration), then refined at full resolution
+    # without the 15 % of pixels that disagree most (the target's own person). A small image (the
+    # recogniser at a small --height) has both passes at full resolution with the narrower smoothing (on
+    # test scenes the half-resolution pass failed at 36 x 45 and 24 x 32 px, and 5 px smoothing at
+    # 48 x 64), and its first pass's warp stands when the refinement does not converge
+    # (findTransformECC changes the warp it is given, hence the copy)
+    small = min(h, w) < 2 * ECC_MIN_SIDE
+    try:
+        if small:
+            cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
+        else:
+            half = (w // 2, h // 2)
+            cc, warp = cv2.findTransformECC(cv2.resize(g_t, half, interpolation=cv2.INTER_AREA),
+                                            cv2.resize(g_d, half, interpolation=cv2.INTER_AREA), warp,
                                             cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
             warp[:, 2] *= 2.0
-            cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 25, 1e-4),
-                                            _agreeing(g_d, g_t, warp), 5)
-        except cv2.error:
+    except cv2.error:
+        return None, -1.0
+    try:
+        cc, warp = cv2.findTransformECC(g_t, g_d, warp.copy(), cv2.MOTION_AFFINE, (crit, 25, 1e-4),
+                                        _agreeing(g_d, g_t, warp), 3 if small else 5)
+    except cv2.error:
+        if not small:
             return None, -1.0
-    else:
-        # a small image (the recogniser at a small --height): both passes at full resolution with the
-        # narrower smoothing (on test scenes the half-resolution pass failed at 36 x 45 and 24 x 32 px, and
-        # 5 px smoothing at 48 x 64); the first pass's warp stands when the refinement does not converge
-        # (findTransformECC changes the warp it is given, hence the copy)
-        try:
-            cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
-        except cv2.error:
-            return None, -1.0
-        try:
-            cc, warp = cv2.findTransformECC(g_t, g_d, warp.copy(), cv2.MOTION_AFFINE, (crit, 25, 1e-4),
-                                            _agreeing(g_d, g_t, warp), 3)
-        except cv2.error:
-            pass
     out = cv2.warpAffine(donor, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
                          borderMode=cv2.BORDER_REPLICATE)
     return out, float(cc)
