@@ -154,6 +154,10 @@ class PriorParams:
     elbow: float | None = 2.0      # rad: free elbow flexion
     scale: float = 0.25            # rad of excess that costs one nat
     shoulder_tilt: float = 1.0     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
+    #: nats two raised arms pay lying on one another (:func:`arm_overlap`, 0 apart to 1 one on the
+    #: other): two model arms on one silhouette arm explain it as well as one does, while the other
+    #: silhouette arm, hanging in front of the trunk, needs no model arm of its own
+    arm_exclusion: float = 1.0
 
     def __post_init__(self):
         for k in ("hip", "knee", "shoulder", "elbow"):
@@ -164,6 +168,8 @@ class PriorParams:
             raise ValueError(f"tracking.prior.shoulder_tilt = {self.shoulder_tilt!r} must be >= 0 (nats)")
         if not (np.isfinite(self.scale) and self.scale > 0):
             raise ValueError(f"tracking.prior.scale = {self.scale!r} must be > 0 rad")
+        if not (np.isfinite(self.arm_exclusion) and self.arm_exclusion >= 0):
+            raise ValueError(f"tracking.prior.arm_exclusion = {self.arm_exclusion!r} must be >= 0 (nats)")
 
 
 #: The angle each prior joint's deviation is measured from: hanging down / straight.
@@ -352,6 +358,68 @@ def _log_prior_kernel(X, index, rest, free, tilt, scale, out):
         out[p] = acc
 
 
+#: Points along an arm (fractions of the upper arm from the shoulder, then of the forearm from the
+#: elbow) at which :func:`arm_overlap` looks for the other arm; the upper arm's first half is left
+#: out, as both arms start at the shoulder.
+_OVERLAP_U = np.array([0.5, 0.75, 1.0]), np.array([0.25, 0.5, 0.75, 1.0])
+
+
+@nb.njit(cache=True)
+def _point_segment_distance(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    n = dx * dx + dy * dy
+    t = ((px - ax) * dx + (py - ay) * dy) / n if n > 0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    ex, ey = px - (ax + t * dx), py - (ay + t * dy)
+    return np.sqrt(ex * ex + ey * ey)
+
+
+@nb.njit(cache=True)
+def _arm_overlap_kernel(caps, arms, u_upper, u_fore, out):
+    """:func:`arm_overlap` into ``out`` (P,); ``arms`` = capsule rows (upper arm, forearm, upper arm 2, forearm 2)."""
+    n = u_upper.shape[0] + u_fore.shape[0]
+    for p in range(caps.shape[0]):
+        acc = 0.0
+        for side in range(2):
+            a0, a1 = arms[2 * side], arms[2 * side + 1]        # this arm's capsules
+            b0, b1 = arms[2 - 2 * side], arms[3 - 2 * side]    # the other's
+            for k in range(n):
+                c = a0 if k < u_upper.shape[0] else a1
+                u = u_upper[k] if k < u_upper.shape[0] else u_fore[k - u_upper.shape[0]]
+                px = caps[p, c, 0] + u * (caps[p, c, 2] - caps[p, c, 0])
+                py = caps[p, c, 1] + u * (caps[p, c, 3] - caps[p, c, 1])
+                # only above the shoulders (along the trunk, hip -> shoulder = capsule 0): arms hang
+                # together in a side view, two raised arms on one another are the tracker's mistake
+                if ((px - caps[p, 0, 2]) * (caps[p, 0, 2] - caps[p, 0, 0])
+                        + (py - caps[p, 0, 3]) * (caps[p, 0, 3] - caps[p, 0, 1])) <= 0.0:
+                    continue
+                best = 0.0
+                for b in (b0, b1):
+                    d = _point_segment_distance(px, py, caps[p, b, 0], caps[p, b, 1], caps[p, b, 2], caps[p, b, 3])
+                    reach = caps[p, c, 4] + caps[p, b, 4]
+                    if reach > 0:
+                        best = max(best, 1.0 - d / reach)
+                acc += best
+        out[p] = acc / (2 * n)
+
+
+def arm_overlap(caps: np.ndarray, skeleton: sk.Skeleton) -> np.ndarray:
+    """How much two arms lie on one another (P,), from capsules ``(P, C, 5)`` of
+    :func:`fqhma.likelihood.state_capsules`: at points along each arm (``_OVERLAP_U``), one minus
+    the distance to the other arm's centre line over the two capsules' radii summed (0 when they
+    do not touch), averaged over the points of both arms. 1: the arms coincide. 0 for a skeleton
+    with one arm."""
+    caps = np.ascontiguousarray(caps, dtype=np.float64)
+    out = np.zeros(caps.shape[0])
+    layout = sk.capsules(skeleton)
+    if skeleton.name != "full":
+        return out
+    arms = np.array([layout.index(c) for c in (("upper_arm", "S", "E"), ("forearm", "E", "W"),
+                                               ("upper_arm", "S", "E2"), ("forearm", "E2", "W2"))], np.int64)
+    _arm_overlap_kernel(caps, arms, *_OVERLAP_U, out)
+    return out
+
+
 @dataclass(frozen=True)
 class BodyShape:
     """A body's size: height (px; segment lengths from fqhma.skeleton.PROPORTIONS) and the scales of
@@ -456,6 +524,8 @@ class BodyModel:
         out = np.empty(X.shape[0])
         _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
                           float(self.params.prior.scale), out)
+        if self.params.prior.arm_exclusion > 0:
+            out -= self.params.prior.arm_exclusion * arm_overlap(self.capsules(X), self.skeleton)
         return out
 
     def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame) -> np.ndarray:

@@ -81,6 +81,7 @@ def tracking_params(cfg) -> dict:
         require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
                 "null or a number in [0, pi] (rad)")
     require(cfg, "tracking.prior.shoulder_tilt", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
+    require(cfg, "tracking.prior.arm_exclusion", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
     require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
     require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
     require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")

@@ -437,6 +437,96 @@ def test_log_prior_equals_its_numpy_formula():
         np.testing.assert_array_equal(model.log_prior(X[::7, :]), model.log_prior(X)[::7])  # strided rows
 
 
+def _arm_overlap_oracle(model, X, n=4001):
+    """arm_overlap by its definition from the forward kinematics' landmarks (not the capsules), with
+    each distance to a segment the least over ``n`` points along it."""
+    L = model.landmarks_image(X)
+    S, Hp = L["S"], L["H"]
+    up = S - Hp  # along the trunk, towards the head
+    arms = [((S, L["E"], model.radii["upper_arm"]), (L["E"], L["W"], model.radii["forearm"])),
+            ((S, L["E2"], model.radii["upper_arm"]), (L["E2"], L["W2"], model.radii["forearm"]))]
+    t = np.linspace(0.0, 1.0, n)[None, :, None]
+    total = np.zeros(len(X))
+    for me, other in ((arms[0], arms[1]), (arms[1], arms[0])):
+        for (a, b, r), us in zip(me, ([0.5, 0.75, 1.0], [0.25, 0.5, 0.75, 1.0])):
+            for u in us:
+                p = a + u * (b - a)
+                above = np.einsum("ij,ij->i", p - S, up) > 0
+                best = np.zeros(len(X))
+                for oa, ob, orad in other:
+                    line = oa[:, None] + t * (ob - oa)[:, None]
+                    d = np.linalg.norm(line - p[:, None], axis=2).min(axis=1)
+                    best = np.maximum(best, 1.0 - d / (r + orad))
+                total += np.where(above, best, 0.0)
+    return total / 14.0
+
+
+def test_arm_overlap_against_its_definition():
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    rng = np.random.default_rng(11)
+    X = np.repeat(np.array([[90.0, 72.0] + [np.pi] * FULL.n_joints]), 400, axis=0)
+    si, ei, s2, e2 = (2 + FULL.joint_index(j) for j in ("shoulder", "elbow", "shoulder2", "elbow2"))
+    X[:, 2] = np.pi + rng.uniform(-0.4, 0.4, len(X))  # trunk (pi: upright)
+    X[:, si] = rng.uniform(0.1, 2 * np.pi - 0.1, len(X))
+    X[:, ei] = rng.uniform(0.45, 2 * np.pi - 0.45, len(X))
+    # the other arm near the mirror of the first (on it, or close), or anywhere
+    near = rng.random(len(X)) < 0.6
+    X[:, s2] = np.where(near, sk.mirror_angle("shoulder", X[:, si]) + rng.normal(0, 0.15, len(X)),
+                        rng.uniform(0.1, 2 * np.pi - 0.1, len(X)))
+    X[:, e2] = np.where(near, sk.mirror_angle("elbow", X[:, ei]) + rng.normal(0, 0.15, len(X)),
+                        rng.uniform(0.45, 2 * np.pi - 0.45, len(X)))
+    got = tr.arm_overlap(model.capsules(X), FULL)
+    np.testing.assert_allclose(got, _arm_overlap_oracle(model, X), atol=2e-3)
+    assert 0.0 <= got.min() and got.max() <= 1.0 and (got > 0.3).sum() > 40 and (got == 0).sum() > 40
+
+
+def test_arm_overlap_counts_raised_arms_on_one_another_only():
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    si, ei, s2, e2 = (2 + FULL.joint_index(j) for j in ("shoulder", "elbow", "shoulder2", "elbow2"))
+    x = np.array([90.0, 72.0] + [np.pi] * FULL.n_joints)
+    X = np.repeat(x[None], 4, axis=0)  # upright (trunk pi)
+    X[0, si], X[0, ei] = 1.5 * np.pi, np.pi           # an arm straight up ...
+    X[0, s2], X[0, e2] = sk.mirror_angle("shoulder", 1.5 * np.pi), np.pi  # ... and the other on it
+    X[1, si] = X[1, s2] = 0.5 * np.pi                 # both hanging, one on the other (a side view)
+    X[2, si] = X[2, s2] = 1.5 * np.pi - 0.8           # both raised, apart (a jumping jack)
+    X[3, si], X[3, s2] = 1.5 * np.pi - 0.8, 0.5 * np.pi  # one raised, one hanging (a one-hand wave)
+    np.testing.assert_allclose(tr.arm_overlap(model.capsules(X), FULL), [1.0, 0.0, 0.0, 0.0], atol=1e-12)
+    half = tr.BodyModel(sk.get_skeleton("half"), 80.0, tr.TrackerParams())
+    hx = np.array([[90.0, 72.0, 0.0, 1.5 * np.pi, np.pi, np.pi, np.pi]])
+    np.testing.assert_array_equal(tr.arm_overlap(half.capsules(hx), half.skeleton), [0.0])
+    # the prior charges arm_exclusion nats for it, and nothing else changes
+    on = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(arm_exclusion=2.5)))
+    off = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(arm_exclusion=0.0)))
+    np.testing.assert_allclose(on.log_prior(X) - off.log_prior(X), [-2.5, 0.0, 0.0, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="arm_exclusion"):
+        tr.PriorParams(arm_exclusion=-1.0)
+
+
+def test_arm_exclusion_tells_a_hidden_hanging_arm_from_one_on_the_raised_arm():
+    # a one-hand wave whose hanging arm the trunk hides: the silhouette is the same whether the model's
+    # second arm hangs behind the trunk or lies on the raised arm; the exclusion term tells them apart
+    J = {j: 2 + FULL.joint_index(j) for j in FULL.joints}
+    x = np.array([90.0, 90.0] + [np.pi] * FULL.n_joints)
+    x[J["shoulder"]], x[J["elbow"]] = 1.5 * np.pi - 0.6, np.pi - 0.5
+    x[J["shoulder2"]] = 0.5 * np.pi
+    on = x.copy()
+    on[J["shoulder2"]], on[J["elbow2"]] = sk.mirror_angle("shoulder", x[J["shoulder"]]), sk.mirror_angle("elbow", x[J["elbow"]])
+    X = np.stack([x, on])
+    gaps = {}
+    for a in (0.0, 1.0, 3.0):
+        model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(arm_exclusion=a)))
+        caps = model.capsules(X)
+        frame = lk.prepare_frame(lk.rasterize(caps[0], (H, W)), 8.0)
+        # the premise: the hidden arm adds no pixel, and the silhouette likelihoods are equal
+        assert (lk.rasterize(caps[0], (H, W)) == lk.rasterize(np.delete(caps[0], [5, 6], axis=0), (H, W))).all()
+        ll = lk.log_likelihood(caps, frame, model.params.likelihood)
+        assert ll[0] == ll[1]
+        score = model.loglik(X, frame)
+        gaps[a] = score[0] - score[1]
+    assert gaps[1.0] - gaps[0.0] == pytest.approx(1.0, abs=1e-12)
+    assert gaps[3.0] - gaps[0.0] == pytest.approx(3.0, abs=1e-12)
+
+
 def test_shoulder_tilt_prefers_a_hanging_arm_by_at_most_the_tilt():
     prior = tr.PriorParams(hip=None, knee=None, elbow=None, shoulder=None, shoulder_tilt=0.4)
     model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
