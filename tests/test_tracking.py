@@ -391,7 +391,8 @@ def test_centroid_velocity_is_the_median_motion_of_the_pixel_mean(walk):
 
 
 def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
-    prior = tr.PriorParams(hip=1.0, knee=1.5, shoulder=None, elbow=None, scale=0.5, shoulder_tilt=0.0)
+    prior = tr.PriorParams(hip=1.0, knee=1.5, shoulder=None, elbow=None, scale=0.5, shoulder_tilt=0.0,
+                           arm_exclusion=0.0)
     model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
     x = np.array([90.0, 72.0] + [np.pi] * FULL.n_joints)
     x[2 + FULL.joint_index("shoulder")] = 0.5 * np.pi
@@ -405,7 +406,7 @@ def test_log_prior_is_zero_inside_and_quadratic_outside_the_free_ranges():
     # the posterior score adds it to the likelihood, which it leaves unchanged
     frame = lk.prepare_frame(lk.rasterize(model.capsules(X[:1])[0], (H, W)), 8.0)
     off = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(hip=None, knee=None, elbow=None,
-                                                                        shoulder_tilt=0.0)))
+                                                                        shoulder_tilt=0.0, arm_exclusion=0.0)))
     np.testing.assert_allclose(model.loglik(X, frame) - off.loglik(X, frame), model.log_prior(X))
 
 
@@ -417,8 +418,10 @@ def test_log_prior_equals_its_numpy_formula():
     X[500:1000] = np.nextafter(X[:500], np.inf)
     X[1000:1100] *= 1e7  # far outside [0, 2 pi)
     # and the shoulders' tilt: -tilt (1 - cos(angle_difference(x, rest))) / 2
-    for prior in (tr.PriorParams(shoulder_tilt=0.0), tr.PriorParams(),
-                  tr.PriorParams(hip=0.3, knee=0.0, shoulder=1.0, elbow=np.pi, scale=0.07, shoulder_tilt=2.0)):
+    # (the arms' exclusion term off: test_arm_overlap_counts_raised_arms_on_one_another_only has it)
+    for prior in (tr.PriorParams(shoulder_tilt=0.0, arm_exclusion=0.0), tr.PriorParams(arm_exclusion=0.0),
+                  tr.PriorParams(hip=0.3, knee=0.0, shoulder=1.0, elbow=np.pi, scale=0.07, shoulder_tilt=2.0,
+                                 arm_exclusion=0.0)):
         model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=prior))
         expected = np.zeros(len(X))
         for i, j in enumerate(FULL.joints):
