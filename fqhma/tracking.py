@@ -411,13 +411,20 @@ def arm_overlap(caps: np.ndarray, skeleton: sk.Skeleton) -> np.ndarray:
     with one arm."""
     caps = np.ascontiguousarray(caps, dtype=np.float64)
     out = np.zeros(caps.shape[0])
-    layout = sk.capsules(skeleton)
-    if skeleton.name != "full":
-        return out
-    arms = np.array([layout.index(c) for c in (("upper_arm", "S", "E"), ("forearm", "E", "W"),
-                                               ("upper_arm", "S", "E2"), ("forearm", "E2", "W2"))], np.int64)
-    _arm_overlap_kernel(caps, arms, *_OVERLAP_U, out)
+    arms = _arm_capsules(skeleton)
+    if arms is not None:
+        _arm_overlap_kernel(caps, arms, *_OVERLAP_U, out)
     return out
+
+
+def _arm_capsules(skeleton: sk.Skeleton):
+    """Rows of the two arms' capsules in :func:`fqhma.skeleton.capsules` (upper arm, forearm, upper arm 2,
+    forearm 2), or None for a skeleton with one arm."""
+    if skeleton.name != "full":
+        return None
+    layout = sk.capsules(skeleton)
+    return np.array([layout.index(c) for c in (("upper_arm", "S", "E"), ("forearm", "E", "W"),
+                                               ("upper_arm", "S", "E2"), ("forearm", "E2", "W2"))], np.int64)
 
 
 @dataclass(frozen=True)
@@ -480,6 +487,9 @@ class BodyModel:
         self._prior_rest = np.array([p[1] for p in prior], float)
         self._prior_free = np.array([p[2] for p in prior], float)
         self._prior_tilt = np.array([p[3] for p in prior], float)
+        # the arms' capsule rows, when their exclusion term is on (looked up once: the local search
+        # scores one state at a time)
+        self._arm_caps = _arm_capsules(skeleton) if pr.arm_exclusion > 0 else None
         self._plans = {}  # local-search candidate layouts (:func:`_limb_plan`)
         self._capsule_plan = None  # the drawing's constants (fqhma.likelihood.state_capsule_plan)
         self._last_caps = None  # (state bytes, its capsules): BodyModel.state_capsules
@@ -524,8 +534,10 @@ class BodyModel:
         out = np.empty(X.shape[0])
         _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
                           float(self.params.prior.scale), out)
-        if self.params.prior.arm_exclusion > 0:
-            out -= self.params.prior.arm_exclusion * arm_overlap(self.capsules(X), self.skeleton)
+        if self._arm_caps is not None:
+            overlap = np.empty(X.shape[0])
+            _arm_overlap_kernel(self.capsules(X), self._arm_caps, *_OVERLAP_U, overlap)
+            out -= self.params.prior.arm_exclusion * overlap
         return out
 
     def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
