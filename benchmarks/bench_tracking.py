@@ -8,7 +8,7 @@ figures are per-frame costs (prediction, likelihood, weights, resampling, estima
 search. ``default`` is the pipeline's tracker (condensation plus 4 rounds of local search on the
 best particle), ``plain`` one condensation step per frame, ``partitioned`` moves and weighs the torso
 and then each limb in turn; ``no arm exclusion`` is the default without ``tracking.prior.arm_exclusion``
-(the cost of that term). The loop's frame rate is 1 / (E x its measured time per particle), E the
+(the term's cost, and that of the different particles it leads to). The loop's frame rate is 1 / (E x its measured time per particle), E the
 tracker's likelihood evaluations per frame (counted); "likelihood-only" scores N particles per frame. Rates are
 from the process's CPU time (one thread: the figure for one core even on a shared machine), best of
 ``--repeat`` runs; the tracker's wall-clock rate is in parentheses. "tracker / loop" is the speed-up

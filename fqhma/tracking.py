@@ -404,11 +404,14 @@ def _arm_overlap_kernel(caps, arms, u_upper, u_fore, out):
 
 
 def arm_overlap(caps: np.ndarray, skeleton: sk.Skeleton) -> np.ndarray:
-    """How much two arms lie on one another (P,), from capsules ``(P, C, 5)`` of
-    :func:`fqhma.likelihood.state_capsules`: at points along each arm (``_OVERLAP_U``), one minus
-    the distance to the other arm's centre line over the two capsules' radii summed (0 when they
-    do not touch), averaged over the points of both arms. 1: the arms coincide. 0 for a skeleton
-    with one arm."""
+    """How much two raised arms lie on one another (P,), from capsules ``(P, C, 5)`` of
+    :func:`fqhma.likelihood.state_capsules`: at points along each arm (``_OVERLAP_U``) that lie above
+    the shoulders (beyond the shoulder along the trunk's hip-to-shoulder direction), one minus the
+    distance to the other arm's centre line over the two capsules' radii summed (0 when they do not
+    touch); a point at or below the shoulders counts 0; the mean over the 14 points of both arms.
+    1: the arms coincide with every point above the shoulders (two arms hanging on one another
+    give 0). The radii enter, so at a given pose thinner arms overlap less. 0 for a skeleton with
+    one arm."""
     caps = np.ascontiguousarray(caps, dtype=np.float64)
     out = np.zeros(caps.shape[0])
     arms = _arm_capsules(skeleton)
@@ -529,7 +532,8 @@ class BodyModel:
         return lk.render_stats(self.capsules(X), frame)
 
     def log_prior(self, X: np.ndarray) -> np.ndarray:
-        """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`); 0 inside the free ranges."""
+        """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`): the joints' terms (0 inside
+        their free ranges), the shoulders' tilt and the arms' exclusion (``arm_exclusion`` x :func:`arm_overlap`)."""
         X = np.asarray(X, dtype=float)
         out = np.empty(X.shape[0])
         _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
