@@ -194,6 +194,7 @@ def _child_main() -> None:
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # anything a library prints goes to stderr, never into the protocol
     inp = sys.stdin.buffer
+    _send(out, ("ready", None))  # started and imported: the parent's call timeouts count from here
     while True:
         try:
             msg = _recv(inp)
@@ -223,13 +224,18 @@ def _signal_name(code: int | None) -> str:
     return f"exit code {code}"
 
 
+#: Seconds a fresh decoder child may take to start (interpreter and imports) before it counts as dead.
+STARTUP_TIMEOUT = 120.0
+
+
 class Decoder:
     """Decode videos, by default in a child process so that a decoder crash cannot end the caller.
 
     ``Decoder(isolate=True, timeout=None)``; ``read(path, color="bgr") -> uint8 (T, H, W[, 3])``;
     ``call(fn, *args, what=..., **kw)`` runs any picklable module-level function the same way. A dead
     child raises :class:`DecoderCrash` naming ``what`` (the file) and the signal; the next call starts a
-    fresh child. ``timeout`` (seconds) bounds one call: a hung child is killed and reported the same way.
+    fresh child. ``timeout`` (seconds) bounds one call, not counting a fresh child's start: a hung child is killed and
+    reported the same way.
     Use as a context manager or call :meth:`close`.
     """
 
@@ -239,8 +245,23 @@ class Decoder:
         self._proc = None
 
     def _start(self) -> None:
-        self._proc = subprocess.Popen([sys.executable, "-c", _CHILD], stdin=subprocess.PIPE,
-                                      stdout=subprocess.PIPE, stderr=None, cwd=os.getcwd())
+        """A fresh child, once it says it is ready: its interpreter's start and imports (seconds on a
+        loaded machine) are not charged to the first call's ``timeout``."""
+        self._proc = proc = subprocess.Popen([sys.executable, "-c", _CHILD], stdin=subprocess.PIPE,
+                                             stdout=subprocess.PIPE, stderr=None, cwd=os.getcwd())
+        try:
+            ready, _, _ = select.select([proc.stdout], [], [], STARTUP_TIMEOUT)
+            if not ready:
+                self._kill()
+                raise DecoderCrash(f"the decoder process did not start within {STARTUP_TIMEOUT:g} s and was killed")
+            _recv(proc.stdout)
+        except (EOFError, BrokenPipeError, ConnectionResetError):
+            try:
+                code = proc.wait(10)
+            except subprocess.TimeoutExpired:
+                code = None
+            self._kill()
+            raise DecoderCrash(f"the decoder process ended ({_signal_name(code)}) before it was ready") from None
 
     def call(self, fn, *args, what: str = "", **kwargs):
         if not self.isolate:

@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from fqhma import video
 from fqhma.video import (Decoder, DecoderCrash, VideoError, avi_header, probe, read_frames, read_video,
                          write_dib_avi)
 
@@ -147,6 +148,25 @@ def test_hung_decoder_is_killed():
             dec.call(time.sleep, 30, what="slow.avi")
         assert time.monotonic() - t0 < 20
         assert dec.call(abs, -3) == 3
+
+
+def test_a_childs_start_does_not_count_against_the_call_timeout(monkeypatch):
+    # a child slower to start (a loaded machine) than the call timeout still answers the call, and a
+    # child that never gets ready is reported, not waited for
+    monkeypatch.setattr(video, "_CHILD", "import time; time.sleep(1.5); " + video._CHILD)
+    with Decoder(timeout=0.5) as dec:
+        assert dec.call(abs, -3) == 3
+    monkeypatch.setattr(video, "_CHILD", "import sys; sys.exit(3)")
+    with Decoder(timeout=0.5) as dec:
+        with pytest.raises(DecoderCrash, match=r"ended \(exit code 3\) before it was ready"):
+            dec.call(abs, -3)
+    monkeypatch.setattr(video, "_CHILD", "import time; time.sleep(30)")
+    monkeypatch.setattr(video, "STARTUP_TIMEOUT", 0.5)
+    with Decoder() as dec:
+        t0 = time.monotonic()
+        with pytest.raises(DecoderCrash, match="did not start within 0.5 s"):
+            dec.call(abs, -3)
+        assert time.monotonic() - t0 < 20
 
 
 def test_not_isolated_runs_in_process(tmp_path):
