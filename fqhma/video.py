@@ -256,12 +256,7 @@ class Decoder:
                 raise DecoderCrash(f"the decoder process did not start within {STARTUP_TIMEOUT:g} s and was killed")
             _recv(proc.stdout)
         except (EOFError, BrokenPipeError, ConnectionResetError):
-            try:
-                code = proc.wait(10)
-            except subprocess.TimeoutExpired:
-                code = None
-            self._kill()
-            raise DecoderCrash(f"the decoder process ended ({_signal_name(code)}) before it was ready") from None
+            raise DecoderCrash(f"the decoder process ended ({self._reap(proc)}) before it was ready") from None
 
     def call(self, fn, *args, what: str = "", **kwargs):
         if not self.isolate:
@@ -280,12 +275,7 @@ class Decoder:
                                        f"{self.timeout} s and was killed")
             status, value = _recv(proc.stdout)
         except (EOFError, BrokenPipeError, ConnectionResetError):
-            try:
-                code = proc.wait(10)
-            except subprocess.TimeoutExpired:
-                code = None
-            self._kill()
-            raise DecoderCrash(f"{what}: the decoder process crashed ({_signal_name(code)}) while decoding "
+            raise DecoderCrash(f"{what}: the decoder process crashed ({self._reap(proc)}) while decoding "
                                "this file; check the OpenCV version (pyproject.toml pins one that decodes "
                                "uncompressed AVIs) or re-encode the file") from None
         if status == "err":
@@ -295,6 +285,15 @@ class Decoder:
     def read(self, path, color: str = "bgr", max_frames: int | None = None) -> np.ndarray:
         """:func:`read_frames` of ``path`` in the child process (or here when ``isolate=False``)."""
         return self.call(read_frames, os.path.abspath(path), color, max_frames, what=str(path))
+
+    def _reap(self, proc) -> str:
+        """How a child whose pipe closed ended (its signal or exit code; waited for up to 10 s), once it is gone."""
+        try:
+            code = proc.wait(10)
+        except subprocess.TimeoutExpired:
+            code = None
+        self._kill()
+        return _signal_name(code)
 
     def _kill(self) -> None:
         proc, self._proc = self._proc, None
