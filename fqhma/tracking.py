@@ -141,6 +141,10 @@ class InitParams:
             raise ValueError(f"init.facing_slack = {self.facing_slack!r} must be in [0, pi)")
 
 
+#: Bodies :attr:`PriorParams.arm_exclusion` applies to.
+ARM_EXCLUSION_SCOPES = ("in_place", "all")
+
+
 @dataclass(frozen=True)
 class PriorParams:
     """Soft pose prior ``log p(x)`` (nats) added to the likelihood: a joint turned further from its
@@ -158,6 +162,9 @@ class PriorParams:
     #: other): two model arms on one silhouette arm explain it as well as one does, while the other
     #: silhouette arm, hanging in front of the trunk, needs no model arm of its own. 0: off (the default)
     arm_exclusion: float = 0.0
+    #: which bodies it applies to: ``in_place`` (a silhouette that does not travel, :func:`travel_facing`:
+    #: bend, jack, waves; one that walks or runs keeps the tracks of before) | ``all``
+    arm_exclusion_scope: str = "in_place"
 
     def __post_init__(self):
         for k in ("hip", "knee", "shoulder", "elbow"):
@@ -170,6 +177,9 @@ class PriorParams:
             raise ValueError(f"tracking.prior.scale = {self.scale!r} must be > 0 rad")
         if not (np.isfinite(self.arm_exclusion) and self.arm_exclusion >= 0):
             raise ValueError(f"tracking.prior.arm_exclusion = {self.arm_exclusion!r} must be >= 0 (nats)")
+        if self.arm_exclusion_scope not in ARM_EXCLUSION_SCOPES:
+            raise ValueError(f"tracking.prior.arm_exclusion_scope = {self.arm_exclusion_scope!r}: allowed are "
+                             f"{', '.join(ARM_EXCLUSION_SCOPES)}")
 
 
 #: The angle each prior joint's deviation is measured from: hanging down / straight.
@@ -975,6 +985,15 @@ def _noise_vectors(model: BodyModel, noise: NoiseParams):
     return sx, sv
 
 
+def _arm_exclusion_in_scope(params: TrackerParams, travel) -> TrackerParams:
+    """``params`` with the arms' exclusion off for a body it does not apply to
+    (:attr:`PriorParams.arm_exclusion_scope`; ``travel``: :func:`travel_facing`'s answer)."""
+    pr = params.prior
+    if pr.arm_exclusion > 0 and pr.arm_exclusion_scope == "in_place" and travel is not None:
+        return replace(params, prior=replace(pr, arm_exclusion=0.0))
+    return params
+
+
 def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     """Track one sequence of silhouettes ``masks`` (T, H, W) bool; returns column arrays (T,).
 
@@ -1010,13 +1029,17 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     if params.init.pose is not None:
         x0, height = manual_pose(params.init.pose, skel)
         facing = facing if facing in (1, -1) else 0
+        params = _arm_exclusion_in_scope(
+            params, travel_facing(masks, present, params.init.facing_travel * height.height))
     elif present.size:
         if params.init.height == "sequence":
             h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
         else:
             h0 = estimate_height(masks, whole, params.init.height_frames)
+        travel = travel_facing(masks, whole, params.init.facing_travel * h0)
         if facing is None:
-            facing = travel_facing(masks, whole, params.init.facing_travel * h0)
+            facing = travel
+        params = _arm_exclusion_in_scope(params, travel)
         t0 = start_frame(masks, whole, h0, params.init.height_frames, params.init.start)
         best = None
         for f in ((1, -1) if facing in (None, "pose") else (facing,)):

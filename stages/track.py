@@ -38,7 +38,7 @@ def tracking_params(cfg) -> dict:
     """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.TrackerParams`."""
     from omegaconf import OmegaConf
 
-    from fqhma.tracking import ESTIMATES, FACINGS, REFINE_BYS, SHOULDER_STOPS, SMOOTH_WRAPS, STARTS
+    from fqhma.tracking import ARM_EXCLUSION_SCOPES, ESTIMATES, FACINGS, REFINE_BYS, SHOULDER_STOPS, SMOOTH_WRAPS, STARTS
 
     require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.seed", is_int, "an integer")
@@ -82,6 +82,8 @@ def tracking_params(cfg) -> dict:
                 "null or a number in [0, pi] (rad)")
     require(cfg, "tracking.prior.shoulder_tilt", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
     require(cfg, "tracking.prior.arm_exclusion", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
+    require(cfg, "tracking.prior.arm_exclusion_scope", lambda v: v in ARM_EXCLUSION_SCOPES,
+            " | ".join(ARM_EXCLUSION_SCOPES))
     require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
     require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
     require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
