@@ -154,7 +154,8 @@ tracking:
     elbow: 2.0
     scale: 0.25
     shoulder_tilt: 1.0
-    arm_exclusion: 0.0
+    arm_exclusion: 1.0
+    arm_exclusion_scope: in_place
   limits: null
   shoulder_stop: level
   min_area: 20

@@ -160,8 +160,8 @@ class PriorParams:
     shoulder_tilt: float = 1.0     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
     #: nats two raised arms pay lying on one another (:func:`arm_overlap`, 0 apart to 1 one on the
     #: other): two model arms on one silhouette arm explain it as well as one does, while the other
-    #: silhouette arm, hanging in front of the trunk, needs no model arm of its own. 0: off (the default)
-    arm_exclusion: float = 0.0
+    #: silhouette arm, hanging in front of the trunk, needs no model arm of its own. 0: off
+    arm_exclusion: float = 1.0
     #: which bodies it applies to: ``in_place`` (a silhouette that does not travel, :func:`travel_facing`:
     #: bend, jack, waves; one that walks or runs keeps the tracks of before) | ``all``
     arm_exclusion_scope: str = "in_place"

@@ -77,6 +77,7 @@ def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     ("tracking.init.head_width=1", "tracking.init.head_width"),
     ("tracking.prior.shoulder_tilt=-1", "tracking.prior.shoulder_tilt"),
     ("tracking.prior.arm_exclusion=-0.5", "tracking.prior.arm_exclusion"),
+    ("tracking.prior.arm_exclusion_scope=moving", "tracking.prior.arm_exclusion_scope"),
     ("tracking.shoulder_stop=down", "tracking.shoulder_stop"),
     ("tracking.smooth_wrap=circular", "tracking.smooth_wrap"),
     ("tracking.arm_proposals=1", "tracking.arm_proposals"),

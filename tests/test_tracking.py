@@ -785,6 +785,41 @@ def test_auto_facing_searches_one_facing_for_a_traveller_and_both_in_place(monke
     assert tried == [1, -1]
 
 
+def test_arm_exclusion_scope_in_place_spares_a_body_that_travels(monkeypatch):
+    """``in_place``: a silhouette that travels is tracked with the exclusion off, exactly as at 0, and one
+    that stays is tracked with it on; ``all``: both with it on. Every body model the tracker builds
+    (start search, filter, re-initialisation) sees the same weight."""
+    seen = []
+    orig = tr.BodyModel.__init__
+
+    def spy(self, skeleton, shape, params, facing=0):
+        seen.append(params.prior.arm_exclusion)
+        orig(self, skeleton, shape, params, facing)
+    monkeypatch.setattr(tr.BodyModel, "__init__", spy)
+    walker = walk_truth(24, speed=2.0, x0=40.0)[0]
+    still = np.stack([walker[0]] * 6)
+    fast = tr.TrackerParams(particles=20, refine=0, init=tr.InitParams(samples=100, rounds=1, sweeps=1))
+    on = {scope: replace(fast, prior=replace(fast.prior, arm_exclusion=1.5, arm_exclusion_scope=scope))
+          for scope in tr.ARM_EXCLUSION_SCOPES}
+    for masks, params, weight in ((walker, on["in_place"], 0.0), (still, on["in_place"], 1.5),
+                                  (walker, on["all"], 1.5), (still, on["all"], 1.5)):
+        seen.clear()
+        tr.track_sequence(masks, params, 0)
+        assert seen and set(seen) == {weight}
+    # with a manual pose too: the travel is measured with the pose's height
+    pose = {"tx": 40.0, "ty": 72.0, "height": 80.0, **{j: np.pi for j in FULL.joints}}
+    for masks, weight in ((walker, 0.0), (still, 1.5)):
+        seen.clear()
+        tr.track_sequence(masks, replace(on["in_place"], init=replace(fast.init, pose=pose)), 0)
+        assert seen and set(seen) == {weight}
+    monkeypatch.undo()
+    a = tr.track_sequence(walker, on["in_place"], 5)
+    b = tr.track_sequence(walker, fast, 5)
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    with pytest.raises(ValueError, match="arm_exclusion_scope"):
+        tr.PriorParams(arm_exclusion_scope="travelling")
+
+
 def test_start_frame_is_an_ordinary_pose_near_the_start():
     """Of the first n whole frames, the one whose box height is nearest the body's height."""
     masks = np.zeros((6, 100, 40), bool)
