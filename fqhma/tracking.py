@@ -541,26 +541,35 @@ class BodyModel:
     def stats(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
         return lk.render_stats(self.capsules(X), frame)
 
-    def log_prior(self, X: np.ndarray) -> np.ndarray:
+    def log_prior(self, X: np.ndarray, caps: np.ndarray | None = None) -> np.ndarray:
         """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`): the joints' terms (0 inside
-        their free ranges), the shoulders' tilt and the arms' exclusion (``arm_exclusion`` x :func:`arm_overlap`)."""
+        their free ranges), the shoulders' tilt and the arms' exclusion (``arm_exclusion`` x :func:`arm_overlap`).
+        ``caps``: the capsules of ``X`` (:meth:`capsules`) if already drawn."""
         X = np.asarray(X, dtype=float)
         out = np.empty(X.shape[0])
         _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
                           float(self.params.prior.scale), out)
         if self._arm_caps is not None:
             overlap = np.empty(X.shape[0])
-            _arm_overlap_kernel(self.capsules(X), self._arm_caps, *_OVERLAP_U, overlap)
+            _arm_overlap_kernel(self.capsules(X) if caps is None else caps, self._arm_caps, *_OVERLAP_U, overlap)
             out -= self.params.prior.arm_exclusion * overlap
         return out
 
-    def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
-        """``log p(O | x) + log p(x)`` (P,) from :func:`fqhma.likelihood.render_stats` output."""
-        return lk.log_likelihood_from_stats(stats, frame.fg_area, self.params.likelihood) + self.log_prior(X)
+    def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame, caps: np.ndarray | None = None) -> np.ndarray:
+        """``log p(O | x) + log p(x)`` (P,) from :func:`fqhma.likelihood.render_stats` output (``caps``: as
+        :meth:`log_prior`'s)."""
+        return lk.log_likelihood_from_stats(stats, frame.fg_area, self.params.likelihood) + self.log_prior(X, caps)
+
+    def stats_and_score(self, X: np.ndarray, frame: lk.Frame) -> tuple[np.ndarray, np.ndarray]:
+        """``(stats (P, 4), score (P,))``: :meth:`stats` and :meth:`score` of ``X``, its capsules drawn
+        once (the arms' exclusion measures them too)."""
+        caps = self.capsules(X)
+        stats = lk.render_stats(caps, frame)
+        return stats, self.score(stats, X, frame, caps)
 
     def loglik(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
         """Posterior score ``log p(O | x) + log p(x)`` (P,) of states ``X`` against ``frame``."""
-        return self.score(self.stats(X, frame), X, frame)
+        return self.stats_and_score(X, frame)[1]
 
     def wrap(self, X: np.ndarray) -> np.ndarray:
         """States ``X`` (P, D) with every angle outside its range wrapped into ``[cut, cut + 2 pi)``
@@ -797,20 +806,19 @@ def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n
     X = np.empty((len(cand_dims), model.dim))
     comb = np.empty((1, model.dim))
     if sweeps < 1:
-        st = model.stats(x[None], frame)
-        return x, st[0], model.score(st, x[None], frame)[0]
+        st, ll = model.stats_and_score(x[None], frame)
+        return x, st[0], ll[0]
     for _ in range(sweeps):
         _sweep_candidates(x, cand_dims, cand_off, model.lo, model.hi, X)
-        stats = model.stats(X, frame)
-        ll = model.score(stats, X, frame)
+        stats, ll = model.stats_and_score(X, frame)
         k = _sweep_combine(x, X, ll, block_start, block_dims, model.lo, model.hi, comb[0])
         x_prev = x
         x, best = X[k].copy(), (stats[k], ll[k])
         # the state combining every block's best; when it is that candidate itself (one block
         # moved, or none) it has its score already (bit for bit the same state)
         if comb[0].tobytes() != x.tobytes():
-            stats_c = model.stats(comb, frame)
-            l_comb = model.score(stats_c, comb, frame)[0]
+            stats_c, l_comb = model.stats_and_score(comb, frame)
+            l_comb = l_comb[0]
             if l_comb > ll[k]:
                 x, best = comb[0].copy(), (stats_c[0], l_comb)
         if (x == x_prev).all():
@@ -1121,8 +1129,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
                 idx = systematic_resample(w, rng)
                 X, V = X[idx], V[idx]
                 X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
-        stats = model.stats(X, frame)
-        ll = model.score(stats, X, frame)
+        stats, ll = model.stats_and_score(X, frame)
         if params.refine and not empty:
             # local search from the best particle; the refined state replaces the weakest
             # particle, with its own likelihood
@@ -1141,8 +1148,8 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
                 x_ref, stats_ref, ll_ref = limb_search(x_start, model, frame, params.refine)
             else:
                 x_ref = local_sweeps(x_start, model, frame, params.refine)
-                stats_ref = model.stats(x_ref[None], frame)[0]
-                ll_ref = model.score(stats_ref[None], x_ref[None], frame)[0]
+                stats_ref, ll_ref = model.stats_and_score(x_ref[None], frame)
+                stats_ref, ll_ref = stats_ref[0], ll_ref[0]
             X[k], V[k] = x_ref, v_start + (x_ref - x_start)
             stats[k], ll[k] = stats_ref, ll_ref
         m = ll.max()
