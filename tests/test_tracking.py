@@ -440,6 +440,31 @@ def test_log_prior_equals_its_numpy_formula():
         np.testing.assert_array_equal(model.log_prior(X[::7, :]), model.log_prior(X)[::7])  # strided rows
 
 
+def test_stats_and_score_draws_once_what_stats_and_score_give(walk, monkeypatch):
+    """One drawing of the capsules serves the likelihood and the arms' exclusion: the same numbers, bit
+    for bit, as :meth:`stats` then :meth:`score`, and the capsules are drawn once, not twice."""
+    masks, truth = walk
+    frame = lk.prepare_frame(masks[5], 8.0)
+    rng = np.random.default_rng(3)
+    x = np.array([truth.tx[5], truth.ty[5]] + [truth[j][5] for j in FULL.joints])
+    X = x + rng.normal(0, 0.6, (300, 2 + FULL.n_joints)) * np.r_[5.0, 5.0, np.ones(FULL.n_joints)]
+    X[:100, 2 + FULL.joint_index("shoulder")] = 1.5 * np.pi  # raised arms, some on one another
+    X[:100, 2 + FULL.joint_index("shoulder2")] = sk.mirror_angle("shoulder", 1.5 * np.pi) + rng.normal(0, 0.2, 100)
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams(prior=tr.PriorParams(arm_exclusion=2.0)))
+    stats = model.stats(X, frame)
+    ll = model.score(stats, X, frame)
+    assert np.ptp(model.log_prior(X)[:100]) > 0.1  # the exclusion term is at work
+    drawn = []
+    orig = model.capsules
+    monkeypatch.setattr(model, "capsules", lambda Y: drawn.append(len(Y)) or orig(Y))
+    st2, ll2 = model.stats_and_score(X, frame)
+    assert drawn == [len(X)]
+    np.testing.assert_array_equal(st2, stats)
+    np.testing.assert_array_equal(ll2, ll)
+    np.testing.assert_array_equal(model.loglik(X, frame), ll)
+    np.testing.assert_array_equal(model.log_prior(X, orig(X)), model.log_prior(X))
+
+
 def _arm_overlap_oracle(model, X, n=4001):
     """arm_overlap by its definition from the forward kinematics' landmarks (not the capsules), with
     each distance to a segment the least over ``n`` points along it."""
