@@ -7,9 +7,10 @@ The silhouettes are a rendered walk (80 px tall body). The tracker starts from a
 figures are per-frame costs (prediction, likelihood, weights, resampling, estimate), not the initial
 search. ``default`` is the pipeline's tracker (condensation plus 4 rounds of local search on the
 best particle), ``plain`` one condensation step per frame, ``partitioned`` moves and weighs the torso
-and then each limb in turn. The walk travels, so the default tracks it without the arms' exclusion
-(``tracking.prior.arm_exclusion_scope: in_place``); ``arm exclusion for every body`` is the default with
-the scope ``all``: the cost of the term a body in place pays (and that of the different particles it leads to). The loop's frame rate is 1 / (E x its measured time per particle), E the
+and then each limb in turn. ``default`` is the tracker a body that travels gets, without the arms'
+exclusion (``tracking.prior.arm_exclusion_scope: in_place``; the rows set it off, as a walk of a few
+frames may not travel far enough to count); ``arm exclusion for every body`` is the default with the scope
+``all``, the tracker a body in place gets: the cost of the term (and of the different particles it leads to). The loop's frame rate is 1 / (E x its measured time per particle), E the
 tracker's likelihood evaluations per frame (counted); "likelihood-only" scores N particles per frame. Rates are
 from the process's CPU time (one thread: the figure for one core even on a shared machine), best of
 ``--repeat`` runs; the tracker's wall-clock rate is in parentheses. "tracker / loop" is the speed-up
@@ -80,7 +81,9 @@ def main():
     print("| particles | tracker | likelihood evaluations / frame | tracker frames/s (wall) "
           "| likelihood-only frames/s | loop frames/s | tracker / loop |")
     print("|---|---|---|---|---|---|---|")
-    configs = [("default", {}), ("arm exclusion for every body", {"prior": tr.PriorParams(arm_exclusion_scope="all")}),
+    # the default for a body that travels (the term off, as tr.track_sequence gives a walk), whatever --frames
+    configs = [("default", {"prior": tr.PriorParams(arm_exclusion=0.0)}),
+               ("arm exclusion for every body", {"prior": tr.PriorParams(arm_exclusion_scope="all")}),
                ("plain (refine 0)", {"refine": 0}),
                ("partitioned", {"refine": 0, "partitioned": True})]
     for (label, kw), n in ((c, n) for c in configs for n in (400, 800, 2000)):

@@ -111,7 +111,7 @@ class InitParams:
     spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
     pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
     facing: str = "auto"           # auto (travel, else pose) | pose (search both) | right | left | none
-    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way
+    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way (and to count as travelling for prior.arm_exclusion_scope)
     shape: bool = True             # also search the body's height and limb/trunk width scales
     facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
     start: str = "height"          # height (of the first height_frames whole frames, the one whose box is nearest the body's height) | first
@@ -162,8 +162,10 @@ class PriorParams:
     #: other): two model arms on one silhouette arm explain it as well as one does, while the other
     #: silhouette arm, hanging in front of the trunk, needs no model arm of its own. 0: off
     arm_exclusion: float = 1.0
-    #: which bodies it applies to: ``in_place`` (a silhouette that does not travel, :func:`travel_facing`:
-    #: bend, jack, waves; one that walks or runs keeps the tracks of before) | ``all``
+    #: which bodies it applies to: ``in_place`` (a silhouette that does not travel ``init.facing_travel``
+    #: body heights, :func:`travel_facing`: bend, jack, jump in place, waves; a walk, jog, run, skip, side
+    #: step or forward jump is tracked as with the term off) | ``all``. :func:`track_sequence` applies the
+    #: scope; a :class:`BodyModel` built directly has the term whenever ``arm_exclusion`` > 0
     arm_exclusion_scope: str = "in_place"
 
     def __post_init__(self):
@@ -546,6 +548,8 @@ class BodyModel:
         their free ranges), the shoulders' tilt and the arms' exclusion (``arm_exclusion`` x :func:`arm_overlap`).
         ``caps``: the capsules of ``X`` (:meth:`capsules`) if already drawn."""
         X = np.asarray(X, dtype=float)
+        if caps is not None and (caps.ndim != 3 or caps.shape[0] != X.shape[0]):
+            raise ValueError(f"log_prior: capsules {caps.shape} for {X.shape[0]} states")
         out = np.empty(X.shape[0])
         _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
                           float(self.params.prior.scale), out)

@@ -826,11 +826,16 @@ def test_arm_exclusion_scope_in_place_spares_a_body_that_travels(monkeypatch):
     fast = tr.TrackerParams(particles=20, refine=0, init=tr.InitParams(samples=100, rounds=1, sweeps=1))
     on = {scope: replace(fast, prior=replace(fast.prior, arm_exclusion=1.5, arm_exclusion_scope=scope))
           for scope in tr.ARM_EXCLUSION_SCOPES}
+    right = replace(on["in_place"], init=replace(fast.init, facing="right"))  # a facing given: travel still counts
+    relost = replace(on["in_place"], lost_iou=1.0, reinit_after=1)  # every frame lost: re-initialised
     for masks, params, weight in ((walker, on["in_place"], 0.0), (still, on["in_place"], 1.5),
-                                  (walker, on["all"], 1.5), (still, on["all"], 1.5)):
+                                  (walker, on["all"], 1.5), (still, on["all"], 1.5),
+                                  (walker, right, 0.0), (still, right, 1.5),
+                                  (walker, relost, 0.0), (still, relost, 1.5),
+                                  (walker[:8], on["in_place"], 1.5)):  # 14 px: too short a way to travel
         seen.clear()
         tr.track_sequence(masks, params, 0)
-        assert seen and set(seen) == {weight}
+        assert len(seen) > (1000 if params is relost else 0) and set(seen) == {weight}  # (re-inits: ~20x the models)
     # with a manual pose too: the travel is measured with the pose's height
     pose = {"tx": 40.0, "ty": 72.0, "height": 80.0, **{j: np.pi for j in FULL.joints}}
     for masks, weight in ((walker, 0.0), (still, 1.5)):
@@ -839,7 +844,7 @@ def test_arm_exclusion_scope_in_place_spares_a_body_that_travels(monkeypatch):
         assert seen and set(seen) == {weight}
     monkeypatch.undo()
     a = tr.track_sequence(walker, on["in_place"], 5)
-    b = tr.track_sequence(walker, fast, 5)
+    b = tr.track_sequence(walker, replace(fast, prior=replace(fast.prior, arm_exclusion=0.0)), 5)
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
     with pytest.raises(ValueError, match="arm_exclusion_scope"):
         tr.PriorParams(arm_exclusion_scope="travelling")
