@@ -188,3 +188,39 @@ def test_tracker_runs_rerun_track_and_reach_the_recogniser(repo, tmp_path):
     assert p.returncode == 0, p.stderr
     ans = json.loads(out.read_text())["answers"][0]
     assert ans["runs"] == 2 and ans["activity"] == "walk" and ans["distances"]["walk"] < 1e-4
+
+
+def test_recogniser_goes_on_serially_when_a_tracker_process_dies(repo, tmp_path, monkeypatch, caplog):
+    """A worker of the recogniser's pool that dies (out of memory, killed) breaks the pool: the runs are
+    then tracked one after another in the main process, with a warning, and the answer is the one the
+    pool would have given (the runs are functions of their seeds). Here every worker exits at once."""
+    import concurrent.futures
+    import logging
+    from concurrent.futures import ProcessPoolExecutor
+
+    from stages._common import load_params
+    from stages.recognise import parse_args, run
+
+    path, env, _ = repo
+    _exp(path, env, "tracking.runs=2", "tracking.n_jobs=2")  # (as the test above left it; else now)
+    pools = []
+
+    class DyingPool(ProcessPoolExecutor):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            pools.append(self)
+
+        def map(self, fn, *iterables, **kw):
+            return super().map(os._exit, [3])  # the worker process exits: BrokenProcessPool
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", DyingPool)
+    monkeypatch.chdir(path)
+    out = tmp_path / "r.json"
+    video = "data/synthetic/videos/s01_walk_A_1.avi"
+    with caplog.at_level(logging.WARNING):
+        code = run(load_params(), parse_args([video, "--out", str(out), "--allow-stale"]))
+    assert code == 0
+    assert len(pools) == 1 and pools[0]._broken
+    assert "a tracker process died" in caplog.text and "s01_walk_A_1.avi" in caplog.text
+    ans = json.loads(out.read_text())["answers"][0]
+    assert ans["runs"] == 2 and ans["activity"] == "walk" and ans["distances"]["walk"] < 1e-4
