@@ -130,6 +130,8 @@ tracking:
     w_edge: 0.5
     edge_clip: 8.0
     width_scale: 1.0
+    w_thin: 0.0
+    thin_radius: 0.04
   init:
     height_frames: 10
     start: height

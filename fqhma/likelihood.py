@@ -8,8 +8,16 @@ frame's foreground silhouette by
 * ``fg_uncovered``: the fraction of the silhouette's pixels that the model leaves uncovered,
 * ``edge``: the mean distance (pixels, clipped at ``edge_clip``) from the model's outline pixels to the
   nearest silhouette edge pixel (distance transform of the edge map),
+* ``thin_uncovered``: the silhouette's thin-part pixels (:func:`thin_parts`: what a disc of
+  ``thin_radius`` body heights lying in the silhouette does not reach, such as an arm held out)
+  that the model leaves uncovered, over the silhouette's pixels (a choice of ours, off by default),
 
-``log p(O | x) = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip)``.
+``log p(O | x) = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip
++ w_thin * thin_uncovered)``.
+
+A thin arm covers few pixels: without the last term, an arm the silhouette shows raised and the model
+leaves hanging in front of the trunk costs only its share of ``fg_uncovered``; with it, the arm's
+pixels count ``1 + w_thin / w_fg`` times.
 
 Pixel convention: pixel ``(row i, column j)`` has its centre at image coordinates ``(x = j, y = i)``
 (y down); a pixel belongs to a capsule when its centre is within the capsule's radius of the segment.
@@ -34,6 +42,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numba as nb
 import numpy as np
 from numba import types
@@ -43,7 +52,7 @@ from scipy import ndimage
 from fqhma import skeleton as sk
 
 #: Statistic columns returned by :func:`render_stats`.
-STATS = ("area", "inter", "outline_n", "outline_dist")
+STATS = ("area", "inter", "outline_n", "outline_dist", "inter_thin")
 #: Largest edge clip (px): the sums of edge distances (multiples of 2^-20 px) stay exact, whatever
 #: their order, for up to 2^33 / MAX_EDGE_CLIP (8.6 million) outline pixels.
 MAX_EDGE_CLIP = 1000.0
@@ -60,9 +69,15 @@ class LikelihoodParams:
     edge_clip: float = 8.0
     #: Drawn widths are ``segment_widths(height, width_scale)``.
     width_scale: float = 1.0
+    #: Weight of the silhouette's thin parts left uncovered (their pixels, over the silhouette's):
+    #: a thin part's pixel counts ``1 + w_thin / w_fg`` times a core pixel in ``fg_uncovered``.
+    w_thin: float = 0.0
+    #: Radius of the disc whose opening of the silhouette is its core (a fraction of the body's
+    #: height; :func:`thin_parts`): what the disc does not reach is thin.
+    thin_radius: float = 0.04
 
     def __post_init__(self):
-        for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale"):
+        for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
             if not (np.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
                 raise ValueError(f"likelihood parameter {k} = {getattr(self, k)!r} must be finite and >= 0")
         if not 0 < self.edge_clip <= MAX_EDGE_CLIP:
@@ -79,10 +94,18 @@ class Frame:
     valid_bits: np.ndarray  # (1, NW) uint64: the image's columns
     fg_area: int            # silhouette pixels
     fg_cols: np.ndarray = None  # (NW, H) uint64: fg_bits transposed (the kernel reads word columns)
+    thin: np.ndarray = None     # (H, W) bool: the silhouette's thin parts (:func:`thin_parts`; None: none)
+    thin_cols: np.ndarray = None  # (NW, H) uint64: ``thin`` packed as fg_cols
+    thin_area: int = 0          # thin-part pixels
 
     def __post_init__(self):
         if self.fg_cols is None:
             object.__setattr__(self, "fg_cols", np.ascontiguousarray(self.fg_bits.T))
+        if self.thin is None:
+            object.__setattr__(self, "thin", np.zeros(self.mask.shape, bool))
+        if self.thin_cols is None:
+            object.__setattr__(self, "thin_cols", np.ascontiguousarray(_pack_rows(self.thin).T))
+        object.__setattr__(self, "thin_area", int(np.count_nonzero(self.thin)))
 
     @property
     def shape(self):
@@ -150,9 +173,40 @@ def silhouette_edges(mask: np.ndarray) -> np.ndarray:
     return m & ~interior
 
 
-def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
+def disc(radius: float) -> np.ndarray:
+    """Structuring element (2k+1, 2k+1) bool, k = floor(radius): the offsets within ``radius`` px."""
+    k = int(np.floor(radius))
+    yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
+    return yy * yy + xx * xx <= radius * radius
+
+
+def thin_parts(mask: np.ndarray, radius: float) -> np.ndarray:
+    """The silhouette's thin parts (H, W) bool: its pixels that no disc of ``radius`` px lying wholly
+    in it covers (``mask`` minus its morphological opening by :func:`disc`; off the image counts as
+    silhouette, so that a body cut by the frame's edge keeps its core). Arms and shanks narrower than
+    the disc, a hand or a foot, remain; the trunk, the head and what is as wide do not.
+    ``radius`` < 1 px: none (a disc of one pixel covers every pixel)."""
+    m = np.asarray(mask, dtype=bool)
+    if m.ndim != 2:
+        raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")
+    if not (np.isfinite(radius) and radius >= 0):
+        raise ValueError(f"thin radius = {radius!r} must be finite and >= 0 (pixels)")
+    if radius < 1 or not m.any():
+        return np.zeros(m.shape, bool)
+    se = disc(radius).astype(np.uint8)
+    k = se.shape[0] // 2
+    # the image in a ring of silhouette as wide as the disc (discs centred off the image count),
+    # the centres of the discs wholly in it, then the pixels they cover
+    big = cv2.copyMakeBorder(m.view(np.uint8), k, k, k, k, cv2.BORDER_CONSTANT, value=1)
+    centres = cv2.erode(big, se, borderType=cv2.BORDER_CONSTANT, borderValue=1)
+    core = cv2.dilate(centres, se, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    return m & (core[k:k + m.shape[0], k:k + m.shape[1]] == 0)
+
+
+def prepare_frame(mask: np.ndarray, edge_clip: float, thin_radius: float = 0.0) -> Frame:
     """``mask`` (H, W) bool packed in 64-bit words, with its edge distance transform (pixels, clipped
-    at ``edge_clip``): the exact Euclidean distance to the nearest :func:`silhouette_edges` pixel."""
+    at ``edge_clip``): the exact Euclidean distance to the nearest :func:`silhouette_edges` pixel;
+    and its :func:`thin_parts` for a disc of ``thin_radius`` px (0: none)."""
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")
@@ -169,7 +223,8 @@ def prepare_frame(mask: np.ndarray, edge_clip: float) -> Frame:
     if valid is None:
         valid = _VALID[W] = _pack_rows(np.ones((1, W), bool))
         valid.flags.writeable = False  # (shared by every frame of that width)
-    return Frame(m, dt, fg_bits, valid, int(area), fg_cols)
+    thin = thin_parts(m, thin_radius)
+    return Frame(m, dt, fg_bits, valid, int(area), fg_cols, thin)
 
 
 _VALID: dict = {}  # image width -> the valid-column words of prepare_frame
@@ -475,8 +530,8 @@ def _extent(caps, p):
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False, inline="always")
-def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
-    """Statistics ``(area, inter, outline_n, outline_dist)`` of the pixels in box rows ``s_lo .. s_hi``
+def _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
+    """Statistics ``(area, inter, outline_n, outline_dist, inter_thin)`` of the pixels in box rows ``s_lo .. s_hi``
     and words ``ka .. kb`` of ``bits`` (:func:`_render_stats_kernel`'s box: row ``i`` is image row
     ``Y0 + i - 1``, word ``k`` image word ``qb + k``); the outline of a row depends on the rows above
     and below it. ``outline`` is scratch space."""
@@ -489,6 +544,7 @@ def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
             area += np.int64(_popcount(col[j]))
     # the rows and words inside the image: off it there is no silhouette and no outline counted
     inter = 0
+    thin = 0
     nout = 0
     i_lo = max(s_lo, 1 - Y0)
     i_hi = min(s_hi, H - Y0)
@@ -506,9 +562,11 @@ def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
         col_right = bits[k + 1, i_lo:i_hi + 1]
         ocol = outline[k, i_lo:i_hi + 1]
         fgc = fg_cols[q, Y0 + i_lo - 1:Y0 + i_hi]
+        thc = thin_cols[q, Y0 + i_lo - 1:Y0 + i_hi]
         for j in range(ni):
             m = cur[j]
             inter += np.int64(_popcount(m & fgc[j]))
+            thin += np.int64(_popcount(m & thc[j]))
             # outline: model pixels with a 4-neighbour outside the model
             left = (m << np.uint64(1)) | (col_left[j] >> np.uint64(63))
             right = (m >> np.uint64(1)) | (col_right[j] << np.uint64(63))
@@ -524,12 +582,12 @@ def _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
             while o != _ZERO:
                 sout += dt[y, c0 + np.int64(_trailing_zeros(o))]
                 o &= o - np.uint64(1)
-    return area, inter, nout, sout
+    return area, inter, nout, sout, thin
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
-def _render_stats_kernel(caps, fg_cols, valid, dt, out):
-    """:func:`render_stats` into ``out`` (P, 4); returns 0, or (nothing done) 1 if a coordinate is not
+def _render_stats_kernel(caps, fg_cols, thin_cols, valid, dt, out):
+    """:func:`render_stats` into ``out`` (P, 5); returns 0, or (nothing done) 1 if a coordinate is not
     finite, 2 if a radius is negative, 3 if a coordinate is beyond +-_MAX_COORD px.
 
     The particles are drawn one after another into a box of 64-bit word columns (``bits[k, i]``: word
@@ -589,6 +647,7 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
     l_inter = 0
     l_nout = 0
     l_sout = 0.0
+    l_thin = 0
     for p in range(P):
         ylo, yhi, xlo, xhi = _extent(caps, p)
         y0 = int(np.ceil(ylo))
@@ -598,6 +657,7 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
             out[p, 1] = 0.0
             out[p, 2] = 0.0
             out[p, 3] = 0.0
+            out[p, 4] = 0.0
             continue
         x0 = ((int(np.floor(xlo)) - 1) >> 6) << 6
         nw = ((int(np.floor(xhi)) + 1 - x0) >> 6) + 1
@@ -723,6 +783,7 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
             out[p, 1] = float(l_inter)
             out[p, 2] = float(l_nout)
             out[p, 3] = l_sout
+            out[p, 4] = float(l_thin)
             continue
         qb = (X0 >> 6) - 1
         s_lo = max(ra - 1, 1)
@@ -732,14 +793,15 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
         o_inter = 0
         o_nout = 0
         o_sout = 0.0
+        o_thin = 0
         if delta:
             # a few rows changed: take their statistics out, draw them again, put them back in
             pi0 = y0 - Y0 + 1
             pk0 = ((x0 - X0) >> 6) + 1
             ka = min(pk0, lk0)
             kb = max(pk0 + nw - 1, lk1)
-            o_area, o_inter, o_nout, o_sout = _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi,
-                                                          ka, kb)
+            o_area, o_inter, o_nout, o_sout, o_thin = _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0,
+                                                                  qb, s_lo, s_hi, ka, kb)
             row_a = max(ra, 1)
             row_b = min(rb, RB)
             for k in range(ka, kb + 1):
@@ -785,14 +847,16 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
                     m1 = (_ONES << (lo_b & np.uint64(63))) if lo_b < np.uint64(64) else _ZERO
                     m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
                     row[j] |= m1 & ~m2
-        n_area, n_inter, n_nout, n_sout = _rows_stats(bits, outline, fg_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb)
+        n_area, n_inter, n_nout, n_sout, n_thin = _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb,
+                                                              s_lo, s_hi, ka, kb)
         if delta:
             l_area = l_area - o_area + n_area
             l_inter = l_inter - o_inter + n_inter
             l_nout = l_nout - o_nout + n_nout
             l_sout = (l_sout - o_sout) + n_sout
+            l_thin = l_thin - o_thin + n_thin
         else:
-            l_area, l_inter, l_nout, l_sout = n_area, n_inter, n_nout, n_sout
+            l_area, l_inter, l_nout, l_sout, l_thin = n_area, n_inter, n_nout, n_sout, n_thin
         have = True
         li0 = pi0
         li1 = pi0 + nrows - 1
@@ -802,42 +866,48 @@ def _render_stats_kernel(caps, fg_cols, valid, dt, out):
         out[p, 1] = float(l_inter)
         out[p, 2] = float(l_nout)
         out[p, 3] = l_sout
+        out[p, 4] = float(l_thin)
     return 0
 
 
 def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
-    """Per-particle ``(P, 4)`` statistics :data:`STATS` of the drawn model against ``frame``.
+    """Per-particle ``(P, 5)`` statistics :data:`STATS` of the drawn model against ``frame``.
 
     ``area``: model pixels (including those off the image); ``inter``: model pixels on the
     silhouette; ``outline_n``: model outline pixels inside the image (model pixels with a 4-neighbour
-    outside the model); ``outline_dist``: sum of their clipped edge distances (pixels).
+    outside the model); ``outline_dist``: sum of their clipped edge distances (pixels);
+    ``inter_thin``: model pixels on the silhouette's thin parts (``frame.thin``).
     """
     caps = np.ascontiguousarray(caps, dtype=np.float64)
     if caps.ndim != 3 or caps.shape[2] != 5:
         raise ValueError(f"capsules must have shape (P, C, 5), got {caps.shape}")
-    out = np.empty((caps.shape[0], 4))
-    bad = _render_stats_kernel(caps, frame.fg_cols, frame.valid_bits, frame.dt, out)
+    out = np.empty((caps.shape[0], len(STATS)))
+    bad = _render_stats_kernel(caps, frame.fg_cols, frame.thin_cols, frame.valid_bits, frame.dt, out)
     if bad:
         raise ValueError({1: "capsules contain non-finite coordinates", 2: "capsules have a negative radius",
                           3: f"capsule coordinates beyond +-{_MAX_COORD:g} px"}[bad])
     return out
 
 
-def log_likelihood_from_stats(stats: np.ndarray, fg_area: int, params: LikelihoodParams) -> np.ndarray:
-    """``log p(O | x)`` (P,) from :func:`render_stats` output; finite for any input (see module doc)."""
+def log_likelihood_from_stats(stats: np.ndarray, fg_area: int, params: LikelihoodParams,
+                              thin_area: int = 0) -> np.ndarray:
+    """``log p(O | x)`` (P,) from :func:`render_stats` output (``thin_area``: the frame's thin-part
+    pixels, ``Frame.thin_area``); finite for any input (see module doc)."""
     stats = np.ascontiguousarray(stats, dtype=np.float64)
-    if stats.ndim != 2 or stats.shape[1] != 4:
-        raise ValueError(f"statistics must have shape (P, 4), got {stats.shape}")
+    if stats.ndim != 2 or stats.shape[1] != len(STATS):
+        raise ValueError(f"statistics must have shape (P, {len(STATS)}), got {stats.shape}")
     out = np.empty(stats.shape[0])
-    _log_likelihood_kernel(stats, float(fg_area), float(params.beta), float(params.w_bg), float(params.w_fg),
-                           float(params.w_edge), float(params.edge_clip), out)
+    _log_likelihood_kernel(stats, float(fg_area), float(thin_area), float(params.beta), float(params.w_bg),
+                           float(params.w_fg), float(params.w_edge), float(params.edge_clip),
+                           float(params.w_thin), out)
     return out
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _log_likelihood_kernel(stats, fg_area, beta, w_bg, w_fg, w_edge, edge_clip, out):
+def _log_likelihood_kernel(stats, fg_area, thin_area, beta, w_bg, w_fg, w_edge, edge_clip, w_thin, out):
     """The module doc's formula per particle, in the operation order of the numpy expression
-    ``-beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip)``."""
+    ``-beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip + w_thin * thin_uncovered)``
+    (with ``w_thin * thin_uncovered`` = +0.0 the sum is that of the three terms, bit for bit)."""
     fg_norm = max(fg_area, 1.0)
     for p in range(stats.shape[0]):
         area = stats[p, 0]
@@ -846,12 +916,14 @@ def _log_likelihood_kernel(stats, fg_area, beta, w_bg, w_fg, w_edge, edge_clip, 
         model_bg = (area - inter) / max(area, 1.0)
         fg_uncovered = (fg_area - inter) / fg_norm
         edge = stats[p, 3] / max(nout, 1.0) if nout > 0 else edge_clip
-        out[p] = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip)
+        thin_uncovered = (thin_area - stats[p, 4]) / fg_norm
+        out[p] = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip
+                          + w_thin * thin_uncovered)
 
 
 def log_likelihood(caps: np.ndarray, frame: Frame, params: LikelihoodParams) -> np.ndarray:
     """``log p(O | x)`` for all particles' capsules ``(P, C, 5)`` at once (the numba kernel)."""
-    return log_likelihood_from_stats(render_stats(caps, frame), frame.fg_area, params)
+    return log_likelihood_from_stats(render_stats(caps, frame), frame.fg_area, params, frame.thin_area)
 
 
 def iou_from_stats(stats: np.ndarray, fg_area: int) -> np.ndarray:
@@ -881,11 +953,14 @@ def rasterize(caps: np.ndarray, shape) -> np.ndarray:
     return m
 
 
-def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodParams) -> np.ndarray:
-    """The same likelihood as :func:`log_likelihood`, one particle at a time on full-image masks
-    (the straightforward implementation: the speed baseline and an oracle for the kernel). The canvas
-    grows to hold a model that leaves the image, so off-image pixels count as in the kernel."""
+def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodParams,
+                        thin_radius: float = 0.0) -> np.ndarray:
+    """The same likelihood as :func:`log_likelihood` (of ``prepare_frame(mask, params.edge_clip,
+    thin_radius)``), one particle at a time on full-image masks (the straightforward implementation:
+    the speed baseline and an oracle for the kernel). The canvas grows to hold a model that leaves
+    the image, so off-image pixels count as in the kernel."""
     m = np.asarray(mask, dtype=bool)
+    thin = thin_parts(m, thin_radius)
     H, W = m.shape
     edges = silhouette_edges(m)
     dt = (np.minimum(ndimage.distance_transform_edt(~edges), params.edge_clip) if edges.any()
@@ -905,6 +980,7 @@ def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodPa
         outline_big = big & ~ndimage.binary_erosion(big, border_value=0)
         model = big[top:top + H, left:left + W]
         outline = outline_big[top:top + H, left:left + W]
-        stats = np.array([[big.sum(), (model & m).sum(), outline.sum(), dt[outline].sum()]], float)
-        out[p] = log_likelihood_from_stats(stats, fg, params)[0]
+        stats = np.array([[big.sum(), (model & m).sum(), outline.sum(), dt[outline].sum(), (model & thin).sum()]],
+                         float)
+        out[p] = log_likelihood_from_stats(stats, fg, params, int(thin.sum()))[0]
     return out

@@ -562,10 +562,11 @@ class BodyModel:
     def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame, caps: np.ndarray | None = None) -> np.ndarray:
         """``log p(O | x) + log p(x)`` (P,) from :func:`fqhma.likelihood.render_stats` output (``caps``: as
         :meth:`log_prior`'s)."""
-        return lk.log_likelihood_from_stats(stats, frame.fg_area, self.params.likelihood) + self.log_prior(X, caps)
+        return (lk.log_likelihood_from_stats(stats, frame.fg_area, self.params.likelihood, frame.thin_area)
+                + self.log_prior(X, caps))
 
     def stats_and_score(self, X: np.ndarray, frame: lk.Frame) -> tuple[np.ndarray, np.ndarray]:
-        """``(stats (P, 4), score (P,))``: :meth:`stats` and :meth:`score` of ``X``, its capsules drawn
+        """``(stats (P, 5), score (P,))``: :meth:`stats` and :meth:`score` of ``X``, its capsules drawn
         once (the arms' exclusion measures them too)."""
         caps = self.capsules(X)
         stats = lk.render_stats(caps, frame)
@@ -656,6 +657,13 @@ def sequence_height(masks: np.ndarray, frames, percentile: float = 75.0, head_wi
     return float(np.percentile(hs, percentile))
 
 
+def prepare_frame(mask: np.ndarray, params: lk.LikelihoodParams, height: float) -> lk.Frame:
+    """``mask`` prepared for scoring a body ``height`` px tall: its thin parts (``params.thin_radius``
+    body heights) only when they are weighed (``w_thin`` > 0)."""
+    radius = params.thin_radius * height if params.w_thin > 0 else 0.0
+    return lk.prepare_frame(mask, params.edge_clip, radius)
+
+
 def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float, params: TrackerParams,
                         rng: np.random.Generator, facing: int = 0):
     """Best ``(state (D,), BodyShape, log-likelihood)`` for one silhouette.
@@ -666,7 +674,7 @@ def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float,
     the best final pose wins. Knees bend as ``facing`` allows (see :class:`BodyModel`).
     """
     ip = params.init
-    frame = lk.prepare_frame(mask, params.likelihood.edge_clip)
+    frame = prepare_frame(mask, params.likelihood, height0)
     top, bottom, left, right = bounding_box(mask)
     best = None
     for scale in (0.8, 0.9, 1.0, 1.1):
@@ -802,7 +810,7 @@ def limb_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n
 
 def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
                 span: float = 0.15, torso_span: tuple = (0.04, 0.1)):
-    """:func:`limb_sweeps`, returning ``(state (D,), its render_stats row (4,), its score
+    """:func:`limb_sweeps`, returning ``(state (D,), its render_stats row (5,), its score
     log p(O | x) + log p(x))``: those of the states it tried, not computed again. The candidates of a
     round are built and combined by numba kernels from a layout cached on the model (:func:`_limb_plan`)."""
     cand_dims, cand_off, block_start, block_dims = _limb_plan(model, n, span, torso_span)
@@ -1094,7 +1102,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     def step(t, X, V, predict, lost_run, sign):
         """Filter frame ``t``: predict (unless the first), weigh, refine, estimate, resample.
         ``sign`` -1 runs backwards in time: the particles' velocities then point to the past."""
-        frame = lk.prepare_frame(masks[t], params.likelihood.edge_clip)
+        frame = prepare_frame(masks[t], params.likelihood, height.height)
         empty = areas[t] < params.min_area
         if predict:
             # predict: constant velocity with noise, limits stop a joint; a fraction of the

@@ -49,7 +49,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.noise.wide_fraction", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.noise.wide_factor", lambda v: is_num(v) and v >= 0, "a number >= 0")
     require(cfg, "tracking.damping", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
-    for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale"):
+    for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
         require(cfg, f"tracking.likelihood.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
     require(cfg, "tracking.likelihood.edge_clip", lambda v: is_num(v) and 0 < v <= 1000, "a number in (0, 1000] (px)")
     for k in ("height_frames", "samples", "keep", "grid"):

@@ -97,8 +97,8 @@ def _capsule_pixels(cap):
     return (ys[sure], xs[sure]), (ys[unsure], xs[unsure])
 
 
-def _stats_of_pixels(ys, xs, mask, dt):
-    """(4,) :data:`fqhma.likelihood.STATS` of the model made of pixels ``(ys, xs)`` (anywhere)."""
+def _stats_of_pixels(ys, xs, mask, dt, thin):
+    """(5,) :data:`fqhma.likelihood.STATS` of the model made of pixels ``(ys, xs)`` (anywhere)."""
     h, w = mask.shape
     area = np.unique((ys.astype(np.int64) << 32) + (xs.astype(np.int64) + (1 << 31))).size
     ring = np.zeros((h + 2, w + 2), bool)  # the image and a one-pixel ring around it
@@ -107,7 +107,7 @@ def _stats_of_pixels(ys, xs, mask, dt):
     model = ring[1:-1, 1:-1]
     surrounded = ring[:-2, 1:-1] & ring[2:, 1:-1] & ring[1:-1, :-2] & ring[1:-1, 2:]
     outline = model & ~surrounded
-    return np.array([area, (model & mask).sum(), outline.sum(), dt[outline].sum()], float)
+    return np.array([area, (model & mask).sum(), outline.sum(), dt[outline].sum(), (model & thin).sum()], float)
 
 
 def reference_dt(mask, clip):
@@ -122,32 +122,57 @@ def reference_dt(mask, clip):
     return np.round(d * 2.0 ** 20) / 2.0 ** 20
 
 
-def check_stats(stats, caps, mask, dt):
-    """``stats`` (P, 4) of :func:`fqhma.likelihood.render_stats` against the pixel-by-pixel reference:
-    exact counts (outline distance to 1e-9); for a particle with pixels a float computation may
-    decide either way, its area and overlap between the model without and with them."""
+def reference_thin(mask, radius):
+    """Thin parts by the definition, with scipy: the pixels of ``mask`` that no disc of ``radius``
+    (pixel offsets within it) lying wholly in the mask or off the image covers."""
+    if radius < 1:
+        return np.zeros(mask.shape, bool)
+    k = int(np.floor(radius))
+    yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
+    disc = yy ** 2 + xx ** 2 <= radius ** 2
+    big = np.pad(mask, k, constant_values=True)  # (discs centred off the image count)
+    centres = ndimage.binary_erosion(big, structure=disc, border_value=1)  # discs wholly in
+    return mask & ~ndimage.binary_dilation(centres, structure=disc)[k:k + mask.shape[0], k:k + mask.shape[1]]
+
+
+def check_stats(stats, caps, mask, dt, thin=None):
+    """``stats`` (P, 5) of :func:`fqhma.likelihood.render_stats` against the pixel-by-pixel reference
+    (``thin``: the frame's thin parts, none by default): exact counts (outline distance to 1e-9); for
+    a particle with pixels a float computation may decide either way, its area and overlaps between
+    the model without and with them."""
+    thin = np.zeros(mask.shape, bool) if thin is None else thin
     for p in range(len(caps)):
         drawn, unsure = zip(*(_capsule_pixels(c) for c in caps[p]))
         ys = np.concatenate([d[0] for d in drawn])
         xs = np.concatenate([d[1] for d in drawn])
-        ref = _stats_of_pixels(ys, xs, mask, dt)
+        ref = _stats_of_pixels(ys, xs, mask, dt, thin)
         if sum(u[0].size for u in unsure) == 0:
-            np.testing.assert_array_equal(stats[p, :3], ref[:3], err_msg=f"particle {p}")
+            np.testing.assert_array_equal(stats[p, [0, 1, 2, 4]], ref[[0, 1, 2, 4]], err_msg=f"particle {p}")
             np.testing.assert_allclose(stats[p, 3], ref[3], rtol=1e-9, atol=1e-9, err_msg=f"particle {p}")
         else:
             hi = _stats_of_pixels(np.concatenate([ys] + [u[0] for u in unsure]),
-                                  np.concatenate([xs] + [u[1] for u in unsure]), mask, dt)
-            assert ref[0] <= stats[p, 0] <= hi[0] and ref[1] <= stats[p, 1] <= hi[1], (p, stats[p], ref, hi)
+                                  np.concatenate([xs] + [u[1] for u in unsure]), mask, dt, thin)
+            assert all(ref[k] <= stats[p, k] <= hi[k] for k in (0, 1, 4)), (p, stats[p], ref, hi)
 
 
-def reference_log_likelihood(stats, fg_area, params):
+def reference_log_likelihood(stats, fg_area, params, thin_area=0):
     """The module doc's formula in numpy."""
-    area, inter, nout, sout = stats.T
+    area, inter, nout, sout, inter_thin = stats.T
     model_bg = (area - inter) / np.maximum(area, 1.0)
     fg_uncovered = (fg_area - inter) / max(float(fg_area), 1.0)
     edge = np.where(nout > 0, sout / np.maximum(nout, 1.0), params.edge_clip)
+    thin_uncovered = (thin_area - inter_thin) / max(float(fg_area), 1.0)
     return -params.beta * (params.w_bg * model_bg + params.w_fg * fg_uncovered
-                           + params.w_edge * edge / params.edge_clip)
+                           + params.w_edge * edge / params.edge_clip + params.w_thin * thin_uncovered)
+
+
+def _arm_mask():
+    """A trunk 24 px wide with a raised arm 4 px wide (rows 20-23 from column 100 on)."""
+    m = np.zeros((H, W), bool)
+    m[30:110, 70:94] = True
+    m[20:24, 94:150] = True
+    m[20:30, 90:98] = True
+    return m
 
 
 def _blob_mask(rng):
@@ -209,6 +234,63 @@ def test_reference_dt_is_the_distance_to_the_nearest_edge_pixel():
 
 
 # ----------------------------------------------------------------------------------------------
+# Thin parts
+
+
+def test_thin_parts_are_the_arm_not_the_trunk():
+    mask = _arm_mask()
+    thin = lk.thin_parts(mask, 4.0)
+    assert thin[20:24, 100:150].all()          # the arm, narrower than the disc
+    assert not thin[40:100, 75:89].any()       # the trunk's inside
+    assert not (thin & ~mask).any()
+    # what a disc of the radius reaches is kept: the trunk is wide enough, the arm is not
+    np.testing.assert_array_equal(thin, reference_thin(mask, 4.0))
+    assert not lk.thin_parts(mask, 0.9).any()  # a one-pixel disc reaches every pixel
+    assert lk.thin_parts(mask, 1.5).sum() < thin.sum() < lk.thin_parts(mask, 13.0).sum()
+
+
+def test_thin_parts_count_off_the_image_as_silhouette():
+    # a body cut by the frame: the cut does not make its edge thin
+    mask = np.zeros((40, 50), bool)
+    mask[:, 10:30] = True     # 20 px wide, from the top row to the bottom one
+    mask[:3, 30:] = True      # a bar 3 px thick along the top edge to the right one (the rest is off it)
+    thin = lk.thin_parts(mask, 5.0)
+    assert not thin[:, 10:30].any() and not thin[:3, 30:].any()
+    np.testing.assert_array_equal(thin, reference_thin(mask, 5.0))
+    mask[:3, 45:] = False     # the bar now ends in the image: its end's corners are thin
+    thin = lk.thin_parts(mask, 5.0)
+    assert thin[:3, 40:45].any()
+    np.testing.assert_array_equal(thin, reference_thin(mask, 5.0))
+
+
+def test_thin_parts_rejects_bad_input():
+    with pytest.raises(ValueError, match="thin radius"):
+        lk.thin_parts(np.zeros((5, 5), bool), -1.0)
+    with pytest.raises(ValueError, match="thin radius"):
+        lk.thin_parts(np.zeros((5, 5), bool), float("nan"))
+    with pytest.raises(ValueError, match="2-D"):
+        lk.thin_parts(np.zeros((2, 5, 5), bool), 2.0)
+    assert not lk.prepare_frame(np.zeros((5, 5), bool), 5.0, 3.0).thin.any()
+
+
+def test_an_uncovered_thin_arm_costs_w_thin_times_its_share():
+    # a model of the trunk alone against one that covers the arm too: with the term, leaving the
+    # arm uncovered costs beta * w_thin * (its thin pixels) / (silhouette pixels) more
+    mask = _arm_mask()
+    frame = lk.prepare_frame(mask, 8.0, 4.0)
+    trunk = [[82.0, 30.0, 82.0, 109.0, 11.0]]
+    caps = np.array([trunk + [[82.0, 30.0, 82.0, 30.0, 1.0]], trunk + [[96.0, 21.5, 149.0, 21.5, 1.9]]])
+    st = lk.render_stats(caps, frame)
+    off = lk.LikelihoodParams(w_thin=0.0)
+    on = lk.LikelihoodParams(w_thin=2.0)
+    d_off = np.diff(lk.log_likelihood_from_stats(st, frame.fg_area, off, frame.thin_area))[0]
+    d_on = np.diff(lk.log_likelihood_from_stats(st, frame.fg_area, on, frame.thin_area))[0]
+    gain = on.beta * 2.0 * (st[1, 4] - st[0, 4]) / frame.fg_area
+    assert st[1, 4] - st[0, 4] > 150 and d_off > 0
+    np.testing.assert_allclose(d_on - d_off, gain, rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------------------------
 # Kernels against the references
 
 
@@ -221,13 +303,16 @@ def test_render_stats_matches_reference(inside):
     check_stats(lk.render_stats(caps, frame), caps, mask, reference_dt(mask, 6.0))
 
 
-def test_loop_equals_vectorised_likelihood():
+@pytest.mark.parametrize("w_thin, radius", [(0.0, 0.0), (2.5, 4.0)])
+def test_loop_equals_vectorised_likelihood(w_thin, radius):
     rng = np.random.default_rng(11)
-    mask = _blob_mask(rng)
-    params = lk.LikelihoodParams(beta=10.0, w_edge=0.7, edge_clip=7.0)
+    mask = _blob_mask(rng) | _arm_mask()
+    params = lk.LikelihoodParams(beta=10.0, w_edge=0.7, edge_clip=7.0, w_thin=w_thin)
     caps = np.concatenate([_random_caps(rng, 8, True), _random_caps(rng, 8, False)])
-    a = lk.log_likelihood(caps, lk.prepare_frame(mask, params.edge_clip), params)
-    b = lk.loop_log_likelihood(caps, mask, params)
+    frame = lk.prepare_frame(mask, params.edge_clip, radius)
+    assert (frame.thin_area > 0) == (radius > 0)
+    a = lk.log_likelihood(caps, frame, params)
+    b = lk.loop_log_likelihood(caps, mask, params, radius)
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
 
 
@@ -415,11 +500,13 @@ def _mask(seed, kind):
 @given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(["grid", "integer", "free", "huge", "far"]),
        P=st.integers(1, 16), C=st.integers(1, 11),
        mask_kind=st.sampled_from(["blobs", "noise", "border", "empty", "full"]),
-       clip=st.sampled_from([8.0, 6.0, 2.5, 0.6, 11.3]))
-def test_render_stats_equals_reference(seed, kind, P, C, mask_kind, clip):
+       clip=st.sampled_from([8.0, 6.0, 2.5, 0.6, 11.3]), thin=st.sampled_from([0.0, 1.0, 2.5, 4.2]))
+def test_render_stats_equals_reference(seed, kind, P, C, mask_kind, clip, thin):
     mask = _mask(seed, mask_kind)
     caps = _capsule_batch(seed, kind, P, C)
-    check_stats(lk.render_stats(caps, lk.prepare_frame(mask, clip)), caps, mask, reference_dt(mask, clip))
+    frame = lk.prepare_frame(mask, clip, thin)
+    np.testing.assert_array_equal(frame.thin, reference_thin(mask, thin))
+    check_stats(lk.render_stats(caps, frame), caps, mask, reference_dt(mask, clip), frame.thin)
 
 
 def test_kept_capsules_do_not_leak_between_particles():
@@ -445,7 +532,7 @@ def test_kept_capsules_do_not_leak_between_particles():
 def test_batch_equals_each_particle_alone(seed, kind, P, C, mask_kind):
     # the kernel draws a particle whole, or only the rows that changed since the last one, or takes
     # the last one's figures: bit for bit the same as the particle drawn alone
-    frame = lk.prepare_frame(_mask(seed, mask_kind), 8.0)
+    frame = lk.prepare_frame(_mask(seed, mask_kind), 8.0, 2.5)
     caps = _capsule_batch(seed, kind, P, C)
     together = lk.render_stats(caps, frame)
     alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(P)])
@@ -468,11 +555,11 @@ def test_a_moving_limb_is_drawn_as_its_particles_alone(seed, joints, steps, span
     ty = 75.0 + np.where(rng.random(steps) < jump, rng.normal(0, 30, steps), 0.0)
     caps = _body(a, tx, ty)
     mask = lk.rasterize(_body(POSE, 92.0, 74.0)[0], (H, W)) | _blob_mask(rng)
-    frame = lk.prepare_frame(mask, clip)
+    frame = lk.prepare_frame(mask, clip, 3.5)  # (the body's limbs are thin parts)
     together = lk.render_stats(caps, frame)
     alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(steps)])
     np.testing.assert_array_equal(together, alone)
-    check_stats(together, caps, mask, reference_dt(mask, clip))
+    check_stats(together, caps, mask, reference_dt(mask, clip), frame.thin)
 
 
 def test_rows_and_words_next_to_the_redrawn_ones_are_counted_again():
@@ -482,7 +569,9 @@ def test_rows_and_words_next_to_the_redrawn_ones_are_counted_again():
     mask = np.zeros((80, 130), bool)
     mask[15:30, 20:50] = True
     mask[40:60, 60:75] = True
-    frame = lk.prepare_frame(mask, 8.0)
+    mask[32:35, 20:110] = True  # a thin bar (rows 32-34) across both words
+    frame = lk.prepare_frame(mask, 8.0, 2.0)
+    assert frame.thin[32:35, 20:110].any() and not frame.thin[18:28, 23:47].any()
     batches = []
     for y in (14.0, 26.0, 20.0):
         bar, trunk = [10, 20, 60, 20, 3], [80, 20, 80, 70, 2]
@@ -495,7 +584,7 @@ def test_rows_and_words_next_to_the_redrawn_ones_are_counted_again():
         together = lk.render_stats(caps, frame)
         alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(len(caps))])
         np.testing.assert_array_equal(together, alone)
-        check_stats(together, caps, mask, reference_dt(mask, 8.0))
+        check_stats(together, caps, mask, reference_dt(mask, 8.0), frame.thin)
 
 
 @SETTINGS
@@ -520,18 +609,26 @@ def test_prepare_frame_equals_reference(seed, mask_kind, clip, shape):
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), fg_area=st.sampled_from([0, 1, 537, 4000]),
        beta=st.floats(0, 50), w=st.tuples(st.floats(0, 2), st.floats(0, 2), st.floats(0, 2)),
-       clip=st.floats(0.1, 20))
-def test_log_likelihood_from_stats_equals_numpy(seed, fg_area, beta, w, clip):
+       clip=st.floats(0.1, 20), w_thin=st.sampled_from([0.0, 0.5, 3.0]))
+def test_log_likelihood_from_stats_equals_numpy(seed, fg_area, beta, w, clip, w_thin):
     rng = np.random.default_rng(seed)
     area = rng.integers(0, 3000, 40).astype(float)
     inter = np.minimum(area, rng.integers(0, 3000, 40))
     nout = np.where(rng.random(40) < 0.2, 0, rng.integers(0, 500, 40)).astype(float)
-    stats = np.stack([area, inter, nout, nout * rng.uniform(0, clip, 40)], axis=1)
-    params = lk.LikelihoodParams(beta=beta, w_bg=w[0], w_fg=w[1], w_edge=w[2], edge_clip=clip)
-    np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats, fg_area, params),
-                                  reference_log_likelihood(stats, fg_area, params))
-    np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats[3:4], fg_area, params),
-                                  reference_log_likelihood(stats[3:4], fg_area, params))
+    thin_area = int(rng.integers(0, fg_area + 1))
+    inter_thin = np.minimum(inter, rng.integers(0, thin_area + 1, 40))
+    stats = np.stack([area, inter, nout, nout * rng.uniform(0, clip, 40), inter_thin], axis=1)
+    params = lk.LikelihoodParams(beta=beta, w_bg=w[0], w_fg=w[1], w_edge=w[2], edge_clip=clip, w_thin=w_thin)
+    np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats, fg_area, params, thin_area),
+                                  reference_log_likelihood(stats, fg_area, params, thin_area))
+    np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats[3:4], fg_area, params, thin_area),
+                                  reference_log_likelihood(stats[3:4], fg_area, params, thin_area))
+    if w_thin == 0:  # the term off: the three-term sum, bit for bit, whatever the thin parts
+        area_, inter_, nout_, sout_ = stats[:, :4].T
+        three = -beta * (w[0] * ((area_ - inter_) / np.maximum(area_, 1.0))
+                         + w[1] * ((fg_area - inter_) / max(float(fg_area), 1.0))
+                         + w[2] * np.where(nout_ > 0, sout_ / np.maximum(nout_, 1.0), clip) / clip)
+        np.testing.assert_array_equal(lk.log_likelihood_from_stats(stats, fg_area, params, thin_area), three)
 
 
 def test_frame_without_word_columns_builds_them():
