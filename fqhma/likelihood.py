@@ -24,9 +24,9 @@ Pixel convention: pixel ``(row i, column j)`` has its centre at image coordinate
 
 All particles are scored at once by :func:`render_stats`, a numba kernel that rasterises each
 particle's capsules row by row (a capsule's slice by a pixel row is one interval, in closed form) into
-64-bit words aligned with the packed silhouette's, so that the model's area, its overlap with the
-silhouette and its outline (model pixels with a 4-neighbour outside: shifts and ANDs of the word rows)
-are popcounts; only the outline's few pixels are visited one by one to add their edge distances.
+64-bit words aligned with the packed silhouette's, so that the model's area, its overlaps with the
+silhouette and with its thin parts, and its outline (model pixels with a 4-neighbour outside: shifts
+and ANDs of the word rows) are popcounts; only the outline's few pixels are visited one by one to add their edge distances.
 A capsule's row spans are kept while the following particles carry the same capsule (bit for bit),
 and a particle that differs from the one before it in a limb only (the tracker's local search) has
 only the rows that limb covered and covers cleared, drawn and counted again; edge distances are
