@@ -131,7 +131,8 @@ tracking:
     edge_clip: 8.0
     width_scale: 1.0
     w_thin: 0.0
-    thin_radius: 0.04
+    thin_radius: 0.03
+    thin_scope: in_place
   init:
     height_frames: 10
     start: height

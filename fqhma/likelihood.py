@@ -56,6 +56,8 @@ STATS = ("area", "inter", "outline_n", "outline_dist", "inter_thin")
 #: Largest edge clip (px): the sums of edge distances (multiples of 2^-20 px) stay exact, whatever
 #: their order, for up to 2^33 / MAX_EDGE_CLIP (8.6 million) outline pixels.
 MAX_EDGE_CLIP = 1000.0
+#: Values of :attr:`LikelihoodParams.thin_scope`.
+THIN_SCOPES = ("in_place", "all")
 
 
 @dataclass(frozen=True)
@@ -74,12 +76,18 @@ class LikelihoodParams:
     w_thin: float = 0.0
     #: Radius of the disc whose opening of the silhouette is its core (a fraction of the body's
     #: height; :func:`thin_parts`): what the disc does not reach is thin.
-    thin_radius: float = 0.04
+    thin_radius: float = 0.03
+    #: Bodies the tracker weighs thin parts for (:data:`THIN_SCOPES`; it sets ``w_thin`` to 0 for the
+    #: others): ``in_place``, a silhouette that does not travel (fqhma.tracking.travel_facing), or ``all``.
+    thin_scope: str = "in_place"
 
     def __post_init__(self):
         for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
             if not (np.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
                 raise ValueError(f"likelihood parameter {k} = {getattr(self, k)!r} must be finite and >= 0")
+        if self.thin_scope not in THIN_SCOPES:
+            raise ValueError(f"likelihood parameter thin_scope = {self.thin_scope!r} must be one of "
+                             f"{', '.join(THIN_SCOPES)}")
         if not 0 < self.edge_clip <= MAX_EDGE_CLIP:
             raise ValueError(f"likelihood parameter edge_clip = {self.edge_clip!r} must be in (0, {MAX_EDGE_CLIP:g}] (pixels)")
 

@@ -1005,12 +1005,17 @@ def _noise_vectors(model: BodyModel, noise: NoiseParams):
     return sx, sv
 
 
-def _arm_exclusion_in_scope(params: TrackerParams, travel) -> TrackerParams:
-    """``params`` with the arms' exclusion off for a body it does not apply to
-    (:attr:`PriorParams.arm_exclusion_scope`; ``travel``: :func:`travel_facing`'s answer)."""
-    pr = params.prior
-    if pr.arm_exclusion > 0 and pr.arm_exclusion_scope == "in_place" and travel is not None:
-        return replace(params, prior=replace(pr, arm_exclusion=0.0))
+def _in_scope(params: TrackerParams, travel) -> TrackerParams:
+    """``params`` with the terms for bodies in place off for a body that travels (``travel``:
+    :func:`travel_facing`'s answer): the arms' exclusion (:attr:`PriorParams.arm_exclusion_scope`) and
+    the thin parts' weight (:attr:`fqhma.likelihood.LikelihoodParams.thin_scope`)."""
+    if travel is None:
+        return params
+    pr, li = params.prior, params.likelihood
+    if pr.arm_exclusion > 0 and pr.arm_exclusion_scope == "in_place":
+        params = replace(params, prior=replace(pr, arm_exclusion=0.0))
+    if li.w_thin > 0 and li.thin_scope == "in_place":
+        params = replace(params, likelihood=replace(li, w_thin=0.0))
     return params
 
 
@@ -1049,7 +1054,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     if params.init.pose is not None:
         x0, height = manual_pose(params.init.pose, skel)
         facing = facing if facing in (1, -1) else 0
-        params = _arm_exclusion_in_scope(
+        params = _in_scope(
             params, travel_facing(masks, present, params.init.facing_travel * height.height))
     elif present.size:
         if params.init.height == "sequence":
@@ -1059,7 +1064,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         travel = travel_facing(masks, whole, params.init.facing_travel * h0)
         if facing is None:
             facing = travel
-        params = _arm_exclusion_in_scope(params, travel)
+        params = _in_scope(params, travel)
         t0 = start_frame(masks, whole, h0, params.init.height_frames, params.init.start)
         best = None
         for f in ((1, -1) if facing in (None, "pose") else (facing,)):

@@ -38,6 +38,7 @@ def tracking_params(cfg) -> dict:
     """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.TrackerParams`."""
     from omegaconf import OmegaConf
 
+    from fqhma.likelihood import THIN_SCOPES
     from fqhma.tracking import ARM_EXCLUSION_SCOPES, ESTIMATES, FACINGS, REFINE_BYS, SHOULDER_STOPS, SMOOTH_WRAPS, STARTS
 
     require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
@@ -51,6 +52,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.damping", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
         require(cfg, f"tracking.likelihood.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.likelihood.thin_scope", lambda v: v in THIN_SCOPES, " | ".join(THIN_SCOPES))
     require(cfg, "tracking.likelihood.edge_clip", lambda v: is_num(v) and 0 < v <= 1000, "a number in (0, 1000] (px)")
     for k in ("height_frames", "samples", "keep", "grid"):
         require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 1, "an integer >= 1")

@@ -913,3 +913,49 @@ def test_a_manual_pose_or_nothing_seen_leaves_the_knees_free_with_any_unfixed_fa
         out = tr.track_sequence(m, tr.TrackerParams(particles=10, refine=0, init=init), 0)
         assert seen and set(seen) == {0}
         assert np.isfinite(out["knee"]).all() and np.all(out["knee"] <= free.hi[6] + 1e-9)
+
+
+def test_the_tracker_scores_thin_parts_of_its_body_height_only_when_weighed(monkeypatch):
+    """Every frame the tracker scores (start search and filter) has the thin parts of a disc of
+    ``thin_radius`` x the body height when ``w_thin`` > 0 and the body is in scope (``thin_scope``:
+    ``in_place``, a silhouette that does not travel, or ``all``); none otherwise, as at 0."""
+    radii = []
+    orig = lk.prepare_frame
+
+    def spy(mask, edge_clip, thin_radius=0.0):
+        radii.append(thin_radius)
+        return orig(mask, edge_clip, thin_radius)
+    monkeypatch.setattr(lk, "prepare_frame", spy)
+    walker = walk_truth(24, speed=2.0, x0=40.0)[0]
+    still = np.stack([walker[0]] * 6)
+    fast = tr.TrackerParams(particles=20, refine=0, init=tr.InitParams(samples=100, rounds=1, sweeps=1))
+    thin = {scope: replace(fast, likelihood=replace(fast.likelihood, w_thin=3.0, thin_radius=0.05, thin_scope=scope))
+            for scope in lk.THIN_SCOPES}
+    for masks, params, weighed in ((still, thin["in_place"], True), (walker, thin["in_place"], False),
+                                   (still, thin["all"], True), (walker, thin["all"], True),
+                                   (still, fast, False)):
+        radii.clear()
+        out = tr.track_sequence(masks, params, 0)
+        assert len(radii) >= len(masks) + 1
+        if not weighed:
+            assert set(radii) == {0.0}
+            continue
+        height = out["len_trunk"][0] / sk.PROPORTIONS["trunk"]  # the body's height, as tracked
+        # the filter's frames: the body's height; the start search's: the sequence's estimate
+        np.testing.assert_allclose(radii[-len(masks):], 0.05 * height, rtol=1e-9)
+        assert min(radii) > 0 and abs(radii[0] / (0.05 * height) - 1) < 0.25
+    monkeypatch.undo()
+    # a travelling body out of scope is tracked as with the term off, bit for bit
+    a = tr.track_sequence(walker, thin["in_place"], 5)
+    b = tr.track_sequence(walker, fast, 5)
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    # the frame's thin parts are the silhouette's for that radius (the walker's limbs)
+    frame = tr.prepare_frame(walker[3], thin["all"].likelihood, 80.0)
+    assert frame.thin_area > 0
+    np.testing.assert_array_equal(frame.thin, lk.thin_parts(walker[3], 0.05 * 80.0))
+    with pytest.raises(ValueError, match="w_thin"):
+        lk.LikelihoodParams(w_thin=-1.0)
+    with pytest.raises(ValueError, match="thin_radius"):
+        lk.LikelihoodParams(thin_radius=float("inf"))
+    with pytest.raises(ValueError, match="thin_scope"):
+        lk.LikelihoodParams(thin_scope="travelling")

@@ -25,7 +25,8 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   edge_clip: 8.0          # px, in (0, 1000]: edge distances are clipped here
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
   w_thin: 0.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's): a pixel of a thin arm or shank counts 1 + w_thin/w_fg times a trunk pixel (0 = off)
-  thin_radius: 0.04       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.likelihood.thin_parts)
+  thin_radius: 0.03       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.likelihood.thin_parts)
+  thin_scope: in_place    # bodies w_thin applies to: in_place (a silhouette that does not travel init.facing_travel body heights, as prior.arm_exclusion_scope) | all
 init:                     # automatic initialisation (unless pose is given)
   height_frames: 10       # first whole frames for the initial velocity, the start frame (start: height) and the height (height: first)
   start: height           # height: the filter starts from the one of the first height_frames whole frames whose bounding box is nearest the body's height (arms down, legs straight: an ordinary pose for the search) | first: the first whole frame
