@@ -130,7 +130,7 @@ tracking:
     w_edge: 0.5
     edge_clip: 8.0
     width_scale: 1.0
-    w_thin: 0.0
+    w_thin: 1.0
     thin_radius: 0.03
     thin_scope: in_place
   init:

@@ -10,7 +10,7 @@ frame's foreground silhouette by
   nearest silhouette edge pixel (distance transform of the edge map),
 * ``thin_uncovered``: the silhouette's thin-part pixels (:func:`thin_parts`: what a disc of
   ``thin_radius`` body heights lying in the silhouette does not reach, such as an arm held out)
-  that the model leaves uncovered, over the silhouette's pixels (a choice of ours, off by default),
+  that the model leaves uncovered, over the silhouette's pixels (a choice of ours),
 
 ``log p(O | x) = -beta * (w_bg * model_bg + w_fg * fg_uncovered + w_edge * edge / edge_clip
 + w_thin * thin_uncovered)``.
@@ -73,7 +73,7 @@ class LikelihoodParams:
     width_scale: float = 1.0
     #: Weight of the silhouette's thin parts left uncovered (their pixels, over the silhouette's):
     #: a thin part's pixel counts ``1 + w_thin / w_fg`` times a core pixel in ``fg_uncovered``.
-    w_thin: float = 0.0
+    w_thin: float = 1.0
     #: Radius of the disc whose opening of the silhouette is its core (a fraction of the body's
     #: height; :func:`thin_parts`): what the disc does not reach is thin.
     thin_radius: float = 0.03

@@ -24,7 +24,7 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   w_edge: 0.5             # weight of the outline's mean distance to silhouette edges
   edge_clip: 8.0          # px, in (0, 1000]: edge distances are clipped here
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
-  w_thin: 0.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's): a pixel of a thin arm or shank counts 1 + w_thin/w_fg times a trunk pixel (0 = off)
+  w_thin: 1.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's): a pixel of a thin arm or shank counts 1 + w_thin/w_fg times a trunk pixel (0 = off)
   thin_radius: 0.03       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.likelihood.thin_parts)
   thin_scope: in_place    # bodies w_thin applies to: in_place (a silhouette that does not travel init.facing_travel body heights, as prior.arm_exclusion_scope) | all
 init:                     # automatic initialisation (unless pose is given)
