@@ -7,10 +7,11 @@ The silhouettes are a rendered walk (80 px tall body). The tracker starts from a
 figures are per-frame costs (prediction, likelihood, weights, resampling, estimate), not the initial
 search. ``default`` is the pipeline's tracker (condensation plus 4 rounds of local search on the
 best particle), ``plain`` one condensation step per frame, ``partitioned`` moves and weighs the torso
-and then each limb in turn. ``default`` is the tracker a body that travels gets, without the arms'
-exclusion (``tracking.prior.arm_exclusion_scope: in_place``; the rows set it off, as a walk of a few
-frames may not travel far enough to count); ``arm exclusion for every body`` is the default with the scope
-``all``, the tracker a body in place gets: the cost of the term (and of the different particles it leads to). The loop's frame rate is 1 / (E x its measured time per particle), E the
+and then each limb in turn. ``default`` is the tracker a body that travels gets, without the terms for
+bodies in place (``tracking.prior.arm_exclusion_scope`` and ``tracking.likelihood.thin_scope``: ``in_place``;
+the rows set them off, as a walk of a few frames may not travel far enough to count); ``in-place terms for
+every body`` is the default with both scopes ``all``, the tracker a body in place gets: the cost of the
+arms' exclusion and of the thin parts' frames (and of the different particles they lead to). The loop's frame rate is 1 / (E x its measured time per particle), E the
 tracker's likelihood evaluations per frame (counted); "likelihood-only" scores N particles per frame. Rates are
 from the process's CPU time (one thread: the figure for one core even on a shared machine), best of
 ``--repeat`` runs; the tracker's wall-clock rate is in parentheses. "tracker / loop" is the speed-up
@@ -82,8 +83,9 @@ def main():
           "| likelihood-only frames/s | loop frames/s | tracker / loop |")
     print("|---|---|---|---|---|---|---|")
     # the default for a body that travels (the term off, as tr.track_sequence gives a walk), whatever --frames
-    configs = [("default", {"prior": tr.PriorParams(arm_exclusion=0.0)}),
-               ("arm exclusion for every body", {"prior": tr.PriorParams(arm_exclusion_scope="all")}),
+    configs = [("default", {"prior": tr.PriorParams(arm_exclusion=0.0), "likelihood": lk.LikelihoodParams(w_thin=0.0)}),
+               ("in-place terms for every body", {"prior": tr.PriorParams(arm_exclusion_scope="all"),
+                                                  "likelihood": lk.LikelihoodParams(thin_scope="all")}),
                ("plain (refine 0)", {"refine": 0}),
                ("partitioned", {"refine": 0, "partitioned": True})]
     for (label, kw), n in ((c, n) for c in configs for n in (400, 800, 2000)):

@@ -183,9 +183,16 @@ def silhouette_edges(mask: np.ndarray) -> np.ndarray:
 
 def disc(radius: float) -> np.ndarray:
     """Structuring element (2k+1, 2k+1) bool, k = floor(radius): the offsets within ``radius`` px."""
-    k = int(np.floor(radius))
-    yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
-    return yy * yy + xx * xx <= radius * radius
+    se = _DISCS.get(radius)
+    if se is None:
+        k = int(np.floor(radius))
+        yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
+        se = _DISCS[radius] = yy * yy + xx * xx <= radius * radius
+        se.flags.writeable = False
+    return se
+
+
+_DISCS: dict = {}  # radius -> disc
 
 
 def thin_parts(mask: np.ndarray, radius: float) -> np.ndarray:
@@ -201,14 +208,22 @@ def thin_parts(mask: np.ndarray, radius: float) -> np.ndarray:
         raise ValueError(f"thin radius = {radius!r} must be finite and >= 0 (pixels)")
     if radius < 1 or not m.any():
         return np.zeros(m.shape, bool)
-    se = disc(radius).astype(np.uint8)
+    se = disc(radius).view(np.uint8)
     k = se.shape[0] // 2
-    # the image in a ring of silhouette as wide as the disc (discs centred off the image count),
-    # the centres of the discs wholly in it, then the pixels they cover
-    big = cv2.copyMakeBorder(m.view(np.uint8), k, k, k, k, cv2.BORDER_CONSTANT, value=1)
-    centres = cv2.erode(big, se, borderType=cv2.BORDER_CONSTANT, borderValue=1)
+    rows = np.flatnonzero(m.any(axis=1))
+    cols = np.flatnonzero(m.any(axis=0))
+    r0, r1, c0, c1 = rows[0], rows[-1], cols[0], cols[-1]
+    # the image in a ring of silhouette 2k wide (discs centred off the image count); of it only the
+    # silhouette's box with 2k around it: there the erosion is exact within k of the box, which is
+    # all that the dilation of the box's pixels reads (a third of the cost of the whole frame)
+    big = cv2.copyMakeBorder(m.view(np.uint8), 2 * k, 2 * k, 2 * k, 2 * k, cv2.BORDER_CONSTANT, value=1)
+    box = np.ascontiguousarray(big[r0:r1 + 4 * k + 1, c0:c1 + 4 * k + 1])
+    centres = cv2.erode(box, se, borderType=cv2.BORDER_CONSTANT, borderValue=1)
     core = cv2.dilate(centres, se, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    return m & (core[k:k + m.shape[0], k:k + m.shape[1]] == 0)
+    thin = np.zeros(m.shape, bool)
+    inner = core[2 * k:2 * k + r1 - r0 + 1, 2 * k:2 * k + c1 - c0 + 1]
+    thin[r0:r1 + 1, c0:c1 + 1] = m[r0:r1 + 1, c0:c1 + 1] & (inner == 0)
+    return thin
 
 
 def prepare_frame(mask: np.ndarray, edge_clip: float, thin_radius: float = 0.0) -> Frame:

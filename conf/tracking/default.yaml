@@ -27,6 +27,9 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   w_thin: 1.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's): a pixel of a thin arm or shank counts 1 + w_thin/w_fg times a trunk pixel (0 = off)
   thin_radius: 0.03       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.likelihood.thin_parts)
   thin_scope: in_place    # bodies w_thin applies to: in_place (a silhouette that does not travel init.facing_travel body heights, as prior.arm_exclusion_scope) | all
+                          # (an option of ours, new 2026-12-22. w_thin 0 -> 1, thin_radius 0.03, scope in_place, three runs, 50 permutations: synthetic tracker seeds 0-2, landmarks 2.954 -> 2.926 px, shoulders 16.2/17.5 -> 15.7/17.5 deg, elbows 15.9/18.6 -> 15.6/18.5, hips and knees within 0.01, trunk 1.87 -> 1.95, QNT mean of s1/s2/s3 at 1/20/50 % 96.84 -> 96.83;
+                          #  real, tracker seeds 0-4: Weizmann S2 98.9 -> 99.8 (100, 98.8, 100, 100, 100), all 10 98.9 -> 99.4, KTH S1 and S3 the same tracks (every body travels).
+                          #  Screened on synthetic seed 0 with scope all: w_thin 2, radius 0.04: landmarks 2.96 -> 3.41 px, QNT 96.7 -> 95.9 (arms change sides); 5: 3.85 px, 95.3; 1 with 0.03: 2.93 px, 96.3. Scope all over seeds 0-2: 2.94 px, QNT 96.5)
 init:                     # automatic initialisation (unless pose is given)
   height_frames: 10       # first whole frames for the initial velocity, the start frame (start: height) and the height (height: first)
   start: height           # height: the filter starts from the one of the first height_frames whole frames whose bounding box is nearest the body's height (arms down, legs straight: an ordinary pose for the search) | first: the first whole frame
