@@ -919,6 +919,10 @@ def log_likelihood_from_stats(stats: np.ndarray, fg_area: int, params: Likelihoo
     stats = np.ascontiguousarray(stats, dtype=np.float64)
     if stats.ndim != 2 or stats.shape[1] != len(STATS):
         raise ValueError(f"statistics must have shape (P, {len(STATS)}), got {stats.shape}")
+    if params.w_thin > 0 and stats.shape[0] and stats[:, 4].max() > thin_area:
+        # (a frame's thin parts scored without its thin_area would reward leaving them uncovered)
+        raise ValueError(f"statistics cover {stats[:, 4].max():g} thin-part pixels, more than thin_area = "
+                         f"{thin_area}: pass the frame's thin_area")
     out = np.empty(stats.shape[0])
     _log_likelihood_kernel(stats, float(fg_area), float(thin_area), float(params.beta), float(params.w_bg),
                            float(params.w_fg), float(params.w_edge), float(params.edge_clip),

@@ -111,7 +111,7 @@ class InitParams:
     spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
     pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
     facing: str = "auto"           # auto (travel, else pose) | pose (search both) | right | left | none
-    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way (and to count as travelling for prior.arm_exclusion_scope)
+    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way (and to count as travelling for prior.arm_exclusion_scope and likelihood.thin_scope)
     shape: bool = True             # also search the body's height and limb/trunk width scales
     facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
     start: str = "height"          # height (of the first height_frames whole frames, the one whose box is nearest the body's height) | first
@@ -674,7 +674,7 @@ def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float,
     the best final pose wins. Knees bend as ``facing`` allows (see :class:`BodyModel`).
     """
     ip = params.init
-    frame = prepare_frame(mask, params.likelihood, height0)
+    frame = prepare_frame(mask, params.likelihood, height0)  # (one frame for every height tried)
     top, bottom, left, right = bounding_box(mask)
     best = None
     for scale in (0.8, 0.9, 1.0, 1.1):

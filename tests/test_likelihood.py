@@ -556,6 +556,7 @@ def test_a_moving_limb_is_drawn_as_its_particles_alone(seed, joints, steps, span
     caps = _body(a, tx, ty)
     mask = lk.rasterize(_body(POSE, 92.0, 74.0)[0], (H, W)) | _blob_mask(rng)
     frame = lk.prepare_frame(mask, clip, 3.5)  # (the body's limbs are thin parts)
+    assert frame.thin_area > 0
     together = lk.render_stats(caps, frame)
     alone = np.concatenate([lk.render_stats(caps[p:p + 1], frame) for p in range(steps)])
     np.testing.assert_array_equal(together, alone)
@@ -632,8 +633,22 @@ def test_log_likelihood_from_stats_equals_numpy(seed, fg_area, beta, w, clip, w_
 
 
 def test_frame_without_word_columns_builds_them():
-    f = lk.prepare_frame(_blob_mask(np.random.default_rng(1)), 5.0)
-    g = lk.Frame(f.mask, f.dt, f.fg_bits, f.valid_bits, f.fg_area)
+    f = lk.prepare_frame(_blob_mask(np.random.default_rng(1)) | _arm_mask(), 5.0, 3.0)
+    assert f.thin_area > 0
+    g = lk.Frame(f.mask, f.dt, f.fg_bits, f.valid_bits, f.fg_area, thin=f.thin)
     np.testing.assert_array_equal(g.fg_cols, f.fg_cols)
+    np.testing.assert_array_equal(g.thin_cols, f.thin_cols)
+    assert g.thin_area == f.thin_area
     caps = _random_caps(np.random.default_rng(2), 10, False)
     np.testing.assert_array_equal(lk.render_stats(caps, g), lk.render_stats(caps, f))
+    bare = lk.Frame(f.mask, f.dt, f.fg_bits, f.valid_bits, f.fg_area)  # no thin parts given: none
+    assert bare.thin_area == 0 and not lk.render_stats(caps, bare)[:, 4].any()
+
+
+def test_thin_statistics_scored_without_their_area_are_refused():
+    f = lk.prepare_frame(_arm_mask(), 8.0, 4.0)
+    st = lk.render_stats(np.array([[[96.0, 21.5, 149.0, 21.5, 1.9]]]), f)
+    assert st[0, 4] > 0
+    with pytest.raises(ValueError, match="thin_area"):
+        lk.log_likelihood_from_stats(st, f.fg_area, lk.LikelihoodParams(w_thin=1.0))
+    lk.log_likelihood_from_stats(st, f.fg_area, lk.LikelihoodParams(w_thin=0.0))  # the term off: nothing to miss

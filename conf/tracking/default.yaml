@@ -17,7 +17,7 @@ noise:                    # dynamics: constant velocity + Gaussian noise (std pe
   wide_fraction: 0.0      # fraction of particles drawing wide_factor times wider noise (0 = one Gaussian)
   wide_factor: 4.0        # width multiplier of those particles' noise
 damping: 0.8              # fraction of the joint velocities kept per frame (1 = constant velocity; translation is never damped)
-likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovered + w_edge edge/edge_clip)
+likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovered + w_edge edge/edge_clip + w_thin thin_uncovered)
   beta: 25.0              # sharpness (inverse temperature)
   w_bg: 1.0               # weight of the model's fraction on background
   w_fg: 1.0               # weight of the silhouette's fraction left uncovered
@@ -45,7 +45,7 @@ init:                     # automatic initialisation (unless pose is given)
   spread: 0.05            # rad (x20 px for tx, ty): spread of the initial particles
   pose: null              # manual initial pose {tx, ty, height (px), <joint>: rad for every joint}
   facing: auto            # auto: the way the body travels, else as pose | pose: the pose search tries both | right | left | none: knees bend one way only (with a manual pose, auto and pose are none)
-  facing_travel: 0.5      # auto: body heights the silhouette's centroid must move between the first and last whole frames to face that way; also what travels for prior.arm_exclusion_scope (with a manual pose: between the first and last frames seen)
+  facing_travel: 0.5      # auto: body heights the silhouette's centroid must move between the first and last whole frames to face that way; also what travels for prior.arm_exclusion_scope and likelihood.thin_scope (with a manual pose: between the first and last frames seen)
                           # (189 synthetic sequences, N=400: pose -> auto, 3 walkers and 1 jogger no longer face backwards with knees that cannot bend: walk hip/knee 6.3/8.0 -> 3.3/4.5 deg)
   facing_slack: 0.1       # rad a knee may bend the wrong way past straight
   shape: true             # search the body height and the limb and trunk width scales too
