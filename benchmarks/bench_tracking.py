@@ -82,7 +82,7 @@ def main():
     print("| particles | tracker | likelihood evaluations / frame | tracker frames/s (wall) "
           "| likelihood-only frames/s | loop frames/s | tracker / loop |")
     print("|---|---|---|---|---|---|---|")
-    # the default for a body that travels (the term off, as tr.track_sequence gives a walk), whatever --frames
+    # the default for a body that travels (both terms off, as tr.track_sequence gives a walk), whatever --frames
     configs = [("default", {"prior": tr.PriorParams(arm_exclusion=0.0), "likelihood": lk.LikelihoodParams(w_thin=0.0)}),
                ("in-place terms for every body", {"prior": tr.PriorParams(arm_exclusion_scope="all"),
                                                   "likelihood": lk.LikelihoodParams(thin_scope="all")}),

@@ -40,7 +40,7 @@ full-image masks: the speed baseline of benchmarks/bench_tracking.py.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numba as nb
@@ -104,16 +104,20 @@ class Frame:
     fg_cols: np.ndarray = None  # (NW, H) uint64: fg_bits transposed (the kernel reads word columns)
     thin: np.ndarray = None     # (H, W) bool: the silhouette's thin parts (:func:`thin_parts`; None: none)
     thin_cols: np.ndarray = None  # (NW, H) uint64: ``thin`` packed as fg_cols
-    thin_area: int = 0          # thin-part pixels
+    thin_area: int = field(init=False, default=0)  # thin-part pixels (counted from ``thin``)
 
     def __post_init__(self):
         if self.fg_cols is None:
             object.__setattr__(self, "fg_cols", np.ascontiguousarray(self.fg_bits.T))
         if self.thin is None:
             object.__setattr__(self, "thin", np.zeros(self.mask.shape, bool))
+        area = int(np.count_nonzero(self.thin))
+        object.__setattr__(self, "thin_area", area)
         if self.thin_cols is None:
-            object.__setattr__(self, "thin_cols", np.ascontiguousarray(_pack_rows(self.thin).T))
-        object.__setattr__(self, "thin_area", int(np.count_nonzero(self.thin)))
+            # (no thin parts, as for every body that travels: nothing to pack)
+            cols = (np.ascontiguousarray(_pack_rows(self.thin).T) if area
+                    else np.zeros((self.fg_bits.shape[1], self.mask.shape[0]), np.uint64))
+            object.__setattr__(self, "thin_cols", cols)
 
     @property
     def shape(self):
