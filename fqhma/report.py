@@ -337,6 +337,26 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         rows.append([_label(ps, s)] + cells)
     L += _table([""] + head, rows) + [""]
 
+    # Table VI per class (the paper gives its class means only); older metrics have none
+    fr = [f for f in FRACTIONS if any(f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m
+                                      for m in metrics_by_set.values() for meth in methods)]
+    blocks = []
+    for s, m in sorted(metrics_by_set.items()):
+        heads = tuple(f"{_prefix(meth)}train_pct_{f}.ccr." for meth in methods for f in fr)
+        classes = sorted({k.split("ccr.", 1)[1] for k in m if k.startswith(heads)})
+        if not classes:
+            continue
+        rows = [[f"{METHOD_NAMES[meth]} {f} %"]
+                + [_pct(_num(m, f"{_prefix(meth)}train_pct_{f}.ccr.{c}")) for c in classes]
+                + [_pct(_num(m, f"{_prefix(meth)}train_pct_{f}.ccr_mean"))]
+                for meth in methods for f in fr]
+        subjects = ", ".join(f"{f} %: {m.get(f'train_pct_{f}.n_train_subjects', '–')}" for f in fr)
+        blocks += [f"Set `{s}` ({subjects} training subjects):", ""]
+        blocks += _table(["method, training"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
+    if blocks:
+        L += ["## Table VI per class (ours; the paper gives the class means only): CCR per class by training "
+              "fraction", ""] + blocks
+
     # Table VII
     L += ["## Table VII: each subject as the only training data in turn: mean (worst) [best]", ""]
 

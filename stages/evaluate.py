@@ -202,7 +202,10 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
             m[f"{p}ccr.{c}"] = s["ccr"][c]
         for f, sp in frac_splits.items():
             r = res if sp is main_splits else P.run_splits(fac, X, y, sp, **kw)
-            m[f"{p}train_pct_{_pct(f)}.ccr_mean"] = P.summarize(r, y, classes)["ccr_mean"]
+            sf = s if sp is main_splits else P.summarize(r, y, classes)
+            m[f"{p}train_pct_{_pct(f)}.ccr_mean"] = sf["ccr_mean"]
+            for c in classes:
+                m[f"{p}train_pct_{_pct(f)}.ccr.{c}"] = sf["ccr"][c]
         one = P.summarize(P.run_splits(fac, X, y, one_splits, **kw), y, classes)["per_split"]
         m[f"{p}one_subject.mean"] = float(np.mean(one))
         m[f"{p}one_subject.worst"] = float(np.min(one))

@@ -29,6 +29,9 @@ def _metrics(offset=0.0):
                 m[f"{meth}auc.{c}"] = 0.9 + 0.01 * i
             for f in ("1", "20", "50"):
                 m[f"{meth}train_pct_{f}.ccr_mean"] = base + 0.02 * int(f) / 50
+                for i, c in enumerate(classes):
+                    m[f"{meth}train_pct_{f}.ccr.{c}"] = base + 0.02 * int(f) / 50 + 0.001 * i
+                m[f"train_pct_{f}.n_train_subjects"] = max(1, round(9 * int(f) / 100))
             m[f"{meth}one_subject.mean"], m[f"{meth}one_subject.worst"], m[f"{meth}one_subject.best"] = base, base - 0.1, base + 0.1
             m[f"{meth}time_per_recognition_s"] = 1e-4 * (j + 1)
         out[s] = m
@@ -154,3 +157,26 @@ def test_sets_of_other_names_map_to_the_papers_tables():
     other = text.split("## Other protocol sets")[1].split("\n## ")[0]
     assert "Set `all10`:" in other and "| QNT | 50.0 | 25.0 | 70.0 |" in other and "| HMM | – | 12.5 | – |" in other
     assert "S3 (s3_weizmann_to_kth)" in _table(text, "IX")[0] and "| S3 (s3_kth_to_weizmann) |" in "\n".join(_table(text, "X"))
+
+
+def test_table_vi_per_class_has_every_method_and_fraction():
+    m = _metrics()
+    text = render_results(m, _params())
+    block = text.split("## Table VI per class")[1].split("\n## ")[0]
+    assert "Set `s2` (1 %: 1, 20 %: 2, 50 %: 4 training subjects):" in block
+    s2 = block.split("Set `s2`")[1].split("Set `")[0]
+    rows = [line for line in s2.splitlines() if line.startswith("| ")]
+    # header: the classes sorted by name, then the class mean
+    assert rows[0] == "| method, training | Bending | Jacking | Jumping | Walking | Wave1 | Wave2 | mean |"
+    assert len(rows) == 2 + 4 * 3  # four methods, three fractions
+    for line in rows[2:]:
+        label, *cells = [c.strip() for c in line.strip("|").split("|")]
+        meth, frac = label.rsplit(" ", 2)[0], label.rsplit(" ", 2)[1]
+        p = {"QNT": "", "HMM": "hmm.", "FHMM": "fhmm.", "MEI/MHI": "mhi."}[meth]
+        want = [m["s2"][f"{p}train_pct_{frac}.ccr.{c}"] for c in sorted(SETS["s2"])]
+        want.append(m["s2"][f"{p}train_pct_{frac}.ccr_mean"])
+        assert cells == [f"{100 * v:.1f}" for v in want], line
+    # a run without the per-class figures (older metrics) leaves the table out
+    old = {s: {k: v for k, v in d.items() if "train_pct_" not in k or not k.split("train_pct_")[1].count(".ccr.")}
+           for s, d in m.items()}
+    assert "## Table VI per class" not in render_results(old, _params())

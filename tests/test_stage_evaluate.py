@@ -49,7 +49,11 @@ def test_writes_metrics_and_plots(workdir, monkeypatch):
             assert 0 <= saved[f"{p}ccr.{c}"] <= 1 and 0 <= saved[f"{p}auc.{c}"] <= 1
         assert saved[f"{p}ccr_mean"] == pytest.approx(np.mean([saved[f"{p}ccr.{c}"] for c in ("walk", "jog", "run")]))
         for pct in ("1", "20", "50"):
-            assert 0 <= saved[f"{p}train_pct_{pct}.ccr_mean"] <= 1
+            per_class = [saved[f"{p}train_pct_{pct}.ccr.{c}"] for c in ("walk", "jog", "run")]
+            assert all(0 <= v <= 1 for v in per_class)
+            assert saved[f"{p}train_pct_{pct}.ccr_mean"] == pytest.approx(np.mean(per_class))
+        # the main fraction's per-class rates are Tables III-V's
+        assert all(saved[f"{p}train_pct_50.ccr.{c}"] == saved[f"{p}ccr.{c}"] for c in ("walk", "jog", "run"))
         assert saved[f"{p}one_subject.worst"] <= saved[f"{p}one_subject.mean"] <= saved[f"{p}one_subject.best"]
         assert saved[f"{p}time_per_recognition_s"] > 0
     assert saved["train_pct_1.n_train_subjects"] == 1 and saved["n_train_subjects"] == 2
