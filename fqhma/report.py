@@ -103,6 +103,11 @@ ALIASES = {"walk": ("walk", "walking"), "run": ("run", "running"), "jog": ("jog"
 PARTICLES = (400, 800, 2000)
 FRACTIONS = ("1", "20", "50")
 PAPER_SETS = ("s1", "s2", "s3")
+#: Why our FHMM equals our HMM where one subject trains (fqhma.baselines.fhmm.FHMMClassifier's rule).
+FHMM_ONE_SUBJECT = ("Where a single subject trains, our FHMM chooses its lambda by resubstitution on that "
+                    "subject's sequences (there is no other subject to validate on); when every lambda is right "
+                    "on all of them, the tie goes to lambda = 0, which is the HMM, and the FHMM's figure is "
+                    "the HMM's.")
 
 
 def paper_set(name: str) -> str | None:
@@ -336,6 +341,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
         rows.append([_label(ps, s)] + cells)
     L += _table([""] + head, rows) + [""]
+    L += [FHMM_ONE_SUBJECT, ""]
 
     # Table VI per class (the paper gives its class means only); older metrics have none
     fr = [f for f in FRACTIONS if any(f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m
@@ -374,6 +380,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
             cells.append(f"{trio(PAPER['VII'][ps].get(meth))} / {trio(ours)}")
         rows.append([_label(ps, s)] + cells)
     L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
+    L += [FHMM_ONE_SUBJECT, ""]
 
     # Table VIII
     L += ["## Table VIII: classification rate by tracking resolution (particles N)", ""]

@@ -179,3 +179,17 @@ def test_classifier_chooses_lambda_from_grid_and_recognises():
     np.testing.assert_array_equal(clf.classes_[S.argmax(1)], clf.predict(Xt))
     with pytest.raises(ValueError):
         FHMMClassifier(lambdas=(-1.0,))
+
+
+def test_one_training_subject_chooses_lambda_by_resubstitution_ties_to_zero():
+    # one subject: no inner fold to validate on; every lambda recognises its own training data, so the
+    # tie goes to the smallest |lambda|, 0, and the FHMM is the HMM (what the report's note says)
+    X, y, _ = _two_class_features(np.random.default_rng(6))
+    one = np.full(len(y), "s0")
+    kw = dict(codebook_size=8, n_iter=10, inner_folds=3)
+    grid = FHMMClassifier(lambdas=(-0.5, 0.0, 2.0), **kw).fit(X, y, groups=one)
+    assert np.all(grid.predict(X) == y)
+    assert grid.lambda_ == 0.0
+    hmm = FHMMClassifier(lambdas=(0.0,), **kw).fit(X, y, groups=one)
+    Xt, _, _ = _two_class_features(np.random.default_rng(7))
+    np.testing.assert_allclose(grid.decision_function(Xt), hmm.decision_function(Xt), rtol=0, atol=0)

@@ -180,3 +180,12 @@ def test_table_vi_per_class_has_every_method_and_fraction():
     old = {s: {k: v for k, v in d.items() if "train_pct_" not in k or not k.split("train_pct_")[1].count(".ccr.")}
            for s, d in m.items()}
     assert "## Table VI per class" not in render_results(old, _params())
+
+
+def test_tables_vi_and_vii_say_why_the_fhmm_equals_the_hmm_where_one_subject_trains():
+    from fqhma.report import FHMM_ONE_SUBJECT
+
+    text = render_results(_metrics(), _params())
+    for title in ("VI: comparison", "VII"):
+        block = text.split(f"## Table {title}")[1].split("\n## ")[0]
+        assert FHMM_ONE_SUBJECT in block

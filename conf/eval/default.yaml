@@ -34,6 +34,10 @@ hmm:
 # Fuzzy HMM baseline (fqhma/baselines/fhmm.py), same states/codebook/iterations as `hmm`:
 fhmm:
   # Sugeno lambda values tried (> -1; 0 is the HMM), chosen by inner cross-validation on training subjects,
+  # ties to the smallest |lambda|. With a single training subject (Table VII; 1 % of any set here, 20 % of a
+  # small one) there is no other subject to validate on, so lambda is chosen by resubstitution, where every
+  # value is right on every training sequence (the synthetic and real sets here, 2026-12-22): lambda = 0 wins
+  # and the FHMM's figure is the HMM's.
   lambdas: [-0.5, 0.0, 1.0, 4.0]
   # at most this many inner folds over the training subjects.
   inner_folds: 3
