@@ -341,7 +341,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
         rows.append([_label(ps, s)] + cells)
     L += _table([""] + head, rows) + [""]
-    L += [FHMM_ONE_SUBJECT, ""]
+    L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
 
     # Table VI per class (the paper gives its class means only); older metrics have none
     fr = [f for f in FRACTIONS if any(f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m
@@ -380,7 +380,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
             cells.append(f"{trio(PAPER['VII'][ps].get(meth))} / {trio(ours)}")
         rows.append([_label(ps, s)] + cells)
     L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
-    L += [FHMM_ONE_SUBJECT, ""]
+    L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
 
     # Table VIII
     L += ["## Table VIII: classification rate by tracking resolution (particles N)", ""]

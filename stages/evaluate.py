@@ -201,8 +201,7 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
         for c in classes:
             m[f"{p}ccr.{c}"] = s["ccr"][c]
         for f, sp in frac_splits.items():
-            r = res if sp is main_splits else P.run_splits(fac, X, y, sp, **kw)
-            sf = s if sp is main_splits else P.summarize(r, y, classes)
+            sf = s if sp is main_splits else P.summarize(P.run_splits(fac, X, y, sp, **kw), y, classes)
             m[f"{p}train_pct_{_pct(f)}.ccr_mean"] = sf["ccr_mean"]
             for c in classes:
                 m[f"{p}train_pct_{_pct(f)}.ccr.{c}"] = sf["ccr"][c]

@@ -177,8 +177,7 @@ def test_table_vi_per_class_has_every_method_and_fraction():
         want.append(m["s2"][f"{p}train_pct_{frac}.ccr_mean"])
         assert cells == [f"{100 * v:.1f}" for v in want], line
     # a run without the per-class figures (older metrics) leaves the table out
-    old = {s: {k: v for k, v in d.items() if "train_pct_" not in k or not k.split("train_pct_")[1].count(".ccr.")}
-           for s, d in m.items()}
+    old = {s: {k: v for k, v in d.items() if not re.search(r"train_pct_\d+\.ccr\.", k)} for s, d in m.items()}
     assert "## Table VI per class" not in render_results(old, _params())
 
 
@@ -189,3 +188,6 @@ def test_tables_vi_and_vii_say_why_the_fhmm_equals_the_hmm_where_one_subject_tra
     for title in ("VI: comparison", "VII"):
         block = text.split(f"## Table {title}")[1].split("\n## ")[0]
         assert FHMM_ONE_SUBJECT in block
+    p = _params()
+    p["eval"]["methods"] = ["qnt", "hmm"]  # no FHMM evaluated: nothing to explain
+    assert FHMM_ONE_SUBJECT not in render_results(_metrics(), p)
