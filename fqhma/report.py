@@ -355,9 +355,10 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         rows = [[f"{METHOD_NAMES[meth]} {f} %"]
                 + [_pct(_num(m, f"{_prefix(meth)}train_pct_{f}.ccr.{c}")) for c in classes]
                 + [_pct(_num(m, f"{_prefix(meth)}train_pct_{f}.ccr_mean"))]
-                for meth in methods for f in fr]
-        subjects = ", ".join(f"{f} %: {m.get(f'train_pct_{f}.n_train_subjects', '–')}" for f in fr)
-        blocks += [f"Set `{s}` ({subjects} training subjects):", ""]
+                for meth in methods for f in fr if f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m]
+        subjects = ", ".join(f"{f} %: {m[f'train_pct_{f}.n_train_subjects']}" for f in fr
+                             if f"train_pct_{f}.n_train_subjects" in m)
+        blocks += [f"Set `{s}`" + (f" ({subjects} training subjects)" if subjects else "") + ":", ""]
         blocks += _table(["method, training"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
     if blocks:
         L += ["## Table VI per class (ours; the paper gives the class means only): CCR per class by training "

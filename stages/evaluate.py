@@ -165,6 +165,12 @@ def _pct(f: float) -> str:
     return f"{f * 100:g}".replace(".", "_")
 
 
+def _same_splits(a, b) -> bool:
+    """Whether two lists of splits hold the same training and test sequences, split by split."""
+    return len(a) == len(b) and all(np.array_equal(x.train, z.train) and np.array_equal(x.test, z.test)
+                                    for x, z in zip(a, b))
+
+
 def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict | None = None):
     """All methods on the same splits. ``meta``: DataFrame (sequence_id, subject, activity,
     environment) of the set's sequences; ``inputs[method]``: X aligned with ``meta``.
@@ -176,9 +182,13 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
     classes = np.array(sorted(set(y)))
     tr_pool, te_pool = P.pools(meta["environment"].to_numpy(), v["train_env"], v["test_env"])
     main_splits = P.random_splits(subj, y, tr_pool, te_pool, v["train_fraction"], v["permutations"], v["seed"])
-    frac_splits = {f: main_splits if f == v["train_fraction"] else
-                   P.random_splits(subj, y, tr_pool, te_pool, f, v["permutations"], v["seed"])
-                   for f in v["train_fractions"]}
+    # fractions that give the same number of training subjects draw the same splits (1 % and 20 % of a small
+    # set): they share one list, and each list is recognised once per method
+    frac_splits = {}
+    for f in v["train_fractions"]:
+        sp = main_splits if f == v["train_fraction"] else \
+            P.random_splits(subj, y, tr_pool, te_pool, f, v["permutations"], v["seed"])
+        frac_splits[f] = next((o for o in (main_splits, *frac_splits.values()) if _same_splits(o, sp)), sp)
     one_splits = P.one_subject_splits(subj, y, tr_pool, te_pool)
     loso = P.leave_one_subject_out(subj, y, tr_pool, te_pool)
     te_classes = np.unique(y[te_pool])
@@ -200,8 +210,11 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
         m[f"{p}ccr_mean"] = s["ccr_mean"]
         for c in classes:
             m[f"{p}ccr.{c}"] = s["ccr"][c]
+        done = {id(main_splits): s}
         for f, sp in frac_splits.items():
-            sf = s if sp is main_splits else P.summarize(P.run_splits(fac, X, y, sp, **kw), y, classes)
+            if id(sp) not in done:
+                done[id(sp)] = P.summarize(P.run_splits(fac, X, y, sp, **kw), y, classes)
+            sf = done[id(sp)]
             m[f"{p}train_pct_{_pct(f)}.ccr_mean"] = sf["ccr_mean"]
             for c in classes:
                 m[f"{p}train_pct_{_pct(f)}.ccr.{c}"] = sf["ccr"][c]

@@ -190,6 +190,8 @@ def test_one_training_subject_chooses_lambda_by_resubstitution_ties_to_zero():
     grid = FHMMClassifier(lambdas=(-0.5, 0.0, 2.0), **kw).fit(X, y, groups=one)
     assert np.all(grid.predict(X) == y)
     assert grid.lambda_ == 0.0
-    hmm = FHMMClassifier(lambdas=(0.0,), **kw).fit(X, y, groups=one)
+    from fqhma.baselines.hmm import HMMClassifier
+
+    hmm = HMMClassifier(codebook_size=8, n_iter=10).fit(X, y)
     Xt, _, _ = _two_class_features(np.random.default_rng(7))
-    np.testing.assert_allclose(grid.decision_function(Xt), hmm.decision_function(Xt), rtol=0, atol=0)
+    np.testing.assert_allclose(grid.decision_function(Xt), hmm.decision_function(Xt), rtol=0, atol=1e-6)

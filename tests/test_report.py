@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from fqhma.protocol import n_training_subjects
 from fqhma.report import PAPER, parse_experiments, plot_confusions, plot_rocs, render_results
 from stages.report import run
 from tests.conftest import ROOT
@@ -31,9 +32,10 @@ def _metrics(offset=0.0):
                 m[f"{meth}train_pct_{f}.ccr_mean"] = base + 0.02 * int(f) / 50
                 for i, c in enumerate(classes):
                     m[f"{meth}train_pct_{f}.ccr.{c}"] = base + 0.02 * int(f) / 50 + 0.001 * i
-                m[f"train_pct_{f}.n_train_subjects"] = max(1, round(9 * int(f) / 100))
             m[f"{meth}one_subject.mean"], m[f"{meth}one_subject.worst"], m[f"{meth}one_subject.best"] = base, base - 0.1, base + 0.1
             m[f"{meth}time_per_recognition_s"] = 1e-4 * (j + 1)
+        for f in ("1", "20", "50"):
+            m[f"train_pct_{f}.n_train_subjects"] = n_training_subjects(9, int(f) / 100)
         out[s] = m
     return out
 
@@ -163,7 +165,7 @@ def test_table_vi_per_class_has_every_method_and_fraction():
     m = _metrics()
     text = render_results(m, _params())
     block = text.split("## Table VI per class")[1].split("\n## ")[0]
-    assert "Set `s2` (1 %: 1, 20 %: 2, 50 %: 4 training subjects):" in block
+    assert "Set `s2` (1 %: 1, 20 %: 2, 50 %: 5 training subjects):" in block
     s2 = block.split("Set `s2`")[1].split("Set `")[0]
     rows = [line for line in s2.splitlines() if line.startswith("| ")]
     # header: the classes sorted by name, then the class mean
@@ -176,6 +178,15 @@ def test_table_vi_per_class_has_every_method_and_fraction():
         want = [m["s2"][f"{p}train_pct_{frac}.ccr.{c}"] for c in sorted(SETS["s2"])]
         want.append(m["s2"][f"{p}train_pct_{frac}.ccr_mean"])
         assert cells == [f"{100 * v:.1f}" for v in want], line
+    # a set without some methods' figures has no rows for them; a missing rate reads –
+    part = {s: dict(d) for s, d in m.items()}
+    part["s2"] = {k: v for k, v in m["s2"].items() if not k.startswith(("fhmm.", "mhi."))}
+    part["s2"]["hmm.train_pct_1.ccr.jump"] = None
+    s2 = render_results(part, _params()).split("## Table VI per class")[1].split("Set `s2`")[1].split("Set `")[0]
+    rows = [line for line in s2.splitlines() if line.startswith("| ")]
+    assert [r.split(" | ")[0] for r in rows[2:]] == ["| QNT 1 %", "| QNT 20 %", "| QNT 50 %",
+                                                     "| HMM 1 %", "| HMM 20 %", "| HMM 50 %"]
+    assert rows[5].split(" | ")[3] == "–"  # HMM 1 %, the third class (Jumping)
     # a run without the per-class figures (older metrics) leaves the table out
     old = {s: {k: v for k, v in d.items() if not re.search(r"train_pct_\d+\.ccr\.", k)} for s, d in m.items()}
     assert "## Table VI per class" not in render_results(old, _params())

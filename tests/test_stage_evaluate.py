@@ -228,3 +228,24 @@ def test_read_tracks_gives_each_run_to_its_own_sequence(workdir, tmp_path):
             assert len(feats[i]) == 2
             np.testing.assert_array_equal(feats[i][0], one[i])
             np.testing.assert_array_equal(feats[i][1], one[donor[i]])
+
+
+def test_fractions_with_the_same_training_subjects_are_recognised_once(workdir, monkeypatch):
+    # 4 subjects: 1 % and 20 % both train on one subject, so they draw the same splits; 50 % on two
+    from fqhma import protocol as P
+
+    monkeypatch.chdir(workdir)
+    calls = []
+    real = P.run_splits
+
+    def spy(fac, X, y, splits, *a, **kw):
+        calls.append(tuple(tuple(s.train) for s in splits))
+        return real(fac, X, y, splits, *a, **kw)
+
+    monkeypatch.setattr(P, "run_splits", spy)
+    m = run(_cfg(methods=["qnt"], train_fractions=[0.01, 0.2, 0.5]), "t")
+    assert m["train_pct_1.n_train_subjects"] == m["train_pct_20.n_train_subjects"] == 1
+    # main (= 50 %), one list for 1 % and 20 %, one subject in turn, leave one subject out: no list twice
+    assert len(calls) == 4 and len(set(calls)) == 4
+    for k in ("ccr_mean", "ccr.walk", "ccr.jog", "ccr.run"):
+        assert m[f"train_pct_1.{k}"] == m[f"train_pct_20.{k}"]
