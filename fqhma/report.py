@@ -160,6 +160,12 @@ def _class_key(metrics: dict | None, canonical: str, prefix: str = "") -> str | 
     return None
 
 
+def _class_row(metrics: dict, label: str, prefix: str, classes) -> list[str]:
+    """``label``, the CCR of every class and their mean (percent) of the metrics keys under ``prefix``."""
+    return ([label] + [_pct(_num(metrics, f"{prefix}ccr.{c}")) for c in classes]
+            + [_pct(_num(metrics, f"{prefix}ccr_mean"))])
+
+
 def _row(cells) -> str:
     return "| " + " | ".join(str(c) for c in cells) + " |"
 
@@ -352,9 +358,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         classes = sorted({k.split("ccr.", 1)[1] for k in m if k.startswith(heads)})
         if not classes:
             continue
-        rows = [[f"{METHOD_NAMES[meth]} {f} %"]
-                + [_pct(_num(m, f"{_prefix(meth)}train_pct_{f}.ccr.{c}")) for c in classes]
-                + [_pct(_num(m, f"{_prefix(meth)}train_pct_{f}.ccr_mean"))]
+        rows = [_class_row(m, f"{METHOD_NAMES[meth]} {f} %", f"{_prefix(meth)}train_pct_{f}.", classes)
                 for meth in methods for f in fr if f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m]
         subjects = ", ".join(f"{f} %: {m[f'train_pct_{f}.n_train_subjects']}" for f in fr
                              if f"train_pct_{f}.n_train_subjects" in m)
@@ -437,8 +441,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
             classes = sorted(k[len("ccr."):] for k in m if k.startswith("ccr."))
             if not classes:  # no QNT among the methods: the classes of the first method that has some
                 classes = sorted({k.split("ccr.", 1)[1] for k in m if ".ccr." in k})
-            rows = [[METHOD_NAMES[meth]] + [_pct(_num(m, f"{_prefix(meth)}ccr.{c}")) for c in classes]
-                    + [_pct(_num(m, f"{_prefix(meth)}ccr_mean"))] for meth in methods]
+            rows = [_class_row(m, METHOD_NAMES[meth], _prefix(meth), classes) for meth in methods]
             L += [f"Set `{s}`:", ""] + _table(["method"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
 
     # figures
