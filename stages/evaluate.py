@@ -165,6 +165,13 @@ def _pct(f: float) -> str:
     return f"{f * 100:g}".replace(".", "_")
 
 
+def _put_rates(m: dict, prefix: str, summary: dict, classes) -> None:
+    """``m[prefix + "ccr_mean"]`` and ``m[prefix + "ccr.<class>"]`` from a :func:`fqhma.protocol.summarize`."""
+    m[f"{prefix}ccr_mean"] = summary["ccr_mean"]
+    for c in classes:
+        m[f"{prefix}ccr.{c}"] = summary["ccr"][c]
+
+
 def _same_splits(a, b) -> bool:
     """Whether two lists of splits hold the same training and test sequences, split by split."""
     return len(a) == len(b) and all(np.array_equal(x.train, z.train) and np.array_equal(x.test, z.test)
@@ -207,17 +214,12 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
         kw = dict(classes=classes, groups=subj, n_jobs=v["n_jobs"])
         res = P.run_splits(fac, X, y, main_splits, **kw)
         s = P.summarize(res, y, classes)
-        m[f"{p}ccr_mean"] = s["ccr_mean"]
-        for c in classes:
-            m[f"{p}ccr.{c}"] = s["ccr"][c]
+        _put_rates(m, p, s, classes)
         done = {id(main_splits): s}
         for f, sp in frac_splits.items():
             if id(sp) not in done:
                 done[id(sp)] = P.summarize(P.run_splits(fac, X, y, sp, **kw), y, classes)
-            sf = done[id(sp)]
-            m[f"{p}train_pct_{_pct(f)}.ccr_mean"] = sf["ccr_mean"]
-            for c in classes:
-                m[f"{p}train_pct_{_pct(f)}.ccr.{c}"] = sf["ccr"][c]
+            _put_rates(m, f"{p}train_pct_{_pct(f)}.", done[id(sp)], classes)
         one = P.summarize(P.run_splits(fac, X, y, one_splits, **kw), y, classes)["per_split"]
         m[f"{p}one_subject.mean"] = float(np.mean(one))
         m[f"{p}one_subject.worst"] = float(np.min(one))
