@@ -7,9 +7,10 @@ stages:
     deps:
       - stages/synthesize.py
       - stages/_common.py
-      - fqhma/synthetic.py
-      - fqhma/render.py
-      - fqhma/video.py
+      - fqhma/config.py
+      - fqhma/data/synthetic.py
+      - fqhma/data/render.py
+      - fqhma/data/video.py
       - fqhma/skeleton.py
       - fqhma/io.py
     params:
@@ -22,7 +23,8 @@ stages:
     deps:
       - stages/download.py
       - stages/_common.py
-      - fqhma/download.py
+      - fqhma/config.py
+      - fqhma/data/download.py
       - fqhma/io.py
     params:
       - dataset.name
@@ -40,9 +42,10 @@ stages:
       - reports/download.json
       - stages/extract.py
       - stages/_common.py
-      - fqhma/datasets.py
-      - fqhma/video.py
-      - fqhma/silhouettes.py
+      - fqhma/config.py
+      - fqhma/data/datasets.py
+      - fqhma/data/video.py
+      - fqhma/data/silhouettes.py
       - fqhma/io.py
     params:
       - dataset.name
@@ -68,11 +71,12 @@ stages:
       - data/silhouettes
       - stages/track.py
       - stages/_common.py
-      - fqhma/tracking.py
-      - fqhma/proposals.py
-      - fqhma/likelihood.py
+      - fqhma/config.py
+      - fqhma/tracking/filter.py
+      - fqhma/tracking/likelihood.py
+      - fqhma/tracking/proposals.py
+      - fqhma/tracking/seeds.py
       - fqhma/skeleton.py
-      - fqhma/silhouettes.py
       - fqhma/io.py
     # every tracking key but n_jobs, which does not change the result (a test checks it)
     params:
@@ -112,8 +116,9 @@ stages:
       - data/tracks.parquet
       - stages/quantize.py
       - stages/_common.py
-      - fqhma/circle.py
-      - fqhma/fuzzy.py
+      - fqhma/config.py
+      - fqhma/fuzzy/circle.py
+      - fqhma/fuzzy/numbers.py
       - fqhma/skeleton.py
       - fqhma/io.py
     params:
@@ -127,12 +132,10 @@ stages:
     deps:
       - data/states.parquet
       - stages/qnt.py
-      - stages/quantize.py
       - stages/_common.py
-      - fqhma/qnt.py
-      - fqhma/circle.py
-      - fqhma/fuzzy.py
-      - fqhma/kinematics.py
+      - fqhma/config.py
+      - fqhma/fuzzy
+      - fqhma/recognition/qnt.py
       - fqhma/skeleton.py
       - fqhma/io.py
     params:
@@ -151,15 +154,13 @@ stages:
         - data/silhouettes
         - stages/evaluate.py
         - stages/_common.py
-        - fqhma/protocol.py
-        - fqhma/qnt.py
-        - fqhma/circle.py
-        - fqhma/kinematics.py
-        - fqhma/baselines
-        - fqhma/report.py
-        - fqhma/silhouettes.py
+        - fqhma/config.py
+        - fqhma/evaluation/protocol.py
+        - fqhma/evaluation/plots.py
+        - fqhma/recognition/qnt.py
+        - fqhma/recognition/baselines
+        - fqhma/fuzzy
         - fqhma/skeleton.py
-        - fqhma/fuzzy.py
         - fqhma/io.py
       params:
         - eval
@@ -189,12 +190,12 @@ stages:
       - ${dataset.root}
       - data/tracks.parquet
       - stages/accuracy.py
-      - stages/quantize.py
       - stages/_common.py
-      - fqhma/accuracy.py
-      - fqhma/report.py
-      - fqhma/circle.py
-      - fqhma/fuzzy.py
+      - fqhma/config.py
+      - fqhma/evaluation/accuracy.py
+      - fqhma/evaluation/paper.py
+      - fqhma/fuzzy/circle.py
+      - fqhma/fuzzy/numbers.py
       - fqhma/skeleton.py
       - fqhma/io.py
     params:
@@ -215,7 +216,10 @@ stages:
       - plots
       - stages/report.py
       - stages/_common.py
-      - fqhma/report.py
+      - fqhma/config.py
+      - fqhma/evaluation/report.py
+      - fqhma/evaluation/paper.py
+      - fqhma/evaluation/plots.py
       - fqhma/io.py
     params:
       - dataset

@@ -11,8 +11,8 @@ import time
 import numpy as np
 from hmmlearn.hmm import CategoricalHMM
 
-from fqhma.baselines import left_right_init
-from fqhma.baselines.fhmm import baum_welch, log_likelihoods
+from fqhma.recognition.baselines import left_right_init
+from fqhma.recognition.baselines.fhmm import baum_welch, log_likelihoods
 
 
 def best(f, repeat=5):

@@ -1,9 +1,9 @@
 """Speed of the likelihood path's kernels on one core against straightforward numpy/scipy versions of
 the same functions, same run: ``render_stats`` + ``log_likelihood_from_stats`` per particle against
-:func:`fqhma.likelihood.loop_log_likelihood` (one full-image mask per particle), on condensation-like
+:func:`fqhma.tracking.likelihood.loop_log_likelihood` (one full-image mask per particle), on condensation-like
 particles (all different) and on a local-search batch (particles differing in one or two joints);
 ``particle_capsules`` against :func:`fqhma.skeleton.forward` and stacking; ``prepare_frame`` against
-an opencv edge map and scipy's distance transform (tests/test_likelihood.py's reference) plus
+an opencv edge map and scipy's distance transform (tests/tracking/test_likelihood.py's reference) plus
 ``np.packbits``; ``log_likelihood_from_stats`` against its formula in numpy (the tests' reference).
 
 Usage: ``python benchmarks/bench_likelihood.py [--repeat 7] [--loop-particles 40]``
@@ -26,9 +26,9 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bench_tracking import rendered_walk  # noqa: E402
-from fqhma import likelihood as lk  # noqa: E402
+from fqhma.tracking import likelihood as lk  # noqa: E402
 from fqhma import skeleton as sk  # noqa: E402
-from fqhma import tracking as tr  # noqa: E402
+from fqhma.tracking import filter as tr  # noqa: E402
 from tests.test_likelihood import reference_dt, reference_log_likelihood  # noqa: E402
 
 
@@ -133,7 +133,7 @@ def main():
             best(lambda: reference_log_likelihood(st, frame.fg_area, params), args.repeat),
             best(lambda: lk.log_likelihood_from_stats(st, frame.fg_area, params), args.repeat))
     print(f"# one core, CPU time, best of {args.repeat}; 180 x 144 silhouette, 80 px body; results agree")
-    print("| what | straightforward numpy | fqhma.likelihood | speed-up |")
+    print("| what | straightforward numpy | fqhma.tracking.likelihood | speed-up |")
     print("|---|---|---|---|")
     print("\n".join(rows))
 

@@ -1,6 +1,6 @@
 """Recognition rate of the QNT options (qnt.normalization x velocity features x skeleton) on a track table.
 
-Quantises a tracks (or ground-truth) parquet with ``fqhma.circle.quantize_track``, builds the QNTs
+Quantises a tracks (or ground-truth) parquet with ``fqhma.fuzzy.circle.quantize_track``, builds the QNTs
 with every option and scores leave-one-subject-out nearest-template recognition on the protocol sets
 (the synthetic data's s1, s2, s3: activities, train and test environments). Prints the mean per-class
 correct classification rate (%) of each option. A development aid for choosing the defaults; the
@@ -29,7 +29,7 @@ SETS = {  # conf/dataset/synthetic.yaml
 
 
 def loso_ccr(X, ids, acts, env_train, env_test, shift):
-    from fqhma.qnt import QNTClassifier
+    from fqhma.recognition.qnt import QNTClassifier
 
     sel = ids["activity"].isin(acts).to_numpy()
     tr_env = sel & (ids["environment"] == env_train).to_numpy()
@@ -59,8 +59,8 @@ def main(argv=None):
     ap.add_argument("--per-class", action="store_true", help="print the per-class rates too")
     args = ap.parse_args(argv)
 
-    from fqhma.circle import UnitCircle, quantize_track
-    from fqhma.qnt import build_qnts
+    from fqhma.fuzzy.circle import UnitCircle, quantize_track
+    from fqhma.recognition.qnt import build_qnts
 
     tracks = pd.read_parquet(args.tracks)
     if "run" in tracks.columns and tracks["run"].nunique() > 1:  # (each run would count as a test sequence)

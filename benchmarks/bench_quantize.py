@@ -1,4 +1,4 @@
-"""Seconds per 1000 frames to quantise a track table (fqhma.circle.quantize_track), full skeleton.
+"""Seconds per 1000 frames to quantise a track table (fqhma.fuzzy.circle.quantize_track), full skeleton.
 
 Baseline in the same run: a per-row Python loop that quantises each value with the quantity space's
 scalar API (what a naive implementation does), on a slice of the same table.
@@ -41,7 +41,7 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=50000)
     args = ap.parse_args(argv)
 
-    from fqhma.circle import UnitCircle, quantize_track
+    from fqhma.fuzzy.circle import UnitCircle, quantize_track
 
     tracks = toy_tracks(args.frames)
     circ = UnitCircle()

@@ -27,7 +27,7 @@ def main(argv=None) -> int:
     from omegaconf import OmegaConf
 
     from stages.recognise import track_runs
-    from stages.track import tracking_params
+    from fqhma.tracking.filter import tracking_params
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=50)

@@ -2,7 +2,7 @@
 
 The same toy 6-class set (periodic joint-angle sequences of 40-60 frames, 9 joints and 9 landmark
 distances as in the full skeleton) is recognised by both in the same run: the QNT against the
-templates of 5 training sequences per class (``fqhma.qnt.QNTClassifier``, with the default
+templates of 5 training sequences per class (``fqhma.recognition.qnt.QNTClassifier``, with the default
 ``qnt.normalization = shift``, the minimum over 24 circular shifts, and without), the HMM by one 4-state
 left-right ``CategoricalHMM`` per class over a 16-word k-means codebook of the per-frame features,
 classifying by the largest log-likelihood (``model.score`` per class). Prints ms per sequence and the
@@ -62,7 +62,7 @@ def main(argv=None):
 
     threadpool_limits(1)  # one BLAS thread for both: the timings measure the methods, not the scheduler
 
-    from fqhma.qnt import QNTClassifier, build_qnt
+    from fqhma.recognition.qnt import QNTClassifier, build_qnt
 
     periodic = np.r_[np.ones(9, bool), np.zeros(9, bool)]
     n_states = np.where(periodic, 16, 12)

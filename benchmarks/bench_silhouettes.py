@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 def numpy_evidence(frames, bg, params):
     """The numpy baseline (no texture test, as before the kernel): same formulas, whole arrays."""
-    from fqhma.silhouettes import illumination_gain
+    from fqhma.data.silhouettes import illumination_gain
 
     f = frames.astype(np.float32)
     a = (f * bg).sum(-1) / ((bg * bg).sum(-1) + 1e-6)
@@ -33,7 +33,7 @@ def numpy_evidence(frames, bg, params):
 def main(argv=None) -> int:
     import dataclasses
 
-    from fqhma.silhouettes import SubtractionParams, foreground_evidence, median_background
+    from fqhma.data.silhouettes import SubtractionParams, foreground_evidence, median_background
     from tests._scenes import render
 
     ap = argparse.ArgumentParser()

@@ -10,8 +10,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from fqhma import render as rd
-from fqhma import synthetic as sy
+from fqhma.data import render as rd
+from fqhma.data import synthetic as sy
 
 
 def main(n: int = 16) -> None:

@@ -29,9 +29,9 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fqhma import likelihood as lk  # noqa: E402
+from fqhma.tracking import likelihood as lk  # noqa: E402
 from fqhma import skeleton as sk  # noqa: E402
-from fqhma import tracking as tr  # noqa: E402
+from fqhma.tracking import filter as tr  # noqa: E402
 
 
 def rendered_walk(T, height=80.0, H=144, W=180):

@@ -2,7 +2,7 @@
 
 Usage: ``python benchmarks/contact_sheet.py --silhouettes data/silhouettes --root DATASET_ROOT
 --out reports/contact_sheet.png [--per-sequence 6] [--max-sequences 60]``. The video of each sequence is
-``index.parquet``'s ``video`` column under ``--root``; frames are decoded with ``fqhma.video``.
+``index.parquet``'s ``video`` column under ``--root``; frames are decoded with ``fqhma.data.video``.
 Silhouette pixels are tinted green and its outline drawn red, so misses and spill are visible.
 """
 from __future__ import annotations
@@ -29,8 +29,8 @@ def main(argv=None) -> int:
     import cv2
     import pyarrow.parquet as pq
 
-    from fqhma.silhouettes import load_masks
-    from fqhma.video import Decoder
+    from fqhma.io import load_masks
+    from fqhma.data.video import Decoder
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--silhouettes", type=Path, default=Path("data/silhouettes"))

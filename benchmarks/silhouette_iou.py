@@ -36,8 +36,9 @@ def main(argv=None) -> int:
     ap.add_argument("--root", type=Path, default=None)
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
-    from fqhma.datasets import load_weizmann_masks
-    from fqhma.silhouettes import iou, load_masks
+    from fqhma.data.datasets import load_weizmann_masks
+    from fqhma.data.silhouettes import iou
+    from fqhma.io import load_masks
     from stages.compose import composed, render
 
     root = (a.root or (default_root() if a.dataset == "weizmann" else ROOT / "data" / "synthetic")).resolve()

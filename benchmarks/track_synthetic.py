@@ -28,7 +28,7 @@ def _load(path):
 
 def _job(args):
     path, params, seq, seed = args
-    from fqhma.tracking import TrackerParams, track_sequence
+    from fqhma.tracking.filter import TrackerParams, track_sequence
 
     out = track_sequence(_load(path), TrackerParams.from_dict(params), np.random.SeedSequence([seed, seq[1]]))
     df = pd.DataFrame(out)
@@ -48,7 +48,7 @@ def main():
     ap.add_argument("--set", nargs="*", default=[])
     args = ap.parse_args()
 
-    from fqhma.accuracy import tracking_errors
+    from fqhma.evaluation.accuracy import tracking_errors
 
     index = pd.read_parquet(args.data / "index.parquet")
     index = index[index.activity.isin(args.activities) & index.environment.isin(args.environments)]

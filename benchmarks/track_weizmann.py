@@ -33,7 +33,7 @@ def load_original_masks(path) -> dict:
 
 def _job(args):
     name, masks, params, seed = args
-    from fqhma.tracking import TrackerParams, track_sequence
+    from fqhma.tracking.filter import TrackerParams, track_sequence
 
     import hashlib
     digest = int.from_bytes(hashlib.sha256(name.encode()).digest()[:4], "little")
@@ -59,7 +59,7 @@ def main():
     ap.add_argument("--set", nargs="*", default=[])
     args = ap.parse_args()
 
-    from fqhma import visualize as vz
+    from fqhma.tracking import drawing as vz
     from fqhma.io import write_json, write_parquet
 
     seqs = load_original_masks(args.mat)

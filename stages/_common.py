@@ -2,20 +2,17 @@
 from __future__ import annotations
 
 import logging
-import math
 import os
 import sys
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from fqhma.config import ConfigError, is_int, is_num, require  # noqa: F401 (the stages' checks)
+
 PARAMS = Path(os.environ.get("FQHMA_PARAMS", "params.yaml"))
 
 log = logging.getLogger("fqhma")
-
-
-class ConfigError(ValueError):
-    """A configuration value is out of range; the message names the key, the value and what is allowed."""
 
 
 def load_params(path=None) -> DictConfig:
@@ -24,29 +21,6 @@ def load_params(path=None) -> DictConfig:
     if not p.exists():
         raise FileNotFoundError(f"{p}: no params file; compose it with `python -m stages.compose`")
     return OmegaConf.load(p)
-
-
-def require(cfg: DictConfig, key: str, check, allowed: str):
-    """Return ``cfg[key]`` (dotted) after ``check(value)``; else ConfigError naming key, value, allowed."""
-    value = OmegaConf.select(cfg, key, throw_on_missing=False, default="<missing>")
-    ok = False
-    if value != "<missing>":
-        try:
-            ok = bool(check(value))
-        except Exception:  # a value of the wrong type is out of range too
-            ok = False
-    if not ok:
-        raise ConfigError(f"config key {key!r} = {value!r} is invalid: allowed {allowed}")
-    return value
-
-
-def is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def is_num(v) -> bool:
-    """A finite int or float (not a bool): config numbers are never inf or NaN."""
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def main(run):

@@ -13,13 +13,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from stages._common import is_int, log, main, require
-from stages.quantize import circle_params
 
 TRACKS = Path("data/tracks.parquet")
 METRICS = Path("metrics")
 
 
 def run(cfg) -> None:
+    from fqhma.fuzzy.circle import circle_params
+
     circle = circle_params(cfg)
     skeleton = require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
     particles = require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
@@ -28,9 +29,9 @@ def run(cfg) -> None:
     import numpy as np
     import pyarrow.parquet as pq
 
-    from fqhma.circle import UnitCircle, quantization_report
+    from fqhma.fuzzy.circle import UnitCircle, quantization_report
     from fqhma.io import write_json
-    from fqhma.report import PAPER_TABLE_II
+    from fqhma.evaluation.paper import PAPER_TABLE_II
 
     if not TRACKS.exists():
         raise FileNotFoundError(f"{TRACKS}: no track table; run the track stage first")
@@ -48,7 +49,7 @@ def run(cfg) -> None:
         write_json(METRICS / "tracking.json", dict(tracking, ground_truth=False))
         write_json(METRICS / "quantization.json", dict(base, ground_truth=False))
         return
-    from fqhma.accuracy import align_sides
+    from fqhma.evaluation.accuracy import align_sides
 
     truth = pq.read_table(truth_path).to_pandas()
     try:
@@ -86,7 +87,7 @@ def run(cfg) -> None:
         for joint, (before, after) in rows.items():
             quant[f"paper.N{n}.{joint}.before_pct"], quant[f"paper.N{n}.{joint}.after_pct"] = before, after
     # Table I: the arm chain's tracked angles (degrees) and their states in the first sequence, t = 1, 13, 24
-    from fqhma.circle import quantization_table
+    from fqhma.fuzzy.circle import quantization_table
 
     first = tracks[tracks["sequence_id"].astype(str) == tracks["sequence_id"].astype(str).min()].sort_values("frame")
     circ = UnitCircle(**circle)

@@ -15,11 +15,11 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
-from fqhma.download import download_dataset
+from fqhma.data.download import download_dataset
 from fqhma.io import write_json
 from stages._common import is_num, main, require
 
-log = logging.getLogger("fqhma.download")
+log = logging.getLogger("fqhma.data.download")
 
 REPORT = "reports/download.json"
 

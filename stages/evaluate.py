@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stages._common import ConfigError, is_int, is_num, load_params, log, main, progress, require
+from stages._common import ConfigError, is_int, is_num, log, main, progress, require
 
 METHODS = ("qnt", "hmm", "fhmm", "mhi")
 DATA = Path("data")
@@ -55,10 +55,10 @@ def _validate(cfg, set_name):
             "pseudocount": require(cfg, "eval.hmm.pseudocount", lambda x: is_num(x) and x > 0, "a number > 0"),
             "seed": v["seed"],
         }
-        from fqhma.qnt import LOST_FRAMES
+        from fqhma.recognition.qnt import LOST_FRAMES
 
         v["lost_frames"] = require(cfg, "eval.hmm.lost_frames", lambda x: x in LOST_FRAMES, " | ".join(LOST_FRAMES))
-        from fqhma.baselines import SIDES
+        from fqhma.recognition.baselines import SIDES
 
         v["hmm_sides"] = require(cfg, "eval.hmm.sides", lambda x: x in SIDES, " | ".join(SIDES))
     if "fhmm" in v["methods"]:
@@ -80,7 +80,7 @@ _META = ["sequence_id", "subject", "activity", "environment"]
 
 
 def _read_qnt(path: Path):
-    from fqhma.qnt import read_qnt
+    from fqhma.recognition.qnt import read_qnt
 
     if not path.exists():
         raise FileNotFoundError(f"{path}: missing (run the qnt stage)")
@@ -112,7 +112,7 @@ def _check_runs(path, table) -> int:
 def _read_tracks(path: Path, lost_frames: str = "keep", sides: str = "tracked"):
     import pandas as pd
 
-    from fqhma.baselines import frame_features
+    from fqhma.recognition.baselines import frame_features
 
     if not path.exists():
         raise FileNotFoundError(f"{path}: missing (run the track stage)")
@@ -142,13 +142,13 @@ def _read_silhouette_index(root: Path):
 
 # ----------------------------------------------------------------------------- evaluation
 def _factories(v, qnt_info=None):
-    from fqhma.baselines.fhmm import FHMMClassifier
-    from fqhma.baselines.hmm import HMMClassifier
-    from fqhma.baselines.mhi import MHIClassifier
+    from fqhma.recognition.baselines.fhmm import FHMMClassifier
+    from fqhma.recognition.baselines.hmm import HMMClassifier
+    from fqhma.recognition.baselines.mhi import MHIClassifier
 
     out = {}
     if "qnt" in v["methods"]:
-        from fqhma.qnt import QNTClassifier
+        from fqhma.recognition.qnt import QNTClassifier
 
         # the recogniser that matches the templates' normalisation (qnt.normalization)
         out["qnt"] = functools.partial(QNTClassifier, **QNTClassifier.from_info(qnt_info or {}).get_params())
@@ -166,7 +166,7 @@ def _pct(f: float) -> str:
 
 
 def _put_rates(m: dict, prefix: str, summary: dict, classes) -> None:
-    """``m[prefix + "ccr_mean"]`` and ``m[prefix + "ccr.<class>"]`` from a :func:`fqhma.protocol.summarize`."""
+    """``m[prefix + "ccr_mean"]`` and ``m[prefix + "ccr.<class>"]`` from a :func:`fqhma.evaluation.protocol.summarize`."""
     m[f"{prefix}ccr_mean"] = summary["ccr_mean"]
     for c in classes:
         m[f"{prefix}ccr.{c}"] = summary["ccr"][c]
@@ -182,7 +182,7 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
     """All methods on the same splits. ``meta``: DataFrame (sequence_id, subject, activity,
     environment) of the set's sequences; ``inputs[method]``: X aligned with ``meta``.
     Returns ``(metrics dict, per-method details)``."""
-    from fqhma import protocol as P
+    from fqhma.evaluation import protocol as P
 
     y = meta["activity"].to_numpy().astype(str)
     subj = meta["subject"].to_numpy().astype(str)
@@ -266,7 +266,7 @@ def run(cfg, set_name=None):
     missing = sorted(set(v["activities"]) - set(meta["activity"]))
     if missing:
         raise ValueError(f"set {set_name!r}: no sequences of activities {missing} in the inputs")
-    from fqhma.protocol import untrained_test
+    from fqhma.evaluation.protocol import untrained_test
 
     drop = untrained_test(meta["environment"].to_numpy(), meta["activity"].to_numpy(), v["train_env"], v["test_env"])
     untrained = meta.loc[drop, "activity"].value_counts().sort_index()
@@ -283,8 +283,8 @@ def run(cfg, set_name=None):
         if k in v["methods"]:
             inputs[k] = [raw[k][i] for i in ids]
     if "mhi" in v["methods"]:
-        from fqhma.baselines.mhi import mhi_descriptor
-        from fqhma.silhouettes import load_masks
+        from fqhma.recognition.baselines.mhi import mhi_descriptor
+        from fqhma.io import load_masks
 
         desc, t_desc = [], 0.0
         for i in progress(ids, desc="MEI/MHI"):
@@ -298,7 +298,7 @@ def run(cfg, set_name=None):
     for k in ("qnt", "hmm", "fhmm"):  # several tracker runs per sequence (tracking.runs): ensembles of runs
         multi = k in inputs and (inputs[k].ndim == 4 if k == "qnt" else isinstance(inputs[k][0], list))
         if multi:
-            from fqhma.protocol import RunEnsemble
+            from fqhma.evaluation.protocol import RunEnsemble
 
             runs = len(inputs[k][0])
             factories[k] = functools.partial(RunEnsemble, factories[k])
@@ -315,7 +315,7 @@ def run(cfg, set_name=None):
 
 def write_outputs(set_name, metrics, details, classes, meta, methods):
     from fqhma.io import write_json, write_text
-    from fqhma.report import plot_confusions, plot_rocs
+    from fqhma.evaluation.plots import plot_confusions, plot_rocs
 
     y = meta["activity"].to_numpy().astype(str)
     first = methods[0]

@@ -3,9 +3,9 @@
 Writes ``data/silhouettes/`` as a whole (``index.parquet`` + ``<sequence_id>.npz``, see
 docs/architecture.md) and ``reports/skipped.json`` (sequences left out with ``dataset.on_error: skip``
 and why; an empty list when none). ``extract.source``: ``video`` (background subtraction,
-:mod:`fqhma.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``). A combined dataset
+:mod:`fqhma.data.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``). A combined dataset
 (``dataset.parts``, e.g. KTH + Weizmann for S3) takes ``masks`` per part: the official masks where the
-part has them, video for the others (:func:`fqhma.datasets.part_sources`); the index's metadata
+part has them, video for the others (:func:`fqhma.data.datasets.part_sources`); the index's metadata
 ``sources`` records each part's.
 """
 from __future__ import annotations
@@ -13,19 +13,19 @@ from __future__ import annotations
 import json
 import logging
 from collections import OrderedDict
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 from omegaconf import OmegaConf
 
-from fqhma.datasets import (DATASETS, DatasetError, Sequence, dataset_parts, list_sequences,
+from fqhma.data.datasets import (DATASETS, DatasetError, Sequence, dataset_parts, list_sequences,
                             load_weizmann_masks, part_sources)
 from fqhma.io import atomic_dir, write_json, write_parquet
-from fqhma.silhouettes import SubtractionParams, extract_silhouettes, motion_span, save_masks
-from fqhma.video import Decoder, VideoError, avi_header
-from stages._common import ConfigError, is_int, is_num, main, progress, require
+from fqhma.data.silhouettes import extract_silhouettes, motion_span, subtraction_params
+from fqhma.io import save_masks
+from fqhma.data.video import Decoder, VideoError, avi_header
+from stages._common import ConfigError, main, progress, require
 
 log = logging.getLogger("fqhma.extract")
 
@@ -72,26 +72,6 @@ def _check_params(cfg):
             require(cfg, "extract.source", lambda v: False, f"video (dataset {name!r} has no official masks)")
     params, isolate, timeout = subtraction_params(cfg)
     return name, on_error, source, params, isolate, timeout
-
-
-def subtraction_params(cfg):
-    """Validated ``extract.*`` of background subtraction and decoding: ``(SubtractionParams,
-    isolate_decoder, decode_timeout)`` (also the recogniser's, ``stages/recognise.py``)."""
-    kw = {}
-    for f in fields(SubtractionParams):
-        key = f"extract.{f.name}"
-        if isinstance(f.default, int):
-            kw[f.name] = require(cfg, key, lambda v: is_int(v) and v >= 0, "an integer >= 0")
-        else:
-            kw[f.name] = float(require(cfg, key, lambda v: is_num(v), "a number"))
-    params = SubtractionParams(**kw)
-    for k in params.invalid():
-        raise ConfigError(f"config key 'extract.{k}' = {getattr(params, k)!r} is invalid: out of the range "
-                          "documented in conf/extract/default.yaml (see fqhma.silhouettes.SubtractionParams)")
-    isolate = require(cfg, "extract.isolate_decoder", lambda v: isinstance(v, bool), "true or false")
-    timeout = require(cfg, "extract.decode_timeout", lambda v: v is None or (is_num(v) and v > 0),
-                      "null or seconds > 0")
-    return params, isolate, timeout
 
 
 def _row(seq: Sequence, n, h, w, root: Path, empty: int) -> dict:

@@ -30,7 +30,7 @@ import numpy as np
 
 from stages._common import ConfigError, load_params, require
 
-log = logging.getLogger("fqhma.recognise")
+log = logging.getLogger("fqhma.recognition.footage")
 
 QNT = Path("data/qnt.parquet")
 SILHOUETTES = Path("data/silhouettes")
@@ -72,7 +72,7 @@ def read_background(path: Path, shape, dec=None, max_frames: int = 300) -> np.nd
     the median of a video of the same scene (``dec`` decodes it)."""
     import cv2
 
-    from fqhma.silhouettes import median_background
+    from fqhma.data.silhouettes import median_background
 
     if not path.exists():
         raise InputError(f"{path}: no such background file")
@@ -95,9 +95,9 @@ def read_background(path: Path, shape, dec=None, max_frames: int = 300) -> np.nd
 
 def silhouettes(path: Path, args, extract, templates_fps: float, templates_height: int):
     """The input's silhouettes at the templates' frame rate and size: ``(masks, info)``."""
-    from fqhma.recognise import match_frame_rate, resize_frames, resize_masks
-    from fqhma.silhouettes import extract_silhouettes, segment
-    from fqhma.video import Decoder, probe
+    from fqhma.recognition.footage import match_frame_rate, resize_frames, resize_masks
+    from fqhma.data.silhouettes import extract_silhouettes, segment
+    from fqhma.data.video import Decoder, probe
 
     params, isolate, timeout = extract
     info = {}
@@ -181,7 +181,7 @@ def load_templates(cfg, set_name, exclude_subjects):
     height)``; fps and height are the medians over the chosen templates' sequences."""
     import pandas as pd
 
-    from fqhma.qnt import QNTClassifier, read_qnt
+    from fqhma.recognition.qnt import QNTClassifier, read_qnt
 
     if not QNT.exists():
         raise FileNotFoundError(f"{QNT}: no templates; run `dvc repro` first")
@@ -302,7 +302,7 @@ def parse_args(argv):
 
 def _track_run(job):
     """Worker: one tracker run of a query (masks, tracker params dict, seed) -> column dict."""
-    from fqhma.tracking import TrackerParams, track_sequence
+    from fqhma.tracking.filter import TrackerParams, track_sequence
 
     masks, params, seed = job
     return track_sequence(masks, TrackerParams.from_dict(params), seed)
@@ -310,9 +310,9 @@ def _track_run(job):
 
 def track_runs(masks: np.ndarray, tp: dict, sequence_id: str, pool=None) -> list[dict]:
     """The ``tracking.runs`` tracks of one query, seeded as the track stage seeds its runs
-    (``tp``: :func:`stages.track.tracking_params`); in ``pool``'s processes when one is given (the same
+    (``tp``: :func:`fqhma.tracking.filter.tracking_params`); in ``pool``'s processes when one is given (the same
     tracks: each run is a function of its seed only)."""
-    from stages.track import run_seed
+    from fqhma.tracking.seeds import run_seed
 
     jobs = [(masks, tp["params"], run_seed(tp["seed"], sequence_id, r)) for r in range(tp["runs"])]
     return list(pool.map(_track_run, jobs) if pool is not None and len(jobs) > 1 else map(_track_run, jobs))
@@ -322,13 +322,13 @@ def run(cfg, args) -> int:
     from concurrent.futures.process import BrokenProcessPool
 
     from fqhma.io import write_json
-    from fqhma.circle import ID_COLUMNS
-    from fqhma.recognise import novelty_threshold, recognise, sequence_qnt, track_quality, track_table
-    from fqhma.tracking import TrackerParams
-    from stages.extract import subtraction_params
-    from stages.qnt import qnt_params
-    from stages.quantize import circle_params
-    from stages.track import tracking_params
+    from fqhma.fuzzy.circle import ID_COLUMNS
+    from fqhma.recognition.footage import novelty_threshold, recognise, sequence_qnt, track_quality, track_table
+    from fqhma.tracking.filter import TrackerParams
+    from fqhma.data.silhouettes import subtraction_params
+    from fqhma.fuzzy.circle import circle_params
+    from fqhma.recognition.qnt import qnt_params
+    from fqhma.tracking.filter import tracking_params
 
     extract = subtraction_params(cfg)
     tp = tracking_params(cfg)
@@ -394,7 +394,7 @@ def run(cfg, args) -> int:
                                 f"{', '.join(clf.classes_)})")
                 res.warnings = warn
                 if args.sheet is not None:
-                    from fqhma.visualize import track_contact_sheet, write_png
+                    from fqhma.tracking.drawing import track_contact_sheet, write_png
 
                     args.sheet.mkdir(parents=True, exist_ok=True)
                     write_png(args.sheet / f"{sid}.png", track_contact_sheet(

@@ -34,7 +34,7 @@ def collect_experiments(path=REPORTS / "experiments.json") -> None:
 
 def run(cfg, argv=None):
     from fqhma.io import write_text
-    from fqhma.report import parse_experiments, render_results
+    from fqhma.evaluation.report import parse_experiments, render_results
 
     argv = sys.argv[1:] if argv is None else argv
     sets = require(cfg, "dataset.sets", lambda v: len(v) >= 1, "a mapping of protocol sets")

@@ -18,8 +18,8 @@ OUT = Path("data/synthetic")
 
 def _config(cfg) -> dict:
     """All `synthetic.*` values, validated before any work (ConfigError names key, value, allowed)."""
-    from fqhma import synthetic as sy
-    from fqhma.render import FOURCCS
+    from fqhma.data import synthetic as sy
+    from fqhma.data.render import FOURCCS
 
     c = {
         "seed": require(cfg, "synthetic.seed", is_int, "an integer"),
@@ -61,7 +61,7 @@ def _config(cfg) -> dict:
 
 
 def _environment(name, e, c):
-    from fqhma import synthetic as sy
+    from fqhma.data import synthetic as sy
 
     return sy.make_environment(name, style=e["style"], body_height=float(e["body_height"]),
                                noise=float(e["noise"]), blur=float(e["blur"]), width=c["width"],
@@ -70,8 +70,8 @@ def _environment(name, e, c):
 
 def _render_one(job):
     """Simulate, render, write and verify one sequence; returns (Motion, index row)."""
-    from fqhma import render as rd
-    from fqhma import synthetic as sy
+    from fqhma.data import render as rd
+    from fqhma.data import synthetic as sy
 
     c, root, env, bg, subject_index, activity, rep = job
     seed = c["seed"]
@@ -100,7 +100,7 @@ def _render_one(job):
 def run(cfg) -> None:
     import cv2
 
-    from fqhma import synthetic as sy
+    from fqhma.data import synthetic as sy
     from fqhma.io import atomic_dir, atomic_path, write_parquet
 
     c = _config(cfg)

@@ -1,4 +1,4 @@
-"""Synthetic static-camera scenes with known silhouettes, for tests of fqhma.silhouettes and the
+"""Synthetic static-camera scenes with known silhouettes, for tests of fqhma.data.silhouettes and the
 extract stage (independent of the synthesize stage)."""
 from __future__ import annotations
 

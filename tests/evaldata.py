@@ -1,7 +1,7 @@
 """Hand-made evaluation inputs (qnt.parquet, tracks.parquet, silhouettes/) in the formats of
 docs/architecture.md, with class-dependent motion so recognisers have something to learn.
 
-Used by tests/test_stage_evaluate.py and benchmarks/bench_evaluate.py only."""
+Used by tests/stages/test_stage_evaluate.py and benchmarks/bench_evaluate.py only."""
 from __future__ import annotations
 
 import json

@@ -3,7 +3,7 @@
 # and vice versa". One root holding both datasets, each in its own sub-folder (`parts`):
 #   dvc exp run -S dataset=kth_weizmann -S dataset.root=/data -S extract=masks \
 #               -S dataset.parts.weizmann=weizmann-dev      # when a folder is not named as below
-# Each part is read by its own loader (fqhma/datasets.py) with the keys below: masks_file belongs to
+# Each part is read by its own loader (fqhma/data/datasets.py) with the keys below: masks_file belongs to
 # the Weizmann part, scenarios/default_scenario/sequences_file/activity_names to the KTH part.
 # Sequence ids and subjects are prefixed with the part (kth_person01, weizmann_daria): nobody is in
 # both datasets. Environments stay the parts' own: KTH scenario d1..d4, `weizmann`.

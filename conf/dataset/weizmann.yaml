@@ -16,7 +16,7 @@ default_scenario: null
 activity_names: null
 # combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
 parts: null
-# download stage: official files, fetched into `root` when absent (see fqhma/download.py)
+# download stage: official files, fetched into `root` when absent (see fqhma/data/download.py)
 download:
   base_url: http://www.wisdom.weizmann.ac.il/~vision/VideoAnalysis/Demos/SpaceTimeActions/DB/
   files: [classification_masks.mat, bend.zip, jack.zip, jump.zip, pjump.zip, run.zip, side.zip,

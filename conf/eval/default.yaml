@@ -1,4 +1,4 @@
-# Evaluation protocol (stage `evaluate`, fqhma/protocol.py; paper Sec. III-B/C, note section 7).
+# Evaluation protocol (stage `evaluate`, fqhma/evaluation/protocol.py; paper Sec. III-B/C, note section 7).
 # Seed of the subject-disjoint random permutations (the same splits for every method).
 seed: 0
 # Number of random permutations of training and test subjects (the paper: 50).
@@ -11,7 +11,7 @@ train_fractions: [0.01, 0.2, 0.5]
 methods: [qnt, hmm, fhmm, mhi]
 # Parallel worker processes for the splits (joblib); 1 = in process.
 n_jobs: 2
-# Discrete HMM baseline (fqhma/baselines/hmm.py): left-right hidden states per class (the paper: 4),
+# Discrete HMM baseline (fqhma/recognition/baselines/hmm.py): left-right hidden states per class (the paper: 4),
 hmm:
   states: 4
   # k-means codebook size (discrete symbols of the per-frame track features),
@@ -31,7 +31,7 @@ hmm:
   # tracker seeds 0-2, s1/s2/s3 90.4/97.2/91.8 -> 87.6/98.0/90.1. Sorted because the QNT's are (the same input
   # for both), not for the figures.
   sides: sorted
-# Fuzzy HMM baseline (fqhma/baselines/fhmm.py), same states/codebook/iterations as `hmm`:
+# Fuzzy HMM baseline (fqhma/recognition/baselines/fhmm.py), same states/codebook/iterations as `hmm`:
 fhmm:
   # Sugeno lambda values tried (> -1; 0 is the HMM), chosen by inner cross-validation on training subjects,
   # ties to the smallest |lambda|. With a single training subject (Table VII; 1 % of any set here, 20 % of a
@@ -41,7 +41,7 @@ fhmm:
   lambdas: [-0.5, 0.0, 1.0, 4.0]
   # at most this many inner folds over the training subjects.
   inner_folds: 3
-# Bobick & Davis MEI/MHI baseline (fqhma/baselines/mhi.py):
+# Bobick & Davis MEI/MHI baseline (fqhma/recognition/baselines/mhi.py):
 mhi:
   # motion history duration tau (frames),
   tau: 20

@@ -1,6 +1,6 @@
 # Foreground silhouettes (stage `extract`): `video` = background subtraction, `masks` = official masks.
 source: video
-# Background subtraction (fqhma/silhouettes.py); distances are RGB grey levels (0..255), areas pixels.
+# Background subtraction (fqhma/data/silhouettes.py); distances are RGB grey levels (0..255), areas pixels.
 low: 18.0               # hysteresis low threshold on ||frame - background||
 high: 30.0              # a blob must contain at least one pixel above this
 shadow_min: 0.3         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_min, shadow_max] ...

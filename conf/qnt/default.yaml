@@ -46,7 +46,7 @@ arm_velocity_weight: 0.75
 # hip_speed_weight: multiplies the hip-speed feature (repeated on all m frames); >= 0
 hip_speed_weight: 4.0
 # symmetry_weight: > 0 appends per frame, for each of symmetry_joints, the circular distance between the two
-# sides' orientation states times this weight (fqhma.qnt.symmetry_features: 0 for limbs that are mirror
+# sides' orientation states times this weight (fqhma.recognition.qnt.symmetry_features: 0 for limbs that are mirror
 # images, large for limbs that move alike or one alone: the legs of a jump or a skip against a stride;
 # a choice of ours); 0 = none; >= 0.
 # Leave-one-subject-out on the synthetic N=400 tracks (as the other defaults), s1/s2/s3: none 94.4/98.1/93.3;
@@ -86,7 +86,7 @@ hip_vertical_scale: 0.05
 # -> 95.4/92.2; real KTH S1 71.3 -> 70.5.
 arm_weight: 0.5
 # asymmetry_weight: > 0 appends, for each of asymmetry_joints, the mean over the sequence of the circular
-# distance between the two sides' angles seen in the image (fqhma.qnt.asymmetry_features: 0 when the limbs look
+# distance between the two sides' angles seen in the image (fqhma.recognition.qnt.asymmetry_features: 0 when the limbs look
 # the same, as the knees of a jump seen from the side or the legs of a wave; large when one knee is bent and the
 # other straight, as a skip's or a run's, or when the legs part, as a jack's), clip(mean / asymmetry_scale, 0, 1)
 # times this weight on every frame (a choice of ours); 0 = none; >= 0.

@@ -1,4 +1,4 @@
-# Rendering of the embedded synthetic dataset (stage `synthesize`, fqhma/synthetic.py, fqhma/render.py).
+# Rendering of the embedded synthetic dataset (stage `synthesize`, fqhma/data/synthetic.py, fqhma/data/render.py).
 # Every random draw derives from `seed` and the sequence's own keys (subject, activity, environment,
 # repetition), so a sequence renders the same whatever else is rendered.
 seed: 2009

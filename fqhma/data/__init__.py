@@ -1,0 +1,1 @@
+"""Input: datasets and their download, video decoding, foreground silhouettes, the synthetic data (Sec. III-A)."""

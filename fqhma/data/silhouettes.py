@@ -1,0 +1,480 @@
+"""Foreground silhouettes for a static camera (Sec. III-A: the tracker's observation is the silhouette).
+
+Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255 scale):
+
+1. **Background**: the per-pixel temporal median of the frames. A person who stays in place (jack,
+   wave, bend) is part of that median; when other videos of the same scene are at hand (*donors*,
+   videos whose person crosses the field), each donor's median is registered onto this video's median
+   (ECC affine, then a per-channel gain/offset), and the pixels where the blurred medians disagree by
+   more than ``repair_threshold`` are the contaminated ones: they are filled in from the surrounding
+   background (``cv2.inpaint``). See :func:`repair_background`.
+2. **Foreground**: colour distance ``d = ||I - gB||_2`` to the background rescaled by a slowly varying
+   illumination gain ``g`` (auto exposure, lights), with hysteresis (pixels above ``low`` kept when
+   connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
+   ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]``, colour distortion ``||I - aB|| < shadow_chroma``,
+   and the ground's texture preserved: local correlation with the background >= ``shadow_texture``,
+   which also tells grey clothes from shadows in grey-level videos such as KTH).
+3. **Clean-up**: morphological opening (noise) and closing (gaps), holes up to ``max_hole`` px filled
+   (not the loop between raised arms and the head), and the largest blob containing a strong pixel
+   kept; a blob under ``min_area`` px means no person (empty mask).
+
+Also: :func:`iou` per frame, and the mask file format of docs/architecture.md
+(:func:`save_masks` / :func:`load_masks`).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import numba
+import numpy as np
+
+from fqhma.config import ConfigError, is_int, is_num, require
+
+
+# ---------------------------------------------------------------------------------------------------
+# Overlap
+
+
+def iou(a, b) -> np.ndarray:
+    """Per-frame intersection over union of bool masks (T, H, W) (or one (H, W) -> scalar array).
+
+    Two empty masks agree perfectly (IoU 1).
+    """
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    if a.shape != b.shape:
+        raise ValueError(f"iou: shapes differ {a.shape} vs {b.shape}")
+    axes = (-2, -1)
+    inter = (a & b).sum(axes)
+    union = (a | b).sum(axes)
+    return np.where(union > 0, inter / np.maximum(union, 1), 1.0)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Parameters
+
+
+@dataclass(frozen=True)
+class SubtractionParams:
+    """Background subtraction parameters (distances in grey levels, areas in pixels)."""
+
+    low: float = 18.0  # hysteresis low threshold on ||I - B||
+    high: float = 30.0  # hysteresis high threshold: a blob must hold at least one such pixel
+    shadow_min: float = 0.3  # brightness ratio range of a cast shadow
+    shadow_max: float = 0.97
+    shadow_chroma: float = 4.0  # max colour distortion of a shadow pixel
+    shadow_texture: float = 0.15  # min local (7x7) normalised correlation frame/background of a shadow
+    #                              pixel (a shadow keeps the ground's texture; clothes do not); 0 = off
+    open_radius: int = 1  # opening (removes isolated noise)
+    close_radius: int = 2  # closing (bridges small gaps)
+    max_hole: int = 50  # holes up to this area are filled
+    min_area: int = 80  # a smaller largest blob is noise: empty mask
+    background_frames: int = 300  # at most this many frames (evenly spaced) enter the median
+    illumination_window: int = 51  # px; odd: the background is rescaled per frame by the median-filtered
+    #                                brightness ratio over this window (auto exposure, lights); 0 = off
+    repair_threshold: float = 60.0  # at most this blurred median-vs-donors difference marks contamination
+    repair_threshold_min: float = 12.0  # at least this
+    repair_k: float = 5.0  # in between: this many times the typical (median) residual
+    repair_copy_residual: float = 3.0  # residual up to which contaminated pixels are copied from donors
+    repair_blur: float = 2.5  # Gaussian sigma (px) before that comparison
+    repair_dilate: int = 5  # radius (px) by which the contaminated area is grown before inpainting
+    repair_margin: float = 30.0  # added to low/high inside an inpainted (uncertain) repaired area
+    donors: int = 5  # at most this many donor videos per repair
+    donor_min_cc: float = 0.6  # ECC correlation a registered donor must reach
+    donor_min_span: float = 0.3  # a donor's person travels at least this fraction of the width
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> "SubtractionParams":
+        """Build from a mapping, ignoring keys that are not parameters (e.g. ``source``)."""
+        d = dict(d or {})
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+    def invalid(self) -> list[str]:
+        """Names of the out-of-range parameters (empty when all are valid)."""
+        checks = {
+            "low": self.low > 0, "high": self.high >= self.low,
+            "shadow_min": 0 < self.shadow_min < self.shadow_max, "shadow_max": self.shadow_max <= 1.5,
+            "shadow_chroma": self.shadow_chroma >= 0, "shadow_texture": -1 <= self.shadow_texture < 1,
+            "open_radius": self.open_radius >= 0,
+            "close_radius": self.close_radius >= 0, "max_hole": self.max_hole >= 0,
+            "min_area": self.min_area >= 1, "background_frames": self.background_frames >= 1,
+            "illumination_window": self.illumination_window == 0 or (self.illumination_window >= 3
+                                                                     and self.illumination_window % 2 == 1),
+            "repair_threshold": self.repair_threshold > 0,
+            "repair_threshold_min": 0 < self.repair_threshold_min <= self.repair_threshold,
+            "repair_k": self.repair_k > 0, "repair_copy_residual": self.repair_copy_residual >= 0, "repair_blur": self.repair_blur >= 0,
+            "repair_dilate": self.repair_dilate >= 0,
+            "repair_margin": self.repair_margin >= 0, "donors": self.donors >= 0,
+            "donor_min_cc": -1 <= self.donor_min_cc <= 1, "donor_min_span": 0 <= self.donor_min_span <= 1,
+        }
+        return [k for k, ok in checks.items() if not ok]
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first out-of-range parameter."""
+        for k in self.invalid():
+            raise ValueError(f"silhouette parameter {k} = {getattr(self, k)!r} is out of range")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Background
+
+
+def _check_frames(frames) -> np.ndarray:
+    frames = np.asarray(frames)
+    if frames.dtype != np.uint8 or frames.ndim != 4 or frames.shape[3] != 3 or frames.shape[0] == 0:
+        raise ValueError(f"frames must be uint8 (T, H, W, 3) with T >= 1, got {frames.dtype} {frames.shape}")
+    return frames
+
+
+def median_background(frames, max_frames: int = 300) -> np.ndarray:
+    """Per-pixel temporal median of (at most ``max_frames`` evenly spaced) frames -> float32 (H, W, 3)."""
+    frames = _check_frames(frames)
+    idx = np.unique(np.linspace(0, len(frames) - 1, min(len(frames), max_frames)).round().astype(int))
+    return np.median(frames[idx], axis=0).astype(np.float32)
+
+
+def register_background(donor, target):
+    """Register ``donor`` (H, W, 3) onto ``target``: identity when the grey images already agree
+    (median difference < 2 grey levels), else ECC affine at half resolution refined at full resolution
+    without the 15 % of pixels that disagree most (an image with a side under 2 x :data:`ECC_MIN_SIDE` px:
+    both passes at full resolution with 3 px smoothing, and the first pass's warp stands when the second
+    does not converge); then a least-squares gain and offset per channel over
+    the better-agreeing 60 % of the pixels.
+
+    Returns ``(warped float32 (H, W, 3), ecc correlation)``; correlation -1 when ECC fails.
+    """
+    import cv2
+
+    donor = np.asarray(donor, np.float32)
+    target = np.asarray(target, np.float32)
+    if donor.shape != target.shape:
+        return None, -1.0
+    g_d = cv2.cvtColor(donor, cv2.COLOR_BGR2GRAY)
+    g_t = cv2.cvtColor(target, cv2.COLOR_BGR2GRAY)
+    h, w = target.shape[:2]
+    warp = np.eye(2, 3, dtype=np.float32)
+    if np.median(np.abs((g_d - g_d.mean()) - (g_t - g_t.mean()))) < 2.0:
+        out, cc = donor.copy(), float(np.corrcoef(g_d.ravel(), g_t.ravel())[0, 1])  # same camera already
+    else:
+        out, cc = _ecc(donor, g_d, g_t, warp)
+        if out is None:
+            return None, -1.0
+    diff = np.abs(out - target).sum(-1)
+    ok = diff <= np.percentile(diff, 60)
+    for c in range(3):  # photometric: cameras differ in exposure between recordings
+        a = np.stack([out[..., c][ok], np.ones(int(ok.sum()), np.float32)], 1)
+        gain, off = np.linalg.lstsq(a, target[..., c][ok], rcond=None)[0]
+        out[..., c] = gain * out[..., c] + off
+    return out, float(cc)
+
+
+#: Least side (px) of the half-resolution image of :func:`_ecc`'s coarse pass; a smaller image is
+#: registered at full resolution only.
+ECC_MIN_SIDE = 48
+
+
+def _ecc(donor, g_d, g_t, warp):
+    """ECC affine registration of grey ``g_d`` onto ``g_t``; returns (warped donor, correlation)."""
+    import cv2
+
+    h, w = g_t.shape
+    crit = cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT
+    # coarse at half resolution (ECC costs per pixel and iteration), then refined at full resolution
+    # without the 15 % of pixels that disagree most (the target's own person). A small image (the
+    # recogniser at a small --height) has both passes at full resolution with the narrower smoothing (on
+    # test scenes the half-resolution pass failed at 36 x 45 and 24 x 32 px, and 5 px smoothing at
+    # 48 x 64), and its first pass's warp stands when the refinement does not converge
+    # (findTransformECC changes the warp it is given, hence the copy)
+    small = min(h, w) < 2 * ECC_MIN_SIDE
+    try:
+        if small:
+            cc, warp = cv2.findTransformECC(g_t, g_d, warp, cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
+        else:
+            half = (w // 2, h // 2)
+            cc, warp = cv2.findTransformECC(cv2.resize(g_t, half, interpolation=cv2.INTER_AREA),
+                                            cv2.resize(g_d, half, interpolation=cv2.INTER_AREA), warp,
+                                            cv2.MOTION_AFFINE, (crit, 60, 1e-4), None, 3)
+            warp[:, 2] *= 2.0
+    except cv2.error:
+        return None, -1.0
+    try:
+        cc, warp = cv2.findTransformECC(g_t, g_d, warp.copy(), cv2.MOTION_AFFINE, (crit, 25, 1e-4),
+                                        _agreeing(g_d, g_t, warp), 3 if small else 5)
+    except cv2.error:
+        if not small:
+            return None, -1.0
+    out = cv2.warpAffine(donor, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_REPLICATE)
+    return out, float(cc)
+
+
+def _agreeing(g_d, g_t, warp) -> np.ndarray:
+    """uint8 mask of the 85 % of pixels where ``g_d`` warped by ``warp`` agrees best with ``g_t``."""
+    import cv2
+
+    h, w = g_t.shape
+    g_w = cv2.warpAffine(g_d, warp, (w, h), flags=cv2.INTER_LINEAR + cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_REPLICATE)
+    res = cv2.GaussianBlur(np.abs(g_w - g_t), (0, 0), 2.0)
+    return (res <= np.percentile(res, 85)).astype(np.uint8)
+
+
+def repair_background(background, donors, params: SubtractionParams = SubtractionParams()):
+    """Remove a stationary person from a median ``background`` with the help of donor backgrounds.
+
+    Each donor is registered onto ``background`` (:func:`register_background`); those with ECC
+    correlation >= ``donor_min_cc`` are combined by a per-pixel median (the reference). The residual
+    ``dist`` between blurred background and blurred reference has a typical level ``r`` (its median:
+    most pixels are not covered by the person); contaminated pixels are those with
+    ``dist > clip(repair_k * r, repair_threshold_min, repair_threshold)``, opened by a 5x5 square (texture
+    misregistration does not count) and dilated by ``repair_dilate``. They are copied from the reference
+    when it matches well (``r <= repair_copy_residual``: same camera, e.g. a rendered scene), else
+    inpainted from their surroundings (the background there stays uncertain).
+
+    Returns ``(background float32 (H, W, 3), repaired bool (H, W), info)`` with info ``donors_used``,
+    ``residual`` (r, grey levels), ``threshold`` and ``fill`` (``copy`` | ``inpaint`` | ``none``).
+    """
+    import cv2
+
+    background = np.asarray(background, np.float32)
+    warped = []
+    for d in donors:
+        w, cc = register_background(d, background)
+        if w is not None and cc >= params.donor_min_cc:
+            warped.append(w)
+    info = {"donors_used": len(warped), "residual": float("nan"), "threshold": float("nan"), "fill": "none"}
+    none = np.zeros(background.shape[:2], bool)
+    if not warped:
+        return background, none, info
+    ref = np.median(np.stack(warped), axis=0)
+    if params.repair_blur > 0:
+        blur = lambda x: cv2.GaussianBlur(x, (0, 0), params.repair_blur)  # noqa: E731
+    else:
+        blur = lambda x: x  # noqa: E731
+    dist = np.sqrt(((blur(ref) - blur(background)) ** 2).sum(-1))
+    r = float(np.median(dist))
+    thr = float(np.clip(params.repair_k * r, params.repair_threshold_min, params.repair_threshold))
+    info.update(residual=r, threshold=thr)
+    bad = cv2.morphologyEx((dist > thr).astype(np.uint8), cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
+    if params.repair_dilate > 0:
+        k = params.repair_dilate
+        bad = cv2.dilate(bad, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)))
+    if not bad.any():
+        return background, none, info
+    if r <= params.repair_copy_residual:
+        info["fill"] = "copy"
+        return np.where(bad[..., None] > 0, ref, background).astype(np.float32), bad.astype(bool), info
+    info["fill"] = "inpaint"
+    fixed = cv2.inpaint(np.clip(background, 0, 255).astype(np.uint8), bad, 5, cv2.INPAINT_TELEA)
+    return fixed.astype(np.float32), bad.astype(bool), info
+
+
+# ---------------------------------------------------------------------------------------------------
+# Foreground
+
+
+def _fill_small_holes(mask: np.ndarray, max_hole: int) -> np.ndarray:
+    """Fill background components (4-connected) of at most ``max_hole`` px that do not touch the border."""
+    import cv2
+
+    if max_hole <= 0:
+        return mask.astype(bool)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats((~mask.astype(bool)).astype(np.uint8), connectivity=4)
+    small = np.zeros(n, bool)
+    small[1:] = stats[1:, cv2.CC_STAT_AREA] <= max_hole
+    border = np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))
+    small[border] = False
+    return mask.astype(bool) | small[lab]
+
+
+def local_correlation(frames, background, window: int = 7) -> np.ndarray:
+    """Normalised cross-correlation of grey frame and background over ``window`` x ``window`` patches,
+    per pixel and frame -> float32 (T, H, W) in [-1, 1]; 0 where the texture (std) a shadow would leave
+    of the background patch is under 3 grey levels (not measurable above noise) or the frame patch has
+    less than half of it."""
+    import cv2
+
+    gb = cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY)
+    box = lambda x: cv2.boxFilter(x, -1, (window, window), borderType=cv2.BORDER_REFLECT)  # noqa: E731
+    mb = box(gb)
+    vb = box(gb * gb) - mb * mb
+    out = np.empty(frames.shape[:3], np.float32)
+    for k, f in enumerate(frames):
+        g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        mf = box(g)
+        vf = box(g * g) - mf * mf
+        cov = box(g * gb) - mf * mb
+        sf, sb = np.sqrt(np.maximum(vf, 0)), np.sqrt(np.maximum(vb, 0))
+        # a shadow keeps the texture, attenuated like the brightness; a flat patch (uniform clothes)
+        # has no texture to correlate, whatever its noise does
+        shadow_sb = sb * mf / np.maximum(mb, 1.0)  # the background's texture as a shadow would leave it
+        textured = (shadow_sb >= 2.0) & (sf >= 0.5 * shadow_sb)  # measurable above sensor noise
+        out[k] = np.where(textured, cov / np.maximum(sf * sb, 1e-6), 0.0)
+    return out
+
+
+def illumination_gain(ratio, window: int) -> np.ndarray:
+    """Slowly varying illumination change per frame: the median filter (``window`` px) of the brightness
+    ratio ``ratio`` (T, H, W) = <I, B>/<B, B>. A person narrower than half the window does not move it."""
+    import cv2
+
+    q = np.clip(np.round(np.asarray(ratio) * 64.0), 0, 255).astype(np.uint8)  # ratio 0..4 in 1/64 steps
+    return np.stack([cv2.medianBlur(x, window) for x in q]).astype(np.float32).clip(1.0) / 64.0
+
+
+def foreground_evidence(frames, background, params: SubtractionParams = SubtractionParams(), margin=None):
+    """Weak and strong foreground maps (bool (T, H, W) each) of ``frames`` against ``background``.
+
+    weak: ``d > low + margin`` and not shadow; strong: ``d > high + margin`` and not shadow (``d`` the
+    RGB distance to the background rescaled by :func:`illumination_gain`; ``margin`` (H, W) grey
+    levels, 0 when None: more evidence where the background is uncertain).
+    """
+    frames = _check_frames(frames)
+    bg = np.ascontiguousarray(background, np.float32)
+    if bg.shape != frames.shape[1:]:
+        raise ValueError(f"background {bg.shape} does not match frames {frames.shape[1:]}")
+    t, h, w, _ = frames.shape
+    margin = np.zeros((h, w), np.float32) if margin is None else np.ascontiguousarray(margin, np.float32)
+    frames = np.ascontiguousarray(frames)
+    ratio = _brightness_ratio(frames, bg)
+    if params.illumination_window:
+        gain = illumination_gain(ratio, params.illumination_window)
+    else:
+        gain = np.ones((t, h, w), np.float32)
+    if params.shadow_texture > 0:
+        texture = local_correlation(frames, bg)
+    else:
+        texture = np.ones((t, h, w), np.float32)
+    weak = np.empty((t, h, w), np.bool_)
+    strong = np.empty((t, h, w), np.bool_)
+    _evidence(frames, bg, ratio, gain, texture, np.float32(params.shadow_texture), margin, np.float32(params.low), np.float32(params.high),
+              np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
+              weak, strong)
+    return weak, strong
+
+
+@numba.njit(cache=True, parallel=False, fastmath=True)
+def _brightness_ratio(frames, bg):
+    """<I, B> / <B, B> per pixel and frame (Horprasert's brightness distortion)."""
+    t, h, w, _ = frames.shape
+    out = np.empty((t, h, w), np.float32)
+    for y in range(h):
+        for x in range(w):
+            b0, b1, b2 = bg[y, x, 0], bg[y, x, 1], bg[y, x, 2]
+            inv = 1.0 / (b0 * b0 + b1 * b1 + b2 * b2 + 1e-6)
+            for k in range(t):
+                out[k, y, x] = (frames[k, y, x, 0] * b0 + frames[k, y, x, 1] * b1 + frames[k, y, x, 2] * b2) * inv
+    return out
+
+
+@numba.njit(cache=True, fastmath=True)
+def _evidence(frames, bg, ratio, gain, texture, shadow_texture, margin, low, high, shadow_min, shadow_max,
+              shadow_chroma, weak, strong):
+    t, h, w, _ = frames.shape
+    for k in range(t):
+        for y in range(h):
+            for x in range(w):
+                g = gain[k, y, x]
+                a = ratio[k, y, x] / g  # brightness ratio against the rescaled background
+                d2 = 0.0
+                c2 = 0.0
+                for c in range(3):
+                    b = bg[y, x, c] * g
+                    f = np.float32(frames[k, y, x, c])
+                    d2 += (f - b) * (f - b)
+                    c2 += (f - a * b) * (f - a * b)
+                shadow = ((a > shadow_min) and (a < shadow_max) and (c2 < shadow_chroma * shadow_chroma)
+                          and texture[k, y, x] >= shadow_texture)
+                m = margin[y, x]
+                lo = low + m
+                hi = high + m
+                weak[k, y, x] = (not shadow) and d2 > lo * lo
+                strong[k, y, x] = (not shadow) and d2 > hi * hi
+
+
+def clean_masks(weak, strong, params: SubtractionParams = SubtractionParams()) -> np.ndarray:
+    """Morphology and blob selection per frame -> bool (T, H, W) with at most one blob per frame."""
+    import cv2
+
+    def disk(r):
+        return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+
+    out = np.zeros(weak.shape, bool)
+    for t in range(len(weak)):
+        x = weak[t].astype(np.uint8)
+        if params.open_radius > 0:
+            x = cv2.morphologyEx(x, cv2.MORPH_OPEN, disk(params.open_radius))
+        if params.close_radius > 0:
+            x = cv2.morphologyEx(x, cv2.MORPH_CLOSE, disk(params.close_radius))
+        x = _fill_small_holes(x, params.max_hole)
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(x.astype(np.uint8), connectivity=8)
+        if n <= 1:
+            continue
+        hits = np.bincount(lab[strong[t]], minlength=n)[:n]
+        score = np.where(hits > 0, stats[:, cv2.CC_STAT_AREA], 0)
+        score[0] = 0
+        j = int(np.argmax(score))
+        if score[j] >= params.min_area:
+            out[t] = lab == j
+    return out
+
+
+def segment(frames, background, params: SubtractionParams = SubtractionParams(), margin=None) -> np.ndarray:
+    """Silhouettes bool (T, H, W) of ``frames`` uint8 (T, H, W, 3) against ``background`` (H, W, 3);
+    ``margin`` (H, W) raises both thresholds locally (see :func:`foreground_evidence`)."""
+    weak, strong = foreground_evidence(frames, background, params, margin)
+    return clean_masks(weak, strong, params)
+
+
+def motion_span(masks) -> float:
+    """How far the person travels: range of the silhouette centroid's x over the frames with a person,
+    as a fraction of the image width (0 when fewer than two such frames)."""
+    masks = np.asarray(masks, bool)
+    area = masks.sum((1, 2))
+    on = area > 0
+    if on.sum() < 2:
+        return 0.0
+    xs = np.arange(masks.shape[2])
+    cx = (masks[on].sum(1) * xs).sum(1) / area[on]
+    return float((cx.max() - cx.min()) / masks.shape[2])
+
+
+def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(), donors=()):
+    """Silhouettes of one video: median background, repaired with ``donors`` (other videos' median
+    backgrounds of the same scene) when given, then :func:`segment`.
+
+    Returns ``(masks bool (T, H, W), info dict)`` with ``background`` (float32 (H, W, 3)),
+    ``repaired_fraction`` (of the image) and the keys of :func:`repair_background`'s info.
+    """
+    frames = _check_frames(frames)
+    bg = median_background(frames, params.background_frames)
+    repaired = np.zeros(bg.shape[:2], bool)
+    info = {"donors_used": 0, "fill": "none"}
+    if len(donors) and params.donors > 0:
+        bg, repaired, info = repair_background(bg, list(donors)[:params.donors], params)
+    margin = np.where(repaired, params.repair_margin, 0.0) if info["fill"] == "inpaint" else None
+    masks = segment(frames, bg, params, margin=margin)
+    return masks, {**info, "background": bg, "repaired_fraction": float(repaired.mean())}
+
+
+def subtraction_params(cfg):
+    """Validated ``extract.*`` of background subtraction and decoding: ``(SubtractionParams,
+    isolate_decoder, decode_timeout)`` (also the recogniser's, ``stages/recognise.py``)."""
+    kw = {}
+    for f in fields(SubtractionParams):
+        key = f"extract.{f.name}"
+        if isinstance(f.default, int):
+            kw[f.name] = require(cfg, key, lambda v: is_int(v) and v >= 0, "an integer >= 0")
+        else:
+            kw[f.name] = float(require(cfg, key, lambda v: is_num(v), "a number"))
+    params = SubtractionParams(**kw)
+    for k in params.invalid():
+        raise ConfigError(f"config key 'extract.{k}' = {getattr(params, k)!r} is invalid: out of the range "
+                          "documented in conf/extract/default.yaml (see fqhma.data.silhouettes.SubtractionParams)")
+    isolate = require(cfg, "extract.isolate_decoder", lambda v: isinstance(v, bool), "true or false")
+    timeout = require(cfg, "extract.decode_timeout", lambda v: v is None or (is_num(v) and v > 0),
+                      "null or seconds > 0")
+    return params, isolate, timeout

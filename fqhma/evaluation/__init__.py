@@ -1,0 +1,1 @@
+"""Evaluation (Sec. IV): the subject-disjoint protocol, tracking accuracy, plots and the results report."""

@@ -1,0 +1,365 @@
+"""The results report: the paper's Tables II-X (Sec. IV) in Markdown, the paper's number beside ours in every
+cell (:mod:`fqhma.evaluation.paper`)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from fqhma.evaluation.paper import PAPER, PAPER_TABLE_II
+from fqhma.evaluation.plots import METHOD_NAMES
+
+TABLE_SETS = {"III": ("s1", ("walk", "run", "jog")), "IV": ("s2", ("bend", "walk", "jack", "jump", "wave1", "wave2")),
+              "V": ("s3", ("walk", "run", "jog", "wave1", "wave2"))}
+HEADERS = {"walk": "Walking", "run": "Running", "jog": "Jogging", "bend": "Bending", "jack": "Jacking",
+           "jump": "Jumping", "wave1": "Wave1", "wave2": "Wave2"}
+#: Our class names that stand for the paper's (synthetic names first, then real datasets').
+ALIASES = {"walk": ("walk", "walking"), "run": ("run", "running"), "jog": ("jog", "jogging"),
+           "bend": ("bend", "bending"), "jack": ("jack", "jacking"), "jump": ("jump", "jumping"),
+           "wave1": ("wave1", "handwaving"), "wave2": ("wave2",)}
+PARTICLES = (400, 800, 2000)
+FRACTIONS = ("1", "20", "50")
+PAPER_SETS = ("s1", "s2", "s3")
+#: Why our FHMM equals our HMM where one subject trains (fqhma.recognition.baselines.fhmm.FHMMClassifier's rule).
+FHMM_ONE_SUBJECT = ("Where a single subject trains, our FHMM chooses its lambda by resubstitution on that "
+                    "subject's sequences (there is no other subject to validate on); when every lambda is right "
+                    "on all of them, the tie goes to lambda = 0, which is the HMM, and the FHMM's figure is "
+                    "the HMM's.")
+
+
+def paper_set(name: str) -> str | None:
+    """The paper's set (``s1``, ``s2``, ``s3``) our protocol set ``name`` stands for: the paper's name
+    itself or it with a suffix ``_<variant>`` (``s3_kth_to_weizmann``: Table V); None for the others
+    (``all10``), which the report lists in a table of their own."""
+    for p in PAPER_SETS:
+        if name == p or name.startswith(p + "_"):
+            return p
+    return None
+
+
+def _our_sets(metrics_by_set: dict, paper: str) -> list[str]:
+    """Our sets that stand for the paper's set ``paper`` (sorted); ``[paper]`` when none (a row of –)."""
+    return sorted(s for s in metrics_by_set if paper_set(s) == paper) or [paper]
+
+
+def _label(paper: str, ours: str) -> str:
+    return paper.upper() if ours == paper else f"{paper.upper()} ({ours})"
+
+
+def _rows_by_set(metrics_by_set):
+    """(paper set, our set) for every row of the per-set tables VI-X."""
+    return [(p, s) for p in PAPER_SETS for s in _our_sets(metrics_by_set, p)]
+
+
+def _prefix(method: str) -> str:
+    return "" if method == "qnt" else f"{method}."
+
+
+def _num(metrics: dict | None, key: str):
+    v = None if metrics is None else metrics.get(key)
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
+
+
+def _pct(v) -> str:
+    return "–" if v is None else f"{100 * v:.1f}"
+
+
+def _cell(paper, ours) -> str:
+    """``paper / ours`` (percent); ``–`` where a side has no figure."""
+    p = "–" if paper is None else f"{paper:g}"
+    return f"{p} / {_pct(ours)}"
+
+
+def _class_key(metrics: dict | None, canonical: str, prefix: str = "") -> str | None:
+    for name in ALIASES.get(canonical, (canonical,)):
+        if metrics is not None and f"{prefix}ccr.{name}" in metrics:
+            return name
+    return None
+
+
+def _class_row(metrics: dict, label: str, prefix: str, classes) -> list[str]:
+    """``label``, the CCR of every class and their mean (percent) of the metrics keys under ``prefix``."""
+    return ([label] + [_pct(_num(metrics, f"{prefix}ccr.{c}")) for c in classes]
+            + [_pct(_num(metrics, f"{prefix}ccr_mean"))])
+
+
+def _row(cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def _table(header, rows) -> list[str]:
+    return [_row(header), _row(["---"] * len(header)), *(_row(r) for r in rows)]
+
+
+def parse_experiments(exp_show: list) -> list[dict]:
+    """Flatten ``dvc exp show --json`` into ``{name, rev, params, metrics: {set: {...}}}`` records
+    (the workspace, each commit and each experiment; params from params.yaml, metrics by file stem)."""
+    out = []
+
+    def visit(node):
+        if isinstance(node, list):
+            for n in node:
+                visit(n)
+            return
+        if not isinstance(node, dict):
+            return
+        data = node.get("data")
+        if isinstance(data, dict) and "metrics" in data:
+            params = ((data.get("params") or {}).get("params.yaml") or {}).get("data") or {}
+            metrics = {Path(path).stem: (m or {}).get("data") or {}
+                       for path, m in (data.get("metrics") or {}).items()}
+            out.append({"name": node.get("name") or node.get("rev"), "rev": node.get("rev"),
+                        "params": params, "metrics": metrics})
+        for key in ("experiments", "revs"):
+            if node.get(key):
+                visit(node[key])
+
+    visit(exp_show)
+    return out
+
+
+def _by_particles(experiments, params, metrics_by_set) -> dict:
+    """Particle count -> {set: metrics}, from the runs whose dataset and circle/qnt/eval config are
+    this run's (``tracking.particles`` may differ, ``tracking.runs`` may not); the current run wins at its own count."""
+    runs = {}
+    for e in experiments or []:
+        p = e.get("params") or {}
+        runs_of = (p.get("tracking") or {}).get("runs", 1)
+        if any(k in p and p[k] != params.get(k) for k in ("circle", "qnt", "eval")) or \
+                runs_of != (params.get("tracking") or {}).get("runs", 1) or \
+                (p.get("dataset") or {}).get("name", params.get("dataset", {}).get("name")) != \
+                params.get("dataset", {}).get("name"):
+            continue
+        n = (p.get("tracking") or {}).get("particles")
+        if isinstance(n, int):
+            for s, m in (e.get("metrics") or {}).items():
+                if m and s not in runs.get(n, {}):
+                    runs.setdefault(n, {})[s] = m
+    current = (params.get("tracking") or {}).get("particles")
+    if current is not None:
+        runs.setdefault(int(current), {}).update(metrics_by_set)
+    return runs
+
+
+def accuracy_table(quantization: dict, tracking: dict | None = None) -> list[str]:
+    """Table II (markdown lines): per joint, tracking error before quantisation (degrees and % of the
+    joint's range) and the % of frames whose orientation state differs from the truth's after it, with
+    the paper's figures for N = 800 and 2000 beside ours. ``quantization``/``tracking``: the flat
+    metrics of the ``accuracy`` stage."""
+    if not quantization.get("ground_truth"):
+        return []
+    N = quantization.get("particles")
+    joints = [k[: -len(".before_pct")] for k in quantization if k.endswith(".before_pct")
+              and not k.startswith("paper.")]
+    L = [f"## Table II: tracking error before and after quantisation (N = {N}, r = {quantization.get('r')})", "",
+         "before: mean absolute angle error, degrees and % of the joint's range; after: % of frames whose "
+         "orientation state differs from the ground truth's. Paper: N = 800 / N = 2000, before -> after "
+         "(% error), for the thigh (our hip) and the knee.", ""]
+    rows = []
+    for j in joints:
+        deg = (tracking or {}).get(f"{j}.mae_deg")
+        paper = " ; ".join(f"{PAPER_TABLE_II[n][j][0]:g} -> {PAPER_TABLE_II[n][j][1]:g}"
+                           for n in (800, 2000) if j in PAPER_TABLE_II[n]) or "–"
+        rows.append([j, "–" if deg is None else f"{deg:.1f}", f"{quantization[f'{j}.before_pct']:.1f}",
+                     f"{quantization[f'{j}.after_pct']:.1f}", paper])
+    return L + _table(["joint", "before (deg)", "before (% range)", "after (% frames)", "paper (800 ; 2000)"], rows) + [""]
+
+
+def render_results(metrics_by_set: dict, params: dict, experiments: list | None = None,
+                   figures: dict | None = None, accuracy: dict | None = None) -> str:
+    """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
+    in every cell (percent), the AUCs of Fig. 9, the figures, and the data and config behind ours.
+
+    ``metrics_by_set``: set name -> the flat metrics of ``stages.evaluate``; a set stands for the
+    paper's by its name (:func:`paper_set`: ``s3`` or ``s3_<variant>``), the others get a table of their own;
+    ``params``: the composed configuration (dict); ``experiments``: :func:`parse_experiments` records
+    (other particle counts, Table VIII); ``figures``: set -> list of (caption, relative image path);
+    ``accuracy``: ``{"quantization": ..., "tracking": ...}`` metrics of the accuracy stage (Table II).
+    """
+    ds = params.get("dataset", {})
+    tr = params.get("tracking", {})
+    ev = params.get("eval", {})
+    N = tr.get("particles")
+    runs = _by_particles(experiments, params, metrics_by_set)
+    methods = list(ev.get("methods", ["qnt", "hmm", "fhmm", "mhi"]))
+    L = ["# Results: the paper's tables beside ours", "",
+         "Every cell reads **paper / ours**, in percent (the paper: Chan & Liu, IEEE TFS 2009; its numbers "
+         "as read in the project's notes). `–`: no figure (the paper has none, or this run did not produce one).", "",
+         "## Data and configuration behind our figures", "",
+         f"- dataset `{ds.get('name')}` (root `{ds.get('root')}`), tracking with N = {N} particles "
+         f"(skeleton `{tr.get('skeleton')}`, {tr.get('runs', 1)} tracker run(s) per sequence), circle r = {params.get('circle', {}).get('r')}, "
+         f"s = {params.get('circle', {}).get('s')}, kappa0 = {params.get('circle', {}).get('kappa0')}; "
+         f"QNT m = {params.get('qnt', {}).get('m')}, normalization `{params.get('qnt', {}).get('normalization')}`",
+         "- the QNT's other options (`qnt.*`; several are choices of ours, not the paper's: "
+         "conf/qnt/default.yaml says which): "
+         + ", ".join(f"{k} = {v}" for k, v in params.get("qnt", {}).items() if k not in ("m", "normalization")),
+         f"- protocol: {ev.get('permutations')} subject-disjoint random permutations (seed {ev.get('seed')}), "
+         f"training fraction {ev.get('train_fraction')} for Tables III-V, {ev.get('train_fractions')} for "
+         f"Table VI; methods {methods}; the HMMs' track features: sides `{ev.get('hmm', {}).get('sides')}`, "
+         f"lost frames `{ev.get('hmm', {}).get('lost_frames')}` (`eval.hmm.*`)"]
+    for s, m in sorted(metrics_by_set.items()):
+        sd = ds.get("sets", {}).get(s, {})
+        L.append(f"- set `{s}`: {m.get('n_sequences')} sequences of {m.get('n_subjects')} subjects, "
+                 f"activities {sd.get('activities')}, trained on environments {sd.get('train_environments')}, "
+                 f"tested on {sd.get('test_environments')}; {m.get('n_train_subjects')} training subjects per "
+                 f"permutation; whole evaluation {m.get('time_evaluate_s', float('nan')):.1f} s"
+                 + ("" if not m.get("n_untrained_test_sequences") else
+                    f"; left out {m['n_untrained_test_sequences']} test sequences of classes without training "
+                    "sequences (" + ", ".join(f"{k[len('untrained.'):]}: {v}" for k, v in sorted(m.items())
+                                               if k.startswith("untrained.")) + ")"))
+    if experiments:
+        L.append(f"- Table VIII and the particle rows of Tables III-V also use {len(experiments)} runs from "
+                 "`dvc exp show` (reports/experiments.json)")
+    L.append("")
+
+    if accuracy and accuracy.get("quantization"):
+        L += accuracy_table(accuracy["quantization"], accuracy.get("tracking"))
+
+    # Tables III-V
+    for tab, title in (("III", "S1"), ("IV", "S2"), ("V", "S3")):
+        paper, classes = TABLE_SETS[tab]
+        L += [f"## Table {tab}: recognition rate for {title} (QNT; CCR per class)", ""]
+        rows = []
+        for s in _our_sets(metrics_by_set, paper):
+            tag = "" if s == paper else f" {s}"
+            for n in sorted(set(PARTICLES) | set(runs)):
+                m = runs.get(n, {}).get(s)
+                rows.append([f"({n}){tag}"] + [_cell(PAPER[tab].get(n, {}).get(c),
+                                                      _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
+            for meth in methods:
+                if meth == "qnt":
+                    continue
+                m = metrics_by_set.get(s)
+                p = _prefix(meth)
+                rows.append([f"{METHOD_NAMES[meth]} ({N}){tag}, not in the paper"]
+                            + [_cell(None, _num(m, f"{p}ccr.{_class_key(m, c, p)}")) for c in classes])
+        L += _table(["Particles"] + [HEADERS[c] for c in classes], rows) + [""]
+
+    # Fig. 9 AUC
+    s1 = metrics_by_set.get("s1")
+    L += ["## Fig. 9: area under the ROC curve, S1 (leave-one-subject-out verification)", ""]
+    rows = []
+    for c in ("jog", "run", "walk"):
+        rows.append([HEADERS[c], f"{PAPER['auc'][c]:.3f}"]
+                    + [("–" if (v := _num(s1, f"{_prefix(meth)}auc.{_class_key(s1, c, _prefix(meth))}")) is None
+                        else f"{v:.3f}") for meth in methods])
+    L += _table(["Activity", "paper (QNT)"] + [f"ours {METHOD_NAMES[m]}" for m in methods], rows) + [""]
+
+    # Table VI
+    L += ["## Table VI: comparison with the HMM and FHMM (average classification rate by training-data size)", ""]
+    head = ([f"HMM {f} %" for f in FRACTIONS] + [f"FHMM {f} %" for f in FRACTIONS] + ["QNT 1 %"]
+            + ["QNT 20 % (not in the paper)", "QNT 50 % (not in the paper)"]
+            + [f"MEI/MHI {f} % (not in the paper)" for f in FRACTIONS])
+    rows = []
+    for ps, s in _rows_by_set(metrics_by_set):
+        m, P = metrics_by_set.get(s), PAPER["VI"][ps]
+        cells = [_cell(P["hmm"][k], _num(m, f"hmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
+        cells += [_cell(P["fhmm"][k], _num(m, f"fhmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
+        cells += [_cell(P["qnt"], _num(m, "train_pct_1.ccr_mean"))]
+        cells += [_cell(None, _num(m, f"train_pct_{f}.ccr_mean")) for f in FRACTIONS[1:]]
+        cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
+        rows.append([_label(ps, s)] + cells)
+    L += _table([""] + head, rows) + [""]
+    L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
+
+    # Table VI per class (the paper gives its class means only); older metrics have none
+    fr = [f for f in FRACTIONS if any(f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m
+                                      for m in metrics_by_set.values() for meth in methods)]
+    blocks = []
+    for s, m in sorted(metrics_by_set.items()):
+        heads = tuple(f"{_prefix(meth)}train_pct_{f}.ccr." for meth in methods for f in fr)
+        classes = sorted({k.split("ccr.", 1)[1] for k in m if k.startswith(heads)})
+        if not classes:
+            continue
+        rows = [_class_row(m, f"{METHOD_NAMES[meth]} {f} %", f"{_prefix(meth)}train_pct_{f}.", classes)
+                for meth in methods for f in fr if f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m]
+        subjects = ", ".join(f"{f} %: {m[f'train_pct_{f}.n_train_subjects']}" for f in fr
+                             if f"train_pct_{f}.n_train_subjects" in m)
+        blocks += [f"Set `{s}`" + (f" ({subjects} training subjects)" if subjects else "") + ":", ""]
+        blocks += _table(["method, training"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
+    if blocks:
+        L += ["## Table VI per class (ours; the paper gives the class means only): CCR per class by training "
+              "fraction", ""] + blocks
+
+    # Table VII
+    L += ["## Table VII: each subject as the only training data in turn: mean (worst) [best]", ""]
+
+    def trio(v):
+        return "–" if v is None or None in v else f"{v[0]:g} ({v[1]:g}) [{v[2]:g}]"
+
+    rows = []
+    for ps, s in _rows_by_set(metrics_by_set):
+        m = metrics_by_set.get(s)
+        cells = []
+        for meth in ("hmm", "fhmm", "qnt", "mhi"):
+            p = _prefix(meth)
+            ours = [_num(m, f"{p}one_subject.{k}") for k in ("mean", "worst", "best")]
+            ours = None if None in ours else tuple(round(100 * x, 1) for x in ours)
+            cells.append(f"{trio(PAPER['VII'][ps].get(meth))} / {trio(ours)}")
+        rows.append([_label(ps, s)] + cells)
+    L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
+    L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
+
+    # Table VIII
+    L += ["## Table VIII: classification rate by tracking resolution (particles N)", ""]
+    if len(runs) <= 1:
+        L += ["Only this run's N is available; sweep with `dvc exp run --queue -S 'tracking.particles=400,800,2000'`, "
+              "`dvc queue start -j 2`, then `python -m stages.report --collect`.", ""]
+    rows = []
+    for ps, s in _rows_by_set(metrics_by_set):
+        P = PAPER["VIII"][ps]
+        cells = [_cell(P[meth][k], _num(runs.get(n, {}).get(s), f"{meth}.ccr_mean"))
+                 for meth in ("hmm", "fhmm") for k, n in enumerate(PARTICLES)]
+        cells.append(_cell(P["qnt"], _num(runs.get(400, {}).get(s), "ccr_mean")))
+        rows.append([_label(ps, s)] + cells)
+    L += _table([""] + [f"{M} N={n}" for M in ("HMM", "FHMM") for n in PARTICLES] + ["QNT N=400"], rows) + [""]
+
+    # Tables IX-X
+    M_states = ev.get("hmm", {}).get("states", 4)
+    L += ["## Table IX: computational complexity, with our measured time per recognition", "",
+          f"The paper's time per recognition (QNT): {PAPER['time_per_recognition_s']} s. Ours below is the wall "
+          "time of the recogniser on one test sequence given its representation (QNT, codebook symbols of the "
+          "track features, MEI/MHI descriptors built from the silhouettes, whose cost is included), averaged "
+          "over the permutations; tracking is a separate stage.", ""]
+    rows = [["Particle Filtering + Standard HMM", "O(2N) + O(M^2 T)", "hmm"],
+            ["Particle Filtering + FHMM", "O(2N) + O(M^2 T)", "fhmm"], ["QNT", "O(2N)", "qnt"],
+            ["MEI/MHI (not in the paper)", "O(H W T)", "mhi"]]
+    cols = _rows_by_set(metrics_by_set)
+    L += _table(["Algorithm", "Complexity (paper)"] + [f"ours: s / recognition, {_label(ps, s)}" for ps, s in cols],
+                [[a, c] + [("–" if (v := _num(metrics_by_set.get(s), f"{_prefix(k)}time_per_recognition_s")) is None
+                            else f"{v:.2e}") for _, s in cols] for a, c, k in rows]) + [""]
+    L += ["## Table X: complexity versus recognition rate", "",
+          f"Operation counts as the paper computes them, 2N + M^2 T with T the number of classes; ours with "
+          f"N = {N}, M = {M_states}.", ""]
+    rows = []
+    for ps, s in _rows_by_set(metrics_by_set):
+        m, P = metrics_by_set.get(s), PAPER["X"][ps]
+        T_ours = int(m["n_classes"]) if m and "n_classes" in m else None
+        for k, (name, meth) in enumerate((("Particle Filtering + Standard HMM", "hmm"),
+                                          ("Particle Filtering + FHMM", "fhmm"), ("QNT", "qnt"))):
+            paper_ops = 2 * 400 if meth == "qnt" else 2 * 2000 + 16 * P["T"]
+            ours_ops = None if N is None else (2 * N if meth == "qnt" else
+                                               (None if T_ours is None else 2 * N + M_states ** 2 * T_ours))
+            rows.append([_label(ps, s) if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
+                         _cell(P[meth], _num(m, f"{_prefix(meth)}ccr_mean")),
+                         "–" if (v := _num(m, f"{_prefix(meth)}time_per_recognition_s")) is None else f"{v:.2e}"])
+    L += _table(["", "Algorithm", "Complexity paper / ours", "Recognition rate", "ours: s / recognition"], rows) + [""]
+
+    # sets that are none of the paper's (e.g. all10)
+    others = sorted(s for s in metrics_by_set if paper_set(s) is None)
+    if others:
+        L += ["## Other protocol sets (not in the paper): CCR per class and its class mean", ""]
+        for s in others:
+            m = metrics_by_set[s]
+            classes = sorted(k[len("ccr."):] for k in m if k.startswith("ccr."))
+            if not classes:  # no QNT among the methods: the classes of the first method that has some
+                classes = sorted({k.split("ccr.", 1)[1] for k in m if ".ccr." in k})
+            rows = [_class_row(m, METHOD_NAMES[meth], _prefix(meth), classes) for meth in methods]
+            L += [f"Set `{s}`:", ""] + _table(["method"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
+
+    # figures
+    if figures:
+        L += ["## Figures (Fig. 8 confusion matrices, Fig. 9 ROC curves; ours)", ""]
+        for s, figs in sorted(figures.items()):
+            for caption, rel in figs:
+                L += [f"![{caption}]({rel})", ""]
+    return "\n".join(L).rstrip() + "\n"

@@ -1,0 +1,1457 @@
+"""Condensation tracking of the articulated skeleton (Sec. II-B, eqs. 1-2; reading-the-paper note 6).
+
+State ``phi_t`` of every particle: the hip position ``(tx, ty)`` (image pixels, y down) and the joint
+angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with their velocities
+(pixels/frame, rad/frame). Dynamics: constant velocity plus Gaussian noise, joint limits enforced (a
+joint that hits its limit stops there). An upper arm's range stops where it is held out level on one
+side, or (``shoulder_stop: up``) where it points straight up (:data:`SHOULDER_STOPS`). Weights
+``w_i ~ p(O_t | x_i)`` from the silhouette likelihood of :mod:`fqhma.tracking.likelihood`, normalised;
+systematic resampling driven by the caller's seed.
+
+Each frame (default) the best particle is also refined by a few rounds of local search (each limb's
+two joints on a small grid, the torso's coordinates one at a time), and the result replaces the
+weakest particle (a hybrid of condensation and local optimisation, as in "smart" particle filters;
+``refine: 0`` is plain condensation). Before that search (default) the best particle is also tried
+with data-driven jumps (:mod:`fqhma.tracking.proposals`): its arms on the arms the silhouette shows and the
+model leaves uncovered (a wave outruns the dynamics, and a thin arm is a needle no grid finds), a
+leg on an uncovered foot (a shank kicked back), and its hip moved with the feet held and the trunk
+aimed at the old shoulder (a crouch bends hip, knees and trunk at once, which no search of one limb
+at a time follows). Weights are the likelihood times a soft pose prior (a joint bent past a free
+range pays a quadratic penalty, an upper arm a tilt towards hanging, :class:`PriorParams`): a
+silhouette alone cannot tell a leg folded away behind the body from one overlapping the other leg,
+nor where an arm hidden by the trunk points. Finally (default) the
+per-frame estimates are smoothed over past and future frames (Savitzky-Golay, :func:`smooth_estimates`),
+the velocities taken from the same fit. Options: a fraction of particles with
+wider noise on one body part; partitioned sampling (torso, then each limb: noise, weights,
+resampling in turn); annealed layers.
+
+Filtering starts at the first frame whose silhouette is whole (clear of the image border: a body
+entering the view is cut) and runs forward; the frames before it are filtered backwards in time from
+that frame's posterior. The body's segment lengths come from its height, estimated over all whole
+silhouettes from the head's top to the sole (:func:`sequence_height`: arms raised above the head do
+not count) and refined, with the drawn widths, by the initial pose search, which finds the starting position and
+angles automatically (a manual initial pose may be given instead). Knees bend one way: a body
+that travels faces the way it goes (:func:`travel_facing`); for one that stays in place the search
+tries it facing right and facing left and keeps the knee limits of the better fit. Frames whose
+silhouette is empty (or too small) are
+coasted on the dynamics and flagged ``lost``; so are frames where the estimate's overlap with the
+silhouette falls below a threshold. The output never contains NaN.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numba as nb
+import numpy as np
+
+from fqhma import skeleton as sk
+from fqhma.config import ConfigError, is_int, is_num, require
+from fqhma.tracking import likelihood as lk
+from fqhma.tracking.proposals import ARMS, LEGS, arm_proposals, leg_proposals, root_proposals
+
+#: Keys of ``len_<k>`` columns.
+LENGTH_KEYS = ("trunk", "upper_arm", "forearm", "thigh", "shank", "head_radius", "neck")
+
+#: Angle convention stored in the tracks' schema metadata.
+ANGLE_CONVENTION = (
+    "radians in [0, 2 pi), fqhma.skeleton: phi measured from the downward direction counter-clockwise "
+    "(world y up); trunk upright = pi; shoulder arm down = pi/2; elbow/knee straight = pi; hip thigh "
+    "down = pi, forward (image right) = 3 pi/2; second side mirrored"
+)
+
+
+# ----------------------------------------------------------------------------------------------
+# Parameters
+
+
+@dataclass(frozen=True)
+class NoiseParams:
+    """Standard deviations of the dynamics' Gaussian noise per frame (pixels, radians)."""
+
+    translation: float = 1.0           # px, on tx and ty
+    angle: float = 0.06                # rad, on limb joints
+    trunk: float = 0.02                # rad, on the trunk angle
+    translation_velocity: float = 0.5  # px/frame, on the translation velocity
+    angle_velocity: float = 0.04       # rad/frame, on the joint velocities
+    wide_fraction: float = 0.0         # fraction of particles whose noise is wide_factor times wider
+    wide_factor: float = 4.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"noise scale {f.name} = {v!r} must be finite and >= 0")
+        if self.wide_fraction > 1:
+            raise ValueError(f"noise wide_fraction = {self.wide_fraction!r} must be in [0, 1]")
+
+
+#: Rules for the frame the filter starts from (:func:`start_frame`).
+STARTS = ("height", "first")
+
+#: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
+#: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees). ``auto``:
+#: the way the body travels (:func:`travel_facing`), else as ``pose``: the initial pose search tries both
+#: (with a manual initial pose, ``auto`` and ``pose`` leave the knees free: facing 0).
+FACINGS = {"auto": None, "pose": "pose", "right": 1, "left": -1, "none": 0}
+
+
+@dataclass(frozen=True)
+class InitParams:
+    """Automatic initialisation: body height from the first silhouettes, then a pose search."""
+
+    height_frames: int = 10        # first non-empty frames (height: first; and the initial velocity)
+    height: str = "sequence"       # sequence (head-top to sole over all whole frames) | first (boxes)
+    height_percentile: float = 75.0  # sequence: percentile of the per-frame heights
+    head_width: float = 0.11       # sequence: a row's run narrower than this x its box height is an arm
+    samples: int = 3000            # random poses of the first search round
+    rounds: int = 6                # refinement rounds (shrinking Gaussian around the best poses)
+    keep: int = 60                 # poses kept between rounds
+    sweeps: int = 3                # shape, limb and coordinate sweeps on the best pose
+    grid: int = 24                 # grid values per joint in a sweep (limbs: grid x grid)
+    spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
+    pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
+    facing: str = "auto"           # auto (travel, else pose) | pose (search both) | right | left | none
+    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way (and to count as travelling for prior.arm_exclusion_scope and likelihood.thin_scope)
+    shape: bool = True             # also search the body's height and limb/trunk width scales
+    facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
+    start: str = "height"          # height (of the first height_frames whole frames, the one whose box is nearest the body's height) | first
+
+    def __post_init__(self):
+        for k in ("height_frames", "samples", "keep", "grid"):
+            if not (isinstance(getattr(self, k), (int, np.integer)) and getattr(self, k) >= 1):
+                raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 1")
+        for k in ("rounds", "sweeps"):
+            if not (isinstance(getattr(self, k), (int, np.integer)) and getattr(self, k) >= 0):
+                raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 0")
+        if not (np.isfinite(self.spread) and self.spread >= 0):
+            raise ValueError(f"init.spread = {self.spread!r} must be >= 0")
+        if self.height not in ("sequence", "first"):
+            raise ValueError(f"init.height = {self.height!r}: allowed are sequence, first")
+        if not (np.isfinite(self.height_percentile) and 0 <= self.height_percentile <= 100):
+            raise ValueError(f"init.height_percentile = {self.height_percentile!r} must be in [0, 100]")
+        if not (np.isfinite(self.head_width) and 0 <= self.head_width < 1):
+            raise ValueError(f"init.head_width = {self.head_width!r} must be in [0, 1)")
+        if self.facing not in FACINGS:
+            raise ValueError(f"init.facing = {self.facing!r}: allowed are {', '.join(FACINGS)}")
+        if self.start not in STARTS:
+            raise ValueError(f"init.start = {self.start!r}: allowed are {', '.join(STARTS)}")
+        if not (np.isfinite(self.facing_travel) and self.facing_travel >= 0):
+            raise ValueError(f"init.facing_travel = {self.facing_travel!r} must be >= 0 (body heights)")
+        if not (np.isfinite(self.facing_slack) and 0 <= self.facing_slack < np.pi):
+            raise ValueError(f"init.facing_slack = {self.facing_slack!r} must be in [0, pi)")
+
+
+#: Bodies :attr:`PriorParams.arm_exclusion` applies to.
+ARM_EXCLUSION_SCOPES = ("in_place", "all")
+
+
+@dataclass(frozen=True)
+class PriorParams:
+    """Soft pose prior ``log p(x)`` (nats) added to the likelihood: a joint turned further from its
+    rest angle (hip, knee, elbow: pi, straight or hanging; shoulder: pi/2, arm down) than its free
+    range pays ``(excess / scale)^2``. The silhouette alone cannot tell
+    a leg folded away behind the body from one overlapping the other leg; this tells it."""
+
+    hip: float | None = 1.05       # rad: free deviation of a thigh from hanging down
+    knee: float | None = 1.9       # rad: free knee flexion
+    shoulder: float | None = None  # rad: free deviation of an upper arm from hanging down
+    elbow: float | None = 2.0      # rad: free elbow flexion
+    scale: float = 0.25            # rad of excess that costs one nat
+    shoulder_tilt: float = 1.0     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
+    #: nats two raised arms pay lying on one another (:func:`arm_overlap`, 0 apart to 1 one on the
+    #: other): two model arms on one silhouette arm explain it as well as one does, while the other
+    #: silhouette arm, hanging in front of the trunk, needs no model arm of its own. 0: off
+    arm_exclusion: float = 1.0
+    #: which bodies it applies to: ``in_place`` (a silhouette that does not travel ``init.facing_travel``
+    #: body heights, :func:`travel_facing`: bend, jack, jump in place, waves; a walk, jog, run, skip, side
+    #: step or forward jump is tracked as with the term off) | ``all``. :func:`track_sequence` applies the
+    #: scope; a :class:`BodyModel` built directly has the term whenever ``arm_exclusion`` > 0
+    arm_exclusion_scope: str = "in_place"
+
+    def __post_init__(self):
+        for k in ("hip", "knee", "shoulder", "elbow"):
+            v = getattr(self, k)
+            if v is not None and not (np.isfinite(v) and 0 <= v <= np.pi):
+                raise ValueError(f"tracking.prior.{k} = {v!r} must be null or in [0, pi] rad")
+        if not (np.isfinite(self.shoulder_tilt) and self.shoulder_tilt >= 0):
+            raise ValueError(f"tracking.prior.shoulder_tilt = {self.shoulder_tilt!r} must be >= 0 (nats)")
+        if not (np.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"tracking.prior.scale = {self.scale!r} must be > 0 rad")
+        if not (np.isfinite(self.arm_exclusion) and self.arm_exclusion >= 0):
+            raise ValueError(f"tracking.prior.arm_exclusion = {self.arm_exclusion!r} must be >= 0 (nats)")
+        if self.arm_exclusion_scope not in ARM_EXCLUSION_SCOPES:
+            raise ValueError(f"tracking.prior.arm_exclusion_scope = {self.arm_exclusion_scope!r}: allowed are "
+                             f"{', '.join(ARM_EXCLUSION_SCOPES)}")
+
+
+#: The angle each prior joint's deviation is measured from: hanging down / straight.
+_PRIOR_REST = {"hip": np.pi, "knee": np.pi, "shoulder": 0.5 * np.pi, "elbow": np.pi}
+
+
+#: The shoulders' range in the tracker (rad, fqhma.skeleton's angle: pi/2 hangs, 3 pi/2 points along
+#: the trunk past the head), by where it stops. ``level``: fqhma.skeleton's limits, a stop at the
+#: upper arm held out level on one side, so that an arm raised on that side has to jump the stop
+#: (in a jumping jack an arm may be on either side). ``up``: a stop at the arm pointing straight up,
+#: which arms reach but rarely pass (they come down the side they went up; the arm proposals then
+#: do not move an arm over the head either); the range then starts below 0, and angles are wrapped
+#: into [0, 2 pi) on output.
+SHOULDER_STOPS = {"level": None, "up": (-0.5 * np.pi + 0.10, 1.5 * np.pi - 0.10)}  # (None: the skeleton's)
+#: How :func:`smooth_estimates` treats the angles: ``plain`` numbers, or the ``shoulders`` unwrapped.
+SMOOTH_WRAPS = ("plain", "shoulders")
+#: The local search's moves (``refine_by``): a ``limb``'s two joints on a grid, or one ``coordinate`` at a time.
+REFINE_BYS = ("limb", "coordinate")
+#: Estimates of a frame's pose: the weighted ``mean`` of the particles or the ``map`` (best) particle.
+ESTIMATES = ("mean", "map")
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Everything :func:`track_sequence` needs (see conf/tracking/default.yaml for the meanings)."""
+
+    particles: int = 400
+    skeleton: str = "full"
+    noise: NoiseParams = field(default_factory=NoiseParams)
+    damping: float = 0.8             # joint velocity kept per frame (1 = constant velocity)
+    likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
+    init: InitParams = field(default_factory=InitParams)
+    limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
+    shoulder_stop: str = "level"     # where an upper arm's range ends: level (out on one side) | up (past the head)
+    smooth_wrap: str = "shoulders"   # shoulders (the shoulders unwrapped first) | plain (every angle a plain number)
+    prior: PriorParams = field(default_factory=PriorParams)
+    min_area: int = 20               # px: smaller silhouettes count as empty
+    lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
+    reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
+    resample_threshold: float = 1.0  # resample when ESS < threshold * particles
+    estimate: str = "map"            # map (best particle) | mean (weighted)
+    refine: int = 4                  # local sweeps on the best particle per frame (0 = off)
+    refine_by: str = "limb"          # limb (a limb's two joints on a grid) | coordinate (one at a time)
+    partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
+    layers: int = 1                  # annealing layers per frame (1 = plain condensation)
+    layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
+    smooth: int = 7                  # Savitzky-Golay window (frames, odd) over the estimates (0 = off)
+    smooth_order: int = 2            # its polynomial order (< smooth)
+    arm_proposals: bool = True       # arms moved onto the silhouette's uncovered arms (fqhma.tracking.proposals)
+    leg_proposals: bool = True       # a leg moved onto the silhouette's uncovered foot (fqhma.tracking.proposals)
+    root_proposals: bool = True      # hip moved / trunk turned with the limbs held (fqhma.tracking.proposals)
+
+    def __post_init__(self):
+        if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
+            raise ValueError(f"particles = {self.particles!r} must be an integer >= 1")
+        sk.get_skeleton(self.skeleton)
+        if self.refine_by not in REFINE_BYS:
+            raise ValueError(f"refine_by = {self.refine_by!r}: allowed are {', '.join(REFINE_BYS)}")
+        if self.estimate not in ESTIMATES:
+            raise ValueError(f"estimate = {self.estimate!r}: allowed are {', '.join(ESTIMATES)}")
+        if not (0.0 <= self.damping <= 1.0):
+            raise ValueError(f"damping = {self.damping!r} must be in [0, 1]")
+        if not (isinstance(self.refine, (int, np.integer)) and self.refine >= 0):
+            raise ValueError(f"refine = {self.refine!r} must be an integer >= 0")
+        if not (isinstance(self.smooth, (int, np.integer)) and self.smooth >= 0
+                and (self.smooth == 0 or self.smooth % 2 == 1)):
+            raise ValueError(f"smooth = {self.smooth!r} must be 0 (off) or an odd integer window >= 3")
+        if self.smooth and not (isinstance(self.smooth_order, (int, np.integer))
+                                and 0 <= self.smooth_order < self.smooth):
+            raise ValueError(f"smooth_order = {self.smooth_order!r} must be an integer in [0, smooth)")
+        for name in ("arm_proposals", "leg_proposals", "root_proposals"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be true or false")
+        if self.smooth_wrap not in SMOOTH_WRAPS:
+            raise ValueError(f"smooth_wrap = {self.smooth_wrap!r}: allowed are {', '.join(SMOOTH_WRAPS)}")
+        if self.shoulder_stop not in SHOULDER_STOPS:
+            raise ValueError(f"shoulder_stop = {self.shoulder_stop!r}: allowed are {', '.join(SHOULDER_STOPS)}")
+        if not (0.0 <= self.resample_threshold <= 1.0):
+            raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrackerParams":
+        """Build from a plain (config) dict; unknown keys are an error naming them."""
+        d = dict(d)
+        sub = {"noise": NoiseParams, "likelihood": lk.LikelihoodParams, "init": InitParams,
+               "prior": PriorParams}
+        for k, typ in sub.items():
+            if k in d:
+                v = dict(d[k] or {})
+                bad = set(v) - {f.name for f in fields(typ)}
+                if bad:
+                    raise ValueError(f"unknown tracking.{k} keys {sorted(bad)}")
+                d[k] = typ(**v)
+        bad = set(d) - {f.name for f in fields(cls)}
+        if bad:
+            raise ValueError(f"unknown tracking keys {sorted(bad)}")
+        return cls(**d)
+
+
+# ----------------------------------------------------------------------------------------------
+# Resampling
+
+
+def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Indices (N,) by systematic resampling of ``weights`` (normalised here; any positive scale).
+
+    One uniform draw from ``rng``; the cumulative sum's last entry is set to exactly 1 so that
+    round-off can never index past the end (a defect of filterpy 2.0.0's version).
+    """
+    w = np.asarray(weights, dtype=float)
+    s = w.sum()
+    if not (np.isfinite(s) and s > 0) or (w < 0).any():
+        raise ValueError("resampling weights must be non-negative with a positive finite sum")
+    out = np.empty(w.size, np.int64)
+    _systematic_indices(w, s, rng.random(), out)
+    return out
+
+
+@nb.njit(cache=True)
+def _systematic_indices(w, s, u, out):
+    """:func:`systematic_resample`'s indices into ``out``: for the positions ``(u + j) / n`` the
+    number of entries of ``cumsum(w / s)`` (its last set to 1) at or below each (as
+    ``np.searchsorted(..., side="right")``; entries above a position follow all those at or below it
+    even where round-off pushed a sum past 1, as the last is 1 and every position is below it)."""
+    n = w.shape[0]
+    cum = np.empty(n)
+    c = 0.0
+    for i in range(n):
+        c += w[i] / s
+        cum[i] = c
+    cum[n - 1] = 1.0
+    i = 0
+    for j in range(n):
+        pos = (u + j) / n
+        while i < n and cum[i] <= pos:
+            i += 1
+        out[j] = min(i, n - 1)
+
+
+@nb.njit(cache=True)
+def weighted_mean(w: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``sum_i w_i X_i`` (D,) summed in particle order: BLAS's result can depend on the arrays'
+    memory alignment, which would make runs differ in the last bits."""
+    out = np.zeros(X.shape[1])
+    for i in range(X.shape[0]):
+        for d in range(X.shape[1]):
+            out[d] += w[i] * X[i, d]
+    return out
+
+
+def effective_sample_size(weights: np.ndarray) -> float:
+    """``1 / sum(w_i^2)`` of the normalised weights."""
+    w = np.asarray(weights, dtype=float)
+    w = w / w.sum()
+    return float(1.0 / np.sum(w * w))
+
+
+# ----------------------------------------------------------------------------------------------
+# Model
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _log_prior_kernel(X, index, rest, free, tilt, scale, out):
+    """:meth:`BodyModel.log_prior` into ``out`` (P,): minus the sum, joint by joint in order, of
+    ``(max(|angle_difference(x_d, rest)| - free, 0) / scale)^2`` (the numpy expressions' operations
+    in their order: identical results)."""
+    for p in range(X.shape[0]):
+        acc = 0.0
+        for q in range(index.shape[0]):
+            # fqhma.skeleton.angle_difference(x_d, rest): np.mod(a, 2 pi) - pi. For a in [2 pi, 4 pi)
+            # the modulo a - 2 pi is exact (Sterbenz), for a in (-2 pi, 0) numpy's is a + 2 pi too
+            a = X[p, index[q]] - rest[q] + np.pi
+            if 0.0 <= a < sk.TWO_PI:
+                m = a
+            elif sk.TWO_PI <= a < 2.0 * sk.TWO_PI:
+                m = a - sk.TWO_PI
+            elif -sk.TWO_PI < a < 0.0:
+                m = a + sk.TWO_PI
+            else:
+                m = np.mod(a, sk.TWO_PI)
+            d = m - np.pi
+            excess = max(abs(d) - free[q], 0.0) / scale
+            acc -= excess * excess
+            if tilt[q] > 0.0:
+                acc -= tilt[q] * 0.5 * (1.0 - np.cos(d))
+        out[p] = acc
+
+
+#: Points along an arm (fractions of the upper arm from the shoulder, then of the forearm from the
+#: elbow) at which :func:`arm_overlap` looks for the other arm; the upper arm's first half is left
+#: out, as both arms start at the shoulder.
+_OVERLAP_U = np.array([0.5, 0.75, 1.0]), np.array([0.25, 0.5, 0.75, 1.0])
+
+
+@nb.njit(cache=True)
+def _point_segment_distance(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    n = dx * dx + dy * dy
+    t = ((px - ax) * dx + (py - ay) * dy) / n if n > 0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    ex, ey = px - (ax + t * dx), py - (ay + t * dy)
+    return np.sqrt(ex * ex + ey * ey)
+
+
+@nb.njit(cache=True)
+def _arm_overlap_kernel(caps, arms, u_upper, u_fore, out):
+    """:func:`arm_overlap` into ``out`` (P,); ``arms`` = capsule rows (upper arm, forearm, upper arm 2, forearm 2)."""
+    n = u_upper.shape[0] + u_fore.shape[0]
+    for p in range(caps.shape[0]):
+        acc = 0.0
+        for side in range(2):
+            a0, a1 = arms[2 * side], arms[2 * side + 1]        # this arm's capsules
+            b0, b1 = arms[2 - 2 * side], arms[3 - 2 * side]    # the other's
+            for k in range(n):
+                c = a0 if k < u_upper.shape[0] else a1
+                u = u_upper[k] if k < u_upper.shape[0] else u_fore[k - u_upper.shape[0]]
+                px = caps[p, c, 0] + u * (caps[p, c, 2] - caps[p, c, 0])
+                py = caps[p, c, 1] + u * (caps[p, c, 3] - caps[p, c, 1])
+                # only above the shoulders (along the trunk, hip -> shoulder = capsule 0): arms hang
+                # together in a side view, two raised arms on one another are the tracker's mistake
+                if ((px - caps[p, 0, 2]) * (caps[p, 0, 2] - caps[p, 0, 0])
+                        + (py - caps[p, 0, 3]) * (caps[p, 0, 3] - caps[p, 0, 1])) <= 0.0:
+                    continue
+                best = 0.0
+                for b in (b0, b1):
+                    d = _point_segment_distance(px, py, caps[p, b, 0], caps[p, b, 1], caps[p, b, 2], caps[p, b, 3])
+                    reach = caps[p, c, 4] + caps[p, b, 4]
+                    if reach > 0:
+                        best = max(best, 1.0 - d / reach)
+                acc += best
+        out[p] = acc / (2 * n)
+
+
+def arm_overlap(caps: np.ndarray, skeleton: sk.Skeleton) -> np.ndarray:
+    """How much two raised arms lie on one another (P,), from capsules ``(P, C, 5)`` of
+    :func:`fqhma.tracking.likelihood.state_capsules`: at points along each arm (``_OVERLAP_U``) that lie above
+    the shoulders (beyond the shoulder along the trunk's hip-to-shoulder direction), one minus the
+    distance to the other arm's centre line over the two capsules' radii summed (0 when they do not
+    touch); a point at or below the shoulders counts 0; the mean over the 14 points of both arms.
+    1: the arms coincide with every point above the shoulders (two arms hanging on one another
+    give 0). The radii enter, so at a given pose thinner arms overlap less. 0 for a skeleton with
+    one arm."""
+    caps = np.ascontiguousarray(caps, dtype=np.float64)
+    out = np.zeros(caps.shape[0])
+    arms = _arm_capsules(skeleton)
+    if arms is not None:
+        _arm_overlap_kernel(caps, arms, *_OVERLAP_U, out)
+    return out
+
+
+def _arm_capsules(skeleton: sk.Skeleton):
+    """Rows of the two arms' capsules in :func:`fqhma.skeleton.capsules` (upper arm, forearm, upper arm 2,
+    forearm 2), or None for a skeleton with one arm."""
+    if skeleton.name != "full":
+        return None
+    layout = sk.capsules(skeleton)
+    return np.array([layout.index(c) for c in (("upper_arm", "S", "E"), ("forearm", "E", "W"),
+                                               ("upper_arm", "S", "E2"), ("forearm", "E2", "W2"))], np.int64)
+
+
+@dataclass(frozen=True)
+class BodyShape:
+    """A body's size: height (px; segment lengths from fqhma.skeleton.PROPORTIONS) and the scales of
+    the drawn widths (limbs: ``width_scale`` x fqhma.skeleton.WIDTHS; trunk: times ``trunk_scale`` too,
+    as a trunk seen from the front is wider than from the side)."""
+
+    height: float
+    width_scale: float = 1.0
+    trunk_scale: float = 1.0
+
+
+class BodyModel:
+    """The state layout (``tx, ty`` + joints) and drawing of one body of a given shape."""
+
+    def __init__(self, skeleton: sk.Skeleton, shape, params: TrackerParams, facing: int = 0):
+        if not isinstance(shape, BodyShape):
+            shape = BodyShape(float(shape), params.likelihood.width_scale)
+        self.skeleton = skeleton
+        self.facing = facing
+        self.shape = shape
+        self.height = float(shape.height)
+        self.params = params
+        self.lengths, self.radii = lk.body_dimensions(shape.height, shape.width_scale)
+        self.radii["trunk"] *= shape.trunk_scale
+        self.names = ("tx", "ty") + skeleton.joints
+        limits = dict(skeleton.limits)
+        stop = SHOULDER_STOPS[params.shoulder_stop]
+        for j in ("shoulder", "shoulder2"):
+            if j in limits and stop is not None:
+                limits[j] = stop
+        for j, v in (params.limits or {}).items():
+            if j not in limits:
+                raise ValueError(f"tracking.limits: {j!r} is not a joint of skeleton {skeleton.name!r}")
+            lo, hi = float(v[0]), float(v[1])
+            if not (0.0 <= lo < hi < sk.TWO_PI):
+                raise ValueError(f"tracking.limits.{j} = {v!r}: need 0 <= lo < hi < 2 pi")
+            limits[j] = (lo, hi)
+        if facing:
+            # knees bend one way: facing right, knee <= pi and knee2 >= pi (up to the slack)
+            slack = params.init.facing_slack
+            for j, sign in (("knee", 1), ("knee2", -1)):
+                if j in limits:
+                    lo, hi = limits[j]
+                    if sign * facing > 0:
+                        limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
+                    else:
+                        limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
+        # prior: state index, rest angle, free range (rad) and tilt (nats) of each joint it covers
+        pr = params.prior
+        prior = []
+        for i, j in enumerate(skeleton.joints):
+            base = j.rstrip("2")
+            free = getattr(pr, base) if base in _PRIOR_REST else None
+            tilt = pr.shoulder_tilt if base == "shoulder" else 0.0
+            if free is not None or tilt > 0:
+                prior.append((2 + i, _PRIOR_REST[base], np.inf if free is None else free, tilt))
+        self._prior_index = np.array([p[0] for p in prior], np.int64)
+        self._prior_rest = np.array([p[1] for p in prior], float)
+        self._prior_free = np.array([p[2] for p in prior], float)
+        self._prior_tilt = np.array([p[3] for p in prior], float)
+        # the arms' capsule rows, when their exclusion term is on (looked up once: the local search
+        # scores one state at a time)
+        self._arm_caps = _arm_capsules(skeleton) if pr.arm_exclusion > 0 else None
+        self._plans = {}  # local-search candidate layouts (:func:`_limb_plan`)
+        self._capsule_plan = None  # the drawing's constants (fqhma.tracking.likelihood.state_capsule_plan)
+        self._last_caps = None  # (state bytes, its capsules): BodyModel.state_capsules
+        self.lo = np.array([-np.inf, -np.inf] + [limits[j][0] for j in skeleton.joints])
+        self.hi = np.array([np.inf, np.inf] + [limits[j][1] for j in skeleton.joints])
+        # a joint's angles are kept in [cut, cut + 2 pi), the cut in the middle of its range's gap
+        self.cut = np.r_[0.0, 0.0, [range_cut(*limits[j]) for j in skeleton.joints]]
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    def angles(self, X: np.ndarray) -> dict:
+        return {j: X[:, 2 + i] for i, j in enumerate(self.skeleton.joints)}
+
+    def capsules(self, X: np.ndarray) -> np.ndarray:
+        if self._capsule_plan is None:
+            self._capsule_plan = lk.state_capsule_plan(self.lengths, self.radii, self.skeleton)
+        return lk.state_capsules_with(self._capsule_plan, X)
+
+    def state_capsules(self, x: np.ndarray) -> np.ndarray:
+        """The capsules (C, 5) of one state ``x`` (D,), kept for the last state asked (the proposals
+        ask for the same state in turn). A read-only array."""
+        key = np.asarray(x, float).tobytes()
+        if self._last_caps is None or self._last_caps[0] != key:
+            caps = self.capsules(np.asarray(x, float)[None])[0]
+            caps.flags.writeable = False
+            self._last_caps = (key, caps)
+        return self._last_caps[1]
+
+    def landmarks_image(self, X: np.ndarray) -> dict:
+        """Landmark -> (P, 2) image pixels (y down), including ``H`` and ``Hd``."""
+        world = sk.forward(self.angles(X), self.lengths)
+        return {k: sk.to_image(v, X[:, 0], X[:, 1]) for k, v in world.items()}
+
+    def stats(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
+        return lk.render_stats(self.capsules(X), frame)
+
+    def log_prior(self, X: np.ndarray, caps: np.ndarray | None = None) -> np.ndarray:
+        """``log p(x)`` (P,) nats of the soft pose prior (:class:`PriorParams`): the joints' terms (0 inside
+        their free ranges), the shoulders' tilt and the arms' exclusion (``arm_exclusion`` x :func:`arm_overlap`).
+        ``caps``: the capsules of ``X`` (:meth:`capsules`) if already drawn."""
+        X = np.asarray(X, dtype=float)
+        if caps is not None and (caps.ndim != 3 or caps.shape[0] != X.shape[0]):
+            raise ValueError(f"log_prior: capsules {caps.shape} for {X.shape[0]} states")
+        out = np.empty(X.shape[0])
+        _log_prior_kernel(X, self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt,
+                          float(self.params.prior.scale), out)
+        if self._arm_caps is not None:
+            overlap = np.empty(X.shape[0])
+            _arm_overlap_kernel(self.capsules(X) if caps is None else caps, self._arm_caps, *_OVERLAP_U, overlap)
+            out -= self.params.prior.arm_exclusion * overlap
+        return out
+
+    def score(self, stats: np.ndarray, X: np.ndarray, frame: lk.Frame, caps: np.ndarray | None = None) -> np.ndarray:
+        """``log p(O | x) + log p(x)`` (P,) from :func:`fqhma.tracking.likelihood.render_stats` output (``caps``: as
+        :meth:`log_prior`'s)."""
+        return (lk.log_likelihood_from_stats(stats, frame.fg_area, self.params.likelihood, frame.thin_area)
+                + self.log_prior(X, caps))
+
+    def stats_and_score(self, X: np.ndarray, frame: lk.Frame) -> tuple[np.ndarray, np.ndarray]:
+        """``(stats (P, 5), score (P,))``: :meth:`stats` and :meth:`score` of ``X``, its capsules drawn
+        once (the arms' exclusion measures them too)."""
+        caps = self.capsules(X)
+        stats = lk.render_stats(caps, frame)
+        return stats, self.score(stats, X, frame, caps)
+
+    def loglik(self, X: np.ndarray, frame: lk.Frame) -> np.ndarray:
+        """Posterior score ``log p(O | x) + log p(x)`` (P,) of states ``X`` against ``frame``."""
+        return self.stats_and_score(X, frame)[1]
+
+    def wrap(self, X: np.ndarray) -> np.ndarray:
+        """States ``X`` (P, D) with every angle outside its range wrapped into ``[cut, cut + 2 pi)``
+        (:func:`range_cut`; still to be clipped); the others left bit for bit as they are."""
+        X = np.asarray(X, float)
+        return np.where((X >= self.lo) & (X <= self.hi), X, np.mod(X - self.cut, sk.TWO_PI) + self.cut)
+
+    def clip(self, X: np.ndarray) -> np.ndarray:
+        """``X`` (P, D) clipped to the limits, as ``np.clip`` (a numba kernel: np.clip's overhead
+        is most of its cost on the tracker's small arrays)."""
+        X = np.asarray(X, float)
+        out = np.empty(X.shape)
+        _clip_kernel(X.reshape(-1, X.shape[-1]), self.lo, self.hi, out.reshape(-1, X.shape[-1]))
+        return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Initialisation
+
+
+def bounding_box(mask: np.ndarray):
+    """``(top, bottom, left, right)`` inclusive pixel bounds of a non-empty mask."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    return rows[0], rows[-1], cols[0], cols[-1]
+
+
+def touches_border(mask: np.ndarray) -> bool:
+    """Whether a silhouette reaches the image's outermost rows or columns (a body cut by the frame)."""
+    return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+
+
+def box_height(mask: np.ndarray) -> int:
+    """Rows (px) of a non-empty mask's bounding box."""
+    top, bottom, _, _ = bounding_box(mask)
+    return int(bottom - top + 1)
+
+
+def estimate_height(masks: np.ndarray, frames, n: int) -> float:
+    """Body height (pixels) from the bounding boxes of the first ``n`` of ``frames`` (their maximum:
+    a walking person's box is shorter than the standing height, never taller)."""
+    return float(max(box_height(masks[t]) for t in frames[:n]))
+
+
+def head_top(mask: np.ndarray, min_run: float) -> int:
+    """First row (from the top) of a non-empty mask holding a horizontal run of at least ``min_run``
+    pixels: the top of the head when arms raised above it are narrower than the head."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    m = mask[rows].astype(np.int8)
+    d = np.diff(np.pad(m, ((0, 0), (1, 1))), axis=1)
+    # per row, the longest run: run ends minus run starts, in order along the row
+    r, start = np.nonzero(d == 1)
+    _, end = np.nonzero(d == -1)
+    longest = np.zeros(len(rows))
+    np.maximum.at(longest, r, end - start)
+    ok = np.flatnonzero(longest >= min_run)
+    return int(rows[ok[0]] if ok.size else rows[0])
+
+
+def sequence_height(masks: np.ndarray, frames, percentile: float = 75.0, head_width: float = 0.11) -> float:
+    """Body height (pixels, head top to sole) from all of ``frames``: per frame the sole's row minus
+    :func:`head_top` with runs of ``head_width`` x the box height (raised by the depth at which a round
+    head of the model's proportions is that wide), then the ``percentile`` over frames.
+    Raised arms do not count (a box-based height grows 20 % with them), and no single frame decides
+    (a stride or a bend makes a frame's silhouette shorter than the body)."""
+    hs = []
+    for t in frames:
+        if not masks[t].any():
+            continue
+        top, bottom, _, _ = bounding_box(masks[t])
+        box = bottom - top + 1
+        run = head_width * box
+        # the first row as wide as the run lies below the head's top: by this much for a round head
+        # of the model's proportions
+        radius = sk.PROPORTIONS["head_radius"] * box
+        depth = radius - np.sqrt(max(radius * radius - 0.25 * run * run, 0.0))
+        hs.append(bottom - head_top(masks[t], run) + depth + 1)
+    if not hs:
+        raise ValueError("body height: none of the frames has a silhouette pixel")
+    return float(np.percentile(hs, percentile))
+
+
+def prepare_frame(mask: np.ndarray, params: lk.LikelihoodParams, height: float) -> lk.Frame:
+    """``mask`` prepared for scoring a body ``height`` px tall: its thin parts (``params.thin_radius``
+    body heights) only when they are weighed (``w_thin`` > 0)."""
+    radius = params.thin_radius * height if params.w_thin > 0 else 0.0
+    return lk.prepare_frame(mask, params.edge_clip, radius)
+
+
+def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float, params: TrackerParams,
+                        rng: np.random.Generator, facing: int = 0):
+    """Best ``(state (D,), BodyShape, log-likelihood)`` for one silhouette.
+
+    For each of several body heights around ``height0`` (the bounding-box estimate, which raised arms
+    inflate): random poses refined by a shrinking search around the best ones, then sweeps of the
+    body shape (:func:`shape_sweep`) and of the limbs and coordinates (:func:`coordinate_sweeps`);
+    the best final pose wins. Knees bend as ``facing`` allows (see :class:`BodyModel`).
+    """
+    ip = params.init
+    frame = prepare_frame(mask, params.likelihood, height0)  # (one frame for every height tried)
+    top, bottom, left, right = bounding_box(mask)
+    best = None
+    for scale in (0.8, 0.9, 1.0, 1.1):
+        h = height0 * scale
+        shape = BodyShape(h, params.likelihood.width_scale)
+        model = BodyModel(skeleton, shape, params, facing)
+        D = model.dim
+        hip_y = top + (sk.PROPORTIONS["head_radius"] + sk.PROPORTIONS["neck"] + sk.PROPORTIONS["trunk"]) * h
+        cols = np.flatnonzero(mask[int(top):int(min(bottom, hip_y)) + 1].any(axis=0))
+        cx = 0.5 * (cols[0] + cols[-1]) if cols.size else 0.5 * (left + right)
+        n = ip.samples
+        X = np.empty((n, D))
+        X[:, 0] = rng.normal(cx, 0.08 * h, n)
+        X[:, 1] = rng.normal(hip_y, 0.05 * h, n)
+        lo, hi = model.lo[2:], model.hi[2:]
+        X[:, 2:] = rng.uniform(lo, hi, (n, D - 2))
+        ti = 2 + skeleton.joint_index("trunk")
+        X[:, ti] = rng.normal(np.pi, 0.15, n)
+        X = model.clip(X)
+        ll = model.loglik(X, frame)
+        sig = np.concatenate([[0.04 * h, 0.04 * h], np.full(D - 2, 0.4)])
+        for _ in range(ip.rounds):
+            order = np.argsort(-ll)[:ip.keep]
+            elite = X[order]
+            Y = model.clip(elite[rng.integers(0, len(elite), n // 2)] + rng.normal(0, 1, (n // 2, D)) * sig)
+            X = np.concatenate([elite, Y])
+            ll = np.concatenate([ll[order], model.loglik(Y, frame)])
+            sig = sig * 0.6
+        x = X[int(np.argmax(ll))].copy()
+        for _ in range(ip.sweeps):
+            if ip.shape:
+                x, shape = shape_sweep(x, shape, skeleton, params, facing, frame)
+                model = BodyModel(skeleton, shape, params, facing)
+            x = coordinate_sweeps(x, model, frame, 1, ip.grid)
+        score = float(model.loglik(x[None], frame)[0])
+        if best is None or score > best[2]:
+            best = (x, shape, score)
+    return best
+
+
+def shape_sweep(x: np.ndarray, shape: BodyShape, skeleton: sk.Skeleton, params: TrackerParams, facing: int,
+                frame: lk.Frame, grid: int = 13):
+    """Improve the body shape for pose ``x`` one scale at a time (height +-20 %, limb widths 0.7-1.6,
+    trunk 0.8-1.9 times the limbs'); the hip height follows a height change so the feet stay put."""
+    cur = BodyModel(skeleton, shape, params, facing).loglik(x[None], frame)[0]
+    for field_name, vals in (("height", shape.height * np.linspace(0.8, 1.2, grid)),
+                             ("width_scale", np.linspace(0.7, 1.6, grid)),
+                             ("trunk_scale", np.linspace(0.8, 1.9, grid))):
+        for v in vals:
+            cand = replace(shape, **{field_name: float(v)})
+            y = x.copy()
+            if field_name == "height":  # legs scale with the height: keep the feet on the ground
+                y[1] = x[1] - (sk.PROPORTIONS["thigh"] + sk.PROPORTIONS["shank"]) * (v - shape.height) * 0.95
+            ll = BodyModel(skeleton, cand, params, facing).loglik(y[None], frame)[0]
+            if ll > cur:
+                cur, best = ll, (y, cand)
+                x, shape = best
+    return x, shape
+
+
+#: The limbs, each a chain of two joints, in the order the searches and partitions visit them.
+LIMBS = (ARMS[0], LEGS[0], ARMS[1], LEGS[1])
+
+
+def _limb_dims(model: BodyModel) -> list[tuple[int, int]]:
+    """State indices of each limb's two joints (:data:`LIMBS` the skeleton has)."""
+    names = model.names
+    return [(names.index(a), names.index(b)) for a, b in LIMBS if a in names]
+
+
+def _limb_grid(model: BodyModel, i: int, j: int, grid: int) -> np.ndarray:
+    """``(grid * grid, 2)`` values of joints ``i``, ``j`` spanning their limits."""
+    gi, gj = np.meshgrid(np.linspace(model.lo[i], model.hi[i], grid),
+                         np.linspace(model.lo[j], model.hi[j], grid), indexing="ij")
+    return np.stack([gi.ravel(), gj.ravel()], axis=1)
+
+
+def coordinate_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, grid: int) -> np.ndarray:
+    """Improve state ``x`` block by block: each limb's two joints on a ``grid`` x ``grid`` grid over
+    their limits (a whole arm or leg can move), then each coordinate alone (joints over their limits,
+    tx and ty over +-0.1 height); all values of a block are scored at once; the best is kept."""
+    x = x.copy()
+    cur = model.loglik(x[None], frame)[0]
+    for _ in range(sweeps):
+        blocks = [((i, j), _limb_grid(model, i, j, grid)) for i, j in _limb_dims(model)]
+        for d in range(model.dim):
+            if d < 2:
+                vals = x[d] + np.linspace(-0.1, 0.1, grid) * model.height
+            else:
+                vals = np.linspace(model.lo[d], model.hi[d], grid)
+            blocks.append(((d,), vals[:, None]))
+        for dims, vals in blocks:
+            X = np.repeat(x[None], len(vals), axis=0)
+            X[:, list(dims)] = vals
+            ll = model.loglik(X, frame)
+            k = int(np.argmax(ll))
+            if ll[k] > cur:
+                cur, x = ll[k], X[k].copy()
+    return x
+
+
+def local_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 9) -> np.ndarray:
+    """``sweeps`` rounds of local search around ``x``: every coordinate's ``n`` values in a window
+    (joints +-0.25 rad, tx and ty +-0.04 body heights) scored at once, one coordinate changed at a
+    time; then the state combining every coordinate's best value is tried too. The best is kept."""
+    x = x.copy()
+    D = model.dim
+    span = np.full(D, 0.25)
+    span[:2] = 0.04 * model.height
+    offsets = np.linspace(-1.0, 1.0, n)
+    rows = np.repeat(np.arange(D), n)
+    for _ in range(sweeps):
+        X = np.repeat(x[None], D * n, axis=0)
+        X[np.arange(D * n), rows] += np.tile(offsets, D) * span[rows]
+        X = model.clip(X)
+        ll = model.loglik(X, frame).reshape(D, n)
+        combined = model.clip(X.reshape(D, n, D)[np.arange(D), np.argmax(ll, axis=1), np.arange(D)][None])
+        l_comb = model.loglik(combined, frame)[0]
+        k = int(np.argmax(ll))
+        x = combined[0] if l_comb > ll.flat[k] else X[k].copy()
+    return x
+
+
+def limb_sweeps(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
+                span: float = 0.15, torso_span: tuple = (0.04, 0.1)) -> np.ndarray:
+    """``sweeps`` rounds of local search around ``x`` by body part: each limb's two joints on an
+    ``n`` x ``n`` grid (+-``span`` rad), tx, ty and the trunk one at a time (9 values, +-``torso_span``
+    = (body heights, rad)), all candidates scored at once; then the state combining every part's
+    best is tried too. A thigh and its shank move together, as they do in a stride. The best is kept.
+    (Spans chosen on the synthetic data: finer grids beat wider reach; the filter's particles reach.)"""
+    return limb_search(x, model, frame, sweeps, n, span, torso_span)[0]
+
+
+def limb_search(x: np.ndarray, model: BodyModel, frame: lk.Frame, sweeps: int, n: int = 5,
+                span: float = 0.15, torso_span: tuple = (0.04, 0.1)):
+    """:func:`limb_sweeps`, returning ``(state (D,), its render_stats row (5,), its score
+    log p(O | x) + log p(x))``: those of the states it tried, not computed again. The candidates of a
+    round are built and combined by numba kernels from a layout cached on the model (:func:`_limb_plan`)."""
+    cand_dims, cand_off, block_start, block_dims = _limb_plan(model, n, span, torso_span)
+    x = np.array(x, dtype=float)
+    X = np.empty((len(cand_dims), model.dim))
+    comb = np.empty((1, model.dim))
+    if sweeps < 1:
+        st, ll = model.stats_and_score(x[None], frame)
+        return x, st[0], ll[0]
+    for _ in range(sweeps):
+        _sweep_candidates(x, cand_dims, cand_off, model.lo, model.hi, X)
+        stats, ll = model.stats_and_score(X, frame)
+        k = _sweep_combine(x, X, ll, block_start, block_dims, model.lo, model.hi, comb[0])
+        x_prev = x
+        x, best = X[k].copy(), (stats[k], ll[k])
+        # the state combining every block's best; when it is that candidate itself (one block
+        # moved, or none) it has its score already (bit for bit the same state)
+        if comb[0].tobytes() != x.tobytes():
+            stats_c, l_comb = model.stats_and_score(comb, frame)
+            l_comb = l_comb[0]
+            if l_comb > ll[k]:
+                x, best = comb[0].copy(), (stats_c[0], l_comb)
+        if (x == x_prev).all():
+            break  # nothing moved: every further round would try the same candidates again
+    return x, best[0], best[1]
+
+
+def _limb_plan(model: BodyModel, n: int, span: float, torso_span: tuple):
+    """The candidates of one :func:`limb_sweeps` round as offsets from the state: per candidate the
+    (up to two) dimensions changed and by how much (-1: none), per block its first candidate and
+    dimensions. Cached on the model."""
+    key = (n, float(span), tuple(torso_span))
+    plan = model._plans.get(key)
+    if plan is None:
+        limbs = _limb_dims(model)
+        torso = [d for d in range(model.dim) if all(d not in lb for lb in limbs)]
+        g = np.linspace(-span, span, n)
+        gi, gj = (a.ravel() for a in np.meshgrid(g, g, indexing="ij"))
+        one = np.linspace(-1.0, 1.0, 9)
+        dims, off, bdims, start = [], [], [], [0]
+        for d in torso:
+            step = one * (torso_span[0] * model.height if d < 2 else torso_span[1])
+            dims += [(d, -1)] * 9
+            off += [(v, 0.0) for v in step]
+            bdims.append((d, -1))
+            start.append(start[-1] + 9)
+        for i, j in limbs:
+            dims += [(i, j)] * (n * n)
+            off += list(zip(gi, gj))
+            bdims.append((i, j))
+            start.append(start[-1] + n * n)
+        plan = (np.array(dims, np.int64), np.array(off, float), np.array(start, np.int64),
+                np.array(bdims, np.int64))
+        model._plans[key] = plan
+    return plan
+
+
+@nb.njit(cache=True)
+def _sweep_candidates(x, dims, off, lo, hi, X):
+    """Candidates ``X`` (R, D): ``x`` with ``x[dims[r, c]] + off[r, c]`` (c = 0, 1; dims -1: none),
+    clipped to ``[lo, hi]`` (as ``np.clip``)."""
+    D = x.shape[0]
+    for r in range(X.shape[0]):
+        for d in range(D):
+            X[r, d] = x[d]
+        for c in range(2):
+            d = dims[r, c]
+            if d >= 0:
+                X[r, d] = x[d] + off[r, c]
+        for d in range(D):
+            v = X[r, d]
+            v = lo[d] if v < lo[d] else v
+            X[r, d] = hi[d] if v > hi[d] else v
+
+
+@nb.njit(cache=True)
+def _sweep_combine(x, X, ll, start, dims, lo, hi, comb):
+    """``comb`` (D,): ``x`` with each block's dimensions from its best candidate (the first of equal
+    scores, as ``np.argmax``), clipped; returns the index of the best candidate of all."""
+    comb[:] = x
+    for b in range(dims.shape[0]):
+        k = start[b]
+        for i in range(start[b] + 1, start[b + 1]):
+            if ll[i] > ll[k]:
+                k = i
+        for c in range(2):
+            d = dims[b, c]
+            if d >= 0:
+                comb[d] = X[k, d]
+    for d in range(comb.shape[0]):
+        v = comb[d]
+        v = lo[d] if v < lo[d] else v
+        comb[d] = hi[d] if v > hi[d] else v
+    k = 0
+    for i in range(1, ll.shape[0]):
+        if ll[i] > ll[k]:
+            k = i
+    return k
+
+
+def centroid_velocity(masks: np.ndarray, frames, n: int) -> np.ndarray:
+    """Initial translation velocity (px/frame): median frame-to-frame motion of the silhouette's
+    centroid over the first ``n`` consecutive non-empty ``frames`` (zero with fewer than two)."""
+    f = np.asarray(frames[:n])
+    if f.size < 2:
+        return np.zeros(2)
+    c = np.array([_centroid(masks[t]) for t in f])
+    step = np.diff(f)
+    ok = step == 1
+    if not ok.any():
+        return np.zeros(2)
+    return np.median(np.diff(c, axis=0)[ok], axis=0)
+
+
+def start_frame(masks: np.ndarray, frames, height: float, n: int, rule: str = "height") -> int:
+    """The frame the filter starts from (its pose found by the initial search), of ``frames`` (whole
+    silhouettes, in order): ``first``, or ``height``: of the first ``n`` (as far as they follow each
+    other without a gap), the one whose bounding box's height is nearest ``height`` (px; the first of
+    equals; an empty frame, possible with min_area 0, counts as height 0). A box taller than the body
+    has arms raised above the head, a shorter one bent legs: the search does best on an ordinary pose
+    (189 synthetic sequences, N=400, first -> height: hip/knee 4.6/5.2 -> 4.1/4.4 deg)."""
+    f = np.asarray(frames)
+    if rule not in STARTS:
+        raise ValueError(f"init.start = {rule!r}: allowed are {', '.join(STARTS)}")
+    if rule == "first" or f.size <= 1:
+        return int(f[0])
+    cand = f[:n]
+    gap = np.flatnonzero(np.diff(cand) != 1)
+    if gap.size:  # the first run only
+        cand = cand[:gap[0] + 1]
+    box = np.array([box_height(masks[t]) if masks[t].any() else 0 for t in cand], float)
+    return int(cand[int(np.argmin(np.abs(box - height)))])
+
+
+def travel_facing(masks: np.ndarray, frames, distance: float, n: int = 3):
+    """+1 (right) or -1 (left): the way the silhouette travels, if its centroid's column moves at
+    least ``distance`` px between the first and the last ``n`` of ``frames`` (medians); else None.
+    People walk, jog, run and jump forwards; one staying in place gives no clue (the pose search
+    decides)."""
+    f = np.asarray(frames)
+    f = f[[masks[t].any() for t in f]] if f.size else f  # an empty frame has no centroid
+    if f.size < 2:
+        return None
+    k = min(n, f.size // 2)
+    start = np.median([_centroid(masks[t])[0] for t in f[:k]])
+    end = np.median([_centroid(masks[t])[0] for t in f[-k:]])
+    if abs(end - start) < max(distance, 1e-9):
+        return None
+    return 1 if end > start else -1
+
+
+def _centroid(mask: np.ndarray) -> tuple[float, float]:
+    """Mean column and row (px) of a non-empty mask's pixels: exact integer sums over the count (the
+    value ``np.mean`` of the pixels' indices gives)."""
+    cols, rows = np.count_nonzero(mask, axis=0), np.count_nonzero(mask, axis=1)
+    n = float(cols.sum())
+    if n == 0:
+        return np.nan, np.nan
+    return float(cols @ np.arange(cols.size)) / n, float(rows @ np.arange(rows.size)) / n
+
+
+def manual_pose(pose: dict, skeleton: sk.Skeleton):
+    """``(state (D,), BodyShape)`` from a manual initial pose dict (tx, ty, height, every joint;
+    optionally width_scale and trunk_scale, default 1)."""
+    need = ("tx", "ty", "height") + skeleton.joints
+    missing = [k for k in need if k not in pose]
+    if missing:
+        raise ValueError(f"tracking.init.pose lacks {missing} (needs {list(need)})")
+    x = np.array([float(pose["tx"]), float(pose["ty"])] + [float(pose[j]) for j in skeleton.joints])
+    if not np.isfinite(x).all() or not float(pose["height"]) > 0:
+        raise ValueError(f"tracking.init.pose has non-finite values or height <= 0: {pose}")
+    shape = BodyShape(float(pose["height"]), float(pose.get("width_scale", 1.0)),
+                      float(pose.get("trunk_scale", 1.0)))
+    if not (shape.width_scale > 0 and shape.trunk_scale > 0):
+        raise ValueError(f"tracking.init.pose: width_scale and trunk_scale must be > 0: {pose}")
+    return x, shape
+
+
+# ----------------------------------------------------------------------------------------------
+# Tracking
+
+
+def _noise_vectors(model: BodyModel, noise: NoiseParams):
+    D = model.dim
+    sx = np.full(D, noise.angle)
+    sv = np.full(D, noise.angle_velocity)
+    sx[:2] = noise.translation
+    sv[:2] = noise.translation_velocity
+    ti = 2 + model.skeleton.joint_index("trunk")
+    sx[ti] = noise.trunk
+    sv[ti] = noise.angle_velocity * noise.trunk / max(noise.angle, 1e-12)
+    return sx, sv
+
+
+def _in_scope(params: TrackerParams, travel) -> TrackerParams:
+    """``params`` with the terms for bodies in place off for a body that travels (``travel``:
+    :func:`travel_facing`'s answer): the arms' exclusion (:attr:`PriorParams.arm_exclusion_scope`) and
+    the thin parts' weight (:attr:`fqhma.tracking.likelihood.LikelihoodParams.thin_scope`)."""
+    if travel is None:
+        return params
+    pr, li = params.prior, params.likelihood
+    if pr.arm_exclusion > 0 and pr.arm_exclusion_scope == "in_place":
+        params = replace(params, prior=replace(pr, arm_exclusion=0.0))
+    if li.w_thin > 0 and li.thin_scope == "in_place":
+        params = replace(params, likelihood=replace(li, w_thin=0.0))
+    return params
+
+
+def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
+    """Track one sequence of silhouettes ``masks`` (T, H, W) bool; returns column arrays (T,).
+
+    ``seed``: an int or ``np.random.SeedSequence``; everything random is drawn from it, so the result
+    is a function of (masks, params, seed) only. Columns: see :func:`track_columns`.
+    """
+    masks = np.asarray(masks)
+    if masks.ndim != 3:
+        raise ValueError(f"silhouettes must be (T, H, W), got shape {masks.shape}")
+    masks = masks.astype(bool, copy=False)
+    T = masks.shape[0]
+    if T == 0:
+        raise ValueError("silhouettes have no frames: nothing to track")
+    skel = sk.get_skeleton(params.skeleton)
+    rng = np.random.default_rng(seed)
+    N = params.particles
+    areas = np.count_nonzero(masks.reshape(T, -1), axis=1)
+    present = np.flatnonzero(areas >= params.min_area)
+
+    # --- start frame: the first whose silhouette is whole (clear of the image border: a body
+    # entering the view would give too short a height), then (start_frame) an ordinary pose near
+    # it; a manual pose is for the first seen frame
+    whole = present
+    if present.size and params.init.pose is None:
+        whole = present[[not touches_border(masks[t]) for t in present]]
+        if whole.size == 0:
+            whole = present
+    t0 = int(whole[0]) if whole.size else 0
+    moving = present.size > 0  # with nothing ever seen the particles stay where initialised
+
+    # --- initial state
+    facing = FACINGS[params.init.facing]
+    if params.init.pose is not None:
+        x0, height = manual_pose(params.init.pose, skel)
+        facing = facing if facing in (1, -1) else 0
+        params = _in_scope(
+            params, travel_facing(masks, present, params.init.facing_travel * height.height))
+    elif present.size:
+        if params.init.height == "sequence":
+            h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
+        else:
+            h0 = estimate_height(masks, whole, params.init.height_frames)
+        travel = travel_facing(masks, whole, params.init.facing_travel * h0)
+        if facing is None:
+            facing = travel
+        params = _in_scope(params, travel)
+        t0 = start_frame(masks, whole, h0, params.init.height_frames, params.init.start)
+        best = None
+        for f in ((1, -1) if facing in (None, "pose") else (facing,)):
+            x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
+            if best is None or score > best[2]:
+                best = (x, h, score, f)
+        x0, height, _, facing = best
+    else:  # nothing to see anywhere: an upright body of half the frame's height, centred
+        facing = facing if facing in (1, -1) else 0
+        H, W = masks.shape[1:]
+        height = BodyShape(0.5 * H, params.likelihood.width_scale)
+        x0 = np.array([0.5 * W, 0.5 * H] + [np.pi] * skel.n_joints)
+        for j, v in (("shoulder", 0.5 * np.pi), ("shoulder2", 0.5 * np.pi)):
+            if j in skel.joints:
+                x0[2 + skel.joint_index(j)] = v
+    model = BodyModel(skel, height, params, facing)
+    x0 = model.clip(x0)
+    sx, sv = _noise_vectors(model, params.noise)
+    spread = np.full(model.dim, params.init.spread)
+    spread[:2] = params.init.spread * 20.0
+    X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
+    V = np.zeros_like(X)
+    V[:, :2] = centroid_velocity(masks, whole[whole >= t0], params.init.height_frames)
+    limb_dims = limb_partition(model)
+    # damping applies to the joints only: a body's translation keeps its speed
+    damp = np.full(model.dim, params.damping)
+    damp[:2] = 1.0
+
+    D = model.dim
+    est = np.zeros((T, D))
+    est_v = np.zeros((T, D))
+    ess = np.zeros(T)
+    loglik = np.zeros(T)
+    iou = np.zeros(T)
+    lost = np.zeros(T, bool)
+    frames = [None] * T
+    groups = [np.flatnonzero(limb_dims == k) for k in range(limb_dims.max() + 1)] if params.partitioned \
+        else [np.arange(D)]
+
+    def step(t, X, V, predict, lost_run, sign):
+        """Filter frame ``t``: predict (unless the first), weigh, refine, estimate, resample.
+        ``sign`` -1 runs backwards in time: the particles' velocities then point to the past."""
+        frame = prepare_frame(masks[t], params.likelihood, height.height)
+        empty = areas[t] < params.min_area
+        if predict:
+            # predict: constant velocity with noise, limits stop a joint; a fraction of the
+            # particles draws wider noise on one body part (they catch fast limb motions)
+            wide = params.noise.wide_fraction > 0  # (otherwise the scale is 1: nothing drawn)
+            part = wide_noise_parts(N, limb_dims, params.noise, rng) if wide else None
+            nv = rng.standard_normal((N, D))
+            nv *= sv
+            nx = rng.standard_normal((N, D))
+            nx *= sx
+            if wide:
+                widen_noise(nv, nx, part, limb_dims, float(params.noise.wide_factor))
+            # the deterministic drift first, for every part: the parts not yet sampled are then
+            # at their predicted place while an earlier part is weighed
+            V = V * damp
+            X = X + V
+            for g, dims in enumerate(groups):
+                # partitioned sampling (MacCormick & Isard): add one part's noise, weight,
+                # resample, then the next part's, so each step searches a few dimensions
+                _add_noise(X, V, nv, nx, dims, model.lo, model.hi)
+                if not empty and g < len(groups) - 1:
+                    ll = model.loglik(X, frame)
+                    idx = systematic_resample(np.exp(ll - ll.max()), rng)
+                    X, V, nv, nx = X[idx], V[idx], nv[idx], nx[idx]
+        if (not empty and lost_run >= params.reinit_after and params.init.pose is None):
+            x_new, _, _ = initial_pose_search(masks[t], skel, model.height, params, rng, model.facing)
+            x_new = model.clip(x_new)
+            X = model.clip(x_new + rng.normal(0, 1, (N, D)) * spread)
+            V = np.zeros_like(X)
+            lost_run = 0
+        if not empty:
+            # annealed layers: softened weights, resample, shrinking diffusion (Deutscher et al.)
+            for layer in range(params.layers - 1):
+                ll = model.loglik(X, frame) * 0.5 ** (params.layers - 1 - layer)
+                w = np.exp(ll - ll.max())
+                idx = systematic_resample(w, rng)
+                X, V = X[idx], V[idx]
+                X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
+        stats, ll = model.stats_and_score(X, frame)
+        if params.refine and not empty:
+            # local search from the best particle; the refined state replaces the weakest
+            # particle, with its own likelihood
+            b, k = int(np.argmax(ll)), int(np.argmin(ll))
+            x_start, s_start = X[b], ll[b]
+            if params.arm_proposals:
+                x_start, s_start = arm_proposals(x_start, s_start, model, frame)
+            # an arm that jumped starts at rest; a leg or the hip keeps its velocity (a stride
+            # goes on: 189 synthetic sequences, at rest -> kept: hip/knee 5.4/6.5 -> 4.8/5.9 deg)
+            v_start = np.where(x_start != X[b], 0.0, V[b])
+            if params.leg_proposals:
+                x_start, s_start = leg_proposals(x_start, s_start, model, frame)
+            if params.root_proposals:
+                x_start, s_start = root_proposals(x_start, s_start, model, frame)
+            if params.refine_by == "limb":
+                x_ref, stats_ref, ll_ref = limb_search(x_start, model, frame, params.refine)
+            else:
+                x_ref = local_sweeps(x_start, model, frame, params.refine)
+                stats_ref, ll_ref = model.stats_and_score(x_ref[None], frame)
+                stats_ref, ll_ref = stats_ref[0], ll_ref[0]
+            X[k], V[k] = x_ref, v_start + (x_ref - x_start)
+            stats[k], ll[k] = stats_ref, ll_ref
+        m = ll.max()
+        lik = np.exp(ll - m)
+        loglik[t] = m + np.log(np.mean(lik))
+        if empty:
+            w = np.full(N, 1.0 / N)  # no observation: coast on the dynamics
+        else:
+            w = lik / lik.sum()
+        ess[t] = 1.0 / np.sum(w * w)
+        if params.estimate == "map" and not empty:
+            i = int(np.argmax(w))
+            est[t], est_v[t] = X[i], sign * V[i]
+        else:
+            est[t], est_v[t] = weighted_mean(w, X), sign * weighted_mean(w, V)
+        frames[t] = frame
+        # lost: judged online by the best particle's overlap (the estimate's is computed below)
+        best_iou = lk.iou_from_stats(stats[int(np.argmax(w))][None], frame.fg_area)[0]
+        lost[t] = empty or best_iou < params.lost_iou
+        lost_run = lost_run + 1 if lost[t] else 0
+        if not empty and ess[t] < params.resample_threshold * N + 1e-9:
+            idx = systematic_resample(w, rng)
+            X, V = X[idx], V[idx]
+        return X, V, lost_run
+
+    # forward from the start frame; then, from its posterior, backward over the frames before it
+    # (a body entering the view: the filter starts where it is whole, and follows it out backwards)
+    lost_run = 0
+    for t in range(t0, T):
+        X, V, lost_run = step(t, X, V, moving and t > t0, lost_run, 1.0)
+        if t == t0:
+            X0, V0 = X.copy(), V.copy()
+    X, V, lost_run = X0, -V0, 0
+    for t in range(t0 - 1, -1, -1):
+        X, V, lost_run = step(t, X, V, moving, lost_run, -1.0)
+
+    w = smoothing_window(T, params.smooth, params.smooth_order) if params.smooth else 0
+    if w:
+        est, est_v = smooth_estimates(est, model, w, params.smooth_order)
+    est[:, 2:] = np.mod(est[:, 2:], sk.TWO_PI)  # (the shoulders' range may start below 0)
+
+    # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
+    caps = model.capsules(est)
+    for t in range(T):
+        iou[t] = lk.iou_from_stats(lk.render_stats(caps[t:t + 1], frames[t]), frames[t].fg_area)[0]
+
+    out = {"frame": np.arange(T, dtype=np.int32)}
+    for i, name in enumerate(model.names):
+        out[name] = est[:, i]
+    out["tx_vel"], out["ty_vel"] = est_v[:, 0], est_v[:, 1]
+    for i, j in enumerate(skel.joints):
+        out[f"{j}_vel"] = est_v[:, 2 + i]
+    for k in LENGTH_KEYS:
+        out[f"len_{k}"] = np.full(T, model.lengths[k])
+    lm = model.landmarks_image(est)
+    for name in landmark_names(skel):
+        out[f"{name}_x"], out[f"{name}_y"] = lm[name][:, 0], lm[name][:, 1]
+    out["ess"], out["log_likelihood"], out["iou"], out["lost"] = ess, loglik, iou, lost
+    for k, v in out.items():  # the contract: never a NaN
+        if v.dtype.kind == "f" and not np.isfinite(v).all():
+            raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
+    return out
+
+
+@nb.njit(cache=True)
+def _clip_kernel(X, lo, hi, out):
+    """``out = np.clip(X, lo, hi)`` for ``X`` (P, D), ``lo``, ``hi`` (D,) (a NaN stays NaN)."""
+    for i in range(X.shape[0]):
+        for d in range(X.shape[1]):
+            v = X[i, d]
+            v = lo[d] if v < lo[d] else v
+            out[i, d] = hi[d] if v > hi[d] else v
+
+
+@nb.njit(cache=True)
+def _add_noise(X, V, nv, nx, dims, lo, hi):
+    """The dynamics' noise on dimensions ``dims``, in place: ``V += nv``, ``X + nv + nx`` clipped to
+    ``[lo, hi]`` (as ``np.clip``); a clipped coordinate's velocity is zeroed (it stopped at its limit)."""
+    for i in range(X.shape[0]):
+        for d in dims:
+            V[i, d] += nv[i, d]
+            xn = X[i, d] + nv[i, d] + nx[i, d]
+            xc = lo[d] if xn < lo[d] else xn
+            xc = hi[d] if xc > hi[d] else xc
+            if xc != xn:
+                V[i, d] = 0.0
+            X[i, d] = xc
+
+
+#: Joints whose jumps the smoothing takes the short way round the circle: a shoulder is a ball joint,
+#: and the arm proposals move an upper arm anywhere at once, across its stop too (SHOULDER_STOPS).
+#: The other joints' stops are a leg pointing up or a limb folded onto itself, which no move crosses.
+CIRCULAR_JOINTS = ("shoulder", "shoulder2")
+
+
+def range_cut(lo: float, hi: float) -> float:
+    """The angle (rad) in the middle of the gap a joint range ``[lo, hi]`` leaves on the circle,
+    below ``lo``: 0 for a range within (0, 2 pi) centred on pi."""
+    c = 0.5 * (lo + hi) - np.pi
+    return 0.0 if abs(c) < 1e-9 else float(c)
+
+
+def wrap_into_limits(x: np.ndarray, lo, hi) -> np.ndarray:
+    """Angles ``x`` (rad) wrapped into the joint ranges ``[lo, hi]`` (broadcast with ``x``): those in
+    the gap a range leaves on the circle moved to the nearer limit."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    cut = np.vectorize(range_cut)(lo, hi) if lo.ndim else range_cut(float(lo), float(hi))
+    return np.clip(np.mod(x - cut, sk.TWO_PI) + cut, lo, hi)
+
+
+def smooth_estimates(est: np.ndarray, model: BodyModel, window: int, order: int):
+    """Fixed-interval smoothing of the per-frame estimates ``est`` (T, D): a Savitzky-Golay filter
+    (``scipy.signal.savgol_filter``, ``window`` frames, polynomial ``order``) over tx, ty and the
+    angles, velocities from the same fit's derivative (px/frame, rad/frame); the fit held to the joint
+    limits. The filter sees past and future frames alike, so the lag of the forward filter on fast
+    limbs cancels. With ``smooth_wrap: shoulders`` (the default) the shoulders
+    (:data:`CIRCULAR_JOINTS`) are unwrapped first, as an arm may jump across its stop, and wrapped
+    back into their range after (:func:`wrap_into_limits`: a fit in the gap goes to the nearer limit
+    on the circle). The other joints (with ``plain``, all) are smoothed as plain numbers: no
+    unwrapping (a jump of more than pi is a real move through pi) and no wrapping (an overshoot below
+    a lower limit must not reappear at the upper one)."""
+    from scipy.signal import savgol_filter
+
+    circ = [i for i, n in enumerate(model.names) if n in CIRCULAR_JOINTS] \
+        if model.params.smooth_wrap == "shoulders" else []
+    x = np.array(est, dtype=float, copy=True)
+    if circ:
+        x[:, circ] = np.unwrap(x[:, circ], axis=0)
+    fit = savgol_filter(x, window, order, axis=0, mode="interp")
+    vel = savgol_filter(x, window, order, deriv=1, axis=0, mode="interp")
+    if circ:
+        fit[:, circ] = wrap_into_limits(fit[:, circ], model.lo[circ], model.hi[circ])
+    return model.clip(fit), vel
+
+
+def smoothing_window(T: int, window: int, order: int) -> int:
+    """The window used for a sequence of ``T`` frames: ``window``, shrunk to the largest odd number
+    <= T for a short sequence; 0 (no smoothing) when that is not above ``order``."""
+    w = min(window, T if T % 2 else T - 1)
+    return w if w > order else 0
+
+
+def limb_partition(model: BodyModel) -> np.ndarray:
+    """Part index (D,) of every state dimension: 0 torso (tx, ty, trunk), then one per limb."""
+    part = np.zeros(model.dim, np.int64)
+    for k, dims in enumerate(_limb_dims(model), start=1):
+        part[list(dims)] = k
+    return part
+
+
+def wide_noise_parts(n: int, parts: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> np.ndarray:
+    """Which body part (an index of ``parts``' values) each of ``n`` particles draws wide noise on,
+    -1 for none: a ``wide_fraction`` of them, one part each drawn at random (a limb, or the torso). A
+    whole-body wide step would spoil the other limbs; one part at a time lets a lost limb jump back."""
+    n_parts = int(parts.max()) + 1
+    wide = rng.random(n) < noise.wide_fraction
+    which = rng.integers(0, n_parts, n)
+    return np.where(wide, which, -1)
+
+
+@nb.njit(cache=True)
+def widen_noise(nv, nv2, part, parts, factor):
+    """Multiply, in place, the noise ``nv`` and ``nv2`` (n, D) of particle ``i`` by ``factor`` on the
+    dimensions ``d`` with ``parts[d] == part[i]`` (:func:`wide_noise_parts`)."""
+    for i in range(nv.shape[0]):
+        if part[i] < 0:
+            continue
+        for d in range(nv.shape[1]):
+            if parts[d] == part[i]:
+                nv[i, d] *= factor
+                nv2[i, d] *= factor
+
+
+def landmark_names(skeleton: sk.Skeleton) -> tuple[str, ...]:
+    """Landmarks written per frame: the skeleton's plus the hip ``H`` and the head centre ``Hd``."""
+    return skeleton.landmarks + ("H", "Hd")
+
+
+def track_columns(skeleton_name: str) -> list[str]:
+    """Column order of the pose part of ``data/tracks.parquet`` (after the sequence columns)."""
+    skel = sk.get_skeleton(skeleton_name)
+    cols = ["frame", "tx", "ty", "tx_vel", "ty_vel", *skel.joints, *(f"{j}_vel" for j in skel.joints)]
+    cols += [f"len_{k}" for k in LENGTH_KEYS]
+    for name in landmark_names(skel):
+        cols += [f"{name}_x", f"{name}_y"]
+    return cols + ["ess", "log_likelihood", "iou", "lost"]
+
+
+def tracks_schema(skeleton_name: str):
+    """pyarrow schema of ``data/tracks.parquet`` with units, angle convention and skeleton metadata."""
+    import pyarrow as pa
+
+    skel = sk.get_skeleton(skeleton_name)
+    flds = [pa.field(c, pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
+    flds.append(pa.field("run", pa.int32()))
+    for c in track_columns(skeleton_name):
+        typ = pa.int32() if c == "frame" else pa.bool_() if c == "lost" else pa.float64()
+        flds.append(pa.field(c, typ))
+    units = {"run": "tracker run of the sequence (tracking.runs; 0-based, each with its own seed)",
+             "frame": "index (0-based)", "tx": "px", "ty": "px (y down)", "tx_vel": "px/frame",
+             "ty_vel": "px/frame", "joint angles": "rad in [0, 2 pi)", "<joint>_vel": "rad/frame",
+             "len_*": "px", "<L>_x, <L>_y": "image px (y down)",
+             "ess": "effective sample size (particles)",
+             "log_likelihood": "log of the mean unnormalised particle score (likelihood times pose prior)",
+             "iou": "intersection over union of the drawn estimate with the silhouette",
+             "lost": "silhouette empty or body lost (coasting on the dynamics)"}
+    meta = {"units": json.dumps(units), "angle_convention": json.dumps(ANGLE_CONVENTION),
+            "skeleton": json.dumps({"name": skel.name, "joints": list(skel.joints),
+                                    "landmarks": list(landmark_names(skel))})}
+    return pa.schema(flds, metadata=meta)
+
+
+# ----------------------------------------------------------------------------------------------
+# Errors against ground truth
+
+
+def tracking_params(cfg) -> dict:
+    """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.filter.TrackerParams`."""
+    from omegaconf import OmegaConf
+
+    from fqhma.tracking.likelihood import THIN_SCOPES
+
+    require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.seed", is_int, "an integer")
+    require(cfg, "tracking.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
+    for k in ("translation", "angle", "trunk", "translation_velocity", "angle_velocity"):
+        require(cfg, f"tracking.noise.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.noise.wide_fraction", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.noise.wide_factor", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.damping", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
+        require(cfg, f"tracking.likelihood.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.likelihood.thin_scope", lambda v: v in THIN_SCOPES, " | ".join(THIN_SCOPES))
+    require(cfg, "tracking.likelihood.edge_clip", lambda v: is_num(v) and 0 < v <= 1000, "a number in (0, 1000] (px)")
+    for k in ("height_frames", "samples", "keep", "grid"):
+        require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    for k in ("rounds", "sweeps"):
+        require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 0, "an integer >= 0")
+    require(cfg, "tracking.init.spread", lambda v: is_num(v) and v >= 0, "a number >= 0")
+    require(cfg, "tracking.init.pose", lambda v: v is None or hasattr(v, "keys"),
+            "null or a mapping {tx, ty, height, <joint>: rad}")
+    require(cfg, "tracking.init.facing", lambda v: v in FACINGS, " | ".join(FACINGS))
+    require(cfg, "tracking.init.start", lambda v: v in STARTS, " | ".join(STARTS))
+    require(cfg, "tracking.init.facing_travel", lambda v: is_num(v) and v >= 0, "a number >= 0 (body heights)")
+    require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
+            "a number in [0, pi) (rad)")
+    require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")
+    require(cfg, "tracking.init.height", lambda v: v in ("sequence", "first"), "sequence | first")
+    require(cfg, "tracking.init.height_percentile", lambda v: is_num(v) and 0 <= v <= 100, "a number in [0, 100]")
+    require(cfg, "tracking.init.head_width", lambda v: is_num(v) and 0 <= v < 1, "a number in [0, 1)")
+    require(cfg, "tracking.refine", lambda v: is_int(v) and v >= 0, "an integer >= 0")
+    require(cfg, "tracking.refine_by", lambda v: v in REFINE_BYS, " | ".join(REFINE_BYS))
+    require(cfg, "tracking.partitioned", lambda v: isinstance(v, bool), "true | false")
+    require(cfg, "tracking.layers", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
+            "null or a mapping {joint: [lo, hi]}")
+    require(cfg, "tracking.shoulder_stop", lambda v: v in SHOULDER_STOPS, " | ".join(SHOULDER_STOPS))
+    require(cfg, "tracking.smooth_wrap", lambda v: v in SMOOTH_WRAPS, " | ".join(SMOOTH_WRAPS))
+    for k in ("hip", "knee", "shoulder", "elbow"):
+        require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
+                "null or a number in [0, pi] (rad)")
+    require(cfg, "tracking.prior.shoulder_tilt", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
+    require(cfg, "tracking.prior.arm_exclusion", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
+    require(cfg, "tracking.prior.arm_exclusion_scope", lambda v: v in ARM_EXCLUSION_SCOPES,
+            " | ".join(ARM_EXCLUSION_SCOPES))
+    require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
+    require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
+    require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.reinit_after", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    require(cfg, "tracking.resample_threshold", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.smooth", lambda v: is_int(v) and v >= 0 and (v == 0 or v % 2 == 1),
+            "0 (off) or an odd integer >= 3 (frames)")
+    for k in ("arm_proposals", "leg_proposals", "root_proposals"):
+        require(cfg, f"tracking.{k}", lambda v: isinstance(v, bool), "true or false")
+    require(cfg, "tracking.smooth_order", lambda v: is_int(v) and v >= 0, "an integer >= 0 (< smooth)")
+    require(cfg, "tracking.estimate", lambda v: v in ESTIMATES, " | ".join(ESTIMATES))
+    require(cfg, "tracking.runs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    d = OmegaConf.to_container(cfg.tracking, resolve=True)
+    seed, n_jobs, runs = d.pop("seed"), d.pop("n_jobs"), d.pop("runs")
+    try:
+        TrackerParams.from_dict(d)  # every remaining check, before any work
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"tracking: {e}") from None
+    return {"params": d, "seed": seed, "n_jobs": n_jobs, "runs": runs}

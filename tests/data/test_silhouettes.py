@@ -1,0 +1,233 @@
+"""fqhma.data.silhouettes: mask files, IoU, background subtraction (moving and stationary people, shadows,
+illumination, noise), background repair from donors; the real Weizmann masks as ground truth."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fqhma.data.silhouettes import (ECC_MIN_SIDE, SubtractionParams, _fill_small_holes, extract_silhouettes, iou,
+                                    median_background, motion_span, register_background, repair_background, segment)
+from fqhma.io import load_masks, save_masks
+from tests._scenes import render
+
+P = SubtractionParams()
+
+
+# -- files ---------------------------------------------------------------------------------------------
+
+@settings(max_examples=25, deadline=None)
+@given(t=st.integers(1, 4), h=st.integers(1, 9), w=st.integers(1, 21), seed=st.integers(0, 99))
+def test_masks_round_trip(tmp_path_factory, t, h, w, seed):
+    m = np.random.default_rng(seed).random((t, h, w)) < 0.5
+    p = tmp_path_factory.mktemp("m") / "a.npz"
+    save_masks(p, m)
+    with np.load(p) as z:  # the documented layout: packbits along W plus shape
+        assert tuple(z["shape"]) == (t, h, w)
+        assert np.array_equal(z["masks"], np.packbits(m, axis=-1))
+    back = load_masks(p)
+    assert back.dtype == bool and np.array_equal(back, m)
+
+
+def test_load_masks_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="gone.npz"):
+        load_masks(tmp_path / "gone.npz")
+    bad = tmp_path / "garbage.npz"
+    bad.write_bytes(b"PK\x03\x04 not really a zip")
+    with pytest.raises(ValueError, match="garbage.npz: unreadable"):
+        load_masks(bad)
+    other = tmp_path / "other.npz"
+    np.savez(other, x=np.zeros(3))
+    with pytest.raises(ValueError, match="other.npz: not a silhouette file"):
+        load_masks(other)
+    wrong = tmp_path / "wrong.npz"
+    np.savez(wrong, masks=np.zeros((2, 4, 3), np.uint8), shape=np.array([2, 4, 40]))
+    with pytest.raises(ValueError, match="wrong.npz: packed masks"):
+        load_masks(wrong)
+    with pytest.raises(ValueError, match="x.npz"):
+        save_masks(tmp_path / "x.npz", np.zeros((4, 4), bool))
+
+
+# -- IoU -------------------------------------------------------------------------------------------------
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_iou_against_set_oracle(seed):
+    rng = np.random.default_rng(seed)
+    a, b = rng.random((3, 5, 6)) < 0.4, rng.random((3, 5, 6)) < 0.4
+    v = iou(a, b)
+    for k in range(3):
+        sa = {tuple(x) for x in np.argwhere(a[k])}
+        sb = {tuple(x) for x in np.argwhere(b[k])}
+        want = len(sa & sb) / len(sa | sb) if sa | sb else 1.0
+        assert v[k] == pytest.approx(want)
+    assert np.allclose(v, iou(b, a))
+
+
+def test_iou_edge_cases():
+    z = np.zeros((2, 3, 3), bool)
+    o = np.ones((2, 3, 3), bool)
+    assert np.all(iou(z, z) == 1) and np.all(iou(o, o) == 1) and np.all(iou(z, o) == 0)
+    with pytest.raises(ValueError, match="shapes differ"):
+        iou(z, np.zeros((2, 3, 4), bool))
+
+
+# -- pieces ---------------------------------------------------------------------------------------------
+
+def test_fill_small_holes_keeps_large_loops():
+    m = np.zeros((30, 30), bool)
+    m[2:10, 2:10] = True
+    m[5, 5] = False  # 1-px hole: filled
+    m[12:28, 12:28] = True
+    m[15:25, 15:25] = False  # 100-px loop: kept open
+    out = _fill_small_holes(m, 50)
+    assert out[5, 5] and not out[20, 20] and out.sum() == m.sum() + 1
+
+
+def test_motion_span():
+    m = np.zeros((3, 10, 100), bool)
+    m[0, :, 10] = m[1, :, 40] = m[2, :, 60] = True
+    assert motion_span(m) == pytest.approx(0.5)
+    assert motion_span(np.zeros((4, 5, 5), bool)) == 0.0
+
+
+def test_median_background_removes_a_passing_person():
+    frames, masks = render("walk", t=40, seed=1)
+    bg = median_background(frames)
+    assert bg.shape == frames.shape[1:] and bg.dtype == np.float32
+    from tests._scenes import background
+
+    wall = background(96 + 8, 128 + 8, 0)[4:-4, 4:-4]  # the scene without anybody (noise-free)
+    assert np.abs(bg - wall).mean() < 2.0  # the person covered every pixel in < half of the frames
+    assert np.abs(median_background(frames, max_frames=5) - wall).mean() < 4.0
+
+
+# -- segmentation ------------------------------------------------------------------------------------
+
+def test_walking_person_with_shadow_and_noise():
+    frames, truth = render("walk", t=30, seed=3, shadow=True)
+    masks = segment(frames, median_background(frames), P)
+    assert iou(masks, truth).mean() > 0.85
+    # the cast shadow is not foreground
+    no_shadow = segment(frames, median_background(frames), dataclasses.replace(P, shadow_chroma=0.0))
+    assert (masks & ~truth).sum() < (no_shadow & ~truth).sum()
+
+
+def test_only_the_largest_blob_is_kept_and_noise_is_dropped():
+    frames, truth = render("walk", t=20, seed=4)
+    frames[:, 5:8, 5:8] = 0  # a small distractor blob in every frame
+    masks = segment(frames, median_background(frames[:, :, :, :]), P)
+    assert not masks[:, 5:8, 5:8].any()
+    assert iou(masks, truth).mean() > 0.85
+
+
+def test_empty_scene_gives_empty_masks():
+    frames, _ = render("walk", t=12, seed=6)
+    bg = median_background(frames)
+    still = np.repeat(np.clip(bg + 0.0, 0, 255).astype(np.uint8)[None], 5, 0)
+    noisy = np.clip(still + np.random.default_rng(0).normal(0, 3, still.shape), 0, 255).astype(np.uint8)
+    assert not segment(noisy, bg, P).any()
+
+
+def test_illumination_change_is_not_foreground():
+    frames, truth = render("walk", t=30, seed=7)
+    bright = frames.copy()
+    bright[15:] = np.clip(bright[15:].astype(np.float32) * 1.15, 0, 255).astype(np.uint8)
+    with_gain = segment(bright, median_background(bright), P)
+    without = segment(bright, median_background(bright), dataclasses.replace(P, illumination_window=0))
+    assert iou(with_gain, truth).mean() > 0.8
+    assert iou(with_gain, truth).mean() > iou(without, truth).mean()
+
+
+def test_registration_recovers_shift_and_gain():
+    a, _ = render("walk", t=25, seed=8)
+    b, _ = render("walk", t=25, seed=9, shift=(2, -3), gain=1.1)
+    ba, bb = median_background(a), median_background(b)
+    warped, cc = register_background(ba, bb)
+    assert cc > 0.8
+    inner = (slice(8, -8), slice(8, -8))
+    assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
+    assert register_background(ba, bb[:-1])[1] == -1.0
+
+
+@pytest.mark.parametrize("scale, refine_fails", [(0.75, False), (0.5, False), (0.5, True)])
+def test_registration_of_small_images(scale, refine_fails, monkeypatch):
+    """Backgrounds brought down to 72 x 96 and 48 x 64 px (the recogniser at a small --height): a side's
+    half would be under ECC_MIN_SIDE px, so both ECC passes run at full resolution, and the shift and gain
+    are still recovered (at 48 x 64 the half-resolution pass, as before, does not). When the refinement
+    does not converge, the first pass's warp stands."""
+    import cv2
+
+    if refine_fails:
+        ecc, calls = cv2.findTransformECC, []
+
+        def second_fails(*a, **k):
+            calls.append(1)
+            if len(calls) == 2:
+                a[2][:] = 0.0  # (OpenCV changes the warp in place before it gives up)
+                raise cv2.error("did not converge")
+            return ecc(*a, **k)
+
+        monkeypatch.setattr(cv2, "findTransformECC", second_fails)
+
+    a, _ = render("walk", t=25, seed=8)
+    b, _ = render("walk", t=25, seed=9, shift=(2, -3), gain=1.1)
+    size = (round(a.shape[2] * scale), round(a.shape[1] * scale))
+    ba, bb = (cv2.resize(median_background(v), size, interpolation=cv2.INTER_AREA) for v in (a, b))
+    assert min(ba.shape[:2]) < 2 * ECC_MIN_SIDE
+    warped, cc = register_background(ba, bb)
+    # ECC's own correlation is taken on its masked last pass and varies with the CPU's code path (0.75 to
+    # 0.85 here); what the registration is for is judged on the images: the warped donor matches the
+    # target far better than the donor does (here 0.55 -> 0.93, mean difference 17.8 -> 3.1 grey levels)
+    assert cc > 0
+    grey = [cv2.cvtColor(np.asarray(x, np.float32), cv2.COLOR_BGR2GRAY).ravel() for x in (ba, warped, bb)]
+    assert np.corrcoef(grey[1], grey[2])[0, 1] > np.corrcoef(grey[0], grey[2])[0, 1] + 0.2
+    inner = (slice(6, -6), slice(6, -6))
+    assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
+    if refine_fails:
+        assert len(calls) == 2
+
+
+def test_stationary_person_needs_donors():
+    """Torso never moves: it is part of its own median. Donor videos of the same (shifted, brighter)
+    scene in which people cross repair the background; an unrelated scene is rejected."""
+    frames, truth = render("stay", t=36, seed=10)
+    own, _ = extract_silhouettes(frames, P)
+    donors = [median_background(render("walk", t=30, seed=11 + i, shift=(i, -i), gain=1 + 0.05 * i)[0])
+              for i in range(3)]
+    fixed, info = extract_silhouettes(frames, P, donors=donors)
+    assert info["donors_used"] == 3 and info["repaired_fraction"] > 0
+    assert iou(fixed, truth).mean() > 0.8
+    assert iou(fixed, truth).mean() > iou(own, truth).mean() + 0.2
+    other = [median_background(render("walk", t=20, seed=12, bg_seed=99)[0])]  # another wall
+    bg, repaired, info = repair_background(median_background(frames), other, P)
+    assert info["donors_used"] == 0 and not repaired.any()
+
+
+def test_params_validation():
+    SubtractionParams().validate()
+    for bad in [dict(low=0), dict(high=1.0), dict(illumination_window=4), dict(shadow_min=0.99)]:
+        with pytest.raises(ValueError, match=list(bad)[0]):
+            SubtractionParams(**bad).validate()
+    assert SubtractionParams.from_dict({"low": 5.0, "source": "video"}).low == 5.0
+
+
+# -- real data ------------------------------------------------------------------------------------------
+
+def test_real_weizmann_against_official_masks(weizmann_dir):
+    from fqhma.data.datasets import load_weizmann_masks
+    from fqhma.data.video import read_video
+
+    names = ["ido_walk", "daria_run", "eli_jack"]
+    truth = load_weizmann_masks(weizmann_dir / "classification_masks.mat", keys=set(names))
+    frames = {n: read_video(weizmann_dir / "videos" / f"{n}.avi") for n in names}
+    m, _ = extract_silhouettes(frames["ido_walk"], P)
+    assert iou(m, truth["ido_walk"]).mean() > 0.85
+    donors = [median_background(frames[n]) for n in ("ido_walk", "daria_run")]
+    own, _ = extract_silhouettes(frames["eli_jack"], P)
+    fixed, info = extract_silhouettes(frames["eli_jack"], P, donors=donors)
+    assert info["donors_used"] == 2
+    assert iou(fixed, truth["eli_jack"]).mean() > max(0.75, iou(own, truth["eli_jack"]).mean() + 0.1)
