@@ -14,7 +14,7 @@ Directions are measured by ``phi`` from the downward direction, counter-clockwis
 ``u(phi) = (sin phi, -cos phi)``: ``phi = 0`` down, ``pi/2`` image right, ``pi`` up, ``3 pi/2`` left.
 
 Joint angles (radians, in ``[0, 2 pi)``), chosen so that no joint's normal range straddles the cut of
-the fuzzy qualitative unit circle at ``0 = 2 pi`` (reading-the-paper note, section 3):
+the fuzzy qualitative unit circle at ``0 = 2 pi`` (docs/paper-reading.md §3):
 
 ========== ======================================= ===================================
 joint      segment direction                       reference values

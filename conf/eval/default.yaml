@@ -1,4 +1,4 @@
-# Evaluation protocol (stage `evaluate`, fqhma/evaluation/protocol.py; paper Sec. III-B/C, note section 7).
+# Evaluation protocol (stage `evaluate`, fqhma/evaluation/protocol.py; paper Sec. III-B/C, docs/paper-reading.md §7).
 # Seed of the subject-disjoint random permutations (the same splits for every method).
 seed: 0
 # Number of random permutations of training and test subjects (the paper: 50).

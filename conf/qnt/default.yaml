@@ -2,7 +2,7 @@
 # synthetic ground truth and its N=400 tracks (benchmarks/bench_qnt_options.py; report of issue 3).
 # m: time-normalised frames per QNT (about one gait cycle at 25 fps); integer >= 2
 m: 24
-# normalization: resample (crisp tracks resampled to m frames, then quantised; the note's reading) |
+# normalization: resample (crisp tracks resampled to m frames, then quantised) |
 # shift (as resample, recognition takes the minimum over the m circular time shifts; best here) |
 # cycle (one cycle cut by autocorrelation, resampled to m)
 normalization: shift

@@ -1,4 +1,4 @@
-"""Evaluation protocol shared by every recogniser (Sec. III-B, III-C; reading-the-paper note, section 7).
+"""Evaluation protocol shared by every recogniser (Sec. III-B, III-C; docs/paper-reading.md §7).
 
 - Splits by subject: nobody is in both training and test. Training sequences come from the set's
   training environments, test sequences from its test environments (S3: one environment's templates

@@ -183,7 +183,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     methods = list(ev.get("methods", ["qnt", "hmm", "fhmm", "mhi"]))
     L = ["# Results: the paper's tables beside ours", "",
          "Every cell reads **paper / ours**, in percent (the paper: Chan & Liu, IEEE TFS 2009; its numbers "
-         "as read in the project's notes). `–`: no figure (the paper has none, or this run did not produce one).", "",
+         "as read in docs/paper-reading.md). `–`: no figure (the paper has none, or this run did not produce one).", "",
          "## Data and configuration behind our figures", "",
          f"- dataset `{ds.get('name')}` (root `{ds.get('root')}`), tracking with N = {N} particles "
          f"(skeleton `{tr.get('skeleton')}`, {tr.get('runs', 1)} tracker run(s) per sequence), circle r = {params.get('circle', {}).get('r')}, "

@@ -2,7 +2,7 @@
 
 Orientation: ``r`` states (default 16) over a joint angle normalised by ``2 pi`` (eq. 8); the space
 is cut at ``0 = 2 pi``, so state 1 and state ``r`` are neighbours and distances between orientation
-states are circular (note, section 3). Translation: ``s`` states (default 12) over a landmark's
+states are circular (docs/paper-reading.md §3). Translation: ``s`` states (default 12) over a landmark's
 distance from the hip normalised by the total segment length of its chain (eq. 8 with the sum, not
 the average, of eq. 7): arm = trunk + upper arm + forearm, leg = thigh + shank; clipped to ``[0, 1]``.
 
@@ -257,7 +257,7 @@ def states_schema(circle: UnitCircle, skeleton: Skeleton):
         "parts": json.dumps([list(p) for p in parts(skeleton)]),
         "chain_segments": json.dumps({k: list(v) for k, v in CHAIN_SEGMENTS.items()}),
         "units": json.dumps(units),
-        "equations": "eqs. 3-8 of Chan & Liu 2009; eq. 6 corrected (reading-the-paper note, section 2)",
+        "equations": "eqs. 3-8 of Chan & Liu 2009; eq. 6 corrected (docs/paper-reading.md §2)",
     }
     return pa.schema([
         ("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),

@@ -1,7 +1,7 @@
 """Crisp and fuzzy qualitative forward kinematics of the body's chains (Sec. II-D, eqs. 9-14).
 
 Crisp form: the product of exponentials ``g(theta) = exp(xi_1 (theta_1 - theta_1^0)) ... exp(xi_k
-(theta_k - theta_k^0)) g(0)`` (eq. 12 read as a product: the note, section 4), with revolute twists
+(theta_k - theta_k^0)) g(0)`` (eq. 12 read as a product: docs/paper-reading.md §4), with revolute twists
 ``xi = (-omega x q, omega)`` (eq. 10) about axes along the camera's z axis. The reference
 configuration ``theta^0`` is the upright pose of :mod:`fqhma.skeleton` (trunk up, arms and legs
 straight down); in it the joints sit at the hip, the shoulder ``S`` and the elbow ``E``, and at the
@@ -115,7 +115,7 @@ def chain_model(chain: Chain, lengths: dict):
 
 
 def poe_forward(angles: dict, lengths: dict, skeleton="full") -> dict:
-    """Crisp forward kinematics by the product of exponentials (eqs. 11-14 with the note's correction).
+    """Crisp forward kinematics by the product of exponentials (eqs. 11-14 as read in docs/paper-reading.md §4).
 
     ``angles``: joint -> radians and ``lengths``: segment -> pixels, broadcastable to ``B``.
     Returns landmark -> world position relative to the hip ``B + (2,)`` (pixels, y up), as

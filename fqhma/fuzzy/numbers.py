@@ -2,11 +2,11 @@
 
 A fuzzy number ``[a, b, alpha, beta]`` is a trapezoid: membership 1 on the core ``[a, b]``, rising
 linearly on ``[a - alpha, a]``, falling linearly on ``[b, b + beta]`` and 0 elsewhere; a zero spread
-is a vertical edge (reading-the-paper note, section 1). The four parameters may be numpy arrays of a
+is a vertical edge (docs/paper-reading.md §1). The four parameters may be numpy arrays of a
 common (broadcast) shape, so that one :class:`FuzzyNumber` holds a whole batch of fuzzy numbers and
 the arithmetic is vectorised.
 
-Arithmetic (note, section 1), ``m = [a, b, alpha, beta]``, ``n = [c, d, gamma, delta]``:
+Arithmetic (docs/paper-reading.md §1), ``m = [a, b, alpha, beta]``, ``n = [c, d, gamma, delta]``:
 
 * ``m + n = [a + c, b + d, alpha + gamma, beta + delta]``
 * ``m - n = [a - d, b - c, alpha + delta, beta + gamma]``
@@ -189,7 +189,7 @@ class FuzzyNumber:
 
 @dataclass(frozen=True)
 class QuantitySpace:
-    """``n`` fuzzy qualitative states on ``[0, 1]`` with the corrected eq. (6) (note, section 2).
+    """``n`` fuzzy qualitative states on ``[0, 1]`` with the corrected eq. (6) (docs/paper-reading.md §2).
 
     ``alpha = 1 / (n (kappa0 + 1) - 1)``, core width ``kappa0 * alpha``; adjacent states cross at
     membership 0.5 at ``((kappa0 + 1) i - 1/2) alpha``, ``i = 1 .. n-1``. States are 1-based.

@@ -1,13 +1,13 @@
 """The qualitative normalised template (QNT, eq. 15) and nearest-template recognition (Sec. III-B).
 
-Reading of the note (section 5): the QNT of a sequence is an ``(m, F)`` array, ``m`` time-normalised
+Reading (docs/paper-reading.md §5): the QNT of a sequence is an ``(m, F)`` array, ``m`` time-normalised
 frames (default 24); each frame concatenates (the ``+`` of eq. 15) the arm block and the leg block:
 the normalised orientation state ``state / r`` of every joint angle and the normalised translation
 state ``state / s`` of every landmark (eq. 7); the landmarks' states are those of the tracked
 landmarks or (``translation = kinematics``) those the fuzzy qualitative kinematics of the orientation
 states gives. Time normalisation (``qnt.normalization``):
 
-* ``resample`` (the note's default): the crisp normalised track is linearly resampled to ``m`` frames
+* ``resample`` (the default): the crisp normalised track is linearly resampled to ``m`` frames
   (angles unwrapped, so the interpolation never crosses the cut the long way), then quantised;
 * ``shift`` (the project's default): as ``resample``; the classifier takes the minimum distance over
   the ``m`` circular time shifts of each template (periodic actions start at any phase);
@@ -146,7 +146,7 @@ def build_qnt(normalized, periodic, n_states, *, kappa0: float = 5.0, m: int = 2
               hip_speed_scale: float = DEFAULT_HIP_SPEED_SCALE, velocity_weight: float = 1.0,
               hip_speed_weight: float = 1.0, angular_velocity_mode: str = "frame", hip_vertical_speed=None,
               hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE, hip_vertical_weight: float = 1.0) -> np.ndarray:
-    """The QNT ``(m, F)`` (float32) of one sequence (eq. 15 as read in the note, section 5).
+    """The QNT ``(m, F)`` (float32) of one sequence (eq. 15 as read in docs/paper-reading.md §5).
 
     ``normalized``: ``(T, P)`` crisp positions on the circle in ``[0, 1]`` (angle / 2 pi, distance /
     chain length); ``periodic``: bool ``(P,)`` (True for orientation columns); ``n_states``: ``(P,)``

@@ -1,4 +1,4 @@
-"""Condensation tracking of the articulated skeleton (Sec. II-B, eqs. 1-2; reading-the-paper note 6).
+"""Condensation tracking of the articulated skeleton (Sec. II-B, eqs. 1-2; docs/paper-reading.md §6).
 
 State ``phi_t`` of every particle: the hip position ``(tx, ty)`` (image pixels, y down) and the joint
 angles of the skeleton (radians, conventions of :mod:`fqhma.skeleton`), with their velocities

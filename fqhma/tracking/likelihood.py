@@ -1,4 +1,4 @@
-"""Silhouette likelihood ``p(O_t | x)`` of the condensation tracker (Sec. II-B; reading-the-paper note 6).
+"""Silhouette likelihood ``p(O_t | x)`` of the condensation tracker (Sec. II-B; docs/paper-reading.md §6).
 
 The body at a particle's pose is drawn as capsules (segments of the widths of
 :func:`fqhma.skeleton.segment_widths`, round ends) plus a disc for the head, and scored against the

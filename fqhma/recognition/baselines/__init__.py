@@ -5,8 +5,8 @@
 - :mod:`fqhma.recognition.baselines.mhi`: Bobick & Davis motion energy / motion history images with Hu moments.
 
 This module holds what the two HMMs share: per-frame features of the tracks, the k-means codebook
-that turns them into discrete symbols, and the left-right initialisation (reading-the-paper note,
-section 7).
+that turns them into discrete symbols, and the left-right initialisation (docs/paper-reading.md
+§7).
 """
 from __future__ import annotations
 
@@ -153,7 +153,7 @@ def concat(symbol_lists) -> tuple[np.ndarray, np.ndarray]:
 
 
 def left_right_init(symbol_lists, n_states: int, n_symbols: int, pseudocount: float):
-    """Initial ``(pi, A, B)`` of a left-right model (note, section 7).
+    """Initial ``(pi, A, B)`` of a left-right model (docs/paper-reading.md §7).
 
     ``pi = [1, 0, ...]``; ``A`` upper bidiagonal with the stay probability ``1 - 1/d`` for the mean
     state duration ``d = mean(T) / n_states`` (the last state absorbs); ``B`` from the uniform

@@ -1,5 +1,5 @@
 """Fuzzy hidden Markov model (Mohamed & Gader, "Generalized hidden Markov models", IEEE TFS 2000), the
-paper's FHMM baseline (Sec. III-C, Tables VI-X), as the reading-the-paper note, section 7, specifies.
+paper's FHMM baseline (Sec. III-C, Tables VI-X), as docs/paper-reading.md §7 reads it.
 
 The probability sums of the forward, backward and Viterbi recursions become Choquet integrals with
 respect to Sugeno lambda-measures ``g_j`` on the source states, whose densities are the transition
@@ -39,7 +39,7 @@ def sugeno_measure(densities, subset, lam: float) -> float:
 
 def choquet(h, densities, lam: float) -> float:
     """Choquet integral of ``h >= 0`` (one value per element) w.r.t. the Sugeno lambda-measure of
-    ``densities``: sort ``h`` descending, ``sum_k (h_(k) - h_(k+1)) g(A_k)`` (note, section 7)."""
+    ``densities``: sort ``h`` descending, ``sum_k (h_(k) - h_(k+1)) g(A_k)`` (docs/paper-reading.md §7)."""
     h = np.asarray(h, float)
     order = np.argsort(-h, kind="stable")
     hs = np.r_[h[order], 0.0]
@@ -207,7 +207,7 @@ def _baum_welch(symbols, offsets, pi, A, B, lam, n_iter, tol, pseudocount, histo
 
 def baum_welch(symbol_lists, pi, A, B, lam: float, n_iter: int = 20, tol: float = 1e-2,
                pseudocount: float = 0.0):
-    """Baum-Welch-style re-estimation of ``(pi, A, B)`` with the fuzzy forward-backward (note, sec. 7).
+    """Baum-Welch-style re-estimation of ``(pi, A, B)`` with the fuzzy forward-backward (docs/paper-reading.md §7).
 
     ``pi`` from the first-frame posteriors, ``A`` row-normalised expected transitions through ``a~``,
     ``B`` expected emissions plus ``pseudocount`` (hmmlearn's Dirichlet prior ``1 + pseudocount``).

@@ -1,6 +1,6 @@
 """Discrete HMM baseline (Sec. III-C, Tables VI-X): per-frame features of the tracks, a k-means
 codebook, one 4-state left-right ``CategoricalHMM`` (hmmlearn) per class, classification by the
-largest log-likelihood (reading-the-paper note, section 7).
+largest log-likelihood (docs/paper-reading.md §7).
 
 Left-right: ``startprob_ = [1, 0, 0, 0]`` and an upper-bidiagonal ``transmat_`` set before training,
 ``s`` and ``t`` left out of ``init_params`` so Baum-Welch keeps their zeros (EM is multiplicative).
