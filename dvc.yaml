@@ -95,6 +95,7 @@ stages:
       - tracking.lost_iou
       - tracking.reinit_after
       - tracking.resample_threshold
+      - tracking.resampling
       - tracking.estimate
       - tracking.refine
       - tracking.refine_by

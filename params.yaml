@@ -165,6 +165,7 @@ tracking:
   lost_iou: 0.2
   reinit_after: 5
   resample_threshold: 1.0
+  resampling: systematic
   estimate: map
   layers: 1
   layer_noise: 0.5

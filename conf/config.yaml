@@ -8,4 +8,5 @@ defaults:
   - circle: default
   - qnt: default
   - eval: default
+  - experiment: null   # a preset over the groups above: tiny | paper (conf/experiment/)
   - _self_

@@ -1,6 +1,6 @@
 # @package _global_
-# A tiny configuration for end-to-end tests and quick looks: `python -m stages.compose +experiment=tiny`,
-# or add `- experiment: tiny` to the defaults list of conf/config.yaml for `dvc exp run`.
+# A tiny configuration for end-to-end tests and quick looks: `python -m stages.compose experiment=tiny`
+# or `dvc exp run -S experiment=tiny`.
 defaults:
   - override /synthetic: tiny
 

@@ -68,6 +68,7 @@ min_area: 20              # px: a smaller silhouette counts as empty (frame coas
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
+resampling: systematic    # systematic (the paper's) | stratified | residual | multinomial (docs/decisions.md#resampling)
 estimate: map             # map (best particle: the proposals and the local search land on it) | mean (weighted particle mean)
                           # (189 synthetic sequences, N=400, mean -> map: knee 5.3 -> 5.1 deg; at N=2000 the mean dilutes the refined particle among more particles)
 layers: 1                 # annealing layers per frame (1 = plain condensation; each adds a likelihood pass)

@@ -50,6 +50,7 @@ from fqhma import skeleton as sk
 from fqhma.config import ConfigError, is_int, is_num, require
 from fqhma.tracking import likelihood as lk
 from fqhma.tracking.proposals import ARMS, LEGS, arm_proposals, leg_proposals, root_proposals
+from fqhma.tracking.resampling import SCHEMES, resample
 
 #: Keys of ``len_<k>`` columns.
 LENGTH_KEYS = ("trunk", "upper_arm", "forearm", "thigh", "shank", "head_radius", "neck")
@@ -224,6 +225,7 @@ class TrackerParams:
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
     resample_threshold: float = 1.0  # resample when ESS < threshold * particles
+    resampling: str = "systematic"   # scheme: systematic | stratified | residual | multinomial (fqhma.tracking.resampling)
     estimate: str = "map"            # map (best particle) | mean (weighted)
     refine: int = 4                  # local sweeps on the best particle per frame (0 = off)
     refine_by: str = "limb"          # limb (a limb's two joints on a grid) | coordinate (one at a time)
@@ -263,6 +265,8 @@ class TrackerParams:
             raise ValueError(f"shoulder_stop = {self.shoulder_stop!r}: allowed are {', '.join(SHOULDER_STOPS)}")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
+        if self.resampling not in SCHEMES:
+            raise ValueError(f"resampling = {self.resampling!r}: allowed are {', '.join(SCHEMES)}")
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrackerParams":
@@ -285,42 +289,6 @@ class TrackerParams:
 
 # ----------------------------------------------------------------------------------------------
 # Resampling
-
-
-def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Indices (N,) by systematic resampling of ``weights`` (normalised here; any positive scale).
-
-    One uniform draw from ``rng``; the cumulative sum's last entry is set to exactly 1 so that
-    round-off can never index past the end (a defect of filterpy 2.0.0's version).
-    """
-    w = np.asarray(weights, dtype=float)
-    s = w.sum()
-    if not (np.isfinite(s) and s > 0) or (w < 0).any():
-        raise ValueError("resampling weights must be non-negative with a positive finite sum")
-    out = np.empty(w.size, np.int64)
-    _systematic_indices(w, s, rng.random(), out)
-    return out
-
-
-@nb.njit(cache=True)
-def _systematic_indices(w, s, u, out):
-    """:func:`systematic_resample`'s indices into ``out``: for the positions ``(u + j) / n`` the
-    number of entries of ``cumsum(w / s)`` (its last set to 1) at or below each (as
-    ``np.searchsorted(..., side="right")``; entries above a position follow all those at or below it
-    even where round-off pushed a sum past 1, as the last is 1 and every position is below it)."""
-    n = w.shape[0]
-    cum = np.empty(n)
-    c = 0.0
-    for i in range(n):
-        c += w[i] / s
-        cum[i] = c
-    cum[n - 1] = 1.0
-    i = 0
-    for j in range(n):
-        pos = (u + j) / n
-        while i < n and cum[i] <= pos:
-            i += 1
-        out[j] = min(i, n - 1)
 
 
 @nb.njit(cache=True)
@@ -1132,7 +1100,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
                 _add_noise(X, V, nv, nx, dims, model.lo, model.hi)
                 if not empty and g < len(groups) - 1:
                     ll = model.loglik(X, frame)
-                    idx = systematic_resample(np.exp(ll - ll.max()), rng)
+                    idx = resample(params.resampling, np.exp(ll - ll.max()), rng)
                     X, V, nv, nx = X[idx], V[idx], nv[idx], nx[idx]
         if (not empty and lost_run >= params.reinit_after and params.init.pose is None):
             x_new, _, _ = initial_pose_search(masks[t], skel, model.height, params, rng, model.facing)
@@ -1145,7 +1113,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             for layer in range(params.layers - 1):
                 ll = model.loglik(X, frame) * 0.5 ** (params.layers - 1 - layer)
                 w = np.exp(ll - ll.max())
-                idx = systematic_resample(w, rng)
+                idx = resample(params.resampling, w, rng)
                 X, V = X[idx], V[idx]
                 X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
         stats, ll = model.stats_and_score(X, frame)
@@ -1190,7 +1158,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         lost[t] = empty or best_iou < params.lost_iou
         lost_run = lost_run + 1 if lost[t] else 0
         if not empty and ess[t] < params.resample_threshold * N + 1e-9:
-            idx = systematic_resample(w, rng)
+            idx = resample(params.resampling, w, rng)
             X, V = X[idx], V[idx]
         return X, V, lost_run
 
@@ -1441,6 +1409,7 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
     require(cfg, "tracking.reinit_after", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.resample_threshold", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
+    require(cfg, "tracking.resampling", lambda v: v in SCHEMES, " | ".join(SCHEMES))
     require(cfg, "tracking.smooth", lambda v: is_int(v) and v >= 0 and (v == 0 or v % 2 == 1),
             "0 (off) or an odd integer >= 3 (frames)")
     for k in ("arm_proposals", "leg_proposals", "root_proposals"):

@@ -35,7 +35,7 @@ def _ran(output: str) -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def repo(tmp_path_factory):
+def _reproduced(tmp_path_factory):
     if shutil.which("git") is None:
         pytest.skip("git is not installed")
     repo = tmp_path_factory.mktemp("pipeline")
@@ -48,7 +48,7 @@ def repo(tmp_path_factory):
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst)
     cfg = repo / "conf" / "config.yaml"
-    cfg.write_text(cfg.read_text().replace("  - _self_", "  - experiment: tiny\n  - _self_"))
+    cfg.write_text(cfg.read_text().replace("  - experiment: null", "  - experiment: tiny"))
     env = dict(os.environ)
     env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
     env.update(DVC_NO_ANALYTICS="1", DVC_IGNORE_ISATTY="1", TQDM_DISABLE="1",
@@ -59,7 +59,21 @@ def repo(tmp_path_factory):
     _run(["git", "add", "-A"], repo, env)
     _run(["git", "commit", "-qm", "tiny"], repo, env)
     out = _run([sys.executable, "-m", "dvc", "repro"], repo, env)
+    # the reproduced state is a commit of its own, so that every test can start from it (below)
+    _run(["git", "add", "-A"], repo, env)
+    _run(["git", "commit", "-qm", "reproduced"], repo, env)
     return repo, env, out.stdout + out.stderr
+
+
+@pytest.fixture
+def repo(_reproduced):
+    """The reproduced tiny pipeline, reset before each test to the reproduced commit: the params, the
+    lock and the metrics from git, the outputs from DVC's cache, so that no test sees another's
+    experiment whatever their order."""
+    path, env, _ = _reproduced
+    _run(["git", "reset", "-q", "--hard", "HEAD"], path, env)
+    _run([sys.executable, "-m", "dvc", "checkout", "--force", "-q"], path, env)
+    return _reproduced
 
 
 def _exp(repo, env, *overrides):
@@ -101,7 +115,6 @@ def test_particle_change_reruns_track_and_after_only(repo):
 
 def test_eval_change_reruns_evaluation_only(repo):
     path, env, _ = repo
-    _run([sys.executable, "-m", "dvc", "exp", "run"], path, env)  # back to the committed config
     ran = _ran(_exp(path, env, "eval.seed=7"))
     assert ran and all(s.startswith(("evaluate", "report")) for s in ran), ran
 
@@ -202,7 +215,7 @@ def test_recogniser_goes_on_serially_when_a_tracker_process_dies(repo, tmp_path,
     from stages.recognise import parse_args, run
 
     path, env, _ = repo
-    _exp(path, env, "tracking.runs=2", "tracking.n_jobs=2")  # (as the test above left it; else now)
+    _exp(path, env, "tracking.runs=2", "tracking.n_jobs=2")
     pools = []
 
     class DyingPool(ProcessPoolExecutor):

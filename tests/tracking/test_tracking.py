@@ -45,34 +45,6 @@ def walk():
     return walk_truth(48)
 
 
-# --- resampling ------------------------------------------------------------------------------
-
-
-def test_systematic_resample_counts_are_floor_or_ceil():
-    rng = np.random.default_rng(0)
-    for _ in range(50):
-        w = rng.random(37) ** 3
-        idx = tr.systematic_resample(w * 123.4, rng)  # unnormalised weights are fine
-        counts = np.bincount(idx, minlength=w.size)
-        expected = w.size * w / w.sum()
-        assert counts.sum() == w.size
-        assert np.all(counts >= np.floor(expected) - 1e-9) and np.all(counts <= np.ceil(expected) + 1e-9)
-        assert np.all(np.diff(idx) >= 0)
-
-
-def test_systematic_resample_round_off_and_determinism():
-    w = np.full(1000, 1e-3 * (1 - 1e-12))  # sums to just below one
-    idx = tr.systematic_resample(w, np.random.default_rng(1))
-    assert idx.max() <= 999 and idx.min() >= 0
-    a = tr.systematic_resample(np.arange(1.0, 11.0), np.random.default_rng(5))
-    b = tr.systematic_resample(np.arange(1.0, 11.0), np.random.default_rng(5))
-    assert (a == b).all()
-    with pytest.raises(ValueError):
-        tr.systematic_resample(np.zeros(4), np.random.default_rng(0))
-    with pytest.raises(ValueError):
-        tr.systematic_resample(np.array([1.0, np.nan]), np.random.default_rng(0))
-
-
 def test_effective_sample_size():
     assert tr.effective_sample_size(np.ones(50)) == pytest.approx(50)
     assert tr.effective_sample_size(np.eye(1, 50)[0]) == pytest.approx(1)
@@ -362,23 +334,6 @@ def test_wide_noise_multiplies_one_part_of_a_fraction_of_the_particles():
     tr.widen_noise(nv, nx, part, parts, 4.0)
     np.testing.assert_array_equal(nv, want_v)
     np.testing.assert_array_equal(nx, want_x)
-
-
-def test_systematic_resample_equals_the_searchsorted_formulation():
-    rng = np.random.default_rng(4)
-    for k in range(300):
-        n = int(rng.integers(1, 200))
-        w = rng.random(n) ** rng.uniform(0.1, 30)
-        w[rng.random(n) < (0.5 if k % 3 == 0 else 0.0)] = 0.0
-        w[-1] = 0.0 if k % 7 == 0 else w[-1]  # round-off may push the sums before the last past 1
-        if w.sum() == 0:
-            continue
-        seed = int(rng.integers(1 << 31))
-        cum = np.cumsum(w / w.sum())
-        cum[-1] = 1.0
-        positions = (np.random.default_rng(seed).random() + np.arange(n)) / n
-        expected = np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
-        np.testing.assert_array_equal(tr.systematic_resample(w, np.random.default_rng(seed)), expected)
 
 
 def test_centroid_velocity_is_the_median_motion_of_the_pixel_mean(walk):
