@@ -1,0 +1,194 @@
+"""The results document: every recorded experiment's metrics in one place (``docs/results.md``).
+
+A *record* is one pipeline run: ``{"name", "params" (its params.yaml), "metrics" ({file stem: metrics}),
+"machine"}``, as :func:`fqhma.evaluation.report.parse_experiments` reads them from ``dvc exp show --json``.
+Records are grouped into *rows* by dataset, extraction and method (``ours``: the default configuration,
+``paper``: ``experiment=paper``, judged by the keys that preset sets); the tracker's seed is what varies
+within a row, and a row's figure is the mean ± standard deviation over its seeds. Nothing here reads files.
+"""
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+METHODS = (("qnt", "QNT", ""), ("hmm", "HMM", "hmm."), ("fhmm", "FHMM", "fhmm."), ("mhi", "MEI/MHI", "mhi."))
+#: What a set of each dataset is called in the tables.
+SET_LABELS = {
+    ("synthetic", "s1"): "synthetic s1 (walk, jog, run)",
+    ("synthetic", "s2"): "synthetic s2 (bend, walk, jack, jump, wave1, wave2)",
+    ("synthetic", "s3"): "synthetic s3 (templates from environment A, tested on B)",
+    ("weizmann", "s2"): "Weizmann S2",
+    ("weizmann", "all10"): "Weizmann, all 10 actions",
+    ("kth", "s1"): "KTH S1 (walk, jog, run)",
+}
+#: Keys that tell runs of one row apart without making them different methods.
+SEED_KEY = ("tracking", "seed")
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+
+
+def _get(d: dict, path):
+    for k in path:
+        if not isinstance(d, dict) or k not in d:
+            return None
+        d = d[k]
+    return d
+
+
+def _leaves(d: dict, prefix=()):
+    """``(path, value)`` of every leaf of a nested dict."""
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            yield from _leaves(v, prefix + (k,))
+        else:
+            yield prefix + (k,), v
+
+
+def method_of(params: dict, presets: dict) -> str | None:
+    """The name of the preset (``{"ours": composed params, "paper": ...}``) whose every tracking, circle,
+    qnt and eval value the record's params equal, the tracker's seed and worker counts aside; else None."""
+    def key(p):
+        return {path: v for path, v in _leaves({g: p.get(g) or {} for g in ("tracking", "circle", "qnt", "eval")})
+                if path != SEED_KEY and path[-1] != "n_jobs"}
+
+    mine = key(params)
+    for name, preset in presets.items():
+        if key(preset) == mine:
+            return name
+    return None
+
+
+def rows(records: list, method) -> dict:
+    """``{(dataset, source, set, method): [metrics of each seed, in seed order]}`` over the records whose
+    ``method(record)`` is not None; a seed recorded twice counts once (the first record)."""
+    out = defaultdict(dict)
+    for r in records:
+        p = r.get("params") or {}
+        method_name = method(r)
+        if method_name is None:
+            continue
+        ds = _get(p, ("dataset", "name"))
+        source = _get(p, ("extract", "source")) or "video"
+        seed = _get(p, SEED_KEY)
+        for s in (_get(p, ("dataset", "sets")) or {}):
+            m = (r.get("metrics") or {}).get(s)
+            if m and "ccr_mean" in m:
+                out[(ds, source, s, method_name)].setdefault(seed, m)
+    return {k: [v[s] for s in sorted(v, key=lambda x: (x is None, x))] for k, v in out.items()}
+
+
+def _stat(values) -> str:
+    v = [100.0 * x for x in values if isinstance(x, (int, float)) and math.isfinite(x)]
+    if not v:
+        return "–"
+    if len(v) == 1:
+        return f"{v[0]:.1f}"
+    mean = sum(v) / len(v)
+    sd = math.sqrt(sum((x - mean) ** 2 for x in v) / (len(v) - 1))
+    return f"{mean:.1f} ± {sd:.1f}"
+
+
+def _label(ds, source, s) -> str:
+    base = SET_LABELS.get((ds, s), f"{ds} {s}")
+    return base + (", official masks" if source == "masks" else "")
+
+
+def _order(key):
+    ds, source, s, method = key
+    return (["synthetic", "weizmann", "kth"].index(ds) if ds in ("synthetic", "weizmann", "kth") else 9,
+            ds, source, s, method != "ours")
+
+
+def main_table(grouped: dict) -> list[str]:
+    """The sets' table: one row per set and method, the CCR (%) of every recogniser, mean ± sd over seeds."""
+    lines = ["| set | method | seeds | " + " | ".join(n for _, n, _ in METHODS) + " |",
+             "|---|---|---|" + "---|" * len(METHODS)]
+    for key in sorted(grouped, key=_order):
+        ds, source, s, method = key
+        ms = grouped[key]
+        cells = [_stat([m.get(f"{pre}ccr_mean") for m in ms]) for _, _, pre in METHODS]
+        lines.append(f"| {_label(ds, source, s)} | {'ours' if method == 'ours' else 'the paper'} | {len(ms)} | "
+                     + " | ".join(cells) + " |")
+    return lines
+
+
+def seed_table(grouped: dict) -> list[str]:
+    """The QNT's CCR (%) of each tracker seed, per set and method."""
+    lines = ["| set | method | QNT per tracker seed |", "|---|---|---|"]
+    for key in sorted(grouped, key=_order):
+        ds, source, s, method = key
+        per = ", ".join(f"{100 * m['ccr_mean']:.1f}" for m in grouped[key])
+        lines.append(f"| {_label(ds, source, s)} | {'ours' if method == 'ours' else 'the paper'} | {per} |")
+    return lines
+
+
+def class_tables(grouped: dict) -> list[str]:
+    """Per set: one row per recogniser and method, one column per class, CCR (%) mean ± sd over seeds."""
+    out = []
+    for key in sorted(grouped, key=_order):
+        ds, source, s, method = key
+        ms = grouped[key]
+        classes = sorted({k[4:] for k in ms[0] if k.startswith("ccr.")})
+        if not classes:
+            continue
+        out += [f"#### {_label(ds, source, s)}, {'ours' if method == 'ours' else 'the paper'}", "",
+                "| recogniser | " + " | ".join(classes) + " |", "|---|" + "---|" * len(classes)]
+        for _, name, pre in METHODS:
+            cells = [_stat([m.get(f"{pre}ccr.{c}") for m in ms]) for c in classes]
+            if any(c != "–" for c in cells):
+                out.append(f"| {name} | " + " | ".join(cells) + " |")
+        out.append("")
+    return out
+
+
+def timing_table(grouped: dict, machines: dict) -> list[str]:
+    """Seconds of one set's whole evaluation (every recogniser, every fraction), per set, with the machine."""
+    lines = ["| set | method | evaluation, s | machine |", "|---|---|---|---|"]
+    for key in sorted(grouped, key=_order):
+        ds, source, s, method = key
+        t = [m["time_evaluate_s"] for m in grouped[key] if "time_evaluate_s" in m]
+        if t:
+            lines.append(f"| {_label(ds, source, s)} | {'ours' if method == 'ours' else 'the paper'} | "
+                         f"{min(t):.1f}–{max(t):.1f} | {machines.get(key, '–')} |")
+    return lines
+
+
+def render(records: list, method) -> str:
+    """``docs/results.md``: the sets' table, the seeds, the classes and the timings of ``records``, each
+    record's method (``ours``, ``paper`` or None: left out) given by ``method(record)``."""
+    grouped = rows(records, method)
+    machines = {}
+    for key in grouped:
+        ds, source, _, name = key
+        for r in records:
+            p = r.get("params") or {}
+            if (r.get("machine") and method(r) == name and _get(p, ("dataset", "name")) == ds
+                    and (_get(p, ("extract", "source")) or "video") == source):
+                machines.setdefault(key, r["machine"])
+    head = ["# Results", "",
+            "Generated by `python -m stages.results` from the recorded experiments in `docs/results.json`; do",
+            "not edit. Correct classification rates (%), 50 subject-disjoint permutations, mean ± standard",
+            "deviation over the tracker seeds recorded (`seeds`). *ours* is the default configuration, *the paper*",
+            "is `experiment=paper` (docs/decisions.md lists what differs).", "",
+            f"Code of the records (commits): {', '.join(_revs(records, method)) or '–'}.", ""]
+    return "\n".join(head + ["## The sets", "", BEGIN, *main_table(grouped), END, "",
+                             "## The tracker's seeds", "", *seed_table(grouped), "",
+                             "## Class by class", "", *class_tables(grouped),
+                             "## Time", "", *timing_table(grouped, machines), ""])
+
+
+def _revs(records, method) -> list[str]:
+    return sorted({str(r["rev"])[:7] for r in records if r.get("rev") and method(r) is not None})
+
+
+def cut(document: str) -> str:
+    """The sets' table of a rendered document, markers included (what the README shows)."""
+    a, b = document.index(BEGIN), document.index(END) + len(END)
+    return document[a:b]
+
+
+def splice(readme: str, table: str) -> str:
+    """``readme`` with its marked table replaced by ``table``; a README without the markers is refused."""
+    if BEGIN not in readme or END not in readme:
+        raise ValueError(f"README: no {BEGIN} ... {END} block to put the results table in")
+    a, b = readme.index(BEGIN), readme.index(END) + len(END)
+    return readme[:a] + table + readme[b:]

@@ -1,0 +1,54 @@
+"""The results document (fqhma.evaluation.summary): rows by method and seed, mean ± sd, the README's cut."""
+from __future__ import annotations
+
+import statistics
+
+import pytest
+
+from fqhma.evaluation import summary as S
+
+OURS = {"tracking": {"seed": 0, "runs": 3, "n_jobs": 2}, "qnt": {"m": 24}, "circle": {"r": 16}, "eval": {"n_jobs": 2}}
+PAPER = {"tracking": {"seed": 0, "runs": 1, "n_jobs": 2}, "qnt": {"m": 24}, "circle": {"r": 16}, "eval": {"n_jobs": 2}}
+PRESETS = {"ours": OURS, "paper": PAPER}
+
+
+def _record(seed, runs=3, qnt=0.9, hmm=0.8, n_jobs=1, m=24, rev="abcdef123"):
+    p = {"dataset": {"name": "weizmann", "sets": {"s2": {}}}, "extract": {"source": "masks"},
+         "tracking": {"seed": seed, "runs": runs, "n_jobs": n_jobs}, "qnt": {"m": m}, "circle": {"r": 16},
+         "eval": {"n_jobs": 1}}
+    m = {"ccr_mean": qnt, "hmm.ccr_mean": hmm, "ccr.walk": qnt, "ccr.jack": 1.0, "time_evaluate_s": 10.0 + seed}
+    return {"params": p, "metrics": {"s2": m}, "rev": rev, "machine": "cpu, 2 cores"}
+
+
+def _method(r):
+    return S.method_of(r["params"], PRESETS)
+
+
+def test_method_ignores_the_seed_and_worker_counts_only():
+    assert _method(_record(3, n_jobs=7)) == "ours"
+    assert _method(_record(1, runs=1)) == "paper"
+    assert _method(_record(0, m=12)) is None
+
+
+def test_rows_group_seeds_and_the_table_gives_mean_and_sd():
+    recs = [_record(0, qnt=0.90), _record(1, qnt=0.95), _record(2, qnt=0.85), _record(0, runs=1, qnt=0.7),
+            _record(1, qnt=0.10)]  # seed 1 twice: the first record counts
+    grouped = S.rows(recs, _method)
+    assert [m["ccr_mean"] for m in grouped[("weizmann", "masks", "s2", "ours")]] == [0.90, 0.95, 0.85]
+    table = "\n".join(S.main_table(grouped))
+    v = [90.0, 95.0, 85.0]
+    assert f"| 3 | {statistics.mean(v):.1f} ± {statistics.stdev(v):.1f} |" in table
+    assert "| Weizmann S2, official masks | the paper | 1 | 70.0 |" in table
+    ours_row = next(line for line in table.splitlines() if "| ours |" in line)
+    assert ours_row.endswith("| – | – |")  # no FHMM or MEI/MHI figure recorded
+
+
+def test_render_cut_and_splice():
+    doc = S.render([_record(0), _record(1, qnt=0.8)], _method)
+    table = S.cut(doc)
+    assert table.startswith(S.BEGIN) and table.endswith(S.END) and "Weizmann S2" in table
+    assert "abcdef1" in doc and "| jack | walk |" in doc and "cpu, 2 cores" in doc
+    readme = f"intro\n{S.BEGIN}\nold\n{S.END}\nrest\n"
+    assert S.splice(readme, table) == f"intro\n{table}\nrest\n"
+    with pytest.raises(ValueError, match="results:begin"):
+        S.splice("no markers", table)
