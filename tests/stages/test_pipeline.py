@@ -30,8 +30,10 @@ def _run(cmd, cwd, env, check=True):
 
 
 def _ran(output: str) -> set[str]:
-    """Stages that actually ran (not skipped, not restored from the run cache)."""
-    return set(re.findall(r"Running stage '([^']+)'", output))
+    """Stages whose outputs changed: run, or restored from DVC's run cache (an experiment another test ran
+    before with the same inputs), not those skipped as unchanged."""
+    return set(re.findall(r"Running stage '([^']+)'", output)) | \
+        set(re.findall(r"Stage '([^']+)' is cached - skipping run", output))
 
 
 @pytest.fixture(scope="module")
