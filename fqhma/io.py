@@ -1,26 +1,84 @@
 """Atomic file output: every file is written under a temporary name and renamed into place, so an
-interrupted stage never leaves a file that the next stage or DVC's cache would take for a good one."""
+interrupted stage never leaves a file that the next stage or DVC's cache would take for a good one.
+
+Temporary names are ``.<name>.<pid>-<random>.tmp<suffix>`` beside the target. A process killed
+mid-write (SIGKILL: no ``finally`` runs) leaves one behind; the next write of the same target removes
+every such sibling whose process is gone. Files and folders are created with modes 0666 and 0777 less
+the umask, as ``open`` and ``mkdir`` create them (``tempfile``'s 0600 and 0700 would hide outputs
+from the group).
+"""
 from __future__ import annotations
 
 import contextlib
 import json
 import os
+import re
+import secrets
 import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def remove_stale(path) -> list[Path]:
+    """Remove the temporary siblings of ``path`` left by dead processes; returns what was removed.
+    A name without a process id (written by an older version) counts as stale."""
+    path = Path(path)
+    if not path.parent.is_dir():
+        return []
+    pat = re.compile(r"\." + re.escape(path.name) + r"\.(?:(\d+)-)?[^.]+\.tmp(\.[^/]*)?")
+    removed = []
+    for p in path.parent.iterdir():
+        m = pat.fullmatch(p.name)
+        if m is None or (m.group(1) is not None and _alive(int(m.group(1)))):
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+        removed.append(p)
+    return removed
+
+
+def _temp_name(path: Path, suffix: str) -> Path:
+    return path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp{suffix}")
+
+
+def _new_temp(path: Path, suffix: str, make) -> Path:
+    """A fresh temporary sibling of ``path`` created by ``make(tmp)`` (after removing stale ones)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale(path)
+    while True:
+        tmp = _temp_name(path, suffix)
+        try:
+            make(tmp)
+            return tmp
+        except FileExistsError:
+            continue
+
+
+def _make_file(tmp: Path) -> None:
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))  # the umask applies
 
 
 @contextlib.contextmanager
 def atomic_path(path, suffix: str = ""):
     """Yield a temporary path beside ``path``; on success rename it onto ``path``, else delete it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + suffix, dir=path.parent)
-    os.close(fd)
+    tmp = _new_temp(path, suffix, _make_file)
     try:
-        yield Path(tmp)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -28,12 +86,17 @@ def atomic_path(path, suffix: str = ""):
         raise
 
 
+def temp_dir(path) -> Path:
+    """A new empty temporary folder beside ``path`` (stale ones of dead processes removed first);
+    the caller renames it into place or removes it."""
+    return _new_temp(Path(path), "", lambda t: os.mkdir(t, 0o777))  # the umask applies
+
+
 @contextlib.contextmanager
 def atomic_dir(path):
     """Yield a temporary directory beside ``path``; on success it replaces ``path`` as a whole."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    tmp = temp_dir(path)
     try:
         yield tmp
         if path.exists():

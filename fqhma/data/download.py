@@ -14,7 +14,6 @@ import logging
 import os
 import shutil
 import socket
-import tempfile
 import urllib.error
 import urllib.parse
 import urllib.request
@@ -132,7 +131,9 @@ def unpack(zip_path, into) -> Path:
     zip_path, into = Path(zip_path), Path(into)
     if into.exists():
         return into
-    tmp = Path(tempfile.mkdtemp(prefix=f".{into.name}.", dir=into.parent))
+    from fqhma.io import temp_dir
+
+    tmp = temp_dir(into)
     try:
         with zipfile.ZipFile(zip_path) as z:
             for m in z.namelist():
