@@ -25,9 +25,9 @@ sides: sorted
 lost_frames: drop
 # velocity: append angular-velocity and mean hip-speed features (speed separates walk/jog/run)
 velocity: true
-# angular_velocity: mean (each joint's mean |omega| over the sequence, on every frame; best here) |
+# angular_velocity_mode: mean (each joint's mean |omega| over the sequence, on every frame; best here) |
 # frame (signed per-frame omega, time-normalised with the states)
-angular_velocity: mean
+angular_velocity_mode: mean
 # angular_velocity_scale: rad/frame mapped to the end of [0, 1] (mean: clip(|omega|/scale, 0, 1);
 # frame: 0.5 + 0.5 clip(omega/scale, -1, 1)); > 0
 angular_velocity_scale: 0.3

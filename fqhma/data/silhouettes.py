@@ -24,11 +24,13 @@ Also: :func:`iou` per frame, and the mask file format of docs/architecture.md
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
+from typing import ClassVar
 
 import numba
 import numpy as np
 
-from fqhma.config import ConfigError, is_int, is_num, require
+from fqhma.config import (BOOLEAN, Spec, check_fields, from_config, integer, invalid, is_int, number, one_of,
+                          param)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -55,64 +57,44 @@ def iou(a, b) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SubtractionParams:
-    """Background subtraction parameters (distances in grey levels, areas in pixels)."""
+    """Background subtraction parameters, the ``extract.*`` keys (distances in grey levels of 0..255,
+    areas in pixels; meanings in conf/extract/default.yaml)."""
 
-    low: float = 18.0  # hysteresis low threshold on ||I - B||
-    high: float = 30.0  # hysteresis high threshold: a blob must hold at least one such pixel
-    shadow_min: float = 0.3  # brightness ratio range of a cast shadow
-    shadow_max: float = 0.97
-    shadow_chroma: float = 4.0  # max colour distortion of a shadow pixel
-    shadow_texture: float = 0.15  # min local (7x7) normalised correlation frame/background of a shadow
-    #                              pixel (a shadow keeps the ground's texture; clothes do not); 0 = off
-    open_radius: int = 1  # opening (removes isolated noise)
-    close_radius: int = 2  # closing (bridges small gaps)
-    max_hole: int = 50  # holes up to this area are filled
-    min_area: int = 80  # a smaller largest blob is noise: empty mask
-    background_frames: int = 300  # at most this many frames (evenly spaced) enter the median
-    illumination_window: int = 51  # px; odd: the background is rescaled per frame by the median-filtered
-    #                                brightness ratio over this window (auto exposure, lights); 0 = off
-    repair_threshold: float = 60.0  # at most this blurred median-vs-donors difference marks contamination
-    repair_threshold_min: float = 12.0  # at least this
-    repair_k: float = 5.0  # in between: this many times the typical (median) residual
-    repair_copy_residual: float = 3.0  # residual up to which contaminated pixels are copied from donors
-    repair_blur: float = 2.5  # Gaussian sigma (px) before that comparison
-    repair_dilate: int = 5  # radius (px) by which the contaminated area is grown before inpainting
-    repair_margin: float = 30.0  # added to low/high inside an inpainted (uncertain) repaired area
-    donors: int = 5  # at most this many donor videos per repair
-    donor_min_cc: float = 0.6  # ECC correlation a registered donor must reach
-    donor_min_span: float = 0.3  # a donor's person travels at least this fraction of the width
+    GROUP: ClassVar[str] = "extract"
 
-    @classmethod
-    def from_dict(cls, d: dict | None) -> "SubtractionParams":
-        """Build from a mapping, ignoring keys that are not parameters (e.g. ``source``)."""
-        d = dict(d or {})
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in names})
+    low: float = param(18.0, number(0, lo_open=True, unit="grey levels"))
+    high: float = param(30.0, number(0, lo_open=True, unit="grey levels, >= low"))
+    shadow_min: float = param(0.3, number(0, 1.5, lo_open=True))
+    shadow_max: float = param(0.97, number(0, 1.5, lo_open=True))
+    shadow_chroma: float = param(4.0, number(0, unit="grey levels"))
+    shadow_texture: float = param(0.15, number(-1, 1, hi_open=True))
+    open_radius: int = param(1, integer(0, unit="px"))
+    close_radius: int = param(2, integer(0, unit="px"))
+    max_hole: int = param(50, integer(0, unit="px"))
+    min_area: int = param(80, integer(1, unit="px"))
+    background_frames: int = param(300, integer(1, unit="frames"))
+    illumination_window: int = param(51, Spec(lambda v: is_int(v) and (v == 0 or (v >= 3 and v % 2 == 1)),
+                                              "0 (off) or an odd integer >= 3 (px)"))
+    repair_threshold: float = param(60.0, number(0, lo_open=True, unit="grey levels"))
+    repair_threshold_min: float = param(12.0, number(0, lo_open=True, unit="grey levels, <= repair_threshold"))
+    repair_k: float = param(5.0, number(0, lo_open=True))
+    repair_copy_residual: float = param(3.0, number(0, unit="grey levels"))
+    repair_blur: float = param(2.5, number(0, unit="px"))
+    repair_dilate: int = param(5, integer(0, unit="px"))
+    repair_margin: float = param(30.0, number(0, unit="grey levels"))
+    donors: int = param(5, integer(0))
+    donor_min_cc: float = param(0.6, number(-1, 1))
+    donor_min_span: float = param(0.3, number(0, 1, unit="of the width"))
 
-    def invalid(self) -> list[str]:
-        """Names of the out-of-range parameters (empty when all are valid)."""
-        checks = {
-            "low": self.low > 0, "high": self.high >= self.low,
-            "shadow_min": 0 < self.shadow_min < self.shadow_max, "shadow_max": self.shadow_max <= 1.5,
-            "shadow_chroma": self.shadow_chroma >= 0, "shadow_texture": -1 <= self.shadow_texture < 1,
-            "open_radius": self.open_radius >= 0,
-            "close_radius": self.close_radius >= 0, "max_hole": self.max_hole >= 0,
-            "min_area": self.min_area >= 1, "background_frames": self.background_frames >= 1,
-            "illumination_window": self.illumination_window == 0 or (self.illumination_window >= 3
-                                                                     and self.illumination_window % 2 == 1),
-            "repair_threshold": self.repair_threshold > 0,
-            "repair_threshold_min": 0 < self.repair_threshold_min <= self.repair_threshold,
-            "repair_k": self.repair_k > 0, "repair_copy_residual": self.repair_copy_residual >= 0, "repair_blur": self.repair_blur >= 0,
-            "repair_dilate": self.repair_dilate >= 0,
-            "repair_margin": self.repair_margin >= 0, "donors": self.donors >= 0,
-            "donor_min_cc": -1 <= self.donor_min_cc <= 1, "donor_min_span": 0 <= self.donor_min_span <= 1,
-        }
-        return [k for k, ok in checks.items() if not ok]
-
-    def validate(self) -> None:
-        """Raise ValueError naming the first out-of-range parameter."""
-        for k in self.invalid():
-            raise ValueError(f"silhouette parameter {k} = {getattr(self, k)!r} is out of range")
+    def __post_init__(self):
+        check_fields(self)
+        for key, ok, allowed in (("high", self.high >= self.low, f"a number >= low = {self.low:g}"),
+                                 ("shadow_max", self.shadow_max > self.shadow_min,
+                                  f"a number in (shadow_min = {self.shadow_min:g}, 1.5]"),
+                                 ("repair_threshold_min", self.repair_threshold_min <= self.repair_threshold,
+                                  f"a number in (0, repair_threshold = {self.repair_threshold:g}]")):
+            if not ok:
+                raise invalid(f"{self.GROUP}.{key}", getattr(self, key), allowed)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -460,21 +442,25 @@ def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(),
     return masks, {**info, "background": bg, "repaired_fraction": float(repaired.mean())}
 
 
+#: Where silhouettes come from (``extract.source``): background subtraction of the videos, or official masks.
+SOURCES = ("video", "masks")
+
+
+@dataclass(frozen=True)
+class ExtractParams(SubtractionParams):
+    """The whole ``extract.*`` group: the subtraction's parameters, the source, and the decoder's
+    isolation and time limit (:class:`fqhma.data.video.Decoder`)."""
+
+    source: str = param("video", one_of(SOURCES))
+    isolate_decoder: bool = param(True, BOOLEAN)
+    decode_timeout: float | None = param(300.0, number(0, lo_open=True, unit="s").or_null(" (no limit)"))
+
+    def subtraction(self) -> SubtractionParams:
+        return SubtractionParams(**{f.name: getattr(self, f.name) for f in fields(SubtractionParams)})
+
+
 def subtraction_params(cfg):
     """Validated ``extract.*`` of background subtraction and decoding: ``(SubtractionParams,
     isolate_decoder, decode_timeout)`` (also the recogniser's, ``stages/recognise.py``)."""
-    kw = {}
-    for f in fields(SubtractionParams):
-        key = f"extract.{f.name}"
-        if isinstance(f.default, int):
-            kw[f.name] = require(cfg, key, lambda v: is_int(v) and v >= 0, "an integer >= 0")
-        else:
-            kw[f.name] = float(require(cfg, key, lambda v: is_num(v), "a number"))
-    params = SubtractionParams(**kw)
-    for k in params.invalid():
-        raise ConfigError(f"config key 'extract.{k}' = {getattr(params, k)!r} is invalid: out of the range "
-                          "documented in conf/extract/default.yaml (see fqhma.data.silhouettes.SubtractionParams)")
-    isolate = require(cfg, "extract.isolate_decoder", lambda v: isinstance(v, bool), "true or false")
-    timeout = require(cfg, "extract.decode_timeout", lambda v: v is None or (is_num(v) and v > 0),
-                      "null or seconds > 0")
-    return params, isolate, timeout
+    e = from_config(ExtractParams, cfg, "extract")
+    return e.subtraction(), e.isolate_decoder, e.decode_timeout

@@ -19,11 +19,12 @@ velocity, in the same unit).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from fqhma.config import is_int, is_num, require
+from fqhma.config import check_fields, from_config, integer, number, param
 from fqhma.fuzzy.numbers import QuantitySpace, quantity_space
 from fqhma.skeleton import TWO_PI, Skeleton, angle_difference, get_skeleton, wrap
 
@@ -65,10 +66,15 @@ class UnitCircle:
     0.5 centres a state on ``pi`` instead.
     """
 
-    r: int = 16
-    s: int = 12
-    kappa0: float = 5.0
-    orientation_offset: float = 0.0
+    GROUP: ClassVar[str] = "circle"
+
+    r: int = param(16, integer(2))
+    s: int = param(12, integer(2))
+    kappa0: float = param(5.0, number(0, lo_open=True))
+    orientation_offset: float = param(0.5, number(0, 1, hi_open=True, unit="state spacings"))
+
+    def __post_init__(self):
+        check_fields(self)
 
     @property
     def orientation(self) -> QuantitySpace:
@@ -405,10 +411,4 @@ def quantization_report(truth, tracks, skeleton, circle: UnitCircle, ranges: dic
 
 def circle_params(cfg) -> dict:
     """Validated ``circle.*`` values as keyword arguments of :class:`fqhma.fuzzy.circle.UnitCircle`."""
-    return {
-        "r": require(cfg, "circle.r", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "s": require(cfg, "circle.s", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "kappa0": float(require(cfg, "circle.kappa0", lambda v: is_num(v) and v > 0, "a number > 0")),
-        "orientation_offset": float(require(cfg, "circle.orientation_offset", lambda v: is_num(v) and 0 <= v < 1,
-                                            "a number in [0, 1) (state spacings)")),
-    }
+    return asdict(from_config(UnitCircle, cfg, "circle"))

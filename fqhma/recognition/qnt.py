@@ -16,7 +16,7 @@ states gives. Time normalisation (``qnt.normalization``):
 
 Velocity features (``qnt.velocity``), because time normalisation throws speed away: every joint's
 angular velocity (rad/frame), per frame mapped to ``0.5 + 0.5 clip(omega / angular_velocity_scale,
--1, 1)`` (``qnt.angular_velocity = frame``) or as the sequence's mean absolute value ``clip(mean
+-1, 1)`` (``qnt.angular_velocity_mode = frame``) or as the sequence's mean absolute value ``clip(mean
 |omega| / angular_velocity_scale, 0, 1)`` repeated on every frame (``mean``), and the sequence's mean
 hip speed (leg lengths per frame) as ``clip(v / hip_speed_scale, 0, 1)`` repeated on every frame,
 and (``qnt.hip_vertical_weight`` > 0; ours) its mean absolute vertical speed likewise; each block
@@ -32,10 +32,12 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from fqhma.config import is_int, is_num, require
+from fqhma.config import BOOLEAN, check_fields, from_config, integer, names, number, one_of, param
 from fqhma.fuzzy.circle import UnitCircle, sequence_run_codes, tracker_runs
 from fqhma.fuzzy.numbers import quantity_space
 from fqhma.skeleton import TWO_PI
@@ -677,35 +679,43 @@ class QNTClassifier:
         return self.classes_[np.argmax(self.decision_function(X), axis=1)]
 
 
+@dataclass(frozen=True)
+class QNTParams:
+    """The ``qnt.*`` group: the keyword arguments of :func:`build_qnts` beside the circle's (the meanings,
+    units and ranges are in conf/qnt/default.yaml; :func:`build_qnts`'s own defaults are the paper's
+    template with none of our additions)."""
+
+    GROUP: ClassVar[str] = "qnt"
+
+    m: int = param(24, integer(2, unit="frames"))
+    normalization: str = param("shift", one_of(NORMALIZATIONS))
+    translation: str = param("tracked", one_of(TRANSLATIONS))
+    sides: str = param("sorted", one_of(SIDES))
+    lost_frames: str = param("drop", one_of(LOST_FRAMES))
+    velocity: bool = param(True, BOOLEAN)
+    angular_velocity_mode: str = param("mean", one_of(ANGULAR_VELOCITY_MODES))
+    angular_velocity_scale: float = param(0.3, number(0, lo_open=True, unit="rad/frame"))
+    hip_speed_scale: float = param(0.25, number(0, lo_open=True, unit="leg lengths/frame"))
+    velocity_weight: float = param(2.0, number(0))
+    arm_velocity_weight: float | None = param(0.75, number(0).or_null(" (= velocity_weight)"))
+    hip_speed_weight: float = param(4.0, number(0))
+    symmetry_weight: float = param(3.0, number(0))
+    symmetry_joints: tuple = param(("hip", "knee"), names(SYMMETRY_JOINTS, what="joints"))
+    trunk_weight: float = param(3.0, number(0))
+    hip_vertical_weight: float = param(1.5, number(0))
+    hip_vertical_scale: float = param(0.05, number(0, lo_open=True, unit="leg lengths/frame"))
+    arm_weight: float = param(0.5, number(0))
+    asymmetry_weight: float = param(1.0, number(0))
+    asymmetry_joints: tuple = param(("hip", "knee"), names(ASYMMETRY_JOINTS, what="joints"))
+    asymmetry_scale: float = param(1.0, number(0, lo_open=True, unit="rad"))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
 def qnt_params(cfg) -> dict:
     """Validated ``qnt.*`` values as keyword arguments of :func:`fqhma.recognition.qnt.build_qnts`."""
-    from omegaconf import ListConfig
-
-    p = {
-        "m": require(cfg, "qnt.m", lambda v: is_int(v) and v >= 2, "an integer >= 2"),
-        "normalization": require(cfg, "qnt.normalization", lambda v: v in NORMALIZATIONS,
-                                 " | ".join(NORMALIZATIONS)),
-        "translation": require(cfg, "qnt.translation", lambda v: v in TRANSLATIONS, " | ".join(TRANSLATIONS)),
-        "velocity": require(cfg, "qnt.velocity", lambda v: isinstance(v, bool), "true | false"),
-        "sides": require(cfg, "qnt.sides", lambda v: v in SIDES, " | ".join(SIDES)),
-        "lost_frames": require(cfg, "qnt.lost_frames", lambda v: v in LOST_FRAMES, " | ".join(LOST_FRAMES)),
-        "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
-                                         " | ".join(ANGULAR_VELOCITY_MODES)),
-    }
-    for key in ("angular_velocity_scale", "hip_speed_scale", "hip_vertical_scale", "asymmetry_scale"):
-        p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v > 0, "a number > 0"))
-    for key in ("velocity_weight", "hip_speed_weight", "hip_vertical_weight", "symmetry_weight", "trunk_weight",
-                "arm_weight", "asymmetry_weight"):
-        p[key] = float(require(cfg, f"qnt.{key}", lambda v: is_num(v) and v >= 0, "a number >= 0"))
-    arm = require(cfg, "qnt.arm_velocity_weight", lambda v: v is None or (is_num(v) and v >= 0),
-                  "null (= velocity_weight) or a number >= 0")
-    p["arm_velocity_weight"] = None if arm is None else float(arm)
-    for key, allowed in (("symmetry_joints", SYMMETRY_JOINTS), ("asymmetry_joints", ASYMMETRY_JOINTS)):
-        joints = require(cfg, f"qnt.{key}",
-                         lambda v: isinstance(v, (list, tuple, ListConfig)) and len(v) > 0
-                         and all(j in allowed for j in v) and len(set(v)) == len(v),
-                         f"a list of distinct joints of {', '.join(allowed)}")
-        p[key] = tuple(str(j) for j in joints)
+    p = asdict(from_config(QNTParams, cfg, "qnt"))
     if p["hip_vertical_weight"] > 0 and not p["velocity"]:
         logging.getLogger("fqhma").warning("qnt.hip_vertical_weight = %g does nothing with qnt.velocity = false (the vertical speed is "
                     "one of the velocity features)", p["hip_vertical_weight"])

@@ -42,12 +42,14 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field, fields, replace
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
 from fqhma import skeleton as sk
-from fqhma.config import ConfigError, is_int, is_num, require
+from fqhma.config import (BOOLEAN, MAPPING, Spec, build, check_fields, from_config, integer, invalid, is_int, number,
+                          one_of, param)
 from fqhma.tracking import likelihood as lk
 from fqhma.tracking.proposals import ARMS, LEGS, arm_proposals, leg_proposals, root_proposals
 
@@ -70,25 +72,24 @@ ANGLE_CONVENTION = (
 class NoiseParams:
     """Standard deviations of the dynamics' Gaussian noise per frame (pixels, radians)."""
 
-    translation: float = 1.0           # px, on tx and ty
-    angle: float = 0.06                # rad, on limb joints
-    trunk: float = 0.02                # rad, on the trunk angle
-    translation_velocity: float = 0.5  # px/frame, on the translation velocity
-    angle_velocity: float = 0.04       # rad/frame, on the joint velocities
-    wide_fraction: float = 0.0         # fraction of particles whose noise is wide_factor times wider
-    wide_factor: float = 4.0
+    GROUP: ClassVar[str] = "tracking.noise"
+
+    translation: float = param(1.0, number(0, unit="px"))            # on tx and ty
+    angle: float = param(0.06, number(0, unit="rad"))                 # on limb joints
+    trunk: float = param(0.02, number(0, unit="rad"))                 # on the trunk angle
+    translation_velocity: float = param(0.5, number(0, unit="px/frame"))
+    angle_velocity: float = param(0.04, number(0, unit="rad/frame"))
+    wide_fraction: float = param(0.0, number(0, 1))  # fraction of particles whose noise is wide_factor times wider
+    wide_factor: float = param(4.0, number(0))
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"noise scale {f.name} = {v!r} must be finite and >= 0")
-        if self.wide_fraction > 1:
-            raise ValueError(f"noise wide_fraction = {self.wide_fraction!r} must be in [0, 1]")
+        check_fields(self)
 
 
 #: Rules for the frame the filter starts from (:func:`start_frame`).
 STARTS = ("height", "first")
+#: How the body's height is measured (:attr:`InitParams.height`).
+HEIGHTS = ("sequence", "first")
 
 #: Facing of the body in the image: +1 right, -1 left, 0 unknown. Facing right, a knee bends its
 #: shank backwards: ``knee < pi`` and (mirrored) ``knee2 > pi`` (synthetic truth agrees). ``auto``:
@@ -101,50 +102,33 @@ FACINGS = {"auto": None, "pose": "pose", "right": 1, "left": -1, "none": 0}
 class InitParams:
     """Automatic initialisation: body height from the first silhouettes, then a pose search."""
 
-    height_frames: int = 10        # first non-empty frames (height: first; and the initial velocity)
-    height: str = "sequence"       # sequence (head-top to sole over all whole frames) | first (boxes)
-    height_percentile: float = 75.0  # sequence: percentile of the per-frame heights
-    head_width: float = 0.11       # sequence: a row's run narrower than this x its box height is an arm
-    samples: int = 3000            # random poses of the first search round
-    rounds: int = 6                # refinement rounds (shrinking Gaussian around the best poses)
-    keep: int = 60                 # poses kept between rounds
-    sweeps: int = 3                # shape, limb and coordinate sweeps on the best pose
-    grid: int = 24                 # grid values per joint in a sweep (limbs: grid x grid)
-    spread: float = 0.05           # rad (px for translation: times 20): initial particle spread
-    pose: dict | None = None       # manual pose: tx, ty, height (px) and every joint (rad)
-    facing: str = "auto"           # auto (travel, else pose) | pose (search both) | right | left | none
-    facing_travel: float = 0.5     # auto: body heights the silhouette must travel to face that way (and to count as travelling for prior.arm_exclusion_scope and likelihood.thin_scope)
-    shape: bool = True             # also search the body's height and limb/trunk width scales
-    facing_slack: float = 0.1      # rad a knee may bend the wrong way past straight
-    start: str = "height"          # height (of the first height_frames whole frames, the one whose box is nearest the body's height) | first
+    GROUP: ClassVar[str] = "tracking.init"
+
+    height_frames: int = param(10, integer(1, unit="frames"))  # first non-empty frames (height: first; and the initial velocity)
+    height: str = param("sequence", one_of(HEIGHTS))  # sequence (head-top to sole over all whole frames) | first (boxes)
+    height_percentile: float = param(75.0, number(0, 100))  # sequence: percentile of the per-frame heights
+    head_width: float = param(0.11, number(0, 1, hi_open=True))  # sequence: a row's run narrower than this x its box height is an arm
+    samples: int = param(3000, integer(1))  # random poses of the first search round
+    rounds: int = param(6, integer(0))      # refinement rounds (shrinking Gaussian around the best poses)
+    keep: int = param(60, integer(1))       # poses kept between rounds
+    sweeps: int = param(3, integer(0))      # shape, limb and coordinate sweeps on the best pose
+    grid: int = param(24, integer(1))       # grid values per joint in a sweep (limbs: grid x grid)
+    spread: float = param(0.05, number(0, unit="rad; px for translation: times 20"))  # initial particle spread
+    pose: dict | None = param(None, MAPPING.or_null().with_words("null or a mapping {tx, ty, height, <joint>: rad}"))
+    facing: str = param("auto", one_of(FACINGS))  # auto (travel, else pose) | pose (search both) | right | left | none
+    facing_travel: float = param(0.5, number(0, unit="body heights"))  # auto: travel needed to face that way (and to count as travelling for prior.arm_exclusion_scope and likelihood.thin_scope)
+    shape: bool = param(True, BOOLEAN)   # also search the body's height and limb/trunk width scales
+    facing_slack: float = param(0.1, number(0, math.pi, hi_open=True, unit="rad"))  # a knee may bend the wrong way past straight
+    start: str = param("height", one_of(STARTS))  # height (of the first height_frames whole frames, the one whose box is nearest the body's height) | first
 
     def __post_init__(self):
-        for k in ("height_frames", "samples", "keep", "grid"):
-            if not (isinstance(getattr(self, k), (int, np.integer)) and getattr(self, k) >= 1):
-                raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 1")
-        for k in ("rounds", "sweeps"):
-            if not (isinstance(getattr(self, k), (int, np.integer)) and getattr(self, k) >= 0):
-                raise ValueError(f"init.{k} = {getattr(self, k)!r} must be an integer >= 0")
-        if not (np.isfinite(self.spread) and self.spread >= 0):
-            raise ValueError(f"init.spread = {self.spread!r} must be >= 0")
-        if self.height not in ("sequence", "first"):
-            raise ValueError(f"init.height = {self.height!r}: allowed are sequence, first")
-        if not (np.isfinite(self.height_percentile) and 0 <= self.height_percentile <= 100):
-            raise ValueError(f"init.height_percentile = {self.height_percentile!r} must be in [0, 100]")
-        if not (np.isfinite(self.head_width) and 0 <= self.head_width < 1):
-            raise ValueError(f"init.head_width = {self.head_width!r} must be in [0, 1)")
-        if self.facing not in FACINGS:
-            raise ValueError(f"init.facing = {self.facing!r}: allowed are {', '.join(FACINGS)}")
-        if self.start not in STARTS:
-            raise ValueError(f"init.start = {self.start!r}: allowed are {', '.join(STARTS)}")
-        if not (np.isfinite(self.facing_travel) and self.facing_travel >= 0):
-            raise ValueError(f"init.facing_travel = {self.facing_travel!r} must be >= 0 (body heights)")
-        if not (np.isfinite(self.facing_slack) and 0 <= self.facing_slack < np.pi):
-            raise ValueError(f"init.facing_slack = {self.facing_slack!r} must be in [0, pi)")
+        check_fields(self)
 
 
 #: Bodies :attr:`PriorParams.arm_exclusion` applies to.
 ARM_EXCLUSION_SCOPES = ("in_place", "all")
+#: A prior joint's free range: none (null) or an angle in [0, pi].
+_FREE = number(0, math.pi, unit="rad").or_null(" (no prior)")
 
 
 @dataclass(frozen=True)
@@ -154,36 +138,26 @@ class PriorParams:
     range pays ``(excess / scale)^2``. The silhouette alone cannot tell
     a leg folded away behind the body from one overlapping the other leg; this tells it."""
 
-    hip: float | None = 1.05       # rad: free deviation of a thigh from hanging down
-    knee: float | None = 1.9       # rad: free knee flexion
-    shoulder: float | None = None  # rad: free deviation of an upper arm from hanging down
-    elbow: float | None = 2.0      # rad: free elbow flexion
-    scale: float = 0.25            # rad of excess that costs one nat
-    shoulder_tilt: float = 1.0     # nats an upper arm pays pointing along the trunk to the head rather than along it to the hips, (1 - cos)/2
+    GROUP: ClassVar[str] = "tracking.prior"
+
+    hip: float | None = param(1.05, _FREE)       # rad: free deviation of a thigh from hanging down
+    knee: float | None = param(1.9, _FREE)       # rad: free knee flexion
+    shoulder: float | None = param(None, _FREE)  # rad: free deviation of an upper arm from hanging down
+    elbow: float | None = param(2.0, _FREE)      # rad: free elbow flexion
+    scale: float = param(0.25, number(0, lo_open=True, unit="rad"))  # rad of excess that costs one nat
+    shoulder_tilt: float = param(1.0, number(0, unit="nats"))  # an upper arm pointing along the trunk to the head rather than along it to the hips pays this, (1 - cos)/2
     #: nats two raised arms pay lying on one another (:func:`arm_overlap`, 0 apart to 1 one on the
     #: other): two model arms on one silhouette arm explain it as well as one does, while the other
     #: silhouette arm, hanging in front of the trunk, needs no model arm of its own. 0: off
-    arm_exclusion: float = 1.0
+    arm_exclusion: float = param(1.0, number(0, unit="nats"))
     #: which bodies it applies to: ``in_place`` (a silhouette that does not travel ``init.facing_travel``
     #: body heights, :func:`travel_facing`: bend, jack, jump in place, waves; a walk, jog, run, skip, side
     #: step or forward jump is tracked as with the term off) | ``all``. :func:`track_sequence` applies the
     #: scope; a :class:`BodyModel` built directly has the term whenever ``arm_exclusion`` > 0
-    arm_exclusion_scope: str = "in_place"
+    arm_exclusion_scope: str = param("in_place", one_of(ARM_EXCLUSION_SCOPES))
 
     def __post_init__(self):
-        for k in ("hip", "knee", "shoulder", "elbow"):
-            v = getattr(self, k)
-            if v is not None and not (np.isfinite(v) and 0 <= v <= np.pi):
-                raise ValueError(f"tracking.prior.{k} = {v!r} must be null or in [0, pi] rad")
-        if not (np.isfinite(self.shoulder_tilt) and self.shoulder_tilt >= 0):
-            raise ValueError(f"tracking.prior.shoulder_tilt = {self.shoulder_tilt!r} must be >= 0 (nats)")
-        if not (np.isfinite(self.scale) and self.scale > 0):
-            raise ValueError(f"tracking.prior.scale = {self.scale!r} must be > 0 rad")
-        if not (np.isfinite(self.arm_exclusion) and self.arm_exclusion >= 0):
-            raise ValueError(f"tracking.prior.arm_exclusion = {self.arm_exclusion!r} must be >= 0 (nats)")
-        if self.arm_exclusion_scope not in ARM_EXCLUSION_SCOPES:
-            raise ValueError(f"tracking.prior.arm_exclusion_scope = {self.arm_exclusion_scope!r}: allowed are "
-                             f"{', '.join(ARM_EXCLUSION_SCOPES)}")
+        check_fields(self)
 
 
 #: The angle each prior joint's deviation is measured from: hanging down / straight.
@@ -210,77 +184,54 @@ ESTIMATES = ("mean", "map")
 class TrackerParams:
     """Everything :func:`track_sequence` needs (see conf/tracking/default.yaml for the meanings)."""
 
-    particles: int = 400
-    skeleton: str = "full"
-    noise: NoiseParams = field(default_factory=NoiseParams)
-    damping: float = 0.8             # joint velocity kept per frame (1 = constant velocity)
-    likelihood: lk.LikelihoodParams = field(default_factory=lk.LikelihoodParams)
-    init: InitParams = field(default_factory=InitParams)
-    limits: dict | None = None       # joint -> (lo, hi) radians, overriding fqhma.skeleton's
-    shoulder_stop: str = "level"     # where an upper arm's range ends: level (out on one side) | up (past the head)
-    smooth_wrap: str = "shoulders"   # shoulders (the shoulders unwrapped first) | plain (every angle a plain number)
-    prior: PriorParams = field(default_factory=PriorParams)
-    min_area: int = 20               # px: smaller silhouettes count as empty
-    lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
-    reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
-    resample_threshold: float = 1.0  # resample when ESS < threshold * particles
-    estimate: str = "map"            # map (best particle) | mean (weighted)
-    refine: int = 4                  # local sweeps on the best particle per frame (0 = off)
-    refine_by: str = "limb"          # limb (a limb's two joints on a grid) | coordinate (one at a time)
-    partitioned: bool = False        # partitioned sampling: torso, then each limb, one at a time
-    layers: int = 1                  # annealing layers per frame (1 = plain condensation)
-    layer_noise: float = 0.5         # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
-    smooth: int = 7                  # Savitzky-Golay window (frames, odd) over the estimates (0 = off)
-    smooth_order: int = 2            # its polynomial order (< smooth)
-    arm_proposals: bool = True       # arms moved onto the silhouette's uncovered arms (fqhma.tracking.proposals)
-    leg_proposals: bool = True       # a leg moved onto the silhouette's uncovered foot (fqhma.tracking.proposals)
-    root_proposals: bool = True      # hip moved / trunk turned with the limbs held (fqhma.tracking.proposals)
+    GROUP: ClassVar[str] = "tracking"
+
+    particles: int = param(400, integer(1))
+    skeleton: str = param("full", one_of(sk.SKELETONS))
+    noise: NoiseParams = param(factory=NoiseParams)
+    damping: float = param(0.8, number(0, 1))       # joint velocity kept per frame (1 = constant velocity)
+    likelihood: lk.LikelihoodParams = param(factory=lk.LikelihoodParams)
+    init: InitParams = param(factory=InitParams)
+    limits: dict | None = param(None, MAPPING.or_null().with_words("null or a mapping {joint: [lo, hi]} (rad)"))
+    shoulder_stop: str = param("level", one_of(SHOULDER_STOPS))  # where an upper arm's range ends: level (out on one side) | up (past the head)
+    smooth_wrap: str = param("shoulders", one_of(SMOOTH_WRAPS))  # shoulders (the shoulders unwrapped first) | plain (every angle a plain number)
+    prior: PriorParams = param(factory=PriorParams)
+    min_area: int = param(20, integer(0, unit="px"))             # smaller silhouettes count as empty
+    lost_iou: float = param(0.2, number(0, 1))                   # best particle's IoU below this flags the frame lost
+    reinit_after: int = param(5, integer(1, unit="frames"))      # lost frames with a silhouette after which the search reruns
+    resample_threshold: float = param(1.0, number(0, 1))         # resample when ESS < threshold * particles
+    estimate: str = param("map", one_of(ESTIMATES))              # map (best particle) | mean (weighted)
+    refine: int = param(4, integer(0))                           # local sweeps on the best particle per frame (0 = off)
+    refine_by: str = param("limb", one_of(REFINE_BYS))           # limb (a limb's two joints on a grid) | coordinate (one at a time)
+    partitioned: bool = param(False, BOOLEAN)                    # partitioned sampling: torso, then each limb, one at a time
+    layers: int = param(1, integer(1))                           # annealing layers per frame (1 = plain condensation)
+    layer_noise: float = param(0.5, number(0, 1))                # noise of layer l+1 = layer_noise^(l+1) x the dynamics' noise
+    smooth: int = param(7, Spec(lambda v: is_int(v) and v >= 0 and (v == 0 or v % 2 == 1),
+                                "0 (off) or an odd integer >= 1 (frames)"))  # Savitzky-Golay window over the estimates
+    smooth_order: int = param(2, integer(0))                     # its polynomial order (< smooth)
+    arm_proposals: bool = param(True, BOOLEAN)   # arms moved onto the silhouette's uncovered arms (fqhma.tracking.proposals)
+    leg_proposals: bool = param(True, BOOLEAN)   # a leg moved onto the silhouette's uncovered foot (fqhma.tracking.proposals)
+    root_proposals: bool = param(True, BOOLEAN)  # hip moved / trunk turned with the limbs held (fqhma.tracking.proposals)
 
     def __post_init__(self):
-        if not (isinstance(self.particles, (int, np.integer)) and self.particles >= 1):
-            raise ValueError(f"particles = {self.particles!r} must be an integer >= 1")
-        sk.get_skeleton(self.skeleton)
-        if self.refine_by not in REFINE_BYS:
-            raise ValueError(f"refine_by = {self.refine_by!r}: allowed are {', '.join(REFINE_BYS)}")
-        if self.estimate not in ESTIMATES:
-            raise ValueError(f"estimate = {self.estimate!r}: allowed are {', '.join(ESTIMATES)}")
-        if not (0.0 <= self.damping <= 1.0):
-            raise ValueError(f"damping = {self.damping!r} must be in [0, 1]")
-        if not (isinstance(self.refine, (int, np.integer)) and self.refine >= 0):
-            raise ValueError(f"refine = {self.refine!r} must be an integer >= 0")
-        if not (isinstance(self.smooth, (int, np.integer)) and self.smooth >= 0
-                and (self.smooth == 0 or self.smooth % 2 == 1)):
-            raise ValueError(f"smooth = {self.smooth!r} must be 0 (off) or an odd integer window >= 3")
-        if self.smooth and not (isinstance(self.smooth_order, (int, np.integer))
-                                and 0 <= self.smooth_order < self.smooth):
-            raise ValueError(f"smooth_order = {self.smooth_order!r} must be an integer in [0, smooth)")
-        for name in ("arm_proposals", "leg_proposals", "root_proposals"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ValueError(f"{name} = {getattr(self, name)!r} must be true or false")
-        if self.smooth_wrap not in SMOOTH_WRAPS:
-            raise ValueError(f"smooth_wrap = {self.smooth_wrap!r}: allowed are {', '.join(SMOOTH_WRAPS)}")
-        if self.shoulder_stop not in SHOULDER_STOPS:
-            raise ValueError(f"shoulder_stop = {self.shoulder_stop!r}: allowed are {', '.join(SHOULDER_STOPS)}")
-        if not (0.0 <= self.resample_threshold <= 1.0):
-            raise ValueError(f"resample_threshold = {self.resample_threshold!r} must be in [0, 1]")
+        check_fields(self)
+        if self.smooth and self.smooth_order >= self.smooth:
+            raise invalid("tracking.smooth_order", self.smooth_order, f"an integer in [0, smooth = {self.smooth})")
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrackerParams":
-        """Build from a plain (config) dict; unknown keys are an error naming them."""
-        d = dict(d)
-        sub = {"noise": NoiseParams, "likelihood": lk.LikelihoodParams, "init": InitParams,
-               "prior": PriorParams}
-        for k, typ in sub.items():
-            if k in d:
-                v = dict(d[k] or {})
-                bad = set(v) - {f.name for f in fields(typ)}
-                if bad:
-                    raise ValueError(f"unknown tracking.{k} keys {sorted(bad)}")
-                d[k] = typ(**v)
-        bad = set(d) - {f.name for f in fields(cls)}
-        if bad:
-            raise ValueError(f"unknown tracking keys {sorted(bad)}")
-        return cls(**d)
+        """Build from a plain (config) dict of ``tracking.*`` keys but seed, runs, n_jobs; absent keys
+        take their defaults, unknown keys are an error naming them."""
+        return build(cls, dict(d), "tracking", partial=True)
+
+
+@dataclass(frozen=True)
+class TrackingConfig(TrackerParams):
+    """The whole ``tracking.*`` group: the tracker's parameters, and how its runs are seeded and spread."""
+
+    seed: int = param(0, integer())     # root seed; each run's is derived from it and the sequence id
+    runs: int = param(3, integer(1))    # tracker runs per sequence, each with its own seed
+    n_jobs: int = param(2, integer(1))  # sequences tracked in parallel (results identical for any value)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1386,72 +1337,10 @@ def tracks_schema(skeleton_name: str):
 
 
 def tracking_params(cfg) -> dict:
-    """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.filter.TrackerParams`."""
+    """Validated ``tracking.*``: ``{"params": plain dict for TrackerParams.from_dict, "seed", "n_jobs", "runs"}``."""
     from omegaconf import OmegaConf
 
-    from fqhma.tracking.likelihood import THIN_SCOPES
-
-    require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
-    require(cfg, "tracking.seed", is_int, "an integer")
-    require(cfg, "tracking.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
-    require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
-    for k in ("translation", "angle", "trunk", "translation_velocity", "angle_velocity"):
-        require(cfg, f"tracking.noise.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
-    require(cfg, "tracking.noise.wide_fraction", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
-    require(cfg, "tracking.noise.wide_factor", lambda v: is_num(v) and v >= 0, "a number >= 0")
-    require(cfg, "tracking.damping", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
-    for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
-        require(cfg, f"tracking.likelihood.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
-    require(cfg, "tracking.likelihood.thin_scope", lambda v: v in THIN_SCOPES, " | ".join(THIN_SCOPES))
-    require(cfg, "tracking.likelihood.edge_clip", lambda v: is_num(v) and 0 < v <= 1000, "a number in (0, 1000] (px)")
-    for k in ("height_frames", "samples", "keep", "grid"):
-        require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 1, "an integer >= 1")
-    for k in ("rounds", "sweeps"):
-        require(cfg, f"tracking.init.{k}", lambda v: is_int(v) and v >= 0, "an integer >= 0")
-    require(cfg, "tracking.init.spread", lambda v: is_num(v) and v >= 0, "a number >= 0")
-    require(cfg, "tracking.init.pose", lambda v: v is None or hasattr(v, "keys"),
-            "null or a mapping {tx, ty, height, <joint>: rad}")
-    require(cfg, "tracking.init.facing", lambda v: v in FACINGS, " | ".join(FACINGS))
-    require(cfg, "tracking.init.start", lambda v: v in STARTS, " | ".join(STARTS))
-    require(cfg, "tracking.init.facing_travel", lambda v: is_num(v) and v >= 0, "a number >= 0 (body heights)")
-    require(cfg, "tracking.init.facing_slack", lambda v: is_num(v) and 0 <= v < 3.14159,
-            "a number in [0, pi) (rad)")
-    require(cfg, "tracking.init.shape", lambda v: isinstance(v, bool), "true | false")
-    require(cfg, "tracking.init.height", lambda v: v in ("sequence", "first"), "sequence | first")
-    require(cfg, "tracking.init.height_percentile", lambda v: is_num(v) and 0 <= v <= 100, "a number in [0, 100]")
-    require(cfg, "tracking.init.head_width", lambda v: is_num(v) and 0 <= v < 1, "a number in [0, 1)")
-    require(cfg, "tracking.refine", lambda v: is_int(v) and v >= 0, "an integer >= 0")
-    require(cfg, "tracking.refine_by", lambda v: v in REFINE_BYS, " | ".join(REFINE_BYS))
-    require(cfg, "tracking.partitioned", lambda v: isinstance(v, bool), "true | false")
-    require(cfg, "tracking.layers", lambda v: is_int(v) and v >= 1, "an integer >= 1")
-    require(cfg, "tracking.layer_noise", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
-    require(cfg, "tracking.limits", lambda v: v is None or hasattr(v, "keys"),
-            "null or a mapping {joint: [lo, hi]}")
-    require(cfg, "tracking.shoulder_stop", lambda v: v in SHOULDER_STOPS, " | ".join(SHOULDER_STOPS))
-    require(cfg, "tracking.smooth_wrap", lambda v: v in SMOOTH_WRAPS, " | ".join(SMOOTH_WRAPS))
-    for k in ("hip", "knee", "shoulder", "elbow"):
-        require(cfg, f"tracking.prior.{k}", lambda v: v is None or (is_num(v) and 0 <= v <= math.pi),
-                "null or a number in [0, pi] (rad)")
-    require(cfg, "tracking.prior.shoulder_tilt", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
-    require(cfg, "tracking.prior.arm_exclusion", lambda v: is_num(v) and v >= 0, "a number >= 0 (nats)")
-    require(cfg, "tracking.prior.arm_exclusion_scope", lambda v: v in ARM_EXCLUSION_SCOPES,
-            " | ".join(ARM_EXCLUSION_SCOPES))
-    require(cfg, "tracking.prior.scale", lambda v: is_num(v) and v > 0, "a number > 0 (rad)")
-    require(cfg, "tracking.min_area", lambda v: is_int(v) and v >= 0, "an integer >= 0 (px)")
-    require(cfg, "tracking.lost_iou", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
-    require(cfg, "tracking.reinit_after", lambda v: is_int(v) and v >= 1, "an integer >= 1")
-    require(cfg, "tracking.resample_threshold", lambda v: is_num(v) and 0 <= v <= 1, "a number in [0, 1]")
-    require(cfg, "tracking.smooth", lambda v: is_int(v) and v >= 0 and (v == 0 or v % 2 == 1),
-            "0 (off) or an odd integer >= 3 (frames)")
-    for k in ("arm_proposals", "leg_proposals", "root_proposals"):
-        require(cfg, f"tracking.{k}", lambda v: isinstance(v, bool), "true or false")
-    require(cfg, "tracking.smooth_order", lambda v: is_int(v) and v >= 0, "an integer >= 0 (< smooth)")
-    require(cfg, "tracking.estimate", lambda v: v in ESTIMATES, " | ".join(ESTIMATES))
-    require(cfg, "tracking.runs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    from_config(TrackingConfig, cfg, "tracking")  # every check, before any work
     d = OmegaConf.to_container(cfg.tracking, resolve=True)
     seed, n_jobs, runs = d.pop("seed"), d.pop("n_jobs"), d.pop("runs")
-    try:
-        TrackerParams.from_dict(d)  # every remaining check, before any work
-    except (TypeError, ValueError) as e:
-        raise ConfigError(f"tracking: {e}") from None
     return {"params": d, "seed": seed, "n_jobs": n_jobs, "runs": runs}

@@ -41,6 +41,7 @@ full-image masks: the speed baseline of benchmarks/bench_tracking.py.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import cv2
 import numba as nb
@@ -50,6 +51,7 @@ from numba.extending import intrinsic
 from scipy import ndimage
 
 from fqhma import skeleton as sk
+from fqhma.config import check_fields, number, one_of, param
 
 #: Statistic columns returned by :func:`render_stats`.
 STATS = ("area", "inter", "outline_n", "outline_dist", "inter_thin")
@@ -64,32 +66,27 @@ THIN_SCOPES = ("in_place", "all")
 class LikelihoodParams:
     """Weights of the likelihood terms (dimensionless), edge clip (pixels) and sharpness ``beta``."""
 
-    beta: float = 25.0
-    w_bg: float = 1.0
-    w_fg: float = 1.0
-    w_edge: float = 0.5
-    edge_clip: float = 8.0
+    GROUP: ClassVar[str] = "tracking.likelihood"
+
+    beta: float = param(25.0, number(0))
+    w_bg: float = param(1.0, number(0))
+    w_fg: float = param(1.0, number(0))
+    w_edge: float = param(0.5, number(0))
+    edge_clip: float = param(8.0, number(0, MAX_EDGE_CLIP, lo_open=True, unit="px"))
     #: Drawn widths are ``segment_widths(height, width_scale)``.
-    width_scale: float = 1.0
+    width_scale: float = param(1.0, number(0))
     #: Weight of the silhouette's thin parts left uncovered (their pixels, over the silhouette's):
     #: a thin part's pixel counts ``1 + w_thin / w_fg`` times a core pixel in ``fg_uncovered``.
-    w_thin: float = 1.0
+    w_thin: float = param(1.0, number(0))
     #: Radius of the disc whose opening of the silhouette is its core (a fraction of the body's
     #: height; :func:`thin_parts`): what the disc does not reach is thin.
-    thin_radius: float = 0.03
+    thin_radius: float = param(0.03, number(0, unit="body heights"))
     #: Bodies the tracker weighs thin parts for (:data:`THIN_SCOPES`; it sets ``w_thin`` to 0 for the
     #: others): ``in_place``, a silhouette that does not travel (fqhma.tracking.filter.travel_facing), or ``all``.
-    thin_scope: str = "in_place"
+    thin_scope: str = param("in_place", one_of(THIN_SCOPES))
 
     def __post_init__(self):
-        for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):
-            if not (np.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
-                raise ValueError(f"likelihood parameter {k} = {getattr(self, k)!r} must be finite and >= 0")
-        if self.thin_scope not in THIN_SCOPES:
-            raise ValueError(f"likelihood parameter thin_scope = {self.thin_scope!r} must be one of "
-                             f"{', '.join(THIN_SCOPES)}")
-        if not 0 < self.edge_clip <= MAX_EDGE_CLIP:
-            raise ValueError(f"likelihood parameter edge_clip = {self.edge_clip!r} must be in (0, {MAX_EDGE_CLIP:g}] (pixels)")
+        check_fields(self)
 
 
 @dataclass(frozen=True)

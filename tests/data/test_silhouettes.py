@@ -208,11 +208,11 @@ def test_stationary_person_needs_donors():
 
 
 def test_params_validation():
-    SubtractionParams().validate()
-    for bad in [dict(low=0), dict(high=1.0), dict(illumination_window=4), dict(shadow_min=0.99)]:
-        with pytest.raises(ValueError, match=list(bad)[0]):
-            SubtractionParams(**bad).validate()
-    assert SubtractionParams.from_dict({"low": 5.0, "source": "video"}).low == 5.0
+    SubtractionParams()
+    for bad, key in [(dict(low=0), "low"), (dict(high=1.0), "high"), (dict(illumination_window=4), "illumination_window"),
+                     (dict(shadow_min=0.99), "shadow_max")]:
+        with pytest.raises(ValueError, match=f"extract.{key}"):
+            SubtractionParams(**bad)
 
 
 # -- real data ------------------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ from fqhma.fuzzy.circle import (UnitCircle, circular_state_distance, joint_range
 
 
 def test_orientation_states_follow_the_crossings_in_degrees():
-    c = UnitCircle()
+    c = UnitCircle(orientation_offset=0.0)
     deg = np.array([0.0, 20.0, 21.0, 50.0, 179.9, 180.1, 339.0, 339.5, 359.99])
     st, mu, v = c.quantize_orientation(np.radians(deg))
     assert list(st) == [1, 1, 2, 3, 8, 9, 15, 16, 16]
@@ -37,7 +37,7 @@ def test_state_disagreement_against_a_counting_oracle():
     rng = np.random.default_rng(0)
     truth = rng.uniform(0, 2 * np.pi, (500, 3))
     tracked = truth + rng.normal(0, 0.1, truth.shape)
-    got = state_disagreement(truth, tracked)  # the default circle: offset 0
+    got = state_disagreement(truth, tracked, UnitCircle(orientation_offset=0.0))
     edges = np.radians([20.84, 43.58, 66.32, 89.05, 111.79, 134.53, 157.26, 180.00, 202.74, 225.47,
                         248.21, 270.95, 293.68, 316.42, 339.16])
 
@@ -59,7 +59,7 @@ def test_quantization_accuracy_table_ii():
                           **{j: rng.uniform(1.0, 5.0, n) for j in joints}})
     tracks = truth.copy()
     tracks["knee"] = tracks["knee"] + 0.05
-    res = quantization_accuracy(truth, tracks.sample(frac=1, random_state=0), "half", UnitCircle())
+    res = quantization_accuracy(truth, tracks.sample(frac=1, random_state=0), "half", UnitCircle(orientation_offset=0.0))
     assert res["hip"]["mae_deg"] == pytest.approx(0) and res["hip"]["state_disagreement_pct"] == 0
     assert res["knee"]["mae_deg"] == pytest.approx(np.degrees(0.05))
     assert res["knee"]["mae_pct_range"] == pytest.approx(100 * 0.05 / joint_ranges("half")["knee"])
@@ -67,13 +67,13 @@ def test_quantization_accuracy_table_ii():
 
 
 def test_quantization_table_i():
-    rows = quantization_table(np.radians([40, 65, 18, 120]), UnitCircle())
+    rows = quantization_table(np.radians([40, 65, 18, 120]), UnitCircle(orientation_offset=0.0))
     assert [r["state"] for r in rows] == [2, 3, 1, 6]
     assert rows[0]["degrees"] == pytest.approx(40)
 
 
 def test_orientation_offset_centres_a_state_on_pi():
-    c0, c5 = UnitCircle(), UnitCircle(orientation_offset=0.5)
+    c0, c5 = UnitCircle(orientation_offset=0.0), UnitCircle(orientation_offset=0.5)
     qs = c5.orientation
     assert c0.normalize_orientation(np.pi) == pytest.approx(qs.crossings()[7])  # a crossing at pi
     st, mu, v = c5.quantize_orientation(np.pi)

@@ -109,7 +109,7 @@ def test_fuzzy_kinematics_of_crisp_angles_is_the_crisp_result():
     L = sk.segment_lengths(np.full(20, 100.0))
     fz = fuzzy_forward({j: FuzzyNumber.crisp(v) for j, v in ang.items()}, L, "full")
     crisp = sk.forward(ang, L)
-    circ = UnitCircle()
+    circ = UnitCircle(orientation_offset=0.0)
     for lm, res in fz.items():
         tot = chain_length("arm" if lm in ("S", "E", "W", "E2", "W2") else "leg", L)
         assert np.allclose(res["x"].a, crisp[lm][:, 0] / tot) and np.allclose(res["x"].b, res["x"].a)

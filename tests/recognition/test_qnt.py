@@ -250,11 +250,11 @@ def test_kinematic_translation_states():
     # S and K are one segment from the hip: a fixed distance whatever the angles
     leg = PROPORTIONS["thigh"] + PROPORTIONS["shank"]
     arm = PROPORTIONS["trunk"] + PROPORTIONS["upper_arm"] + PROPORTIONS["forearm"]
-    tq = UnitCircle().translation
+    tq = UnitCircle(orientation_offset=0.0).translation
     assert np.all(t["K"] == tq.state(PROPORTIONS["thigh"] / leg))
     assert np.all(t["S"] == tq.state(PROPORTIONS["trunk"] / arm))
     # a straight leg (knee state holding pi) puts the ankle at the full chain length: the last state
-    straight = dict(ost, knee=np.full((4, 24), UnitCircle().orientation.state(0.5 - 1e-6)))
+    straight = dict(ost, knee=np.full((4, 24), UnitCircle(orientation_offset=0.0).orientation.state(0.5 - 1e-6)))
     assert np.all(kinematic_translation_states(straight, ["A"], 16, 12, 5.0)["A"] >= 11)
 
 

@@ -222,7 +222,7 @@ def test_states_velocity_and_hip_speed_columns(workdir):
     from fqhma.fuzzy.circle import quantize_track
 
     tracks = make_tracks(n_per_class=1, noise=0.0)
-    st = quantize_track(tracks, "full", UnitCircle()).to_pandas()
+    st = quantize_track(tracks, "full", UnitCircle(orientation_offset=0.0)).to_pandas()
     one = tracks[tracks.sequence_id == "run_00"].sort_values("frame")
     s1 = st[(st.sequence_id == "run_00") & (st.part == "knee")].sort_values("frame")
     expect = np.gradient(np.unwrap(one["knee"].to_numpy()))
@@ -245,7 +245,7 @@ def test_tracker_runs_stay_apart():
     two = pd.concat([one.assign(run=0), other.assign(run=1, sequence_id=other["sequence_id"].str[1:])],
                     ignore_index=True)
     two = two[two["sequence_id"].isin(set(one["sequence_id"]))].sample(frac=1.0, random_state=0)  # any row order
-    circle = UnitCircle()
+    circle = UnitCircle(orientation_offset=0.0)
     kw = dict(r=circle.r, s=circle.s, kappa0=circle.kappa0, orientation_offset=circle.orientation_offset)
     st2 = quantize_track(two, "full", circle).to_pandas()
     assert sorted(st2["run"].unique()) == [0, 1]

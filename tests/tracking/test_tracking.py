@@ -243,7 +243,7 @@ def test_params_validation():
         tr.PriorParams(knee=4.0)
     with pytest.raises(ValueError, match="prior.scale"):
         tr.PriorParams(scale=0.0)
-    with pytest.raises(ValueError, match="unknown tracking.prior keys"):
+    with pytest.raises(ValueError, match=r"tracking\.prior\.ankle. is unknown: the keys of tracking\.prior are hip, knee"):
         tr.TrackerParams.from_dict({"prior": {"ankle": 1.0}})
     p = tr.TrackerParams.from_dict({"particles": 5, "noise": {"angle": 0.2}, "init": {"samples": 9}})
     assert p.noise.angle == 0.2 and p.init.samples == 9
