@@ -1,10 +1,46 @@
 # The pipeline. Each stage depends on exactly the code it runs and the parameter keys it reads, so a
 # change to circle.* reruns quantize and what follows, tracking.* reruns track and what follows, and
 # eval.* reruns evaluation only. Compose params.yaml from conf/ with `python -m stages.compose`.
+# `check` comes first: it refuses a bad params.yaml before DVC deletes any other stage's outputs, and
+# its output has the same bytes for every valid configuration (stages/check.py says why).
 stages:
+  check:
+    cmd: python -m stages.check
+    deps:
+      - stages/check.py
+      - stages/_common.py
+      - fqhma/checks.py
+      - fqhma/config.py
+      - fqhma/data/datasets.py
+      - fqhma/data/render.py
+      - fqhma/data/silhouettes.py
+      - fqhma/data/synthetic.py
+      - fqhma/data/video.py
+      - fqhma/evaluation/protocol.py
+      - fqhma/fuzzy
+      - fqhma/recognition/qnt.py
+      - fqhma/recognition/baselines/__init__.py
+      - fqhma/skeleton.py
+      - fqhma/tracking/filter.py
+      - fqhma/tracking/likelihood.py
+      - fqhma/tracking/proposals.py
+      - fqhma/io.py
+    params:
+      - dataset
+      - synthetic
+      - extract
+      - tracking
+      - circle
+      - qnt
+      - eval
+    outs:
+      - reports/checked.txt:
+          cache: false
+
   synthesize:
     cmd: python -m stages.synthesize
     deps:
+      - reports/checked.txt
       - stages/synthesize.py
       - stages/_common.py
       - fqhma/config.py
@@ -21,9 +57,11 @@ stages:
   download:
     cmd: python -m stages.download
     deps:
+      - reports/checked.txt
       - stages/download.py
       - stages/_common.py
       - fqhma/config.py
+      - fqhma/data/datasets.py
       - fqhma/data/download.py
       - fqhma/io.py
     params:
@@ -38,6 +76,7 @@ stages:
   extract:
     cmd: python -m stages.extract
     deps:
+      - reports/checked.txt
       - ${dataset.root}
       - reports/download.json
       - stages/extract.py
@@ -57,6 +96,7 @@ stages:
       - dataset.scenarios
       - dataset.default_scenario
       - dataset.sequences_file
+      - dataset.whole_clips
       - dataset.activity_names
       - extract
     outs:
@@ -68,6 +108,7 @@ stages:
   track:
     cmd: python -m stages.track
     deps:
+      - reports/checked.txt
       - data/silhouettes
       - stages/track.py
       - stages/_common.py
@@ -113,6 +154,7 @@ stages:
   quantize:
     cmd: python -m stages.quantize
     deps:
+      - reports/checked.txt
       - data/tracks.parquet
       - stages/quantize.py
       - stages/_common.py
@@ -130,6 +172,7 @@ stages:
   qnt:
     cmd: python -m stages.qnt
     deps:
+      - reports/checked.txt
       - data/states.parquet
       - stages/qnt.py
       - stages/_common.py
@@ -149,6 +192,7 @@ stages:
     do:
       cmd: python -m stages.evaluate ${key}
       deps:
+        - reports/checked.txt
         - data/qnt.parquet
         - data/tracks.parquet
         - data/silhouettes
@@ -187,6 +231,7 @@ stages:
   accuracy:
     cmd: python -m stages.accuracy
     deps:
+      - reports/checked.txt
       - ${dataset.root}
       - data/tracks.parquet
       - stages/accuracy.py
@@ -212,11 +257,13 @@ stages:
   report:
     cmd: python -m stages.report
     deps:
+      - reports/checked.txt
       - metrics
       - plots
       - stages/report.py
       - stages/_common.py
       - fqhma/config.py
+      - fqhma/data/datasets.py
       - fqhma/evaluation/report.py
       - fqhma/evaluation/paper.py
       - fqhma/evaluation/plots.py

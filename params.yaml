@@ -7,6 +7,7 @@ dataset:
   scenarios: null
   default_scenario: null
   sequences_file: null
+  whole_clips: false
   activity_names: null
   parts: null
   download: null
@@ -189,7 +190,7 @@ qnt:
   sides: sorted
   lost_frames: drop
   velocity: true
-  angular_velocity: mean
+  angular_velocity_mode: mean
   angular_velocity_scale: 0.3
   hip_speed_scale: 0.25
   velocity_weight: 2.0
@@ -223,9 +224,9 @@ eval:
   - mhi
   n_jobs: 2
   hmm:
-    states: 4
+    n_states: 4
     codebook_size: 64
-    iterations: 20
+    n_iter: 20
     tol: 0.01
     pseudocount: 0.1
     lost_frames: drop

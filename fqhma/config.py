@@ -234,9 +234,29 @@ def as_mapping(obj) -> dict:
     for f in fields(obj):
         if not f.init:
             continue
-        v = getattr(obj, f.name)
-        out[f.name] = as_mapping(v) if is_dataclass(v) else (list(v) if isinstance(v, tuple) else v)
+        out[f.name] = _plain_value(getattr(obj, f.name))
     return out
+
+
+def _plain_value(v):
+    if is_dataclass(v):
+        return as_mapping(v)
+    if isinstance(v, dict):
+        return {k: _plain_value(e) for k, e in v.items()}
+    return list(v) if isinstance(v, tuple) else v
+
+
+def spec_of(cls, name: str) -> Spec:
+    """The :class:`Spec` of the field ``name`` of the parameter dataclass ``cls``."""
+    return next(f.metadata["spec"] for f in fields(cls) if f.name == name)
+
+
+def checked(cfg, key: str, spec: Spec):
+    """``cfg[key]`` (dotted) as plain Python after its :class:`Spec` (that of the field that owns the key)."""
+    v = select(cfg, key)
+    if not spec(v):
+        raise invalid(key, v, spec.allowed)
+    return v
 
 
 def require(cfg, key: str, check, allowed: str):

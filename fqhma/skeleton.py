@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fqhma.config import one_of
+
 TWO_PI = 2.0 * np.pi
 
 #: Segment lengths as fractions of body height (Drillis & Contini anthropometry, as tabulated by
@@ -124,6 +126,10 @@ SKELETONS = {
         (_ARM, _LEG, _ARM2, _LEG2), _limits(_FULL_J),
     ),
 }
+
+
+#: The allowed values of ``tracking.skeleton``.
+SKELETON = one_of(SKELETONS)
 
 
 def get_skeleton(name: str) -> Skeleton:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from stages._common import is_int, log, main, require
+from stages._common import log, main
 
 TRACKS = Path("data/tracks.parquet")
 METRICS = Path("metrics")
@@ -21,10 +21,13 @@ METRICS = Path("metrics")
 def run(cfg) -> None:
     from fqhma.fuzzy.circle import circle_params
 
+    from fqhma.config import TEXT, checked, select
+    from fqhma.skeleton import SKELETON
+
     circle = circle_params(cfg)
-    skeleton = require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
-    particles = require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
-    root = Path(require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a path"))
+    skeleton = checked(cfg, "tracking.skeleton", SKELETON)
+    particles = select(cfg, "tracking.particles")  # (recorded only; checked by the check stage)
+    root = Path(checked(cfg, "dataset.root", TEXT))
 
     import numpy as np
     import pyarrow.parquet as pq

@@ -21,57 +21,36 @@ from pathlib import Path
 
 import numpy as np
 
-from stages._common import ConfigError, is_int, is_num, log, main, progress, require
+from stages._common import ConfigError, log, main, progress
 
-METHODS = ("qnt", "hmm", "fhmm", "mhi")
+from fqhma.evaluation.protocol import METHODS  # noqa: E402,F401 (the order of the methods)
 DATA = Path("data")
 
 
 def _validate(cfg, set_name):
-    sets = require(cfg, "dataset.sets", lambda v: len(v) >= 1, "a mapping of protocol sets")
+    """``eval.*`` and the set ``dataset.sets.<set_name>``, checked (fqhma.evaluation.protocol's dataclasses)."""
+    from fqhma.config import build, from_config, select
+    from fqhma.evaluation.protocol import EvalParams, SetParams
+
+    sets = select(cfg, "dataset.sets")
+    if not isinstance(sets, dict) or not sets:
+        raise ConfigError(f"config key 'dataset.sets' = {sets!r} is invalid: allowed a mapping of protocol sets")
     if set_name is None or set_name not in sets:
         raise ConfigError(f"protocol set {set_name!r} is not a key of dataset.sets: allowed {sorted(sets)}")
-    k = f"dataset.sets.{set_name}"
-    v = {
-        "activities": list(require(cfg, f"{k}.activities", lambda a: len(a) >= 2 and all(isinstance(x, str) for x in a),
-                                   "a list of at least 2 activity names")),
-        "train_env": list(require(cfg, f"{k}.train_environments", lambda a: len(a) >= 1, "a non-empty list")),
-        "test_env": list(require(cfg, f"{k}.test_environments", lambda a: len(a) >= 1, "a non-empty list")),
-        "seed": require(cfg, "eval.seed", lambda x: is_int(x) and x >= 0, "an integer >= 0"),
-        "permutations": require(cfg, "eval.permutations", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
-        "train_fraction": require(cfg, "eval.train_fraction", lambda x: is_num(x) and 0 < x <= 1, "a number in (0, 1]"),
-        "train_fractions": list(require(cfg, "eval.train_fractions",
-                                        lambda a: all(is_num(x) and 0 < x <= 1 for x in a), "a list of numbers in (0, 1]")),
-        "methods": list(require(cfg, "eval.methods", lambda a: len(a) >= 1 and len(set(a)) == len(a)
-                                and all(m in METHODS for m in a), f"a non-empty list of distinct methods from {list(METHODS)}")),
-        "n_jobs": require(cfg, "eval.n_jobs", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
-    }
+    st = build(SetParams, sets[set_name], f"dataset.sets.{set_name}")
+    e = from_config(EvalParams, cfg, "eval")
+    v = {"activities": list(st.activities), "train_env": list(st.train_environments),
+         "test_env": list(st.test_environments), "seed": e.seed, "permutations": e.permutations,
+         "train_fraction": e.train_fraction, "train_fractions": list(e.train_fractions), "methods": list(e.methods),
+         "n_jobs": e.n_jobs}
     if any(m in v["methods"] for m in ("hmm", "fhmm")):
-        v["hmm"] = {
-            "n_states": require(cfg, "eval.hmm.states", lambda x: is_int(x) and x >= 2, "an integer >= 2"),
-            "codebook_size": require(cfg, "eval.hmm.codebook_size", lambda x: is_int(x) and x >= 2, "an integer >= 2"),
-            "n_iter": require(cfg, "eval.hmm.iterations", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
-            "tol": require(cfg, "eval.hmm.tol", lambda x: is_num(x) and x >= 0, "a number >= 0"),
-            "pseudocount": require(cfg, "eval.hmm.pseudocount", lambda x: is_num(x) and x > 0, "a number > 0"),
-            "seed": v["seed"],
-        }
-        from fqhma.recognition.qnt import LOST_FRAMES
-
-        v["lost_frames"] = require(cfg, "eval.hmm.lost_frames", lambda x: x in LOST_FRAMES, " | ".join(LOST_FRAMES))
-        from fqhma.recognition.baselines import SIDES
-
-        v["hmm_sides"] = require(cfg, "eval.hmm.sides", lambda x: x in SIDES, " | ".join(SIDES))
+        v["hmm"] = {k: getattr(e.hmm, k) for k in ("n_states", "codebook_size", "n_iter", "tol", "pseudocount")}
+        v["hmm"]["seed"] = e.seed
+        v["lost_frames"], v["hmm_sides"] = e.hmm.lost_frames, e.hmm.sides
     if "fhmm" in v["methods"]:
-        v["fhmm"] = {
-            "lambdas": list(require(cfg, "eval.fhmm.lambdas", lambda a: len(a) >= 1 and all(is_num(x) and x > -1 for x in a),
-                                    "a non-empty list of numbers > -1")),
-            "inner_folds": require(cfg, "eval.fhmm.inner_folds", lambda x: is_int(x) and x >= 2, "an integer >= 2"),
-        }
+        v["fhmm"] = {"lambdas": list(e.fhmm.lambdas), "inner_folds": e.fhmm.inner_folds}
     if "mhi" in v["methods"]:
-        v["mhi"] = {
-            "tau": require(cfg, "eval.mhi.tau", lambda x: is_int(x) and x >= 1, "an integer >= 1"),
-            "shrinkage": require(cfg, "eval.mhi.shrinkage", lambda x: is_num(x) and 0 <= x <= 1, "a number in [0, 1]"),
-        }
+        v["mhi"] = {"tau": e.mhi.tau, "shrinkage": e.mhi.shrinkage}
     return v
 
 

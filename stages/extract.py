@@ -19,13 +19,14 @@ import numpy as np
 import pyarrow as pa
 from omegaconf import OmegaConf
 
-from fqhma.data.datasets import (DATASETS, DatasetError, Sequence, dataset_parts, list_sequences,
-                            load_weizmann_masks, part_sources)
+from fqhma.config import from_config
+from fqhma.data.datasets import (DatasetError, DatasetParams, Sequence, check_source, list_sequences,
+                                 load_weizmann_masks, part_sources)
 from fqhma.io import atomic_dir, write_json, write_parquet
-from fqhma.data.silhouettes import extract_silhouettes, motion_span, subtraction_params
+from fqhma.data.silhouettes import ExtractParams, extract_silhouettes, motion_span
 from fqhma.io import save_masks
 from fqhma.data.video import Decoder, VideoError, avi_header
-from stages._common import ConfigError, main, progress, require
+from stages._common import main, progress
 
 log = logging.getLogger("fqhma.extract")
 
@@ -50,28 +51,11 @@ SEQUENCE_ERRORS = (VideoError, DatasetError, FileNotFoundError, ValueError)
 
 
 def _check_params(cfg):
-    parts = require(cfg, "dataset.parts", lambda v: v is None or len(v) >= 1,
-                    "null, or a mapping dataset name -> sub-folder of dataset.root")
-    if parts is None:
-        name = require(cfg, "dataset.name", lambda v: v in DATASETS, f"one of {', '.join(DATASETS)}")
-    else:
-        name = require(cfg, "dataset.name", lambda v: isinstance(v, str) and v not in DATASETS and v != "",
-                       "a name of its own for a combined dataset (not one of its parts)")
-        ds = OmegaConf.to_container(cfg.dataset, resolve=True)
-        try:
-            dataset_parts(ds)
-        except DatasetError as e:
-            raise ConfigError(f"config key 'dataset.parts' = {ds['parts']!r} is invalid: {e}") from None
-    require(cfg, "dataset.root", lambda v: isinstance(v, str) and v != "", "a folder path")
-    on_error = require(cfg, "dataset.on_error", lambda v: v in ("fail", "skip"), "fail or skip")
-    source = require(cfg, "extract.source", lambda v: v in ("video", "masks"), "video or masks")
-    if source == "masks":
-        try:
-            part_sources(OmegaConf.to_container(cfg.dataset, resolve=True), source)
-        except DatasetError:
-            require(cfg, "extract.source", lambda v: False, f"video (dataset {name!r} has no official masks)")
-    params, isolate, timeout = subtraction_params(cfg)
-    return name, on_error, source, params, isolate, timeout
+    """``dataset.*`` and ``extract.*`` checked (their dataclasses), and the source the dataset allows."""
+    ds = from_config(DatasetParams, cfg, "dataset")
+    ex = from_config(ExtractParams, cfg, "extract")
+    check_source(ds, ex)
+    return ds.name, ds.on_error, ex.source, ex.subtraction(), ex.isolate_decoder, ex.decode_timeout
 
 
 def _row(seq: Sequence, n, h, w, root: Path, empty: int) -> dict:
@@ -112,13 +96,15 @@ def run(cfg) -> None:
     name, on_error, source, params, isolate, timeout = _check_params(cfg)
     ds_cfg = OmegaConf.to_container(cfg.dataset, resolve=True)
     root = Path(ds_cfg["root"])
-    seqs = list_sequences(ds_cfg, source=source)
+    skipped: list[dict] = []
+    seqs = list_sequences(ds_cfg, source=source, problems=skipped if on_error == "skip" else None)
+    for p in skipped:
+        log.warning("skipped %s: %s", p["sequence_id"], p["reason"])
     if not seqs:
         raise DatasetError(f"{root}: no sequences of dataset {name!r} match the configuration")
     ids = [s.sequence_id for s in seqs]
     if len(set(ids)) != len(ids):
         raise DatasetError(f"{root}: duplicate sequence ids")
-    skipped: list[dict] = []
     rows: list[dict] = []
 
     def fail(group, err):

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from stages._common import log, main, require
+from stages._common import log, main
 
 TRACKS = Path("data/tracks.parquet")
 STATES = Path("data/states.parquet")
@@ -15,8 +15,11 @@ STATES = Path("data/states.parquet")
 def run(cfg) -> None:
     from fqhma.fuzzy.circle import circle_params
 
+    from fqhma.config import checked
+    from fqhma.skeleton import SKELETON
+
     circle = circle_params(cfg)
-    skeleton = require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
+    skeleton = checked(cfg, "tracking.skeleton", SKELETON)
 
     import pyarrow.parquet as pq
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
-from stages._common import is_int, log, main, require
+from stages._common import log, main
 
 METRICS, PLOTS, REPORTS = Path("metrics"), Path("plots"), Path("reports")
 
@@ -37,8 +37,10 @@ def run(cfg, argv=None):
     from fqhma.evaluation.report import parse_experiments, render_results
 
     argv = sys.argv[1:] if argv is None else argv
-    sets = require(cfg, "dataset.sets", lambda v: len(v) >= 1, "a mapping of protocol sets")
-    require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
+    from fqhma.config import checked, spec_of
+    from fqhma.data.datasets import DatasetParams
+
+    sets = checked(cfg, "dataset.sets", spec_of(DatasetParams, "sets"))
     if "--collect" in argv:
         collect_experiments()
     metrics = {}

@@ -11,53 +11,17 @@ from pathlib import Path
 
 import numpy as np
 
-from stages._common import ConfigError, is_int, is_num, log, main, progress, require
+from stages._common import log, main, progress
 
 OUT = Path("data/synthetic")
 
 
 def _config(cfg) -> dict:
     """All `synthetic.*` values, validated before any work (ConfigError names key, value, allowed)."""
-    from fqhma.data import synthetic as sy
-    from fqhma.data.render import FOURCCS
+    from fqhma.config import as_mapping, from_config
+    from fqhma.data.synthetic import SyntheticParams
 
-    c = {
-        "seed": require(cfg, "synthetic.seed", is_int, "an integer"),
-        "subjects": require(cfg, "synthetic.subjects", lambda v: is_int(v) and 1 <= v <= 99,
-                            "an integer in [1, 99]"),
-        "frames": require(cfg, "synthetic.frames", lambda v: is_int(v) and v >= 4, "an integer >= 4"),
-        "width": require(cfg, "synthetic.width", lambda v: is_int(v) and v >= 32, "an integer >= 32"),
-        "height": require(cfg, "synthetic.height", lambda v: is_int(v) and v >= 32, "an integer >= 32"),
-        "fps": require(cfg, "synthetic.fps", lambda v: is_num(v) and v > 0, "a number > 0"),
-        "codec": require(cfg, "synthetic.codec", lambda v: v in FOURCCS, f"one of {list(FOURCCS)}"),
-        "masks": require(cfg, "synthetic.masks", lambda v: isinstance(v, bool), "true or false"),
-        "n_jobs": require(cfg, "synthetic.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1"),
-    }
-    c["frames_jitter"] = require(cfg, "synthetic.frames_jitter",
-                                 lambda v: is_int(v) and 0 <= v <= c["frames"] - 4,
-                                 f"an integer in [0, frames - 4 = {c['frames'] - 4}]")
-    envs = require(cfg, "synthetic.environments", lambda v: len(v) >= 1,
-                   "a mapping of environment names to their settings")
-    c["environments"] = {}
-    for name in envs:
-        k = f"synthetic.environments.{name}"
-        if not (isinstance(name, str) and name.isalnum()):
-            raise ConfigError(f"config key {k!r}: environment names must be alphanumeric (file-name safe)")
-        acts = require(cfg, f"{k}.activities",
-                       lambda v: len(v) >= 1 and all(a in sy.ACTIVITIES for a in v) and len(set(v)) == len(v),
-                       f"a non-empty list of distinct activities from {list(sy.ACTIVITIES)}")
-        e = dict(
-            activities=list(acts),
-            repetitions=require(cfg, f"{k}.repetitions", lambda v: is_int(v) and v >= 1, "an integer >= 1"),
-            body_height=require(cfg, f"{k}.body_height",
-                                lambda v: is_num(v) and 16 <= v <= 0.6 * c["height"],
-                                f"a number of pixels in [16, 0.6 * height = {0.6 * c['height']}]"),
-            noise=require(cfg, f"{k}.noise", lambda v: is_num(v) and 0 <= v <= 40, "a number in [0, 40]"),
-            blur=require(cfg, f"{k}.blur", lambda v: is_num(v) and 0 <= v <= 5, "a number in [0, 5]"),
-            style=require(cfg, f"{k}.style", lambda v: v in sy.STYLES, f"one of {list(sy.STYLES)}"),
-        )
-        c["environments"][name] = e
-    return c
+    return as_mapping(from_config(SyntheticParams, cfg, "synthetic"))
 
 
 def _environment(name, e, c):

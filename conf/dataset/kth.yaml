@@ -11,6 +11,8 @@ masks_file: null
 # combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
 parts: null
 sequences_file: 00sequences.txt
+# true: each clip is one sequence (no 00sequences.txt); false: sequences_file must list every clip
+whole_clips: false
 # scenarios d1 outdoors, d2 outdoors with scale variation, d3 other clothes, d4 indoors (null: all)
 scenarios: [d1, d2, d3, d4]
 # a clip name without _d<K> (person15_handwaving.avi) belongs to this scenario

@@ -25,6 +25,8 @@ masks_file: classification_masks.mat
 activities: [walk, jog, run]
 # KTH part: 00sequences.txt (relative to its folder), scenarios (null: all), a clip without _d<K>
 sequences_file: 00sequences.txt
+# KTH part: true takes each clip as one sequence (no sequences_file); false: the file must list every clip
+whole_clips: false
 scenarios: [d1, d2, d3, d4]
 default_scenario: d1
 # KTH part: action names -> the project's vocabulary (Weizmann's walk/run are already in it)

@@ -9,6 +9,7 @@ activities: null
 scenarios: null
 default_scenario: null
 sequences_file: null
+whole_clips: false
 activity_names: null
 # combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
 parts: null

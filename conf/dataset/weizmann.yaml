@@ -11,6 +11,7 @@ masks_file: classification_masks.mat
 activities: null
 # KTH-only keys (see kth.yaml), null here
 sequences_file: null
+whole_clips: false
 scenarios: null
 default_scenario: null
 activity_names: null

@@ -13,11 +13,11 @@ methods: [qnt, hmm, fhmm, mhi]
 n_jobs: 2
 # Discrete HMM baseline (fqhma/recognition/baselines/hmm.py): left-right hidden states per class (the paper: 4),
 hmm:
-  states: 4
+  n_states: 4
   # k-means codebook size (discrete symbols of the per-frame track features),
   codebook_size: 64
   # Baum-Welch iterations at most and the log-likelihood gain that stops it earlier,
-  iterations: 20
+  n_iter: 20
   tol: 0.01
   # pseudocount added to expected emission counts (unseen symbols keep a non-zero probability).
   pseudocount: 0.1

@@ -23,6 +23,9 @@ import functools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
+
+from fqhma.config import BOOLEAN, MAPPING, TEXT, Spec, check_fields, invalid, names, one_of, param
 
 DATASETS = ("synthetic", "weizmann", "kth")
 #: datasets that ship official silhouettes (``extract.source=masks``)
@@ -62,15 +65,89 @@ class Sequence:
     extra: dict = field(default_factory=dict, compare=False)
 
 
-def list_sequences(dataset_cfg: dict, source: str = "video") -> list[Sequence]:
+#: What a bad sequence does (``dataset.on_error``): stop the stage, or leave it out with its reason in
+#: reports/skipped.json.
+ON_ERROR = ("fail", "skip")
+
+
+def _download_section(v) -> bool:
+    return (isinstance(v, dict) and isinstance(v.get("base_url"), str) and "://" in v["base_url"]
+            and set(v) <= {"base_url", "files", "timeout"}
+            and isinstance(v.get("files"), list) and len(v["files"]) > 0
+            and all(isinstance(f, str) and f and "/" not in f and not f.startswith(".") for f in v["files"])
+            and (isinstance(v.get("timeout", 30.0), (int, float)) and not isinstance(v.get("timeout", 30.0), bool)
+                 and v.get("timeout", 30.0) > 0))
+
+
+DOWNLOAD = Spec(_download_section, "null or {base_url: a URL, files: [plain file names], timeout: seconds > 0 "
+                                   "(optional, 30)} (a combined dataset: one such section, or null, per part)")
+
+
+@dataclass(frozen=True)
+class DatasetParams:
+    """The ``dataset`` group: which dataset, where, and its own keys (meanings: conf/dataset/<name>.yaml).
+    Keys that belong to one dataset only are null in the others; every file has every key.
+    ``sets`` is checked as a mapping here and set by set by :class:`fqhma.evaluation.protocol.SetParams`."""
+
+    GROUP: ClassVar[str] = "dataset"
+
+    sets: dict = param(spec=Spec(lambda v: isinstance(v, dict) and len(v) >= 1, "a non-empty mapping of protocol sets"))
+    name: str = param("synthetic", TEXT)
+    root: str = param("data/synthetic", TEXT)
+    on_error: str = param("fail", one_of(ON_ERROR))
+    masks_file: str | None = param(None, TEXT.or_null())
+    activities: tuple | None = param(None, names(what="activity names").or_null(" (all found)"))
+    scenarios: tuple | None = param(None, names(what="scenario names").or_null(" (all)"))
+    default_scenario: str | None = param(None, TEXT.or_null())
+    sequences_file: str | None = param(None, TEXT.or_null())
+    whole_clips: bool = param(False, BOOLEAN)
+    activity_names: dict | None = param(None, MAPPING.or_null())
+    parts: dict | None = param(None, MAPPING.or_null())
+    download: dict | None = param(None, Spec(lambda v: v is None or isinstance(v, dict), DOWNLOAD.allowed))
+
+    def __post_init__(self):
+        check_fields(self)
+        if self.parts is None:
+            if self.name not in DATASETS:
+                raise invalid("dataset.name", self.name, " | ".join(DATASETS) + " (or a combined dataset with parts)")
+            self._check_download("dataset.download", self.download)
+        else:
+            try:
+                dataset_parts({"name": self.name, "parts": self.parts})
+            except DatasetError as e:
+                raise invalid("dataset.parts", self.parts, f"a mapping dataset name -> sub-folder of root ({e})") from None
+            d = self.download or {}
+            if not set(d) <= set(self.parts):
+                raise invalid("dataset.download", self.download, f"null or a section per part of {sorted(self.parts)}")
+            for part, sec in d.items():
+                self._check_download(f"dataset.download.{part}", sec)
+
+    @staticmethod
+    def _check_download(key, sec):
+        if sec is not None and not DOWNLOAD(sec):
+            raise invalid(key, sec, DOWNLOAD.allowed)
+
+
+def check_source(ds: DatasetParams, extract) -> None:
+    """``extract.source: masks`` only for a dataset with official silhouettes (a part of it, if combined)."""
+    try:
+        part_sources({"name": ds.name, "parts": ds.parts}, extract.source)
+    except DatasetError:
+        raise invalid("extract.source", extract.source, f"video (dataset {ds.name!r} has no official masks)") from None
+
+
+def list_sequences(dataset_cfg: dict, source: str = "video", problems: list | None = None) -> list[Sequence]:
     """The sequences of the dataset ``dataset_cfg['name']`` under ``dataset_cfg['root']``.
 
     ``source``: ``video`` lists the videos found; ``masks`` (Weizmann only) lists the entries of the
     official mask file, with their video when it is present. For a combined dataset (``parts``),
     ``masks`` applies to the parts that have official masks, the others are listed from video
-    (:func:`part_sources`).
+    (:func:`part_sources`). ``problems``: None raises DatasetError at a clip that breaks its dataset's
+    listing (KTH's ``00sequences.txt``, :func:`_kth`); a list receives one ``{sequence_id, video,
+    reason}`` per such clip instead, and the clip is left out (``dataset.on_error: skip``).
     """
     cfg = dict(dataset_cfg)
+    cfg["_problems"] = problems
     if source not in ("video", "masks"):
         raise DatasetError(f"source must be 'video' or 'masks', not {source!r}")
     if cfg.get("parts") is not None:
@@ -175,11 +252,14 @@ def _combined(cfg: dict, source: str) -> list[Sequence]:
     known, listed = set(), {}
     for part, folder in parts.items():
         # every part's own keys keep their meaning; `activities` is applied below, per part
-        sub = dict(cfg, name=part, root=str(root / folder), parts=None, activities=None)
+        sub = dict(cfg, name=part, root=str(root / folder), parts=None, activities=None, _wanted=acts)
+        found = None if cfg.get("_problems") is None else []
         if not (root / folder).is_dir():
             raise FileNotFoundError(f"{root / folder}: folder of part {part!r} of dataset {cfg.get('name')!r} "
                                     f"not found (set dataset.parts.{part} to its sub-folder of {root})")
-        listed[part] = list_sequences(sub, source=sources[part])
+        listed[part] = list_sequences(sub, source=sources[part], problems=found)
+        for pr in found or ():
+            cfg["_problems"].append(dict(pr, sequence_id=f"{part}_{pr['sequence_id']}"))
         known |= _known_activities(part, cfg, listed[part])
     unknown = sorted(set(acts or ()) - known)
     if unknown:
@@ -347,20 +427,25 @@ def parse_kth_name(stem: str, default_scenario: str = "d1", where: str = "") -> 
     return f"person{int(num):02d}", action, scen or default_scenario
 
 
-def parse_kth_sequences(path) -> dict:
+def parse_kth_sequences(path, with_lines: bool = False):
     """The official ``00sequences.txt``: {``person01_walking_d1``: [(start, stop), ...] 0-based half-open}.
 
     Lines ``<clip>  frames  a-b, c-d, ...`` (1-based inclusive, CRLF or LF); ``*missing*`` clips map to
-    an empty list; other lines (the header text) are ignored. Malformed ranges raise DatasetError.
+    an empty list, a clip listed without any range to None; other lines (the header text) are ignored.
+    Malformed ranges and a clip listed twice raise DatasetError. ``with_lines``: also
+    ``{clip: line number}``.
     """
     path = Path(path)
-    out = {}
+    out, where = {}, {}
     for ln, line in enumerate(path.read_text(encoding="latin-1").splitlines(), 1):
         line = line.strip()
-        m = re.match(r"(person\d+_[a-z]+_d\d)\s+(.*)$", line)
+        m = re.match(r"(person\d+_[a-z]+_d\d)(?:\s+(.*))?$", line)
         if not m:
             continue
-        key, rest = m.group(1).lower(), m.group(2).strip()
+        key, rest = m.group(1).lower(), (m.group(2) or "").strip()
+        if key in out:
+            raise DatasetError(f"{path}:{ln}: clip {key} is listed twice (also line {where[key]})")
+        where[key] = ln
         if "*missing*" in rest:
             out[key] = []
             continue
@@ -377,7 +462,47 @@ def parse_kth_sequences(path) -> dict:
             if a < 1 or b < a:
                 raise DatasetError(f"{path}:{ln}: empty or negative frame range {part!r} for {key}")
             ranges.append((a - 1, b))
-        out[key] = ranges
+        out[key] = ranges or None
+    return (out, where) if with_lines else out
+
+
+def _kth_listing(root: Path, cfg, clips: dict, wanted) -> dict:
+    """``{clip key: [(start, stop), ...]}`` for the clips of ``clips`` (key -> path), from the
+    sequences file; ``dataset.whole_clips`` gives each clip one range, the whole clip, instead.
+
+    The file is a contract: without it (and without whole_clips) the dataset is an error; a listed clip
+    without ranges, a clip without a line and a line (of a wanted activity and scenario: ``wanted(key)``)
+    without a clip are each a problem, raised or, with ``cfg['_problems']`` a list, recorded there and
+    the clip left out. A clip listed as ``*missing*`` is not part of the dataset.
+    """
+    if cfg.get("whole_clips"):
+        return {key: [(0, None)] for key in clips}
+    name = cfg.get("sequences_file") or "00sequences.txt"
+    seq_file = root / name
+    if not seq_file.is_file():
+        raise DatasetError(f"{seq_file}: no sequences file; KTH clips are cut into their repetitions by it "
+                           "(set dataset.sequences_file to its name, or dataset.whole_clips: true to take "
+                           "each clip as one sequence)")
+    listed, lines = parse_kth_sequences(seq_file, with_lines=True)
+    problems = cfg.get("_problems")
+    out = {}
+
+    def problem(key, video, reason):
+        if problems is None:
+            raise DatasetError(reason)
+        problems.append({"sequence_id": key, "video": str(video or ""), "reason": reason})
+
+    for key, p in clips.items():
+        if key not in listed:
+            problem(key, p, f"{p}: clip {key} has no line in {seq_file} (a misspelled or missing line?)")
+        elif listed[key] is None:
+            problem(key, p, f"{seq_file}:{lines[key]}: clip {key} is listed without frame ranges")
+        elif listed[key]:
+            out[key] = listed[key]
+    for key in sorted(set(listed) - set(clips)):
+        if listed[key] != [] and (wanted(key) or key.split("_")[1] not in KTH_ACTIONS):
+            problem(key, None, f"{seq_file}:{lines[key]}: no clip {key} under {root} (a misspelled name, or a "
+                               "clip not copied: dataset.on_error: skip leaves it out with a record)")
     return out
 
 
@@ -386,8 +511,6 @@ def _kth(root: Path, cfg) -> list[Sequence]:
     names = dict(KTH_ACTIVITY_NAMES)
     names.update(cfg.get("activity_names") or {})
     scenarios = cfg.get("scenarios")
-    seq_file = root / (cfg.get("sequences_file") or "00sequences.txt")
-    ranges = parse_kth_sequences(seq_file) if seq_file.exists() else {}
     clips = {}
     for p in sorted(root.rglob("*")):
         if p.suffix.lower() != ".avi" or not p.is_file():
@@ -406,20 +529,20 @@ def _kth(root: Path, cfg) -> list[Sequence]:
         if unknown:
             raise DatasetError(f"{root}: unknown activity name(s) {unknown} in dataset.activities; "
                                f"known: {sorted(known)}")
+
+    wanted_acts = cfg.get("_wanted", acts)  # (a combined dataset's parts: the dataset's activities)
+
+    def wanted(key):
+        _, action, scen = key.split("_")
+        return ((scenarios is None or scen in scenarios)
+                and (wanted_acts is None or names.get(action) in wanted_acts))
+
+    ranges = _kth_listing(root, cfg, {k: p for k, p in clips.items() if wanted(k)}, wanted)
     out = []
     for key, p in sorted(clips.items()):
         person, action, scen = key.split("_")
         activity = names[action]
-        if scenarios is not None and scen not in scenarios:
-            continue
-        if acts is not None and activity not in acts:
-            continue
-        reps = ranges.get(key)
-        if reps == []:
-            continue  # listed as *missing* in 00sequences.txt: the clip is not part of the dataset
-        if not reps:
-            reps = [(0, None)]
-        for i, (a, b) in enumerate(reps, 1):
+        for i, (a, b) in enumerate(ranges.get(key, ()), 1):
             out.append(Sequence(sequence_id=f"{key}_{i}", subject=person, activity=activity, environment=scen,
                                 repetition=i, video=p, start=a, stop=b, fps=25.0, scene=key))
     return out

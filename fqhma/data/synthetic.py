@@ -44,10 +44,13 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from fqhma import skeleton as sk
+from fqhma.config import BOOLEAN, Spec, check_fields, integer, invalid, names, number, one_of, param
+from fqhma.data.render import FOURCCS
 
 ACTIVITIES = ("walk", "jog", "run", "bend", "jack", "jump", "wave1", "wave2")
 #: Camera view per activity, as in KTH and Weizmann: frontal for the arm-spreading activities.
@@ -763,3 +766,65 @@ def render(motion: Motion, subject: Subject, env: Environment, bg: np.ndarray, s
 
     rng = np.random.default_rng([seed, 37, _code(motion.sequence_id)])
     return render_motion(motion, subject, bg, env.noise, env.blur, rng)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Configuration (the ``synthetic`` group)
+
+
+@dataclass(frozen=True)
+class EnvironmentParams:
+    """One rendering environment of ``synthetic.environments.<name>`` (its meanings: conf/synthetic/default.yaml)."""
+
+    GROUP: ClassVar[str] = "synthetic.environments.<name>"
+
+    activities: tuple = param(("walk",), names(ACTIVITIES, what="activities"))
+    repetitions: int = param(1, integer(1))
+    body_height: float = param(66.0, number(16, unit="px, at most 0.6 x synthetic.height"))
+    noise: float = param(3.0, number(0, 40, unit="grey levels"))
+    blur: float = param(0.0, number(0, 5, unit="px"))
+    style: str = param("wall", one_of(STYLES))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+def _default_environments() -> dict:
+    return {"A": EnvironmentParams(("walk", "jog", "run", "bend", "jack", "jump", "wave1", "wave2"), 2, 66.0, 3.0, 0.0,
+                                   "wall"),
+            "B": EnvironmentParams(("walk", "jog", "run", "wave1", "wave2"), 1, 54.0, 6.0, 0.7, "field")}
+
+
+def _environment_names(v) -> bool:
+    return isinstance(v, dict) and len(v) >= 1 and all(isinstance(k, str) and k.isalnum() for k in v)
+
+
+@dataclass(frozen=True)
+class SyntheticParams:
+    """The ``synthetic`` group: what the synthesize stage renders (meanings: conf/synthetic/default.yaml)."""
+
+    GROUP: ClassVar[str] = "synthetic"
+
+    seed: int = param(2009, integer())
+    subjects: int = param(9, integer(1, 99))
+    frames: int = param(50, integer(4, unit="frames"))
+    frames_jitter: int = param(8, integer(0, unit="frames, at most frames - 4"))
+    width: int = param(180, integer(32, unit="px"))
+    height: int = param(144, integer(32, unit="px"))
+    fps: float = param(25.0, number(0, lo_open=True, unit="frames/s"))
+    codec: str = param("FFV1", one_of(FOURCCS))
+    masks: bool = param(True, BOOLEAN)
+    n_jobs: int = param(2, integer(1))
+    environments: dict = param(spec=Spec(_environment_names, "a non-empty mapping of alphanumeric (file-name safe) "
+                                         "environment names to their settings"),
+                               factory=_default_environments, each=EnvironmentParams)
+
+    def __post_init__(self):
+        check_fields(self)
+        if self.frames_jitter > self.frames - 4:
+            raise invalid("synthetic.frames_jitter", self.frames_jitter,
+                          f"an integer in [0, frames - 4 = {self.frames - 4}]")
+        for name, e in self.environments.items():
+            if e.body_height > 0.6 * self.height:
+                raise invalid(f"synthetic.environments.{name}.body_height", e.body_height,
+                              f"a number of pixels in [16, 0.6 * height = {0.6 * self.height:g}]")

@@ -22,8 +22,98 @@ import inspect
 import math
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from fqhma.config import check_fields, integer, invalid, names, number, numbers, one_of, param
+from fqhma.recognition.baselines import SIDES as HMM_SIDES
+from fqhma.recognition.qnt import LOST_FRAMES
+
+#: The recognisers of ``eval.methods``.
+METHODS = ("qnt", "hmm", "fhmm", "mhi")
+
+
+@dataclass(frozen=True)
+class SetParams:
+    """A protocol set ``dataset.sets.<set>``: its classes, and the environments that train and test."""
+
+    GROUP: ClassVar[str] = "dataset.sets.<set>"
+
+    activities: tuple = param(("walk", "jog", "run"), names(least=2, what="activity names"))
+    train_environments: tuple = param(("A",), names(what="environment names"))
+    test_environments: tuple = param(("A",), names(what="environment names"))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class HMMParams:
+    """``eval.hmm``: the discrete HMM baseline (also the FHMM's states, codebook and iterations)."""
+
+    GROUP: ClassVar[str] = "eval.hmm"
+
+    n_states: int = param(4, integer(2))
+    codebook_size: int = param(64, integer(2))
+    n_iter: int = param(20, integer(1))
+    tol: float = param(0.01, number(0))
+    pseudocount: float = param(0.1, number(0, lo_open=True))
+    lost_frames: str = param("drop", one_of(LOST_FRAMES))
+    sides: str = param("sorted", one_of(HMM_SIDES))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class FHMMParams:
+    """``eval.fhmm``: the fuzzy HMM's Sugeno lambdas and its inner folds."""
+
+    GROUP: ClassVar[str] = "eval.fhmm"
+
+    lambdas: tuple = param((-0.5, 0.0, 1.0, 4.0), numbers(number(-1, lo_open=True)))
+    inner_folds: int = param(3, integer(2))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class MHIParams:
+    """``eval.mhi``: the MEI/MHI baseline."""
+
+    GROUP: ClassVar[str] = "eval.mhi"
+
+    tau: int = param(20, integer(1, unit="frames"))
+    shrinkage: float = param(0.1, number(0, 1))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+def _distinct_methods(v) -> bool:
+    return isinstance(v, (list, tuple)) and len(v) >= 1 and len(set(v)) == len(v) and all(m in METHODS for m in v)
+
+
+@dataclass(frozen=True)
+class EvalParams:
+    """The ``eval`` group (meanings: conf/eval/default.yaml)."""
+
+    GROUP: ClassVar[str] = "eval"
+
+    seed: int = param(0, integer(0))
+    permutations: int = param(50, integer(1))
+    train_fraction: float = param(0.5, number(0, 1, lo_open=True))
+    train_fractions: tuple = param((0.01, 0.2, 0.5), numbers(number(0, 1, lo_open=True)))
+    methods: tuple = param(METHODS, names(METHODS, what="methods"))
+    n_jobs: int = param(2, integer(1))
+    hmm: HMMParams = param(factory=HMMParams)
+    fhmm: FHMMParams = param(factory=FHMMParams)
+    mhi: MHIParams = param(factory=MHIParams)
+
+    def __post_init__(self):
+        check_fields(self)
 
 
 @dataclass(frozen=True)

@@ -314,7 +314,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     L += _table([""] + [f"{M} N={n}" for M in ("HMM", "FHMM") for n in PARTICLES] + ["QNT N=400"], rows) + [""]
 
     # Tables IX-X
-    M_states = ev.get("hmm", {}).get("states", 4)
+    M_states = ev.get("hmm", {}).get("n_states", 4)
     L += ["## Table IX: computational complexity, with our measured time per recognition", "",
           f"The paper's time per recognition (QNT): {PAPER['time_per_recognition_s']} s. Ours below is the wall "
           "time of the recogniser on one test sequence given its representation (QNT, codebook symbols of the "

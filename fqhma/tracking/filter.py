@@ -187,7 +187,7 @@ class TrackerParams:
     GROUP: ClassVar[str] = "tracking"
 
     particles: int = param(400, integer(1))
-    skeleton: str = param("full", one_of(sk.SKELETONS))
+    skeleton: str = param("full", sk.SKELETON)
     noise: NoiseParams = param(factory=NoiseParams)
     damping: float = param(0.8, number(0, 1))       # joint velocity kept per frame (1 = constant velocity)
     likelihood: lk.LikelihoodParams = param(factory=lk.LikelihoodParams)

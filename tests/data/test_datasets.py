@@ -1,6 +1,8 @@
 """fqhma.data.datasets: Weizmann, KTH and synthetic layouts, naming quirks, the official files, clear errors."""
 from __future__ import annotations
 
+import re
+
 from collections import Counter
 
 import numpy as np
@@ -66,29 +68,76 @@ def test_real_kth_sequences_file(kth_dir):
 
 
 def test_real_kth_clips(kth_dir):
-    seqs = list_sequences({"name": "kth", "root": str(kth_dir), "activities": ["walk", "jog", "run"]})
+    with pytest.raises(DatasetError, match=r"00sequences.txt:\d+: no clip person\d\d_\w+_d\d under"):
+        list_sequences({"name": "kth", "root": str(kth_dir), "activities": ["walk", "jog", "run"]})
+    problems = []  # a partial copy of KTH: the lines of the clips not copied are reported, not errors
+    seqs = list_sequences({"name": "kth", "root": str(kth_dir), "activities": ["walk", "jog", "run"]},
+                          problems=problems)
+    assert len(problems) == 3 * 25 * 4 - 15 and all("no clip" in p["reason"] for p in problems)
     assert Counter(s.activity for s in seqs) == {"walk": 28, "run": 24, "jog": 8}  # data README
     assert len({s.subject for s in seqs}) == 10
     assert {s.environment for s in seqs} == {"d1", "d2", "d3", "d4"}
     s = [x for x in seqs if x.sequence_id == "person01_walking_d1_2"][0]
     assert (s.start, s.stop, s.video.name) == (151, 225, "person01_walking_d1.avi")
-    d1 = list_sequences({"name": "kth", "root": str(kth_dir), "scenarios": ["d1"], "activities": ["walk"]})
+    d1 = list_sequences({"name": "kth", "root": str(kth_dir), "scenarios": ["d1"], "activities": ["walk"]},
+                        problems=[])
     assert {x.environment for x in d1} == {"d1"} and len(d1) == 12
-    allacts = list_sequences({"name": "kth", "root": str(kth_dir), "activities": None})
+    allacts = list_sequences({"name": "kth", "root": str(kth_dir), "activities": None}, problems=[])
     assert "handwave" in {x.activity for x in allacts}
     assert any(x.subject == "person15" and x.environment == "d1" for x in allacts)
 
 
-def test_kth_layouts_and_without_sequences_file(tmp_path):
+def test_kth_layouts_and_whole_clips(tmp_path):
     (tmp_path / "walking").mkdir()
     write_dib_avi(tmp_path / "walking" / "person02_walking_d2_uncomp.avi", TINY)
     write_dib_avi(tmp_path / "person03_running_d1_uncomp.avi", TINY)
-    seqs = list_sequences({"name": "kth", "root": str(tmp_path)})
+    seqs = list_sequences({"name": "kth", "root": str(tmp_path), "whole_clips": True})
     assert [(s.sequence_id, s.start, s.stop) for s in seqs] == [("person02_walking_d2_1", 0, None),
                                                                 ("person03_running_d1_1", 0, None)]
     write_dib_avi(tmp_path / "person02_walking_d2.avi", TINY)
     with pytest.raises(DatasetError, match="duplicate KTH clip"):
-        list_sequences({"name": "kth", "root": str(tmp_path)})
+        list_sequences({"name": "kth", "root": str(tmp_path), "whole_clips": True})
+
+
+def _kth_root(tmp_path, lines: str):
+    for clip in ("person01_walking_d1", "person02_walking_d1", "person03_running_d1"):
+        write_dib_avi(tmp_path / f"{clip}_uncomp.avi", TINY)
+    (tmp_path / "00sequences.txt").write_text(lines)
+    return {"name": "kth", "root": str(tmp_path), "activities": ["walk", "run"]}
+
+
+GOOD = ("person01_walking_d1\tframes\t1-2, 3-4\nperson02_walking_d1\tframes\t1-4\n"
+        "person03_running_d1\tframes\t1-3\nperson04_boxing_d1\tframes\t1-3\n")
+
+
+@pytest.mark.parametrize("lines,reason,n", [
+    (None, r"00sequences.txt: no sequences file.*dataset.whole_clips: true", 0),
+    (GOOD.replace("\tframes\t1-4", "\tframes"), r"00sequences.txt:2: clip person02_walking_d1 is listed without frame ranges", 1),
+    (GOOD.replace("\tframes\t1-4", ""), r"00sequences.txt:2: clip person02_walking_d1 is listed without frame ranges", 1),
+    # a misspelled line: its clip has no line, and the line no clip
+    (GOOD.replace("person02_walking_d1", "person02_walkng_d1"),
+     r"person02_walking_d1_uncomp.avi: clip person02_walking_d1 has no line in .*00sequences.txt", 2),
+    (GOOD + "person05_running_d1\tframes\t1-3\n", r"00sequences.txt:5: no clip person05_running_d1 under", 1),
+])
+def test_kth_sequences_file_is_a_contract(tmp_path, lines, reason, n):
+    """Every clip has a line with ranges, every line (of the activities wanted) a clip: else an error
+    (on_error=fail), or the clip left out with its reason (skip). Lines of activities not wanted
+    (boxing here) and *missing* lines need no clip."""
+    cfg = _kth_root(tmp_path, GOOD)
+    assert [s.sequence_id for s in list_sequences(cfg)] == [
+        "person01_walking_d1_1", "person01_walking_d1_2", "person02_walking_d1_1", "person03_running_d1_1"]
+    if lines is None:
+        (tmp_path / "00sequences.txt").unlink()
+    else:
+        (tmp_path / "00sequences.txt").write_text(lines)
+    with pytest.raises(DatasetError, match=reason):
+        list_sequences(cfg)
+    if lines is not None:
+        problems = []
+        seqs = list_sequences(cfg, problems=problems)
+        assert len(problems) == n and re.search(reason, problems[0]["reason"])
+        assert not {p["sequence_id"] for p in problems} & {s.scene for s in seqs}
+        assert len(seqs) == 4 - any(p["sequence_id"] == "person02_walking_d1" for p in problems)
 
 
 def test_unknown_activity_in_config(tmp_path):
@@ -188,7 +237,8 @@ def _write_combined(root):
     write_dib_avi(root / "kth" / "person02_walking_d2_uncomp.avi", frames)
     write_dib_avi(root / "kth" / "person03_jogging_d1_uncomp.avi", frames)
     write_dib_avi(root / "kth" / "person03_boxing_d1_uncomp.avi", frames)
-    (root / "kth" / "00sequences.txt").write_text("person02_walking_d2\tframes\t1-3, 4-6\n")
+    (root / "kth" / "00sequences.txt").write_text("person02_walking_d2\tframes\t1-3, 4-6\n"
+                                                   "person03_jogging_d1\tframes\t1-6\n")
     masks = {k: np.zeros((8, 8, 6), np.uint8) for k in ("daria_walk", "lena_run1", "lena_run2", "ido_bend")}
     sio.savemat(root / "weiz" / "classification_masks.mat", {"original_masks": masks})
     write_dib_avi(root / "weiz" / "daria_walk.avi", frames)
@@ -245,7 +295,9 @@ def test_real_kth_plus_weizmann(kth_dir, weizmann_dir, tmp_path):
     (tmp_path / "weizmann-dev").symlink_to(weizmann_dir, target_is_directory=True)
     cfg = _combined_cfg(tmp_path, parts={"kth": "kth", "weizmann": "weizmann-dev"},
                         scenarios=["d1", "d2", "d3", "d4"])
-    seqs = list_sequences(cfg, source="masks")
+    problems = []  # (the lines of the KTH clips not copied)
+    seqs = list_sequences(cfg, source="masks", problems=problems)
+    assert problems and all(p["sequence_id"].startswith("kth_") and "no clip" in p["reason"] for p in problems)
     assert Counter((s.environment == "weizmann", s.activity) for s in seqs) == {
         (False, "walk"): 28, (False, "run"): 24, (False, "jog"): 8,  # data README
         (True, "walk"): 7, (True, "run"): 7}  # 6 subjects, lena twice

@@ -198,8 +198,11 @@ def test_stage_leaves_a_dataset_placed_by_hand_alone(tmp_path, monkeypatch):
     root.mkdir()
     (root / "classification_masks.mat").write_bytes(b"placed by hand")
     monkeypatch.chdir(tmp_path)
-    cfg = OmegaConf.create({"dataset": {"name": "weizmann", "root": str(root), "download": {
-        "base_url": "http://127.0.0.1:9/unreachable/", "files": ["classification_masks.mat", "walk.zip"]}}})
+    from stages.compose import composed
+
+    cfg = OmegaConf.create(composed(["dataset=weizmann", f"dataset.root={root}",
+                                     "dataset.download.base_url=http://127.0.0.1:9/unreachable/",
+                                     "dataset.download.files=[classification_masks.mat,walk.zip]"]))
     stage.run(cfg)
     rep = json.loads((tmp_path / "reports" / "download.json").read_text())
     assert rep["files"] == [] and "present" in rep["note"]

@@ -260,7 +260,9 @@ def test_combined_dataset_masks_for_weizmann_video_for_kth(tmp_path, monkeypatch
     official = {k: (rng.random((20, 24, 7)) < 0.3).astype(np.uint8) for k in ("daria_walk", "lena_run2", "ido_jack")}
     sio.savemat(root / "wz" / "classification_masks.mat", {"original_masks": official})
     monkeypatch.chdir(tmp_path)
-    run_stage(config("dataset=kth_weizmann", f"dataset.root={root}", "dataset.parts.weizmann=wz", "extract=masks"))
+    # (no 00sequences.txt here: each KTH clip is one sequence)
+    run_stage(config("dataset=kth_weizmann", f"dataset.root={root}", "dataset.parts.weizmann=wz", "extract=masks",
+                     "dataset.whole_clips=true"))
     t = pq.read_table(OUT / "index.parquet")
     assert json.loads(t.schema.metadata[b"sources"]) == {"kth": "video", "weizmann": "masks"}
     rows = {r["sequence_id"]: r for r in t.to_pylist()}
@@ -274,14 +276,16 @@ def test_combined_dataset_masks_for_weizmann_video_for_kth(tmp_path, monkeypatch
     assert iou(load_masks(OUT / "kth_person02_walking_d2_1.npz"), truth["person02_walking_d2_uncomp"]).mean() > 0.7
     # from video the Weizmann part has no videos here: a clear error naming its folder
     with pytest.raises(FileNotFoundError, match="wz: no Weizmann videos"):
-        run_stage(config("dataset=kth_weizmann", f"dataset.root={root}", "dataset.parts.weizmann=wz"))
+        run_stage(config("dataset=kth_weizmann", f"dataset.root={root}", "dataset.parts.weizmann=wz",
+                         "dataset.whole_clips=true"))
 
 
-@pytest.mark.parametrize("override,key", [("+dataset.parts.ucf=x", "dataset.parts"),
-                                          ("dataset.name=kth", "dataset.name"),
-                                          ("~dataset.parts.weizmann", "extract.source")])
-def test_combined_config_errors_before_any_work(tmp_path, monkeypatch, override, key):
+@pytest.mark.parametrize("overrides,key", [(["+dataset.parts.ucf=x"], "dataset.parts"),
+                                           (["dataset.name=kth"], "dataset.name"),
+                                           (["~dataset.parts.weizmann"], "dataset.download"),
+                                           (["~dataset.parts.weizmann", "~dataset.download.weizmann"], "extract.source")])
+def test_combined_config_errors_before_any_work(tmp_path, monkeypatch, overrides, key):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ConfigError, match=key):
-        run_stage(config("dataset=kth_weizmann", f"dataset.root={tmp_path / 'absent'}", "extract=masks", override))
+        run_stage(config("dataset=kth_weizmann", f"dataset.root={tmp_path / 'absent'}", "extract=masks", *overrides))
     no_leftovers(tmp_path)

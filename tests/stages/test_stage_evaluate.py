@@ -21,7 +21,7 @@ def _cfg(**eval_over):
     cfg = OmegaConf.load(ROOT / "params.yaml")
     cfg.eval.permutations = 3
     cfg.eval.n_jobs = 1
-    cfg.eval.hmm.iterations = 5
+    cfg.eval.hmm.n_iter = 5
     cfg.eval.fhmm.lambdas = [0.0, 1.0]
     cfg.dataset.sets = {
         "t": {"activities": ["walk", "jog", "run"], "train_environments": ["A"], "test_environments": ["A"]},

@@ -59,7 +59,7 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
 
 def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
-           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
+           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity_mode": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
                    "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0, "arm_weight": 1.0,
@@ -135,7 +135,7 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
     # circular shifts align the random phases: leave-one-out recognition of the toy activities is perfect
     qnt_stage.run(_write_cfg(workdir, **{"tracking.skeleton": skeleton, "qnt.normalization": "shift",
-                                         "qnt.angular_velocity": "mean"}))
+                                         "qnt.angular_velocity_mode": "mean"}))
     X, ids, info = read_qnt("data/qnt.parquet")
     assert info["normalization"] == "shift"
     y = ids["activity"].to_numpy()
@@ -164,7 +164,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 
 
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
-                                       ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
+                                       ("qnt.angular_velocity_mode", "max"), ("qnt.velocity_weight", -1),
                                        ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"),
                                        ("qnt.arm_velocity_weight", -0.5), ("qnt.symmetry_weight", -1.0),
                                        ("qnt.symmetry_joints", ["hip", "toe"]), ("qnt.symmetry_joints", []),
