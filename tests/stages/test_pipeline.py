@@ -1,7 +1,8 @@
 """End to end: the DVC pipeline on the tiny configuration in a temporary git repository.
 
 Proves the stage cache's granularity: changing ``circle.r`` reruns quantize and what follows only,
-``tracking.particles`` reruns track and what follows only, an ``eval`` key reruns evaluation only.
+``tracking.particles`` reruns track and what follows only, an ``eval`` key reruns evaluation only; and
+that a bad value is refused by the first stage, ``check``, before any other stage loses its outputs.
 """
 from __future__ import annotations
 
@@ -89,7 +90,7 @@ def test_circle_change_reruns_quantize_and_after_only(repo):
     path, env, _ = repo
     ran = _ran(_exp(path, env, "circle.r=8"))
     assert {"quantize", "qnt"} <= ran
-    assert not ran & {"synthesize", "extract", "track"}
+    assert not ran & {"synthesize", "download", "extract", "track"}  # (check reruns, its output unchanged)
 
 
 def test_particle_change_reruns_track_and_after_only(repo):
@@ -99,11 +100,29 @@ def test_particle_change_reruns_track_and_after_only(repo):
     assert not ran & {"synthesize", "extract"}
 
 
+def test_a_bad_value_is_refused_before_any_stage_deletes_its_outputs(repo):
+    """`dvc exp run -S tracking.particles=-5`: the check stage refuses it first, in one line; no other
+    stage runs and data/tracks.parquet keeps its bytes. params.yaml keeps the bad value (DVC composed it),
+    which the message says; `dvc repro` on it refuses the same way."""
+    path, env, _ = repo
+    tracks = (path / "data" / "tracks.parquet").read_bytes()
+    try:
+        for cmd in (["exp", "run", "-S", "tracking.particles=-5"], ["repro"]):
+            p = _run([sys.executable, "-m", "dvc", *cmd], path, env, check=False)
+            out = p.stdout + p.stderr
+            assert p.returncode != 0 and _ran(out) == {"check"}, out
+            assert "config key 'tracking.particles' = -5 is invalid: allowed an integer >= 1" in out
+            assert "params.yaml keeps this value" in out
+            assert (path / "data" / "tracks.parquet").read_bytes() == tracks
+    finally:
+        _run([sys.executable, "-m", "stages.compose"], path, env)
+
+
 def test_eval_change_reruns_evaluation_only(repo):
     path, env, _ = repo
     _run([sys.executable, "-m", "dvc", "exp", "run"], path, env)  # back to the committed config
     ran = _ran(_exp(path, env, "eval.seed=7"))
-    assert ran and all(s.startswith(("evaluate", "report")) for s in ran), ran
+    assert ran and all(s.startswith(("check", "evaluate", "report")) for s in ran), ran
 
 
 # ------------------------------------------------------------------ stages.recognise on the tiny run
