@@ -142,17 +142,38 @@ def iter_frames(path, color: str = "bgr"):
         cap.release()
 
 
-def read_frames(path, color: str = "bgr", max_frames: int | None = None) -> np.ndarray:
+def scaled_width(height: int, width: int, rows: int) -> int:
+    """The width of a ``height`` x ``width`` image scaled to ``rows`` rows, aspect kept (px, at least 1)."""
+    return max(1, int(round(width * rows / height)))
+
+
+def shrink(frame: np.ndarray, rows: int | None) -> np.ndarray:
+    """``frame`` (H, W[, 3]) scaled down to ``rows`` rows by area averaging (aspect kept); unchanged when
+    ``rows`` is None or not below H (frames are never enlarged)."""
+    if rows is None or rows >= frame.shape[0]:
+        return frame
+    import cv2
+
+    size = (scaled_width(frame.shape[0], frame.shape[1], rows), int(rows))
+    return cv2.resize(frame, size, interpolation=cv2.INTER_AREA)
+
+
+def read_frames(path, color: str = "bgr", max_frames: int | None = None, height: int | None = None) -> np.ndarray:
     """Decode all frames of ``path`` (in this process) into one uint8 array (T, H, W[, 3]).
 
-    Errors (:class:`VideoError`, naming the file): no frames decoded; fewer frames decoded than the
-    AVI header declares (truncated or corrupt). ``max_frames`` stops early (no truncation check then).
+    ``height``: each frame is shrunk to that many rows as soon as it is decoded (:func:`shrink`, area
+    averaging, aspect kept; a smaller video is left as it is), so that memory follows the working size,
+    not the input's: a 1080p clip never stands at full size as a whole. Errors (:class:`VideoError`,
+    naming the file): no frames decoded; fewer frames decoded than the AVI header declares (truncated
+    or corrupt). ``max_frames`` stops early (no truncation check then).
     """
     path = Path(path)
     hdr = _check_file(path)
+    if height is not None and not (isinstance(height, (int, np.integer)) and height >= 1):
+        raise ValueError(f"height must be a number of rows >= 1, not {height!r}")
     frames = []
     for frame in iter_frames(path, color):
-        frames.append(frame)
+        frames.append(shrink(frame, height))
         if max_frames is not None and len(frames) >= max_frames:
             return np.stack(frames)
     if not frames:
@@ -282,9 +303,10 @@ class Decoder:
             raise value
         return value
 
-    def read(self, path, color: str = "bgr", max_frames: int | None = None) -> np.ndarray:
-        """:func:`read_frames` of ``path`` in the child process (or here when ``isolate=False``)."""
-        return self.call(read_frames, os.path.abspath(path), color, max_frames, what=str(path))
+    def read(self, path, color: str = "bgr", max_frames: int | None = None, height: int | None = None) -> np.ndarray:
+        """:func:`read_frames` of ``path`` in the child process (or here when ``isolate=False``); with
+        ``height``, frames are shrunk there as they are decoded, so neither process holds them at full size."""
+        return self.call(read_frames, os.path.abspath(path), color, max_frames, height, what=str(path))
 
     def _reap(self, proc) -> str:
         """How a child whose pipe closed ended (its signal or exit code; waited for up to 10 s), once it is gone."""

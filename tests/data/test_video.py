@@ -187,3 +187,46 @@ def test_real_kth_mpeg4_clip(kth_dir, tmp_path):
         f.truncate(p.stat().st_size // 3)
     with pytest.raises(VideoError, match="person08_cut.avi: truncated"):
         read_video(cut)
+
+
+def _moving_box(T=24, H=240, W=330):
+    frames = np.full((T, H, W, 3), 40, np.uint8)
+    for t in range(T):
+        frames[t, 60:200, 10 + 9 * t:60 + 9 * t] = (200, 120, 30)
+    return frames
+
+
+def test_shrinking_while_decoding_equals_the_recognisers_resize(tmp_path):
+    """read_frames(height=h) gives the very frames the recogniser's resize gives after a full decode."""
+    from fqhma.recognition.footage import resize_frames
+
+    path = tmp_path / "box.avi"
+    write_dib_avi(path, _moving_box())
+    full = read_frames(path)
+    for h in (144, 97, 240, 500):  # smaller, odd, the same, larger (never enlarged)
+        np.testing.assert_array_equal(read_frames(path, height=h), resize_frames(full, min(h, full.shape[1])))
+    with Decoder(isolate=True) as dec:
+        np.testing.assert_array_equal(dec.read(path, height=97, max_frames=5), resize_frames(full[:5], 97))
+    with pytest.raises(ValueError, match="height"):
+        read_frames(path, height=0)
+
+
+def test_memory_follows_the_working_size_not_the_input(tmp_path):
+    """Peak memory of the frames (numpy's allocations, traced) while decoding a 640x480 clip to 48 rows
+    stays below a quarter of the clip at full size: frames are never all held at the input's size."""
+    import tracemalloc
+
+    path = tmp_path / "vga.avi"
+    frames = np.zeros((40, 480, 640, 3), np.uint8)
+    frames[:, 100:400, 200:300] = 255
+    write_dib_avi(path, frames)
+    full_bytes = frames.nbytes
+    del frames
+    tracemalloc.start()
+    try:
+        small = read_frames(path, height=48)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert small.shape == (40, 48, 64, 3)
+    assert peak < full_bytes / 4, (peak, full_bytes)
