@@ -1,7 +1,7 @@
 """Stage qnt: data/states.parquet -> data/qnt.parquet (the qualitative normalised template, eq. 15).
 
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
-``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
+``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity_mode,
 angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
 symmetry_weight, symmetry_joints, trunk_weight, arm_weight, hip_vertical_weight, hip_vertical_scale,
 asymmetry_weight, asymmetry_joints, asymmetry_scale``).

@@ -1,6 +1,6 @@
 # KTH human actions (Schuldt, Laptev, Caputo 2004), the paper's S1. Clips
-# person<NN>_<action>_d<K>[_uncomp].avi flat or in per-action folders; 00sequences.txt (when present)
-# splits every clip into its repetitions, else a clip is one sequence.
+# person<NN>_<action>_d<K>[_uncomp].avi flat or in per-action folders; sequences_file (00sequences.txt)
+# splits every clip into its repetitions and must list every clip (whole_clips: true does without it).
 # KTH action names are mapped to the project's vocabulary by activity_names (sets use the mapped names).
 name: kth
 root: data/kth

@@ -147,7 +147,14 @@ def test_registration_recovers_shift_and_gain():
     b, _ = render("walk", t=25, seed=9, shift=(2, -3), gain=1.1)
     ba, bb = median_background(a), median_background(b)
     warped, cc = register_background(ba, bb)
-    assert cc > 0.8
+    # as below: ECC's own correlation follows the CPU's code path (0.94 here; the small images' fell from
+    # about 0.85 to 0.75 on another CPU), so the claim is made on the images: the warped donor correlates
+    # with the target far better than the donor does (here 0.48 -> 0.94) and differs from it far less
+    assert cc > 0
+    import cv2
+
+    grey = [cv2.cvtColor(np.asarray(x, np.float32), cv2.COLOR_BGR2GRAY).ravel() for x in (ba, warped, bb)]
+    assert np.corrcoef(grey[1], grey[2])[0, 1] > np.corrcoef(grey[0], grey[2])[0, 1] + 0.2
     inner = (slice(8, -8), slice(8, -8))
     assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
     assert register_background(ba, bb[:-1])[1] == -1.0
