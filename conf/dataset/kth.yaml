@@ -1,6 +1,6 @@
 # KTH human actions (Schuldt, Laptev, Caputo 2004), the paper's S1. Clips
-# person<NN>_<action>_d<K>[_uncomp].avi flat or in per-action folders; 00sequences.txt (when present)
-# splits every clip into its repetitions, else a clip is one sequence.
+# person<NN>_<action>_d<K>[_uncomp].avi flat or in per-action folders; sequences_file (00sequences.txt)
+# splits every clip into its repetitions and must list every clip (whole_clips: true does without it).
 # KTH action names are mapped to the project's vocabulary by activity_names (sets use the mapped names).
 name: kth
 root: data/kth
@@ -11,6 +11,8 @@ masks_file: null
 # combined datasets only (see kth_weizmann.yaml): parts -> sub-folders; null here
 parts: null
 sequences_file: 00sequences.txt
+# true: each clip is one sequence (no 00sequences.txt); false: sequences_file must list every clip
+whole_clips: false
 # scenarios d1 outdoors, d2 outdoors with scale variation, d3 other clothes, d4 indoors (null: all)
 scenarios: [d1, d2, d3, d4]
 # a clip name without _d<K> (person15_handwaving.avi) belongs to this scenario

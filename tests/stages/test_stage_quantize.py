@@ -59,7 +59,7 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
 
 def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
-           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
+           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity_mode": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
                    "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0, "arm_weight": 1.0,
@@ -135,7 +135,7 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
     assert (ids.set_index("sequence_id")["n_frames"] == n_frames.loc[ids.sequence_id]).all()
     # circular shifts align the random phases: leave-one-out recognition of the toy activities is perfect
     qnt_stage.run(_write_cfg(workdir, **{"tracking.skeleton": skeleton, "qnt.normalization": "shift",
-                                         "qnt.angular_velocity": "mean"}))
+                                         "qnt.angular_velocity_mode": "mean"}))
     X, ids, info = read_qnt("data/qnt.parquet")
     assert info["normalization"] == "shift"
     y = ids["activity"].to_numpy()
@@ -164,7 +164,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 
 
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
-                                       ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
+                                       ("qnt.angular_velocity_mode", "max"), ("qnt.velocity_weight", -1),
                                        ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"),
                                        ("qnt.arm_velocity_weight", -0.5), ("qnt.symmetry_weight", -1.0),
                                        ("qnt.symmetry_joints", ["hip", "toe"]), ("qnt.symmetry_joints", []),
@@ -222,7 +222,7 @@ def test_states_velocity_and_hip_speed_columns(workdir):
     from fqhma.fuzzy.circle import quantize_track
 
     tracks = make_tracks(n_per_class=1, noise=0.0)
-    st = quantize_track(tracks, "full", UnitCircle()).to_pandas()
+    st = quantize_track(tracks, "full", UnitCircle(orientation_offset=0.0)).to_pandas()
     one = tracks[tracks.sequence_id == "run_00"].sort_values("frame")
     s1 = st[(st.sequence_id == "run_00") & (st.part == "knee")].sort_values("frame")
     expect = np.gradient(np.unwrap(one["knee"].to_numpy()))
@@ -245,7 +245,7 @@ def test_tracker_runs_stay_apart():
     two = pd.concat([one.assign(run=0), other.assign(run=1, sequence_id=other["sequence_id"].str[1:])],
                     ignore_index=True)
     two = two[two["sequence_id"].isin(set(one["sequence_id"]))].sample(frac=1.0, random_state=0)  # any row order
-    circle = UnitCircle()
+    circle = UnitCircle(orientation_offset=0.0)
     kw = dict(r=circle.r, s=circle.s, kappa0=circle.kappa0, orientation_offset=circle.orientation_offset)
     st2 = quantize_track(two, "full", circle).to_pandas()
     assert sorted(st2["run"].unique()) == [0, 1]
