@@ -112,7 +112,6 @@ tracking:
   particles: 400
   seed: 0
   runs: 3
-  n_jobs: 2
   skeleton: full
   noise:
     translation: 1.0
@@ -240,3 +239,7 @@ eval:
   mhi:
     tau: 20
     shrinkage: 0.1
+compute:
+  executor: processes
+  address: null
+  n_jobs: 2

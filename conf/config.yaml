@@ -8,4 +8,5 @@ defaults:
   - circle: default
   - qnt: default
   - eval: default
+  - compute: default
   - _self_

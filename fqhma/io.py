@@ -49,6 +49,18 @@ def atomic_dir(path):
         raise
 
 
+@contextlib.contextmanager
+def scratch_dir(path):
+    """Yield a temporary directory beside ``path`` (named as :func:`atomic_dir`'s), removed on leaving."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        yield tmp
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def _default(o):
     if isinstance(o, np.integer):
         return int(o)
@@ -79,6 +91,29 @@ def write_parquet(path, table) -> None:
         pq.write_table(table, tmp, compression="zstd")
 
 
+def combine_parquet(path, parts, schema, row_group_rows: int = 1 << 16) -> int:
+    """Concatenate the parquet files ``parts`` (in this order, each of ``schema``) into ``path``, atomically,
+    holding about one row group (``row_group_rows`` rows) at a time; returns the number of rows. The bytes
+    depend only on the parts' contents and order."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    n = 0
+    with atomic_path(path, ".parquet") as tmp, pq.ParquetWriter(tmp, schema, compression="zstd") as w:
+        buf, rows = [], 0
+        for part in parts:
+            t = pq.read_table(part, schema=schema)
+            buf.append(t)
+            rows += t.num_rows
+            if rows >= row_group_rows:
+                w.write_table(pa.concat_tables(buf), row_group_size=row_group_rows)
+                n, buf, rows = n + rows, [], 0
+        if buf or n == 0:
+            w.write_table(pa.concat_tables(buf) if buf else schema.empty_table(), row_group_size=row_group_rows)
+            n += rows
+    return n
+
+
 def write_npz(path, **arrays) -> None:
     """Write compressed ``.npz`` arrays atomically."""
     with atomic_path(path, ".npz") as tmp:
@@ -89,11 +124,15 @@ def write_npz(path, **arrays) -> None:
 # ------------------------------------------------------------------ silhouette (mask) files
 def save_masks(path, masks) -> None:
     """Write bool masks (T, H, W) as ``np.packbits`` along the last axis plus ``shape``, atomically."""
+    write_npz(path, **pack_masks(masks, path))
+
+
+def pack_masks(masks, what="masks") -> dict:
+    """The arrays :func:`save_masks` writes for bool masks (T, H, W) (to ship them 8x smaller)."""
     masks = np.asarray(masks)
     if masks.ndim != 3:
-        raise ValueError(f"{path}: masks must be (T, H, W), got shape {masks.shape}")
-    write_npz(path, masks=np.packbits(masks.astype(bool), axis=-1),
-              shape=np.asarray(masks.shape, dtype=np.int64))
+        raise ValueError(f"{what}: masks must be (T, H, W), got shape {masks.shape}")
+    return {"masks": np.packbits(masks.astype(bool), axis=-1), "shape": np.asarray(masks.shape, dtype=np.int64)}
 
 
 def load_masks(path) -> np.ndarray:

@@ -24,20 +24,30 @@ def load_params(path=None) -> DictConfig:
 
 
 def main(run):
-    """Run a stage function ``run(cfg)`` with logging; a ConfigError or bad input exits with its message."""
+    """Run a stage function ``run(cfg)`` with logging; a ConfigError or bad input exits with its message
+    (status 2), an unreachable cluster too; SIGINT or SIGTERM stops the stage's workers and exits 130 or
+    143 with one line."""
+    from fqhma.compute import ComputeError, Interrupted, raise_on_signals
+
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s",
                         stream=sys.stderr)
     if not sys.stderr.isatty():
         os.environ.setdefault("TQDM_DISABLE", "1")
+    stage = run.__module__.rpartition(".")[2]
     try:
-        run(load_params())
-    except (ConfigError, FileNotFoundError, ValueError) as e:
+        with raise_on_signals():
+            run(load_params())
+    except (ConfigError, FileNotFoundError, ValueError, ComputeError) as e:
         log.error("%s", e)
         sys.exit(2)
+    except Interrupted as e:
+        log.error("%s: %s: stopped, with its workers (no output half-written)", stage, e)
+        sys.exit(e.exit_code)
 
 
-def progress(iterable, **kw):
-    """tqdm progress bar, quiet when stderr is not a terminal (or TQDM_DISABLE=1)."""
+def progress(iterable=None, **kw):
+    """tqdm progress bar, quiet when stderr is not a terminal (or TQDM_DISABLE=1); without ``iterable``
+    a bar to ``update()`` by hand (a context manager)."""
     from tqdm import tqdm
 
     kw.setdefault("disable", None if sys.stderr.isatty() else True)

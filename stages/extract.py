@@ -21,9 +21,8 @@ from omegaconf import OmegaConf
 
 from fqhma.data.datasets import (DATASETS, DatasetError, Sequence, dataset_parts, list_sequences,
                             load_weizmann_masks, part_sources)
-from fqhma.io import atomic_dir, write_json, write_parquet
+from fqhma.io import atomic_dir, pack_masks, save_masks, write_json, write_npz, write_parquet
 from fqhma.data.silhouettes import extract_silhouettes, motion_span, subtraction_params
-from fqhma.io import save_masks
 from fqhma.data.video import Decoder, VideoError, avi_header
 from stages._common import ConfigError, main, progress, require
 
@@ -87,16 +86,16 @@ def _row(seq: Sequence, n, h, w, root: Path, empty: int) -> dict:
             "start_frame": int(seq.start), "empty_frames": int(empty)}
 
 
-def _cut(seq: Sequence, frames: np.ndarray) -> np.ndarray:
-    """The sequence's frame range of a whole video's frames; a range starting past the end is an error."""
+def _cut(seq: Sequence, frames: np.ndarray, warnings: list) -> np.ndarray:
+    """The sequence's frame range of a whole video's frames; a range starting past the end is an error,
+    one ending past it is cut there (a line for ``warnings``: the client logs what its tasks found)."""
     n = len(frames)
     stop = n if seq.stop is None else seq.stop
     if seq.start >= n:
         raise DatasetError(f"{seq.video}: sequence {seq.sequence_id} starts at frame {seq.start + 1}, "
                            f"the video has {n} frames")
     if stop > n:
-        log.warning("%s: %s ends at frame %d, the video has %d frames: cut there", seq.video,
-                    seq.sequence_id, stop, n)
+        warnings.append(f"{seq.video}: {seq.sequence_id} ends at frame {stop}, the video has {n} frames: cut there")
         stop = n
     return frames[seq.start:stop]
 
@@ -109,7 +108,10 @@ def _check_synthetic(seq: Sequence, frames: np.ndarray) -> None:
 
 
 def run(cfg) -> None:
+    from fqhma.compute import compute_params, executor
+
     name, on_error, source, params, isolate, timeout = _check_params(cfg)
+    comp = compute_params(cfg)
     ds_cfg = OmegaConf.to_container(cfg.dataset, resolve=True)
     root = Path(ds_cfg["root"])
     seqs = list_sequences(ds_cfg, source=source)
@@ -128,13 +130,16 @@ def run(cfg) -> None:
             skipped.append({"sequence_id": s.sequence_id, "video": str(s.video or ""), "reason": str(err)})
         log.warning("skipped %s: %s", ", ".join(s.sequence_id for s in group), err)
 
-    with atomic_dir(OUT_DIR) as tmp:
-        from_masks = [s for s in seqs if s.mask_file is not None]
+    from_masks = [s for s in seqs if s.mask_file is not None]
+    from_video = [s for s in seqs if s.mask_file is None]
+    # one bar for the stage: official masks per sequence, videos per clip (then the repairs, once known)
+    with atomic_dir(OUT_DIR) as tmp, progress(total=len(from_masks) + len({s.video for s in from_video}),
+                                              desc="extract", unit="clip") as bar:
         if from_masks:
-            _from_masks(from_masks, root, tmp, rows, fail)
-        from_video = [s for s in seqs if s.mask_file is None]
+            _from_masks(from_masks, root, tmp, rows, fail, bar)
         if from_video:
-            _from_video(from_video, root, params, isolate, timeout, tmp, rows, fail)
+            with executor(comp) as ex:
+                _from_video(from_video, root, params, isolate, timeout, tmp, rows, fail, ex, bar)
         if not rows:
             raise DatasetError(f"{root}: every sequence failed; see the log (nothing written)")
         rows.sort(key=lambda r: r["sequence_id"])
@@ -145,21 +150,22 @@ def run(cfg) -> None:
         meta[b"dataset"] = name.encode()
         meta[b"params"] = json.dumps(params.as_dict()).encode()
         write_parquet(tmp / "index.parquet", table.replace_schema_metadata(meta))
+        skipped.sort(key=lambda d: d["sequence_id"])  # (tasks finish in any order)
         write_json(SKIPPED, skipped)
     log.info("extract: %d sequences written to %s, %d skipped", len(rows), OUT_DIR, len(skipped))
 
 
-def _from_masks(seqs, root, tmp, rows, fail) -> None:
+def _from_masks(seqs, root, tmp, rows, fail, bar) -> None:
     files: OrderedDict[Path, list[Sequence]] = OrderedDict()
     for s in seqs:
         files.setdefault(Path(s.mask_file), []).append(s)
     for masks_file, group in files.items():
-        _from_mask_file(masks_file, group, root, tmp, rows, fail)
+        _from_mask_file(masks_file, group, root, tmp, rows, fail, bar)
 
 
-def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail) -> None:
+def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
     allm = load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs})
-    for seq in progress(seqs, desc="masks"):
+    for seq in seqs:
         try:
             m = allm.get(seq.mask_key)
             if m is None:
@@ -174,72 +180,121 @@ def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail) -> None:
             rows.append(_row(seq, len(m), m.shape[1], m.shape[2], root, int((m.sum((1, 2)) == 0).sum())))
         except SEQUENCE_ERRORS as e:
             fail([seq], e)
+        bar.update()
 
 
-def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail) -> None:
-    """Background subtraction per sequence (its own frame range: KTH's camera moves between the
-    repetitions of a clip), then a second pass that repairs the backgrounds of people who stay in place
-    with donors of the same scene."""
+_DECODERS: dict = {}  # a worker's decoder, kept across its tasks (a fresh child per clip costs its start)
+
+
+def _decoder(isolate, timeout) -> Decoder:
+    key = (isolate, timeout)
+    if key not in _DECODERS:
+        import atexit
+
+        _DECODERS[key] = dec = Decoder(isolate=isolate, timeout=timeout)
+        atexit.register(dec.close)
+    return _DECODERS[key]
+
+
+def _subtract_clip(job):
+    """Task: one clip -> background subtraction of each of its sequences (its own frame range: KTH's camera
+    moves between the repetitions of a clip), each against its own median background, or with the
+    ``donors`` backgrounds given per sequence (the repair). Returns ``(error, warnings, results)``:
+    error, a sequence error of the whole clip (else None); results, per sequence ``(sequence_id,
+    error)`` or ``(sequence_id, packed masks, frames shape, empty frames, background uint8, motion span,
+    donors used)``."""
+    video, group, params, isolate, timeout, donors = job
+    warnings: list[str] = []
+    try:
+        frames = _decoder(isolate, timeout).read(video)
+        if group[0].extra and donors is None:
+            _check_synthetic(group[0], frames)
+        parts = {s.sequence_id: _cut(s, frames, warnings) for s in group}  # all ranges checked first
+    except SEQUENCE_ERRORS as e:
+        return e, warnings, []
+    out = []
+    for s in group:
+        try:
+            d = None if donors is None else donors[s.sequence_id]
+            masks, info = extract_silhouettes(parts[s.sequence_id], params, **({} if d is None else {"donors": d}))
+            out.append((s.sequence_id, pack_masks(masks, s.sequence_id), frames.shape,
+                        int((masks.sum((1, 2)) == 0).sum()),
+                        np.clip(info["background"], 0, 255).astype(np.uint8), motion_span(masks),
+                        bool(info.get("donors_used"))))
+        except SEQUENCE_ERRORS as e:
+            out.append((s.sequence_id, e))
+    return None, warnings, out
+
+
+def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail, ex, bar) -> None:
+    """Background subtraction per sequence, a task per clip; then a second pass that repairs the
+    backgrounds of people who stay in place with donors of the same scene."""
     by_video: OrderedDict[Path, list[Sequence]] = OrderedDict()
     for s in seqs:
         if s.video is None:
             fail([s], FileNotFoundError(f"{root}: no video for sequence {s.sequence_id}"))
             continue
         by_video.setdefault(Path(s.video), []).append(s)
+    groups = list(by_video.values())
+    by_id = {s.sequence_id: s for s in seqs}
     done: dict[str, tuple] = {}  # sequence_id -> (median background uint8, motion span, scene, index row)
-    with Decoder(isolate=isolate, timeout=timeout) as dec:
-        # pass 1: every sequence against its own median background
-        for video, group in progress(list(by_video.items()), desc="extract"):
-            try:
-                frames = dec.read(video)
-                if group[0].extra:
-                    _check_synthetic(group[0], frames)
-                parts = {s.sequence_id: _cut(s, frames) for s in group}  # all ranges checked first
-            except SEQUENCE_ERRORS as e:
-                fail(group, e)
+
+    def results(jobs):
+        """The jobs' sequence results as they arrive: masks written, failures reported."""
+        for i, (err, warnings, out) in ex.imap_unordered(_subtract_clip, jobs):
+            for w in warnings:
+                log.warning("%s", w)
+            bar.update()
+            if err is not None:
+                fail(jobs[i][1], err)
+                yield from ((s, None) for s in jobs[i][1])
                 continue
-            for s in group:
-                try:
-                    masks, info = extract_silhouettes(parts[s.sequence_id], params)
-                    row = _write(s, masks, frames.shape, root, tmp)
-                    done[s.sequence_id] = (np.clip(info["background"], 0, 255).astype(np.uint8),
-                                           motion_span(masks), s.scene, row)
-                except SEQUENCE_ERRORS as e:
-                    fail([s], e)
-        # pass 2: a person who stays in place is part of his own median; repair it with the backgrounds
-        # of donor sequences of the same scene in which the person crosses the field
-        need = {sid for sid, (_, span, _, _) in done.items() if span < params.donor_min_span}
-        if params.donors > 0 and need:
-            for video, group in progress(list(by_video.items()), desc="repair"):
-                todo = [s for s in group if s.sequence_id in need]
-                if not todo:
+            for r in out:
+                s = by_id[r[0]]
+                if len(r) == 2:
+                    fail([s], r[1])
+                    yield s, None
                     continue
-                frames = None
-                for s in todo:
-                    donors = sorted(((d[1], d[0]) for sid2, d in done.items()
-                                     if sid2 != s.sequence_id and d[2] == s.scene
-                                     and d[1] >= params.donor_min_span), key=lambda x: -x[0])
-                    if not donors:
-                        continue
-                    try:
-                        if frames is None:
-                            frames = dec.read(video)
-                        masks, info = extract_silhouettes(_cut(s, frames), params,
-                                                          donors=[b for _, b in donors[:params.donors]])
-                        if info["donors_used"]:
-                            row = _write(s, masks, frames.shape, root, tmp)
-                            done[s.sequence_id] = done[s.sequence_id][:3] + (row,)
-                    except SEQUENCE_ERRORS as e:
-                        fail([s], e)
-                        done.pop(s.sequence_id, None)
-                        (tmp / f"{s.sequence_id}.npz").unlink(missing_ok=True)
+                _, packed, shape, empty, background, span, used = r
+                if jobs[i][5] is not None and not used:
+                    continue
+                write_npz(tmp / f"{s.sequence_id}.npz", **packed)
+                yield s, (background, span, _row(s, int(packed["shape"][0]), shape[1], shape[2], root, empty))
+
+    # pass 1: every sequence against its own median background
+    jobs = [(str(Path(g[0].video).resolve()), g, params, isolate, timeout, None) for g in groups]
+    for s, r in results(jobs):
+        if r is not None:
+            done[s.sequence_id] = (r[0], r[1], s.scene, r[2])
+    # pass 2: a person who stays in place is part of his own median; repair it with the backgrounds
+    # of donor sequences of the same scene in which the person crosses the field
+    need = {sid for sid, (_, span, _, _) in done.items() if span < params.donor_min_span}
+    jobs = []
+    if params.donors > 0 and need:
+        for g in groups:
+            donors = {}
+            for s in g:
+                if s.sequence_id not in need:
+                    continue
+                ds = sorted(((d[1], d[0]) for sid2, d in done.items()
+                             if sid2 != s.sequence_id and d[2] == s.scene and d[1] >= params.donor_min_span),
+                            key=lambda x: -x[0])
+                if ds:
+                    donors[s.sequence_id] = [b for _, b in ds[:params.donors]]
+            if donors:
+                todo = [s for s in g if s.sequence_id in donors]
+                jobs.append((str(Path(g[0].video).resolve()), todo, params, isolate, timeout, donors))
+    bar.total += len(jobs)
+    bar.refresh()
+    for s, r in results(jobs):
+        if r is None:
+            done.pop(s.sequence_id, None)
+            (tmp / f"{s.sequence_id}.npz").unlink(missing_ok=True)
+        else:
+            done[s.sequence_id] = done[s.sequence_id][:3] + (r[2],)
+    for d in _DECODERS.values():  # (serial runs: this process's decoder)
+        d.close()
     rows.extend(d[3] for d in done.values())
-
-
-def _write(s: Sequence, masks, shape, root, tmp) -> dict:
-    """Write one sequence's masks; returns its index row."""
-    save_masks(tmp / f"{s.sequence_id}.npz", masks)
-    return _row(s, len(masks), shape[1], shape[2], root, int((masks.sum((1, 2)) == 0).sum()))
 
 
 if __name__ == "__main__":

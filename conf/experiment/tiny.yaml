@@ -7,10 +7,11 @@ defaults:
 tracking:
   particles: 60
   runs: 1      # (tests/stages/test_pipeline.py tries 2 with dvc exp run)
-  n_jobs: 1
   init:        # a cheaper initial pose search: the tiny run checks the plumbing, not the accuracy
     samples: 600
     rounds: 3
+compute:
+  n_jobs: 1
 eval:
   permutations: 5
   n_jobs: 1

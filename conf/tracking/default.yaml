@@ -6,7 +6,6 @@ runs: 3                   # tracker runs per sequence, each with its own seed (r
                           #  real, for information: Weizmann S2 95.5 -> 97.3, all 10 95.8 -> 98.4, KTH 73.3 -> 80.0. The pipeline, 50 permutations: synthetic seed 0 s1/s2/s3 97.3/99.0/94.2 -> 98.0/99.1/97.8;
                           #  real, tracker seeds 0-4: Weizmann S2 96.2 -> 96.7, all 10 96.4 -> 97.2, KTH 71.2 -> 81.2 (the HMM 81.6/71.9/47.1 -> 90.9/85.6/51.9); costs 3 times the tracking;
                           #  these QNT figures with qnt.arm_velocity_weight 0, before it became 0.75)
-n_jobs: 2                 # sequences tracked in parallel (results identical for any value)
 skeleton: full            # half (the paper's 5 DOF) | full (both arms and both legs)
 noise:                    # dynamics: constant velocity + Gaussian noise (std per frame)
   translation: 1.0        # px, on tx, ty

@@ -1386,14 +1386,14 @@ def tracks_schema(skeleton_name: str):
 
 
 def tracking_params(cfg) -> dict:
-    """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.filter.TrackerParams`."""
+    """Validated ``tracking.*`` as a plain dict for :class:`fqhma.tracking.filter.TrackerParams` (with
+    ``n_jobs`` from ``compute.n_jobs``)."""
     from omegaconf import OmegaConf
 
     from fqhma.tracking.likelihood import THIN_SCOPES
 
     require(cfg, "tracking.particles", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.seed", is_int, "an integer")
-    require(cfg, "tracking.n_jobs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     require(cfg, "tracking.skeleton", lambda v: v in ("half", "full"), "half | full")
     for k in ("translation", "angle", "trunk", "translation_velocity", "angle_velocity"):
         require(cfg, f"tracking.noise.{k}", lambda v: is_num(v) and v >= 0, "a number >= 0")
@@ -1449,7 +1449,10 @@ def tracking_params(cfg) -> dict:
     require(cfg, "tracking.estimate", lambda v: v in ESTIMATES, " | ".join(ESTIMATES))
     require(cfg, "tracking.runs", lambda v: is_int(v) and v >= 1, "an integer >= 1")
     d = OmegaConf.to_container(cfg.tracking, resolve=True)
-    seed, n_jobs, runs = d.pop("seed"), d.pop("n_jobs"), d.pop("runs")
+    seed, runs = d.pop("seed"), d.pop("runs")
+    from fqhma.compute import compute_params
+
+    n_jobs = compute_params(cfg).n_jobs  # (for callers that size a pool by it; compute.* is its home)
     try:
         TrackerParams.from_dict(d)  # every remaining check, before any work
     except (TypeError, ValueError) as e:

@@ -40,9 +40,9 @@ def _cfg(*overrides):
 def test_track_stage_same_for_any_n_jobs(tmp_path, monkeypatch):
     rows = _silhouettes(tmp_path)
     monkeypatch.chdir(tmp_path)
-    track.run(_cfg("tracking.n_jobs=1"))
+    track.run(_cfg("compute.n_jobs=1"))
     one = pq.read_table("data/tracks.parquet")
-    track.run(_cfg("tracking.n_jobs=2"))
+    track.run(_cfg("compute.n_jobs=2"))
     two = pq.read_table("data/tracks.parquet")
     assert one.equals(two)
     df = one.to_pandas()
@@ -57,14 +57,16 @@ def test_track_stage_same_for_any_n_jobs(tmp_path, monkeypatch):
 def test_track_stage_half_skeleton(tmp_path, monkeypatch):
     _silhouettes(tmp_path, n_seq=1, T=6)
     monkeypatch.chdir(tmp_path)
-    track.run(_cfg("tracking.n_jobs=1", "tracking.skeleton=half"))
+    track.run(_cfg("compute.n_jobs=1", "tracking.skeleton=half"))
     df = pd.read_parquet("data/tracks.parquet")
     assert "hip" in df and "hip2" not in df and "K2_x" not in df
 
 
 @pytest.mark.parametrize("override,key", [
     ("tracking.particles=0", "tracking.particles"),
-    ("tracking.n_jobs=0", "tracking.n_jobs"),
+    ("compute.n_jobs=0", "compute.n_jobs"),
+    ("compute.executor=ray", "compute.executor"),
+    ("compute.address=tcp://h:8786", "compute.address"),
     ("tracking.runs=0", "tracking.runs"),
     ("tracking.skeleton=quarter", "tracking.skeleton"),
     ("tracking.noise.angle=-0.1", "tracking.noise.angle"),
@@ -102,9 +104,9 @@ def test_track_stage_runs(tmp_path, monkeypatch):
     """tracking.runs: run 0 is the one-run track; the other runs have seeds of their own."""
     _silhouettes(tmp_path, n_seq=2, T=8)
     monkeypatch.chdir(tmp_path)
-    track.run(_cfg("tracking.n_jobs=1"))
+    track.run(_cfg("compute.n_jobs=1"))
     one = pd.read_parquet("data/tracks.parquet")
-    track.run(_cfg("tracking.n_jobs=2", "tracking.runs=3"))
+    track.run(_cfg("compute.n_jobs=2", "tracking.runs=3"))
     three = pd.read_parquet("data/tracks.parquet")
     assert (one["run"] == 0).all() and sorted(three["run"].unique()) == [0, 1, 2]
     assert len(three) == 3 * len(one)
