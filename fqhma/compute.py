@@ -86,13 +86,14 @@ def compute_params(cfg) -> Compute:
 @contextlib.contextmanager
 def raise_on_signals(signums=(signal.SIGINT, signal.SIGTERM)):
     """Turn the first SIGINT or SIGTERM into :class:`Interrupted` in the main thread (later ones are ignored
-    while it unwinds), so that ``with executor(...)`` blocks stop their workers; handlers restored after."""
+    while it unwinds), so that ``with executor(...)`` blocks stop their workers; handlers restored after.
+    A signal ignored on entry (``nohup``, a shell's background job for SIGINT) stays ignored."""
     def handler(signum, frame):
         for s in signums:
             signal.signal(s, signal.SIG_IGN)
         raise Interrupted(signum)
 
-    old = {s: signal.signal(s, handler) for s in signums}
+    old = {s: signal.signal(s, handler) for s in signums if signal.getsignal(s) is not signal.SIG_IGN}
     try:
         yield
     finally:
@@ -204,7 +205,7 @@ class Dask(Executor):
                    for i, t in enumerate(tasks)]
         index = {f.key: i for i, f in enumerate(futures)}
         try:
-            for f in as_completed(futures):
+            for f in as_completed(futures, loop=self.client.loop):
                 r = f.result()
                 i = index[f.key]
                 futures[i] = None  # release: the cluster forgets a result once it is here

@@ -138,8 +138,12 @@ def run(cfg) -> None:
         if from_masks:
             _from_masks(from_masks, root, tmp, rows, fail, bar)
         if from_video:
-            with executor(comp) as ex:
-                _from_video(from_video, root, params, isolate, timeout, tmp, rows, fail, ex, bar)
+            try:
+                with executor(comp, len({s.video for s in from_video})) as ex:
+                    _from_video(from_video, root, params, isolate, timeout, tmp, rows, fail, ex, bar)
+            finally:  # tasks run here (compute.n_jobs 1) left their decoder in this process
+                while _DECODERS:
+                    _DECODERS.popitem()[1].close()
         if not rows:
             raise DatasetError(f"{root}: every sequence failed; see the log (nothing written)")
         rows.sort(key=lambda r: r["sequence_id"])
@@ -292,8 +296,6 @@ def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail, ex, bar) 
             (tmp / f"{s.sequence_id}.npz").unlink(missing_ok=True)
         else:
             done[s.sequence_id] = done[s.sequence_id][:3] + (r[2],)
-    for d in _DECODERS.values():  # (serial runs: this process's decoder)
-        d.close()
     rows.extend(d[3] for d in done.values())
 
 

@@ -29,7 +29,9 @@ OUT = Path("data/silhouettes")
 
 
 def config(*overrides):
-    return OmegaConf.create(composed(list(overrides)))
+    """In this process (compute.n_jobs 1): some tests patch the decoder; tests/stages/test_executors.py
+    runs the stage on pools and clusters."""
+    return OmegaConf.create(composed(["compute.n_jobs=1", *overrides]))
 
 
 def run_stage(cfg):
