@@ -43,6 +43,7 @@ stages:
       - stages/extract.py
       - stages/_common.py
       - fqhma/config.py
+      - fqhma/compute.py
       - fqhma/data/datasets.py
       - fqhma/data/video.py
       - fqhma/data/silhouettes.py
@@ -72,13 +73,14 @@ stages:
       - stages/track.py
       - stages/_common.py
       - fqhma/config.py
+      - fqhma/compute.py
       - fqhma/tracking/filter.py
       - fqhma/tracking/likelihood.py
       - fqhma/tracking/proposals.py
       - fqhma/tracking/seeds.py
       - fqhma/skeleton.py
       - fqhma/io.py
-    # every tracking key but n_jobs, which does not change the result (a test checks it)
+    # every tracking key (compute.*, where it runs, does not change the result: no stage lists it)
     params:
       - tracking.particles
       - tracking.seed

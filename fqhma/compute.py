@@ -26,7 +26,8 @@ Use::
 :meth:`Executor.map` returns the results in the tasks' order. A task that raises re-raises here; a dask
 worker that dies has its tasks rerun elsewhere by the scheduler; an unreachable scheduler raises
 :class:`ComputeError` naming the address. Leaving the ``with`` block by an exception (a signal turned into
-one, see :func:`raise_on_signals`) stops every worker before it propagates; spawned pool workers also die
+one: ``stages._common.main`` turns SIGINT and SIGTERM into ``Interrupted``) stops every worker before it
+propagates; spawned pool workers also die
 with this process if it is killed outright (Linux ``PR_SET_PDEATHSIG``), and dask's worker processes watch
 their parent themselves.
 """
@@ -44,23 +45,8 @@ from fqhma.config import ConfigError, is_int, require
 EXECUTORS = ("processes", "dask")
 
 
-class ComputeError(RuntimeError):
-    """The executor cannot run (scheduler unreachable, dask not installed); the message says why."""
-
-
-class Interrupted(BaseException):
-    """SIGINT or SIGTERM arrived (see :func:`raise_on_signals`); ``signum`` is the signal."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-    @property
-    def exit_code(self) -> int:
-        return 128 + self.signum  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
-
-    def __str__(self) -> str:
-        return f"interrupted by {signal.Signals(self.signum).name}"
+class ComputeError(ConfigError):
+    """``compute.*`` cannot be served (scheduler unreachable, dask not installed); the message says why."""
 
 
 @dataclass(frozen=True)
@@ -81,24 +67,6 @@ def compute_params(cfg) -> Compute:
         raise ConfigError(f"config key 'compute.address' = {address!r} is invalid: allowed null unless "
                           "compute.executor is dask")
     return Compute(ex, address, n_jobs)
-
-
-@contextlib.contextmanager
-def raise_on_signals(signums=(signal.SIGINT, signal.SIGTERM)):
-    """Turn the first SIGINT or SIGTERM into :class:`Interrupted` in the main thread (later ones are ignored
-    while it unwinds), so that ``with executor(...)`` blocks stop their workers; handlers restored after.
-    A signal ignored on entry (``nohup``, a shell's background job for SIGINT) stays ignored."""
-    def handler(signum, frame):
-        for s in signums:
-            signal.signal(s, signal.SIG_IGN)
-        raise Interrupted(signum)
-
-    old = {s: signal.signal(s, handler) for s in signums if signal.getsignal(s) is not signal.SIG_IGN}
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
 
 
 class Executor:
@@ -184,6 +152,8 @@ class Dask(Executor):
         except ImportError:
             raise ComputeError("compute.executor = 'dask' needs dask.distributed: pip install -e '.[dask]'") from None
         self.cluster = None
+        # dask's own INFO and WARNING lines (workers starting, retiring, restarted) would bury the stage's
+        logging.getLogger("distributed").setLevel(logging.ERROR)
         if address is None:
             # one thread per worker: a task is a Python loop over frames; processes keep numba and numpy apart
             self.cluster = LocalCluster(n_workers=n_jobs, threads_per_worker=1, processes=True,

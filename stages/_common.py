@@ -1,8 +1,10 @@
 """What every stage shares: reading params.yaml, validating values before any work, progress bars."""
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -25,24 +27,55 @@ def load_params(path=None) -> DictConfig:
 
 def main(run):
     """Run a stage function ``run(cfg)`` with logging; a ConfigError or bad input exits with its message
-    (status 2), an unreachable cluster too; SIGINT or SIGTERM stops the stage's workers and exits 130 or
-    143 with one line."""
-    from fqhma.compute import ComputeError, Interrupted, raise_on_signals
-
+    (status 2), an unreachable cluster too (``fqhma.compute.ComputeError``); SIGINT or SIGTERM stops the
+    stage and its workers and exits 130 or 143 with one line."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s",
                         stream=sys.stderr)
     if not sys.stderr.isatty():
         os.environ.setdefault("TQDM_DISABLE", "1")
-    stage = run.__module__.rpartition(".")[2]
+    stage = Path(sys.modules[run.__module__].__file__).stem  # (its module is __main__ under python -m)
     try:
         with raise_on_signals():
             run(load_params())
-    except (ConfigError, FileNotFoundError, ValueError, ComputeError) as e:
+    except (ConfigError, FileNotFoundError, ValueError) as e:
         log.error("%s", e)
         sys.exit(2)
     except Interrupted as e:
         log.error("%s: %s: stopped, with its workers (no output half-written)", stage, e)
         sys.exit(e.exit_code)
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived (see :func:`raise_on_signals`); ``signum`` is the signal."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
+
+    def __str__(self) -> str:
+        return f"interrupted by {signal.Signals(self.signum).name}"
+
+
+@contextlib.contextmanager
+def raise_on_signals(signums=(signal.SIGINT, signal.SIGTERM)):
+    """Turn the first SIGINT or SIGTERM into :class:`Interrupted` in the main thread (later ones are ignored
+    while it unwinds), so that ``with`` blocks (fqhma.compute's executors) stop their workers; handlers
+    restored after. A signal ignored on entry (``nohup``, a shell's background job for SIGINT) stays ignored."""
+    def handler(signum, frame):
+        for s in signums:
+            signal.signal(s, signal.SIG_IGN)
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in signums if signal.getsignal(s) is not signal.SIG_IGN}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def progress(iterable=None, **kw):

@@ -99,3 +99,17 @@ def test_closure_follows_imports_inside_functions():
     # fqhma/recognition/qnt.py imports fqhma.fuzzy.kinematics only inside build_qnts: it still counts
     assert "fqhma/fuzzy/kinematics.py" in closure("fqhma.recognition.qnt")
     assert "fqhma/recognition/qnt.py" not in closure("fqhma.fuzzy.circle")
+
+
+def test_no_stage_lists_the_compute_keys():
+    """compute.* (where tasks run) never changes a result: no stage's params reach it, so changing it
+    reruns nothing (tests/stages/test_pipeline.py checks ``dvc status`` too)."""
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    keys = [f"compute.{k}" for k in params["compute"]]
+    assert {"compute.executor", "compute.address", "compute.n_jobs"} <= set(keys)
+    spec = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    for name, st in spec.items():
+        for p in st.get("do", st).get("params", []):
+            for p in ([p] if isinstance(p, str) else list(p.values())[0] if isinstance(p, dict) else p):
+                bad = [k for k in keys if k == p or k.startswith(p + ".") or p.startswith(k + ".")]
+                assert not bad, f"stage {name!r} lists params {p!r}, which covers {bad}"

@@ -18,7 +18,7 @@ from omegaconf import OmegaConf
 from stages.compose import composed, render
 from tests.conftest import ROOT
 
-pytest.importorskip("distributed")
+pytest.importorskip("distributed", reason="the dask extra is not installed: pip install -e '.[test,dask]'")
 
 # the tiny configuration, smaller still: two walkers per scene and a person in place (the repair pass)
 TINY = ["+experiment=tiny", "synthetic.subjects=2", "synthetic.frames=12", "synthetic.environments.A.activities=[walk,jack]",
@@ -148,24 +148,27 @@ class socket_closed:
         return False
 
 
-def _busy_workers(p, n, timeout=60):
-    """Wait until the stage ``p`` has ``n`` worker processes using CPU; return all its descendants."""
+def _workers(p, n, timeout=90):
+    """Wait until the stage ``p`` has ``n`` spawned worker processes, and a second more for them to take
+    tasks; return all its descendants then."""
     proc = psutil.Process(p.pid)
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         kids = proc.children(recursive=True)
-        busy = [k for k in kids if _cpu(k) > 0.2]
-        if len(busy) >= n:
-            return kids
+        spawned = [k for k in kids if "spawn_main" in " ".join(_cmdline(k))]
+        if len(spawned) >= n:
+            time.sleep(1.0)
+            return proc.children(recursive=True)
         assert p.poll() is None, p.communicate()
+        time.sleep(0.2)
     raise AssertionError("the stage's workers did not start")
 
 
-def _cpu(proc) -> float:
+def _cmdline(proc) -> list[str]:
     try:
-        return proc.cpu_percent(interval=0.3) / 100
-    except psutil.NoSuchProcess:
-        return 0.0
+        return proc.cmdline()
+    except psutil.Error:
+        return []
 
 
 def _gone(procs, timeout=5.0) -> list:
@@ -185,7 +188,7 @@ def _gone(procs, timeout=5.0) -> list:
 
 
 # tracking heavy enough to be running when the signal comes
-HEAVY = ["tracking.particles=400", "tracking.runs=3", "compute.n_jobs=2"]
+HEAVY = ["tracking.particles=400", "tracking.runs=50", "compute.n_jobs=2"]
 
 
 @pytest.mark.parametrize("executor", ["processes", "dask"])
@@ -193,7 +196,7 @@ HEAVY = ["tracking.particles=400", "tracking.runs=3", "compute.n_jobs=2"]
 def test_stopping_the_stage_stops_its_workers(tiny, tmp_path, executor, sig):
     p = _command(tiny, tmp_path, f"compute.executor={executor}", *HEAVY)
     try:
-        kids = _busy_workers(p, 2)
+        kids = _workers(p, 2)
         p.send_signal(sig)
         _, err = p.communicate(timeout=30)
     finally:

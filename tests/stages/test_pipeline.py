@@ -99,6 +99,26 @@ def test_particle_change_reruns_track_and_after_only(repo):
     assert not ran & {"synthesize", "extract"}
 
 
+def test_compute_change_reruns_nothing(repo):
+    """compute.* says where tasks run, not what they compute: dvc status is the same, and dvc exp run
+    with other compute values runs no stage."""
+    path, env, _ = repo
+    status = lambda: json.loads(_run([sys.executable, "-m", "dvc", "status", "--json"], path, env).stdout)  # noqa: E731
+    before = status()
+    params = path / "params.yaml"
+    text = params.read_text()
+    try:
+        import yaml
+
+        p = yaml.safe_load(text)
+        p["compute"] = {"executor": "dask", "address": "tcp://127.0.0.1:9", "n_jobs": 7}
+        params.write_text(yaml.safe_dump(p, sort_keys=False))
+        assert status() == before
+    finally:
+        params.write_text(text)
+    assert not _ran(_exp(path, env, "compute.executor=dask", "compute.n_jobs=3"))
+
+
 def test_eval_change_reruns_evaluation_only(repo):
     path, env, _ = repo
     _run([sys.executable, "-m", "dvc", "exp", "run"], path, env)  # back to the committed config
@@ -177,10 +197,10 @@ def test_recognise_refuses_stale_templates(repo):
 def test_tracker_runs_rerun_track_and_reach_the_recogniser(repo, tmp_path):
     """tracking.runs = 2: track and what follows rerun; evaluate ensembles the runs; the recogniser tracks
     its query twice, seeded as the track stage seeds the runs, so a dataset video matches its own
-    templates in both runs (class distance 0). With tracking.n_jobs = 2 (no stage depends on it) the
+    templates in both runs (class distance 0). With compute.n_jobs = 2 (no stage depends on it) the
     track stage and the recogniser track in two processes."""
     path, env, _ = repo
-    ran = _ran(_exp(path, env, "tracking.runs=2", "tracking.n_jobs=2"))
+    ran = _ran(_exp(path, env, "tracking.runs=2", "compute.n_jobs=2"))
     assert "track" in ran and not {"synthesize", "extract"} & ran
     assert json.loads((path / "metrics" / "s1.json").read_text())["tracker_runs"] == 2
     out = tmp_path / "r.json"
@@ -202,7 +222,7 @@ def test_recogniser_goes_on_serially_when_a_tracker_process_dies(repo, tmp_path,
     from stages.recognise import parse_args, run
 
     path, env, _ = repo
-    _exp(path, env, "tracking.runs=2", "tracking.n_jobs=2")  # (as the test above left it; else now)
+    _exp(path, env, "tracking.runs=2", "compute.n_jobs=2")  # (as the test above left it; else now)
     pools = []
 
     class DyingPool(ProcessPoolExecutor):
