@@ -23,12 +23,17 @@ Use::
         for i, result in ex.imap_unordered(fn, tasks):      # tasks: a list; i indexes it
             ...                                             # wrap in a progress bar of len(tasks)
 
-:meth:`Executor.map` returns the results in the tasks' order. A task that raises re-raises here; a dask
-worker that dies has its tasks rerun elsewhere by the scheduler; an unreachable scheduler raises
-:class:`ComputeError` naming the address. Leaving the ``with`` block by an exception (a signal turned into
-one: ``stages._common.main`` turns SIGINT and SIGTERM into ``Interrupted``) stops every worker before it
-propagates; spawned pool workers also die
-with this process if it is killed outright (Linux ``PR_SET_PDEATHSIG``), and dask's worker processes watch
+    # a few tasks whose results are wanted in order, e.g. a query's tracker runs (the query's masks may
+    # travel in the task: one sequence); n_tasks caps the local pool, one task runs in this process
+    with executor(compute_params(cfg), n_tasks=runs) as ex:
+        tracks = ex.map(track_run, [(masks, params, seed, run) for run in range(runs)])
+
+:meth:`Executor.map` returns the results in the tasks' order. A task that raises re-raises here (a pool
+worker that dies: ``concurrent.futures.process.BrokenProcessPool``); a dask worker that dies has its tasks
+rerun elsewhere by the scheduler; an unreachable scheduler raises :class:`ComputeError` naming the address.
+Leaving the ``with`` block by an exception (a signal the caller turns into one, as the stages' ``main``
+does with SIGINT and SIGTERM) stops every worker before it propagates; spawned pool workers also die with
+this process if it is killed outright (Linux ``PR_SET_PDEATHSIG``), and dask's worker processes watch
 their parent themselves.
 """
 from __future__ import annotations
