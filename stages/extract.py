@@ -134,7 +134,7 @@ def run(cfg) -> None:
     from_video = [s for s in seqs if s.mask_file is None]
     # one bar for the stage: official masks per sequence, videos per clip (then the repairs, once known)
     with atomic_dir(OUT_DIR) as tmp, progress(total=len(from_masks) + len({s.video for s in from_video}),
-                                              desc="extract", unit="clip") as bar:
+                                              desc="extract", unit="task") as bar:
         if from_masks:
             _from_masks(from_masks, root, tmp, rows, fail, bar)
         if from_video:
