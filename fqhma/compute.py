@@ -157,8 +157,9 @@ class Dask(Executor):
         except ImportError:
             raise ComputeError("compute.executor = 'dask' needs dask.distributed: pip install -e '.[dask]'") from None
         self.cluster = None
-        # dask's own INFO and WARNING lines (workers starting, retiring, restarted) would bury the stage's
-        logging.getLogger("distributed").setLevel(logging.ERROR)
+        # dask's own lines (workers starting, retiring, restarted; a local nanny's traceback when a terminal's
+        # ^C reaches its worker too) would bury the stage's: a task's error comes back as its exception
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
         if address is None:
             # one thread per worker: a task is a Python loop over frames; processes keep numba and numpy apart
             self.cluster = LocalCluster(n_workers=n_jobs, threads_per_worker=1, processes=True,
