@@ -8,5 +8,6 @@ defaults:
   - circle: default
   - qnt: default
   - eval: default
+  - compute: default
   - experiment: null   # a preset over the groups above: tiny | paper (conf/experiment/)
   - _self_

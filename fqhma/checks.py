@@ -7,6 +7,7 @@ dataset allows. ``python -m stages.compose`` and the DVC stage ``check`` call it
 """
 from __future__ import annotations
 
+from fqhma.compute import Compute
 from fqhma.config import ConfigError, build, from_config, plain
 from fqhma.data.datasets import DatasetParams, check_source
 from fqhma.data.silhouettes import ExtractParams
@@ -18,7 +19,8 @@ from fqhma.tracking.filter import TrackingConfig
 
 #: Top-level group -> its parameter dataclass.
 GROUPS = {"dataset": DatasetParams, "synthetic": SyntheticParams, "extract": ExtractParams,
-          "tracking": TrackingConfig, "circle": UnitCircle, "qnt": QNTParams, "eval": EvalParams}
+          "tracking": TrackingConfig, "circle": UnitCircle, "qnt": QNTParams, "eval": EvalParams,
+          "compute": Compute}
 
 
 def check_config(cfg) -> dict:

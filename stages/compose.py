@@ -10,24 +10,10 @@ from __future__ import annotations
 
 import re
 import sys
-from pathlib import Path
 
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def composed(overrides=(), config_dir=None) -> dict:
-    """The configuration composed from ``conf/`` with ``overrides``, as a plain resolved dict."""
-    cdir = Path(config_dir or ROOT / "conf").resolve()
-    with initialize_config_dir(config_dir=str(cdir), version_base=None):
-        cfg = compose(config_name="config", overrides=list(overrides))
-    return OmegaConf.to_container(cfg, resolve=True)
-
-
-def render(cfg: dict) -> str:
-    return OmegaConf.to_yaml(OmegaConf.create(cfg))
+from stages._common import ROOT, composed, render  # noqa: F401 (this command's, and the tests')
 
 
 def hydra_message(e: BaseException) -> str:

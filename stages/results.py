@@ -87,7 +87,7 @@ def merged(old: list, new: list) -> list:
 
 def presets(records) -> dict:
     """Per dataset name of the records: the composed default (``ours``) and ``experiment=paper``."""
-    from stages.compose import composed
+    from stages._common import composed
 
     names = sorted({(r.get("params") or {}).get("dataset", {}).get("name") for r in records} - {None})
     return {n: {"ours": composed([f"dataset={n}"]), "paper": composed([f"dataset={n}", "experiment=paper"])}

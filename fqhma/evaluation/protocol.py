@@ -26,7 +26,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from fqhma.config import check_fields, integer, invalid, names, number, numbers, one_of, param
+from fqhma.config import check_fields, integer, names, number, numbers, one_of, param
 from fqhma.recognition.baselines import SIDES as HMM_SIDES
 from fqhma.recognition.qnt import LOST_FRAMES
 

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numba as nb
@@ -233,7 +233,6 @@ class TrackingConfig(TrackerParams):
 
     seed: int = param(0, integer())     # root seed; each run's is derived from it and the sequence id
     runs: int = param(3, integer(1))    # tracker runs per sequence, each with its own seed
-    n_jobs: int = param(2, integer(1))  # sequences tracked in parallel (results identical for any value)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1303,10 +1302,14 @@ def tracks_schema(skeleton_name: str):
 
 
 def tracking_params(cfg) -> dict:
-    """Validated ``tracking.*``: ``{"params": plain dict for TrackerParams.from_dict, "seed", "n_jobs", "runs"}``."""
+    """Validated ``tracking.*``: ``{"params": plain dict for TrackerParams.from_dict, "seed", "runs", "n_jobs"}``
+    (``n_jobs`` from ``compute.n_jobs``, for callers that size a pool by it)."""
     from omegaconf import OmegaConf
+
+    from fqhma.compute import compute_params
 
     from_config(TrackingConfig, cfg, "tracking")  # every check, before any work
     d = OmegaConf.to_container(cfg.tracking, resolve=True)
-    seed, n_jobs, runs = d.pop("seed"), d.pop("n_jobs"), d.pop("runs")
+    seed, runs = d.pop("seed"), d.pop("runs")
+    n_jobs = compute_params(cfg).n_jobs
     return {"params": d, "seed": seed, "n_jobs": n_jobs, "runs": runs}
