@@ -2,8 +2,9 @@
 
 One video of one person doing one activity goes the pipeline's way: silhouettes -> condensation
 track -> states on the fuzzy qualitative unit circle -> QNT; then :class:`~fqhma.recognition.qnt.QNTClassifier`
-fitted on the pipeline's templates (``data/qnt.parquet``) names its nearest class. Pure functions: the
-caller (``stages/recognise.py``) reads the files and the configuration.
+fitted on the pipeline's templates (``data/qnt.parquet``) names its nearest class. The functions here
+take arrays and settings; :mod:`fqhma.recognition.inputs` reads the footage,
+:mod:`fqhma.recognition.templates` the templates, and ``fqhma.cli`` is the command.
 
 Two choices of ours make the footage comparable with the templates: its frame rate is brought to
 the templates' (:func:`match_frame_rate`: the velocity features are per frame) and a large frame is
@@ -14,12 +15,15 @@ template of another subject is flagged as unlike the training data (:func:`novel
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fqhma.fuzzy.circle import ID_COLUMNS
 from fqhma.recognition.qnt import QNTClassifier
+
+log = logging.getLogger("fqhma.recognition.footage")
 
 
 def match_frame_rate(n_frames: int, fps: float, target_fps: float, tolerance: float = 0.05) -> np.ndarray:
@@ -168,3 +172,161 @@ def track_quality(track, min_iou: float = 0.5, max_lost: float = 0.3) -> tuple[d
     if q["mean_iou"] < min_iou:
         warn.append(f"the tracked model overlaps the silhouette poorly (mean IoU {q['mean_iou']:.2f} < {min_iou})")
     return q, warn
+
+
+# ----------------------------------------------------------------------------- the recogniser's steps
+@dataclass(frozen=True)
+class Settings:
+    """The configuration the footage goes through, validated: ``extract`` (``(SubtractionParams,
+    isolate_decoder, decode_timeout)``), ``tracking`` (:func:`fqhma.tracking.filter.tracking_params`),
+    ``circle`` (keyword arguments of :class:`~fqhma.fuzzy.circle.UnitCircle`) and ``qnt`` (those of
+    :func:`~fqhma.recognition.qnt.build_qnts`), the same that built the templates."""
+
+    extract: tuple
+    tracking: dict
+    circle: dict
+    qnt: dict
+
+    @classmethod
+    def from_config(cls, cfg) -> "Settings":
+        from fqhma.data.silhouettes import subtraction_params
+        from fqhma.fuzzy.circle import circle_params
+        from fqhma.recognition.qnt import qnt_params
+        from fqhma.tracking.filter import tracking_params
+
+        return cls(subtraction_params(cfg), tracking_params(cfg), circle_params(cfg), qnt_params(cfg))
+
+    @property
+    def skeleton(self) -> str:
+        return self.tracking["params"]["skeleton"]
+
+    @property
+    def tracker(self):
+        from fqhma.tracking.filter import TrackerParams
+
+        return TrackerParams.from_dict(self.tracking["params"])
+
+
+class RunPool:
+    """Where a query's tracker runs are computed: ``n_jobs`` worker processes (spawned), or this process
+    when ``n_jobs`` is 1. The runs come out the same either way (each is a function of its seed). A
+    worker that dies (out of memory, killed) breaks the pool: the runs are then tracked here, one after
+    another, from then on, with a warning. The one place the recogniser makes processes."""
+
+    def __init__(self, n_jobs: int = 1):
+        self.n_jobs = int(n_jobs)
+        self._pool = None
+        if self.n_jobs > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(max_workers=self.n_jobs, mp_context=mp.get_context("spawn"))
+
+    def map(self, fn, jobs: list, what: str = "") -> list:
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self._pool is None or len(jobs) < 2:
+            return [fn(j) for j in jobs]
+        try:
+            return list(self._pool.map(fn, jobs))
+        except BrokenProcessPool:
+            log.warning("%s: a tracker process died; the runs are tracked one after another from here on", what)
+            self.close()
+            return [fn(j) for j in jobs]
+
+    def close(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _track_run(job):
+    """Worker: one tracker run of a query (masks, tracker params dict, seed) -> column dict."""
+    from fqhma.tracking.filter import TrackerParams, track_sequence
+
+    masks, params, seed = job
+    return track_sequence(masks, TrackerParams.from_dict(params), seed)
+
+
+def track_runs(masks: np.ndarray, tp: dict, sequence_id: str, pool=None, what: str = "") -> list[dict]:
+    """The ``tracking.runs`` tracks of one query, seeded as the track stage seeds its runs
+    (``tp``: :func:`fqhma.tracking.filter.tracking_params`); in ``pool``'s processes when one is given
+    (a :class:`RunPool`, or anything with ``map(fn, jobs)``)."""
+    from fqhma.tracking.seeds import run_seed
+
+    jobs = [(masks, tp["params"], run_seed(tp["seed"], sequence_id, r)) for r in range(tp["runs"])]
+    if pool is None:
+        return [_track_run(j) for j in jobs]
+    if isinstance(pool, RunPool):
+        return pool.map(_track_run, jobs, what or sequence_id)
+    return list(pool.map(_track_run, jobs))
+
+
+@dataclass
+class Analysis:
+    """One query tracked: its ``sequence_id``, silhouettes ``masks`` (T, H, W), frame rate ``fps``
+    (frames/s), the tracker's outputs of its runs (``runs``, column dicts) and their track tables
+    (``tracks``, :func:`track_table`)."""
+
+    sequence_id: str
+    masks: np.ndarray
+    fps: float
+    runs: list
+    tracks: list
+
+    @property
+    def track(self):
+        """The first run's track table (the one drawn and described)."""
+        return self.tracks[0]
+
+
+def analyse(masks, fps: float, settings: Settings, sequence_id: str, pool=None, what: str = "") -> Analysis:
+    """Track one query's silhouettes ``tracking.runs`` times; ValueError naming ``what`` when no frame
+    has a silhouette or a track is not finite."""
+    what = what or sequence_id
+    seen = int((masks.reshape(len(masks), -1).sum(1) >= settings.tracker.min_area).sum())
+    if seen == 0:
+        raise ValueError(f"{what}: no silhouette in any frame")
+    outs = track_runs(masks, settings.tracking, sequence_id, pool, what)
+    tracks = []
+    for out in outs:
+        track = track_table(out, sequence_id, settings.skeleton)
+        if not np.isfinite(track.drop(columns=list(ID_COLUMNS)).to_numpy(float)).all():
+            raise ValueError(f"{what}: the track has non-finite values")
+        tracks.append(track)
+    return Analysis(sequence_id, masks, float(fps), outs, tracks)
+
+
+def run_qnts(analysis: Analysis, settings: Settings) -> np.ndarray:
+    """The QNTs ``(runs, m, F)`` of a tracked query, one per tracker run."""
+    return np.stack([sequence_qnt(t, settings.skeleton, settings.circle, settings.qnt)[0] for t in analysis.tracks])
+
+
+def recognise_analysis(analysis: Analysis, templates, settings: Settings) -> tuple[Recognition, dict]:
+    """Nearest-template answer for a tracked query against ``templates``
+    (:class:`fqhma.recognition.templates.Templates`), with the first run's track quality (and the
+    warnings it and novelty call for): ``(Recognition, quality)``."""
+    res = recognise(templates.clf, templates.ids, run_qnts(analysis, settings), templates.threshold)
+    quality, warn = track_quality(analysis.runs[0])
+    quality["runs"] = len(analysis.runs)
+    if res.novel:
+        warn.append(f"unlike every template: nearest at {res.distances[res.activity]:.3g}, beyond the "
+                    f"templates' own {templates.threshold:.3g} (the activity may be none of "
+                    f"{', '.join(templates.classes)})")
+    res.warnings = warn
+    return res, quality
+
+
+def confidence(res: Recognition) -> float:
+    """How sure an answer is, in [0, 1]: the margin over the next class's distance (0: a tie, 1: the
+    query is one of the templates); 1 with a single class."""
+    d = sorted(res.distances.values())
+    if len(d) < 2 or not np.isfinite(d[1]) or d[1] <= 0:
+        return 1.0
+    return float(np.clip((d[1] - d[0]) / d[1], 0.0, 1.0))
