@@ -98,6 +98,10 @@ def _joint(circle, states, angles, joint) -> dict:
     iv = {int(s): state_interval(circle, int(s), rd.fn) for s in visited}
     lo_s = min(iv, key=lambda s: iv[s][2])
     hi_s = max(iv, key=lambda s: iv[s][2])
+    if any(v[1] >= 180.0 and v[0] >= 0 and rd.quantity == "swing" for v in iv.values()):
+        # overhead visited (unsigned at the fold): from the lowest position up to overhead
+        lo_s = min(iv, key=lambda s: abs(iv[s][2]))
+        hi_s = max(iv, key=lambda s: abs(iv[s][2]))
     return {"quantity": rd.quantity, "states": [int(lo_s), int(hi_s)], "n_states_visited": int(len(visited)),
             "about_deg": [round(iv[lo_s][2], 1), round(iv[hi_s][2], 1)],
             "low_deg": [round(iv[lo_s][0], 1), round(iv[lo_s][1], 1)],

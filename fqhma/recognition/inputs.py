@@ -77,6 +77,8 @@ class Footage:
     frames: np.ndarray | None
     fps: float
     info: dict
+    #: for each of these frames, the input frame it is (0-based, within ``--frames``)
+    source_index: np.ndarray | None = None
 
 
 def _natural(path: Path):
@@ -277,11 +279,11 @@ def read_footage(path, options: FootageOptions, extract, templates_fps: float, t
         height = int(options.height)
     info.update(source_height=int(H), height=int(height), source_frames=int(T), frames=int(len(keep)))
     if masks is not None:
-        return Footage(resize_masks(masks[keep], height), None, out_fps, info)
+        return Footage(resize_masks(masks[keep], height), None, out_fps, info, keep)
     frames = resize_frames(frames[keep], height)
     masks, how = silhouettes_of_frames(frames, params, bg, options.background)
     info["silhouettes"] = how
-    return Footage(masks, frames, out_fps, info)
+    return Footage(masks, frames, out_fps, info, keep)
 
 
 def silhouettes_of_frames(frames, params, bg=None, background=None):

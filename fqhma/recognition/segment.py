@@ -1,0 +1,223 @@
+"""Long videos cut into actions: sliding-window recognition over one track, smoothed over time.
+
+The clip is tracked once; each window of ``window`` seconds, every ``step`` seconds, has its QNT built
+from the track's rows in it (:func:`fqhma.recognition.footage.sequence_qnt`, as a template is) and its
+distance to each class's nearest template (the recogniser's class distances, averaged over the
+tracker runs). The labels are then smoothed by a Viterbi over the windows (ours): the path of classes
+that minimises the sum of the windows' class distances plus ``switch_cost`` for every change of
+class. A window's label belongs to its centre; a boundary between two windows of different labels is
+put half way between their centres, so a boundary is found to within half a step of where the
+windows' evidence changes.
+
+Streaming (:class:`OnlineSegmenter`): the same Viterbi, run on the windows seen so far, decides a
+window once ``lag`` windows have followed it (fixed-lag decoding, its earlier decisions held fixed);
+with ``lag = floor((window / 2 - step / 2) / step)`` a segment's end is printed at most one window
+after its last frame arrived (plus the computing time).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Default window (s), step (s) and switching cost (QNT distance units); chosen on synthetic data
+#: (docs/footage.md, "Choosing the window").
+DEFAULT_WINDOW_S = 1.6
+DEFAULT_STEP_S = 0.2
+DEFAULT_SWITCH_COST = 2.0
+
+
+def window_bounds(n_frames: int, fps: float, window_s: float, step_s: float) -> np.ndarray:
+    """``(n, 2)`` frame bounds ``[start, stop)`` of the windows of ``window_s`` seconds every ``step_s``
+    seconds that fit in ``n_frames`` frames (one window of the whole clip when it is shorter)."""
+    W, S = window_frames(fps, window_s, step_s)
+    if n_frames <= W:
+        return np.array([[0, n_frames]])
+    starts = np.arange(0, n_frames - W + 1, S)
+    return np.stack([starts, starts + W], axis=1)
+
+
+def window_frames(fps: float, window_s: float, step_s: float) -> tuple[int, int]:
+    """Window and step in frames (at least 4 and 1)."""
+    if not (window_s > 0 and step_s > 0 and step_s <= window_s):
+        raise ValueError(f"window {window_s} s and step {step_s} s: need 0 < step <= window")
+    return max(4, int(round(window_s * fps))), max(1, int(round(step_s * fps)))
+
+
+#: A hip moving farther than this between two frames (body heights) is a cut (clips joined end to end).
+CUT_JUMP = 0.3
+
+
+def mark_cuts(track, max_jump: float = CUT_JUMP):
+    """The track with the two frames either side of each cut flagged lost: a hip that moves more than
+    ``max_jump`` body heights between frames is a cut between clips, not motion, and with the frames
+    dropped (``qnt.lost_frames = drop``) the jump enters no window's velocity features."""
+    from fqhma.skeleton import PROPORTIONS
+
+    t = track.copy()
+    height = t["len_trunk"].to_numpy(float) / PROPORTIONS["trunk"]
+    step = np.hypot(np.diff(t["H_x"].to_numpy(float)), np.diff(t["H_y"].to_numpy(float))) / height[1:]
+    cut = np.flatnonzero(step > max_jump)
+    lost = t["lost"].to_numpy(bool).copy() if "lost" in t.columns else np.zeros(len(t), bool)
+    lost[cut] = lost[cut + 1] = True
+    t["lost"] = lost
+    return t
+
+
+def window_qnts(track, bounds, settings) -> np.ndarray:
+    """QNTs ``(n_windows, m, F)`` of the windows ``bounds`` of one track table (rows in frame order):
+    each window's rows quantised and built into a QNT, all windows at once."""
+    import pandas as pd
+
+    from fqhma.fuzzy.circle import UnitCircle, quantize_track
+    from fqhma.recognition.qnt import build_qnts
+    from fqhma.skeleton import get_skeleton
+
+    idx = np.concatenate([np.arange(a, b) for a, b in bounds])
+    win = np.repeat(np.arange(len(bounds)), [b - a for a, b in bounds])
+    rows = track.iloc[idx].reset_index(drop=True)
+    rows["sequence_id"] = pd.Series([f"w{k:06d}" for k in win])  # (sorts as the windows)
+    states = quantize_track(rows, get_skeleton(settings.skeleton), UnitCircle(**settings.circle)).to_pandas()
+    _, X, _ = build_qnts(states, **settings.circle, **settings.qnt)
+    return X
+
+
+def window_costs(analysis, bounds, templates, settings) -> np.ndarray:
+    """Each window's distance to each class's nearest template, ``(n_windows, n_classes)``: per
+    tracker run :meth:`QNTClassifier.class_distances`, then the mean over the runs."""
+    clf = templates.clf
+    D = [clf.class_distances(clf.distances(window_qnts(mark_cuts(t), bounds, settings))) for t in analysis.tracks]
+    return np.mean(D, axis=0)
+
+
+def viterbi(costs: np.ndarray, switch_cost: float, start=None) -> np.ndarray:
+    """The labels ``(n,)`` minimising ``sum_t costs[t, label_t] + switch_cost * #changes``; ``start``: a
+    label the path is taken to come from (a change away from it costs too)."""
+    costs = np.asarray(costs, float)
+    n, K = costs.shape
+    if n == 0:
+        return np.zeros(0, np.int64)
+    acc = costs[0] + (0.0 if start is None else switch_cost * (np.arange(K) != start))
+    back = np.zeros((n, K), np.int64)
+    for t in range(1, n):
+        best = int(np.argmin(acc))
+        stay = acc
+        move = acc[best] + switch_cost
+        back[t] = np.where(stay <= move, np.arange(K), best)
+        acc = np.minimum(stay, move) + costs[t]
+    labels = np.empty(n, np.int64)
+    labels[-1] = int(np.argmin(acc))
+    for t in range(n - 1, 0, -1):
+        labels[t - 1] = back[t, labels[t]]
+    return labels
+
+
+@dataclass
+class Segment:
+    """Frames ``[start, end)`` of one activity; ``margin``: the mean over its windows of the next
+    class's distance minus this class's (QNT distance units; < 0 where smoothing overrode a window)."""
+
+    start: int
+    end: int
+    activity: str
+    margin: float
+    windows: int
+
+    def as_dict(self, fps: float) -> dict:
+        return {"start": int(self.start), "end": int(self.end), "start_s": round(self.start / fps, 3),
+                "end_s": round(self.end / fps, 3), "activity": self.activity, "margin": float(self.margin),
+                "windows": int(self.windows)}
+
+
+def _centre(bounds, i) -> float:
+    return 0.5 * (bounds[i][0] + bounds[i][1])
+
+
+def _margin(costs, label) -> float:
+    other = np.delete(costs, label)
+    return float(other.min() - costs[label]) if other.size else float("inf")
+
+
+def segments_from_labels(labels, costs, bounds, classes, n_frames: int, first: int = 0, start_frame: int = 0,
+                         last: bool = True) -> list[Segment]:
+    """Runs of equal labels as segments; boundaries half way between the centres of the windows that
+    differ; the first segment starts at ``start_frame``, the last (``last``) ends at ``n_frames``.
+    ``first``: the index of ``labels[0]`` among all windows."""
+    segs = []
+    i = 0
+    n = len(labels)
+    while i < n:
+        j = i
+        while j + 1 < n and labels[j + 1] == labels[i]:
+            j += 1
+        a = start_frame if not segs else segs[-1].end
+        b = n_frames if (j == n - 1 and last) else int(round(0.5 * (_centre(bounds, first + j) + _centre(bounds, first + j + 1))))
+        m = float(np.mean([_margin(costs[k], labels[i]) for k in range(i, j + 1)]))
+        segs.append(Segment(int(a), int(b), str(classes[labels[i]]), m, j - i + 1))
+        i = j + 1
+    return segs
+
+
+def segment_costs(costs, bounds, classes, n_frames: int, switch_cost: float = DEFAULT_SWITCH_COST) -> list[Segment]:
+    """The segments of a clip of ``n_frames`` frames from its windows' class distances."""
+    return segments_from_labels(viterbi(costs, switch_cost), costs, bounds, classes, n_frames)
+
+
+def decision_lag(fps: float, window_s: float, step_s: float) -> int:
+    """Windows a streaming decision waits for: the largest with the latency within one window."""
+    W, S = window_frames(fps, window_s, step_s)
+    return max(0, math.floor((W / 2 - S / 2) / S))
+
+
+class OnlineSegmenter:
+    """Streaming segmentation: :meth:`push` each window's class distances as it completes, get back
+    the segments decided by it; :meth:`finish` at the end of the stream gives the last one."""
+
+    def __init__(self, classes, switch_cost: float = DEFAULT_SWITCH_COST, lag: int = 2):
+        self.classes = list(classes)
+        self.switch_cost = float(switch_cost)
+        self.lag = int(lag)
+        self.costs, self.bounds = [], []
+        self.decided = 0          # windows decided so far
+        self.label = None         # the label of the open segment
+        self.seg_start_window = 0
+        self.seg_start_frame = 0
+
+    def push(self, costs, bounds) -> list[Segment]:
+        self.costs.append(np.asarray(costs, float))
+        self.bounds.append(tuple(int(b) for b in bounds))
+        n = len(self.costs)
+        upto = n - self.lag  # windows [decided, upto) are decided now
+        if upto <= self.decided:
+            return []
+        path = viterbi(np.array(self.costs[self.decided:]), self.switch_cost, self.label)
+        return self._decide(path[:upto - self.decided])
+
+    def _decide(self, labels) -> list[Segment]:
+        out = []
+        for lab in labels:
+            k = self.decided
+            if self.label is None:
+                self.label, self.seg_start_window = int(lab), k
+            elif lab != self.label:
+                end = int(round(0.5 * (_centre(self.bounds, k - 1) + _centre(self.bounds, k))))
+                out.append(self._close(k, end))
+                self.label, self.seg_start_window, self.seg_start_frame = int(lab), k, end
+            self.decided += 1
+        return out
+
+    def _close(self, k_end: int, end: int) -> Segment:
+        C = np.array(self.costs[self.seg_start_window:k_end])
+        m = float(np.mean([_margin(c, self.label) for c in C]))
+        return Segment(self.seg_start_frame, end, self.classes[self.label], m, k_end - self.seg_start_window)
+
+    def finish(self, n_frames: int) -> list[Segment]:
+        """The windows still undecided, decided, and the open segment closed at ``n_frames``."""
+        if not self.costs:
+            return []
+        out = []
+        if self.decided < len(self.costs):
+            out = self._decide(viterbi(np.array(self.costs[self.decided:]), self.switch_cost, self.label))
+        out.append(self._close(len(self.costs), int(n_frames)))
+        return out
