@@ -12,7 +12,9 @@ windows' evidence changes.
 Streaming (:class:`OnlineSegmenter`): the same Viterbi, run on the windows seen so far, decides a
 window once ``lag`` windows have followed it (fixed-lag decoding, its earlier decisions held fixed);
 with ``lag = floor((window / 2 - step / 2) / step)`` a segment's end is printed at most one window
-after its last frame arrived (plus the computing time).
+after its last frame arrived (plus the computing time). Deciding that early, a window straddling two
+activities can read as a third for a few windows: a short segment that the batch Viterbi, seeing
+what follows, does not make.
 """
 from __future__ import annotations
 
@@ -165,59 +167,66 @@ def segment_costs(costs, bounds, classes, n_frames: int, switch_cost: float = DE
 
 
 def decision_lag(fps: float, window_s: float, step_s: float) -> int:
-    """Windows a streaming decision waits for: the largest with the latency within one window."""
+    """Windows a streaming decision waits for: the most that keeps a segment's latency within one
+    window (``(lag + 1/2) step + window / 2 <= window``, in frames)."""
     W, S = window_frames(fps, window_s, step_s)
     return max(0, math.floor((W / 2 - S / 2) / S))
 
 
 class OnlineSegmenter:
     """Streaming segmentation: :meth:`push` each window's class distances as it completes, get back
-    the segments decided by it; :meth:`finish` at the end of the stream gives the last one."""
+    the segments decided by it; :meth:`finish` at the end of the stream gives the last ones."""
 
-    def __init__(self, classes, switch_cost: float = DEFAULT_SWITCH_COST, lag: int = 2):
+    def __init__(self, classes, switch_cost: float = DEFAULT_SWITCH_COST, lag: int = 3):
         self.classes = list(classes)
         self.switch_cost = float(switch_cost)
         self.lag = int(lag)
         self.costs, self.bounds = [], []
-        self.decided = 0          # windows decided so far
-        self.label = None         # the label of the open segment
-        self.seg_start_window = 0
-        self.seg_start_frame = 0
+        self.labels = []          # the decided windows' labels
+        self.printed = 0          # windows already in printed segments
+        self.start_frame = 0
 
     def push(self, costs, bounds) -> list[Segment]:
         self.costs.append(np.asarray(costs, float))
         self.bounds.append(tuple(int(b) for b in bounds))
-        n = len(self.costs)
-        upto = n - self.lag  # windows [decided, upto) are decided now
-        if upto <= self.decided:
+        upto = len(self.costs) - self.lag  # windows [len(labels), upto) are decided now
+        if upto <= len(self.labels):
             return []
-        path = viterbi(np.array(self.costs[self.decided:]), self.switch_cost, self.label)
-        return self._decide(path[:upto - self.decided])
+        start = self.labels[-1] if self.labels else None
+        path = viterbi(np.array(self.costs[len(self.labels):]), self.switch_cost, start)
+        self.labels += [int(v) for v in path[:upto - len(self.labels)]]
+        return self._emit(final=False)
 
-    def _decide(self, labels) -> list[Segment]:
+    def _runs(self):
+        """Runs ``[a, b, label]`` of the decided labels not yet printed."""
+        runs, i, lab = [], self.printed, self.labels
+        while i < len(lab):
+            j = i
+            while j + 1 < len(lab) and lab[j + 1] == lab[i]:
+                j += 1
+            runs.append((i, j + 1, lab[i]))
+            i = j + 1
+        return runs
+
+    def _emit(self, final: bool, n_frames: int | None = None) -> list[Segment]:
+        runs = self._runs()
         out = []
-        for lab in labels:
-            k = self.decided
-            if self.label is None:
-                self.label, self.seg_start_window = int(lab), k
-            elif lab != self.label:
-                end = int(round(0.5 * (_centre(self.bounds, k - 1) + _centre(self.bounds, k))))
-                out.append(self._close(k, end))
-                self.label, self.seg_start_window, self.seg_start_frame = int(lab), k, end
-            self.decided += 1
+        for k, (a, b, c) in enumerate(runs):
+            last = k == len(runs) - 1
+            if not final and last:
+                break  # the open run
+            end = n_frames if (final and last) else int(round(0.5 * (_centre(self.bounds, b - 1) + _centre(self.bounds, b))))
+            m = float(np.mean([_margin(self.costs[i], c) for i in range(a, b)]))
+            out.append(Segment(self.start_frame, int(end), self.classes[c], m, b - a))
+            self.start_frame, self.printed = int(end), b
         return out
-
-    def _close(self, k_end: int, end: int) -> Segment:
-        C = np.array(self.costs[self.seg_start_window:k_end])
-        m = float(np.mean([_margin(c, self.label) for c in C]))
-        return Segment(self.seg_start_frame, end, self.classes[self.label], m, k_end - self.seg_start_window)
 
     def finish(self, n_frames: int) -> list[Segment]:
-        """The windows still undecided, decided, and the open segment closed at ``n_frames``."""
+        """The windows still undecided, decided, and every segment left printed, the last closed at
+        ``n_frames``."""
         if not self.costs:
             return []
-        out = []
-        if self.decided < len(self.costs):
-            out = self._decide(viterbi(np.array(self.costs[self.decided:]), self.switch_cost, self.label))
-        out.append(self._close(len(self.costs), int(n_frames)))
-        return out
+        if len(self.labels) < len(self.costs):
+            start = self.labels[-1] if self.labels else None
+            self.labels += [int(v) for v in viterbi(np.array(self.costs[len(self.labels):]), self.switch_cost, start)]
+        return self._emit(final=True, n_frames=n_frames)

@@ -1,13 +1,16 @@
-"""stages/recognise.py without a pipeline: reading mask folders and backgrounds, the arguments, and the
-check of the templates' record against the configuration. The command end to end: tests/stages/test_pipeline.py."""
+"""fqhma.recognition.inputs and .templates without a pipeline: reading mask folders and backgrounds,
+checking inputs before any work, the check of the templates' record against the configuration, and
+the tracker runs of a query. The command end to end: tests/stages/test_pipeline.py."""
 from __future__ import annotations
 
 import cv2
 import numpy as np
 import pytest
 
-from stages._common import ConfigError
-from stages.recognise import InputError, check_templates, parse_args, read_background, read_mask_folder
+from fqhma.config import ConfigError
+from fqhma.recognition.inputs import (FootageOptions, InputError, inspect_input, read_background, read_footage,
+                                      read_mask_folder)
+from fqhma.recognition.templates import check_templates
 
 
 def test_read_mask_folder_in_name_order(tmp_path):
@@ -42,16 +45,6 @@ def test_read_background_scales_an_image_and_refuses_another_aspect(tmp_path):
         read_background(tmp_path / "none.png", (144, 180))
 
 
-def test_arguments():
-    a = parse_args(["v.avi", "--frames", "10:50", "--exclude-subject", "daria", "--exclude-subject", "eli"])
-    assert a.frames == (10, 50) and a.exclude_subject == ["daria", "eli"] and a.match_fps and a.height == "auto"
-    assert parse_args(["v.avi", "--frames", "5:"]).frames == (5, None)
-    for bad in (["v.avi", "--frames", "9:10"], ["v.avi", "--frames", "a:b"], ["v.avi", "--fps", "0"],
-                ["v.avi", "--height", "3"], ["a.avi", "b.avi", "--id", "x"]):
-        with pytest.raises(SystemExit):
-            parse_args(bad)
-
-
 def test_check_templates_names_the_differing_key():
     info = {"m": 24, "r": 16, "s": 12, "kappa0": 5.0, "skeleton": "full", "sides": "sorted",
             "symmetry_joints": ["hip", "knee"], "velocity_features": {"hip_speed_weight": 4.0}}
@@ -80,7 +73,16 @@ def _scene(T=40, H=144, W=180, fps=50.0):
 
 
 def _args(*argv):
-    return parse_args(["in.avi", *argv])
+    """FootageOptions from the command's arguments."""
+    from fqhma.cli import parse_args
+
+    a = parse_args(["recognise", "in.avi", *argv])
+    return FootageOptions(a.background, a.frames, a.fps, a.match_fps, a.height)
+
+
+def silhouettes(path, options, extract, fps, height):
+    f = read_footage(path, options, extract, fps, height)
+    return f.masks, f.info
 
 
 @pytest.fixture
@@ -96,7 +98,6 @@ def extract_params():
 def test_silhouettes_of_a_video_at_the_templates_rate_and_size(tmp_path, extract_params):
     from fqhma.data.silhouettes import iou
     from fqhma.data.video import write_dib_avi
-    from stages.recognise import silhouettes
 
     frames, bg, masks, fps = _scene()
     video = tmp_path / "walk.avi"
@@ -131,7 +132,6 @@ def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp
     import fqhma.data.silhouettes
     from fqhma.data.silhouettes import iou
     from fqhma.data.video import write_dib_avi
-    from stages.recognise import silhouettes
 
     given = []
     extract = fqhma.data.silhouettes.extract_silhouettes
@@ -175,7 +175,6 @@ def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp
 
 def test_silhouettes_of_a_mask_folder_and_file(tmp_path, extract_params):
     from fqhma.io import save_masks
-    from stages.recognise import silhouettes
 
     _, _, masks, _ = _scene(T=12)
     folder = tmp_path / "masks"
@@ -201,7 +200,7 @@ def test_a_querys_runs_tracked_in_parallel_are_the_serial_ones():
     from omegaconf import OmegaConf
 
     from fqhma.tracking.filter import TrackerParams, track_sequence
-    from stages.recognise import track_runs
+    from fqhma.recognition.footage import track_runs
     from fqhma.tracking.filter import tracking_params
     from fqhma.tracking.seeds import run_seed
     from tests.conftest import ROOT
@@ -234,3 +233,37 @@ def test_a_querys_runs_tracked_in_parallel_are_the_serial_ones():
         assert a.keys() == b.keys()
         for k in a:
             np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_inspect_input_refuses_before_any_decoding(tmp_path):
+    """Checked without decoding: a missing file, a single image (not a motion), a --frames range that
+    starts past the end or leaves one frame, --background given with masks; a good video passes with
+    its frame count and rate."""
+    from fqhma.data.video import write_dib_avi
+    from fqhma.io import save_masks
+
+    frames, bg, masks, fps = _scene(T=12)
+    video = tmp_path / "walk.avi"
+    write_dib_avi(video, frames, fps=fps)
+    info = inspect_input(video)
+    assert (info.kind, info.n_frames, info.fps, info.width, info.height) == ("video", 12, 50.0, 180, 144)
+    png = tmp_path / "still.png"
+    cv2.imwrite(str(png), bg)
+    with pytest.raises(InputError, match=r"still\.png: a single image is not a motion"):
+        inspect_input(png)
+    with pytest.raises(InputError, match="no such file"):
+        inspect_input(tmp_path / "none.avi")
+    with pytest.raises(InputError, match="starts at 20, the input has 12"):
+        inspect_input(video, FootageOptions(frames=(20, None)))
+    with pytest.raises(InputError, match="leaves 1 frame"):
+        inspect_input(video, FootageOptions(frames=(11, None)))
+    save_masks(tmp_path / "m.npz", masks)
+    assert inspect_input(tmp_path / "m.npz").n_frames == 12
+    with pytest.raises(InputError, match="applies to videos"):
+        inspect_input(tmp_path / "m.npz", FootageOptions(background=png))
+    (tmp_path / "text.avi").write_text("not a video")
+    with pytest.raises(InputError, match="text.avi"):
+        inspect_input(tmp_path / "text.avi")
+    save_masks(tmp_path / "one.npz", masks[:1])
+    with pytest.raises(InputError, match="1 frame: a motion needs at least 2"):
+        inspect_input(tmp_path / "one.npz")
