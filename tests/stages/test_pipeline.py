@@ -111,6 +111,53 @@ def _recognise(repo, env, *args):
     return _run([sys.executable, "-m", "stages.recognise", *args], repo, env, check=False)
 
 
+def _fqhma(repo, env, *args):
+    return _run([sys.executable, "-m", "fqhma.cli", *args], repo, env, check=False)
+
+
+def _frames(video) -> tuple[int, float]:
+    import cv2
+
+    cap = cv2.VideoCapture(str(video))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    fps = cap.get(cv2.CAP_PROP_FPS)
+    cap.release()
+    return n, fps
+
+
+def test_fqhma_overlay_describe_and_segment(repo, tmp_path):
+    """The fqhma command on the tiny run: recognise with an overlay that decodes with the input's frame
+    count and rate; a description of a walk that tells the knee's bend and the cycle; two clips'
+    silhouettes joined end to end cut into segments covering every frame, as JSON and CSV."""
+    import numpy as np
+
+    from fqhma.io import load_masks, save_masks
+
+    path, env, _ = repo
+    video = "data/synthetic/videos/s01_walk_A_1.avi"
+    p = _fqhma(path, env, "recognise", video, "--overlay", str(tmp_path / "o.mp4"), "--gif", str(tmp_path / "o.gif"))
+    assert p.returncode == 0, p.stderr
+    assert _frames(tmp_path / "o.mp4") == _frames(path / video)
+    assert (tmp_path / "o.gif").stat().st_size > 0
+    p = _fqhma(path, env, "describe", video, "--exclude-subject", "s01", "--out", str(tmp_path / "d.json"))
+    assert p.returncode == 0, p.stderr
+    assert "the knee bends to" in p.stdout and "a cycle every" in p.stdout
+    d = json.loads((tmp_path / "d.json").read_text())["descriptions"][0]
+    assert d["activity"]["name"] and 0 <= d["activity"]["confidence"] <= 1 and d["limbs"]["leg"]["period_s"] > 0
+    a, b = (load_masks(path / f"data/silhouettes/s01_{x}_A_1.npz") for x in ("jack", "walk"))
+    save_masks(tmp_path / "joined.npz", np.concatenate([a, b]))
+    p = _fqhma(path, env, "segment", str(tmp_path / "joined.npz"), "--exclude-subject", "s01",
+               "--out", str(tmp_path / "s.json"), "--csv", str(tmp_path / "s.csv"))
+    assert p.returncode == 0, p.stderr
+    segs = json.loads((tmp_path / "s.json").read_text())["segments"]
+    assert segs[0]["start"] == 0 and segs[-1]["end"] == len(a) + len(b)
+    assert all(x["end"] == y["start"] for x, y in zip(segs, segs[1:]))
+    csv = (tmp_path / "s.csv").read_text().splitlines()
+    assert csv[0] == "start,end,start_s,end_s,activity,margin" and len(csv) == len(segs) + 1
+
+
 def test_recognise_reproduces_the_pipelines_template(repo, tmp_path):
     """A video of the dataset, recognised by the command, has the very QNT the pipeline built for it:
     silhouettes, track, states and template come out the same, so its nearest template is its own."""
@@ -135,19 +182,20 @@ def test_recognise_reproduces_the_pipelines_template(repo, tmp_path):
     assert ans["nearest"]["distance"] > 0 and ans["margin"] >= 0
 
 
-def test_recognise_reports_bad_inputs_and_goes_on(repo, tmp_path):
+def test_recognise_refuses_bad_inputs_before_any_work(repo, tmp_path):
     path, env, _ = repo
     bad = tmp_path / "broken.avi"
     bad.write_bytes(b"RIFF\x00\x00not a video at all")
     masks = "data/silhouettes/s02_jack_A_1.npz"
     out = tmp_path / "r.json"
     p = _recognise(path, env, str(bad), masks, str(tmp_path / "missing.avi"), "--out", str(out))
-    assert p.returncode == 2
+    assert p.returncode == 2 and not out.exists()
+    errors = [line for line in p.stderr.splitlines() if " ERROR " in line]
+    assert len(errors) == 2 and str(bad) in errors[0] and "missing.avi" in errors[1]
+    p = _recognise(path, env, masks, "--out", str(out))
+    assert p.returncode == 0, p.stderr
     a = json.loads(out.read_text())["answers"]
-    assert [x.get("error", "") != "" for x in a] == [True, False, True]
-    assert str(bad) in a[0]["error"] and "missing.avi" in a[2]["error"]
-    assert a[1]["activity"] == "jack" and a[1]["silhouettes"] == "given"
-    assert str(bad) in p.stderr
+    assert a[0]["activity"] == "jack" and a[0]["silhouettes"] == "given"
     # a person who stays in place is in the video's own median: a clear error, and with the empty
     # scene given (--background) the answer
     video = "data/synthetic/videos/s02_wave2_A_1.avi"
@@ -198,8 +246,7 @@ def test_recogniser_goes_on_serially_when_a_tracker_process_dies(repo, tmp_path,
     import logging
     from concurrent.futures import ProcessPoolExecutor
 
-    from stages._common import load_params
-    from stages.recognise import parse_args, run
+    from fqhma.cli import main
 
     path, env, _ = repo
     _exp(path, env, "tracking.runs=2", "tracking.n_jobs=2")  # (as the test above left it; else now)
@@ -218,7 +265,7 @@ def test_recogniser_goes_on_serially_when_a_tracker_process_dies(repo, tmp_path,
     out = tmp_path / "r.json"
     video = "data/synthetic/videos/s01_walk_A_1.avi"
     with caplog.at_level(logging.WARNING):
-        code = run(load_params(), parse_args([video, "--out", str(out), "--allow-stale"]))
+        code = main(["recognise", video, "--out", str(out), "--allow-stale"])
     assert code == 0
     assert len(pools) == 1 and pools[0]._broken
     assert "a tracker process died" in caplog.text and "s01_walk_A_1.avi" in caplog.text
