@@ -63,7 +63,9 @@ def select(ids, sets, set_name=None, exclude_subjects=()) -> np.ndarray:
     if set_name is not None:
         if sets is None or set_name not in sets:
             raise ConfigError(f"--set {set_name!r} is not a key of dataset.sets: allowed {sorted(sets or [])}")
-        cfg = {"s": sets[set_name]}
+        from omegaconf import OmegaConf
+
+        cfg = OmegaConf.create({"s": sets[set_name]})
         acts = list(require(cfg, "s.activities", lambda a: len(a) >= 2, "a list of activities"))
         envs = [str(e) for e in require(cfg, "s.train_environments", lambda a: len(a) >= 1, "a non-empty list")]
         keep &= ids["activity"].isin(acts).to_numpy() & ids["environment"].astype(str).isin(envs).to_numpy()

@@ -267,3 +267,21 @@ def test_inspect_input_refuses_before_any_decoding(tmp_path):
     save_masks(tmp_path / "one.npz", masks[:1])
     with pytest.raises(InputError, match="1 frame: a motion needs at least 2"):
         inspect_input(tmp_path / "one.npz")
+
+
+def test_templates_of_a_set_without_a_subject():
+    import pandas as pd
+
+    from fqhma.recognition.templates import select
+
+    ids = pd.DataFrame({"subject": ["a", "a", "b", "b"], "activity": ["walk", "run", "walk", "jack"],
+                        "environment": ["A", "A", "B", "A"]})
+    sets = {"s": {"activities": ["walk", "run"], "train_environments": ["A"]}}
+    assert select(ids, sets, "s").tolist() == [True, True, False, False]
+    assert select(ids, None, None, ["a"]).tolist() == [False, False, True, True]
+    with pytest.raises(ConfigError, match="no templates left"):
+        select(ids, sets, "s", ["a"])
+    with pytest.raises(ConfigError, match="is not a key of dataset.sets"):
+        select(ids, sets, "t")
+    with pytest.raises(ConfigError, match="no template has that subject"):
+        select(ids, sets, None, ["c"])
