@@ -461,9 +461,10 @@ def follow(job) -> int:
     printed = []
     for s in seg.run():
         d = s.as_dict(seg.fps)
-        d["latency_s"] = round(s.latency_s, 3)
+        d["latency_s"], d["lag_frames"] = round(s.latency_s, 3), int(s.lag_frames)
         printed.append(d)
-        print(segment_line(d) + f" (decided {d['latency_s']:.2f} s after its last frame arrived)", flush=True)
+        print(segment_line(d) + f" (decided {d['latency_s']:.2f} s after its last frame arrived, "
+              f"{d['lag_frames']} frames later)", flush=True)
         write_segments(job, printed, seg.fps, {"frames": seg.n_frames, "lag_windows": seg.lag})
     return 0
 

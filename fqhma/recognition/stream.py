@@ -126,7 +126,7 @@ def open_source(spec: str, options, templates_fps, templates_height, idle: float
 class StreamSegmenter:
     """Segments of a :class:`Source` as they are decided (:meth:`run` yields
     :class:`~fqhma.recognition.segment.Segment` with ``latency_s``: seconds from the arrival of the
-    segment's last frame to its decision)."""
+    segment's last frame to its decision, and ``lag_frames``: frames tracked past its end by then)."""
 
     def __init__(self, source: Source, templates, settings, window_s, step_s, switch_cost, background=None,
                  sequence_id: str = "stream", clock=time.monotonic, fps: float | None = None, height="auto"):
@@ -225,9 +225,13 @@ class StreamSegmenter:
         return out
 
     def _stamp(self, segs):
+        """Each segment's latency: seconds from its last frame's arrival to now, and frames tracked past
+        its end when it was decided (what the decision waited for, whatever the computing time)."""
         now = self.clock()
+        tracked = len(self.tracks[0]) if self.tracks else 0
         for s in segs:
             s.latency_s = now - self.arrival[min(s.end, len(self.arrival)) - 1]
+            s.lag_frames = max(0, tracked - s.end)
         return segs
 
     def run(self):

@@ -34,3 +34,6 @@ def test_follow_a_folder_of_masks(tmp_path):
     assert got[0].start == 0 and got[-1].end == len(masks)
     assert all(a.end == b.start for a, b in zip(got, got[1:]))
     assert all(s.latency_s >= 0 for s in got)
+    # decided within one window of frames after the segment's end (all but the last, closed at the end)
+    W = round(1.6 * 25)
+    assert all(0 < s.lag_frames <= W for s in got[:-1])
