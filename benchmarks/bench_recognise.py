@@ -1,5 +1,5 @@
 """Wall time of the recogniser's tracking of one query: its ``tracking.runs`` runs one after another
-against the same runs in a pool of ``tracking.n_jobs`` processes (``stages.recognise.track_runs``), same run.
+against the same runs in a pool of ``tracking.n_jobs`` processes (``fqhma.recognition.footage.track_runs``), same run.
 
 Usage: ``python benchmarks/bench_recognise.py [--frames 50] [--runs 3] [--jobs 2] [--repeat 2]``
 
@@ -26,7 +26,7 @@ from bench_tracking import rendered_walk  # noqa: E402
 def main(argv=None) -> int:
     from omegaconf import OmegaConf
 
-    from stages.recognise import track_runs
+    from fqhma.recognition.footage import track_runs
     from fqhma.tracking.filter import tracking_params
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

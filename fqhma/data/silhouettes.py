@@ -462,7 +462,7 @@ def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(),
 
 def subtraction_params(cfg):
     """Validated ``extract.*`` of background subtraction and decoding: ``(SubtractionParams,
-    isolate_decoder, decode_timeout)`` (also the recogniser's, ``stages/recognise.py``)."""
+    isolate_decoder, decode_timeout)`` (also the recogniser's, ``fqhma.cli``)."""
     kw = {}
     for f in fields(SubtractionParams):
         key = f"extract.{f.name}"

@@ -1,5 +1,5 @@
 """fqhma.recognition.footage: frame-rate matching, resizing, nearest-template answers and the novelty threshold,
-each against a brute-force oracle. The command itself (stages/recognise.py) runs on the tiny pipeline in
+each against a brute-force oracle. The command itself (fqhma/cli.py) runs on the tiny pipeline in
 tests/stages/test_pipeline.py."""
 from __future__ import annotations
 
