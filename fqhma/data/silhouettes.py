@@ -461,6 +461,6 @@ class ExtractParams(SubtractionParams):
 
 def subtraction_params(cfg):
     """Validated ``extract.*`` of background subtraction and decoding: ``(SubtractionParams,
-    isolate_decoder, decode_timeout)`` (also the recogniser's, ``stages/recognise.py``)."""
+    isolate_decoder, decode_timeout)`` (also the recogniser's, ``fqhma.cli``)."""
     e = from_config(ExtractParams, cfg, "extract")
     return e.subtraction(), e.isolate_decoder, e.decode_timeout
