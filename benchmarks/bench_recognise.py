@@ -1,5 +1,5 @@
 """Wall time of the recogniser's tracking of one query: its ``tracking.runs`` runs one after another
-against the same runs in a pool of ``tracking.n_jobs`` processes (``fqhma.recognition.footage.track_runs``), same run.
+against the same runs in a pool of ``compute.n_jobs`` processes (``fqhma.recognition.footage.track_runs``), same run.
 
 Usage: ``python benchmarks/bench_recognise.py [--frames 50] [--runs 3] [--jobs 2] [--repeat 2]``
 
