@@ -10,6 +10,8 @@ stages:
       - fqhma/config.py
       - fqhma/data/synthetic.py
       - fqhma/data/render.py
+      - fqhma/data/wild.py
+      - fqhma/data/body.py
       - fqhma/data/video.py
       - fqhma/skeleton.py
       - fqhma/io.py

@@ -1,6 +1,7 @@
 """Stage `synthesize`: render the embedded synthetic dataset into `data/synthetic/` (issue 2).
 
-Writes, as one atomic folder: `videos/<sequence_id>.avi` (decoded back and checked frame for frame),
+Writes, as one atomic folder: `videos/<sequence_id>.avi` (decoded back and checked frame for frame;
+lossy codecs: its size),
 `backgrounds/<env>.png` (the empty scene), `masks/<sequence_id>.npz` (true silhouettes, if
 `synthetic.masks`), `index.parquet` and `truth.parquet` (docs/architecture.md). Reads `synthetic.*`.
 """
@@ -55,17 +56,37 @@ def _config(cfg) -> dict:
             noise=require(cfg, f"{k}.noise", lambda v: is_num(v) and 0 <= v <= 40, "a number in [0, 40]"),
             blur=require(cfg, f"{k}.blur", lambda v: is_num(v) and 0 <= v <= 5, "a number in [0, 5]"),
             style=require(cfg, f"{k}.style", lambda v: v in sy.STYLES, f"one of {list(sy.STYLES)}"),
+            # optional: the ground row, fewer subjects (the first ones) and a codec of its own
+            ground=_optional(cfg, f"{k}.ground", lambda v: is_num(v) and 0.5 <= v <= 1.0,
+                             "a fraction of the frame height in [0.5, 1]", None),
+            subjects=_optional(cfg, f"{k}.subjects", lambda v: is_int(v) and 1 <= v <= c["subjects"],
+                               f"an integer in [1, synthetic.subjects = {c['subjects']}]", c["subjects"]),
+            codec=_optional(cfg, f"{k}.codec", lambda v: v in FOURCCS, f"one of {list(FOURCCS)}", c["codec"]),
         )
+        # optional: what cameras do (fqhma.data.synthetic.WILD_KEYS; defaults: none of it)
+        e["wild"] = {w: _optional(cfg, f"{k}.{w}", check, allowed, None)
+                     for w, (check, allowed) in sy.WILD_KEYS.items()}
         c["environments"][name] = e
     return c
+
+
+def _optional(cfg, key, check, allowed, default):
+    """``cfg[key]`` checked as :func:`require` does, or ``default`` when the key is absent or null."""
+    from omegaconf import OmegaConf
+
+    if OmegaConf.select(cfg, key, default=None) is None:
+        return default
+    return require(cfg, key, check, allowed)
 
 
 def _environment(name, e, c):
     from fqhma.data import synthetic as sy
 
+    wild = {w: (float(v) if is_num(v) else v) for w, v in e["wild"].items() if v is not None}
     return sy.make_environment(name, style=e["style"], body_height=float(e["body_height"]),
                                noise=float(e["noise"]), blur=float(e["blur"]), width=c["width"],
-                               height=c["height"], fps=float(c["fps"]))
+                               height=c["height"], fps=float(c["fps"]),
+                               ground=None if e["ground"] is None else float(e["ground"]), **wild)
 
 
 def _render_one(job):
@@ -73,17 +94,23 @@ def _render_one(job):
     from fqhma.data import render as rd
     from fqhma.data import synthetic as sy
 
-    c, root, env, bg, subject_index, activity, rep = job
+    c, root, env, bg, subject_index, activity, rep, codec = job
     seed = c["seed"]
     subject = sy.make_subject(seed, subject_index)
     rng = np.random.default_rng([seed, 41, subject_index, sy._code(activity), sy._code(env.name), rep])
     n = c["frames"] + int(rng.integers(-c["frames_jitter"], c["frames_jitter"] + 1))
-    motion = sy.simulate(subject, activity, env, rep, n, seed)
-    frames, masks = sy.render(motion, subject, env, bg, seed)
+    if env.wild:
+        from fqhma.data import wild
+
+        motion = wild.simulate(subject, activity, env, rep, n, seed)
+        frames, masks, _ = wild.render(motion, subject, env, bg, seed, wild.figure_for(subject, env, seed))
+    else:
+        motion = sy.simulate(subject, activity, env, rep, n, seed)
+        frames, masks = sy.render(motion, subject, env, bg, seed)
     video = Path("videos") / f"{motion.sequence_id}.avi"
-    rd.write_avi(root / video, frames, env.fps, c["codec"])
+    rd.write_avi(root / video, frames, env.fps, codec)
     decoded = rd.read_avi(root / video)
-    if decoded.shape != frames.shape or (c["codec"] == "FFV1" and not np.array_equal(decoded, frames)):
+    if decoded.shape != frames.shape or (codec == "FFV1" and not np.array_equal(decoded, frames)):
         raise ValueError(f"{root / video}: decoded {decoded.shape} differs from the {frames.shape} written")
     mask_path = Path("masks") / f"{motion.sequence_id}.npz"
     if c["masks"]:
@@ -112,15 +139,21 @@ def run(cfg) -> None:
             (root / "masks").mkdir()
         jobs = []
         for name, env in envs.items():
-            bg = sy.background(env, c["seed"])
+            if env.wild:
+                from fqhma.data import wild
+
+                bg = wild.background(env, c["seed"])
+                view = wild.base_view(bg)
+            else:
+                bg = view = sy.background(env, c["seed"])
             with atomic_path(root / "backgrounds" / f"{name}.png", ".png") as tmp:
-                if not cv2.imwrite(str(tmp), np.rint(bg).astype(np.uint8)[..., ::-1]):
+                if not cv2.imwrite(str(tmp), np.rint(view).astype(np.uint8)[..., ::-1]):
                     raise ValueError(f"{tmp}: cannot write the background image")
             e = c["environments"][name]
-            for s in range(c["subjects"]):
+            for s in range(e["subjects"]):
                 for a in e["activities"]:
                     for r in range(1, e["repetitions"] + 1):
-                        jobs.append((c, root, env, bg, s, a, r))
+                        jobs.append((c, root, env, bg, s, a, r, e["codec"]))
         log.info("synthesize: %d sequences in %d environments -> %s", len(jobs), len(envs), OUT)
         if c["n_jobs"] > 1:
             with ProcessPoolExecutor(c["n_jobs"]) as ex:

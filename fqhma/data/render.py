@@ -36,7 +36,7 @@ def make_background(style: str, width: int, height: int, horizon: float, rng) ->
     """A textured static background (H, W, 3) float32 RGB 0-255.
 
     ``wall``: a brick wall above a pavement (``horizon`` = fraction of the height where the ground
-    starts); ``field``: sky, a tree line and grass. ``rng``: numpy Generator.
+    starts); ``field``: sky, a tree line and grass; ``room``: a painted wall over a floor. ``rng``: numpy Generator.
     """
     h, w = height, width
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
@@ -73,8 +73,21 @@ def make_background(style: str, width: int, height: int, horizon: float, rng) ->
         streak = _smooth_noise(rng, (h, 4 * w), (1.5, 4), (1, 1))[:, ::4]   # thin vertical streaks
         g = grass + 22 * streak[..., None] + 12 * _smooth_noise(rng, (h, w), (15,), (1,))[..., None]
         img[hz:] = g[hz:]
+    elif style == "room":
+        # indoors (KTH d4): a plain painted wall with a skirting board over a smooth lit floor
+        wall = np.array([196, 188, 170], np.float32) * rng.uniform(0.9, 1.05)
+        light = 1.0 + 0.10 * np.exp(-(((xx - rng.uniform(0.2, 0.8) * w) / (0.5 * w)) ** 2))
+        img[:] = wall * light[..., None] + 4 * _smooth_noise(rng, (h, w), (4, 30), (1, 1))[..., None]
+        x0 = int(rng.integers(0, w - 40))
+        img[int(0.15 * h):int(0.45 * h), x0:x0 + int(rng.integers(22, 36))] = \
+            np.array([120, 130, 150], np.float32) * rng.uniform(0.8, 1.2)   # a picture or a window
+        floor = np.array([150, 120, 90], np.float32) * rng.uniform(0.85, 1.1)
+        depth = np.clip((yy - hz) / max(h - hz, 1), 0, 1)[..., None]
+        g = floor * (0.85 + 0.25 * depth) + 6 * _smooth_noise(rng, (h, w), (2, 10), (1, 1))[..., None]
+        img[hz:] = g[hz:]
+        img[max(hz - 3, 0):hz] = wall * 0.55                 # skirting board
     else:
-        raise ValueError(f"unknown background style {style!r}: allowed 'wall', 'field'")
+        raise ValueError(f"unknown background style {style!r}: allowed 'wall', 'field', 'room'")
     return np.clip(img, 0, 255)
 
 
@@ -187,11 +200,13 @@ def render_motion(motion, subject, background, noise: float, blur: float, rng):
     return frames, masks
 
 
-FOURCCS = ("FFV1", "MJPG")
+#: Codecs of the pinned OpenCV wheel: FFV1 lossless; MJPG (per-frame JPEG) and mp4v (MPEG-4 part 2,
+#: KTH's DivX family, with motion compensation) lossy.
+FOURCCS = ("FFV1", "MJPG", "mp4v")
 
 
 def write_avi(path, frames, fps: float, fourcc: str = "FFV1") -> None:
-    """Write RGB frames (T, H, W, 3) uint8 to an AVI file (``FFV1`` lossless, or ``MJPG``) with the
+    """Write RGB frames (T, H, W, 3) uint8 to an AVI file (one of :data:`FOURCCS`) with the
     project's writer (:func:`fqhma.data.video.write_video`). ``path`` must end in ``.avi``; the caller makes it atomic."""
     from fqhma.data.video import write_video
 

@@ -43,7 +43,7 @@ walker's: in the default config, run 22-36 frames (mean 29) at 66 px body height
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -55,7 +55,7 @@ VIEW = {"walk": "side", "jog": "side", "run": "side", "jump": "side", "bend": "s
         "jack": "frontal", "wave1": "frontal", "wave2": "frontal"}
 #: Activities whose clips cross the frame; their direction alternates with the repetition.
 TRAVELLING = ("walk", "jog", "run", "jump")
-STYLES = ("wall", "field")
+STYLES = ("wall", "field", "room")
 G = 9.81            # m/s^2
 BODY_M = 1.75       # metres of a body, to scale g to pixels
 FULL = sk.get_skeleton("full")
@@ -174,10 +174,51 @@ class Environment:
     width: int = 180
     height: int = 144
     fps: float = 25.0
+    # what cameras do (issue 26, :mod:`fqhma.data.wild`); the defaults leave the scene as above
+    body: str = "capsules"
+    outfit: str = "plain"
+    shadow: float = 0.0
+    shadow_length: float = 0.8
+    shadow_direction: float = 60.0
+    shadow_softness: float = 0.03
+    depth_change: float = 1.0
+    zoom: float = 1.0
+    shake: float = 0.0
+    light_drift: float = 0.0
+    edges: float = 0.0
+    contrast: float = 70.0
 
     @property
     def ground_y(self) -> float:
         return self.ground * self.height
+
+    @property
+    def wild(self) -> bool:
+        """True when any key of :data:`WILD_KEYS` departs from its default: the scene is then drawn
+        by :mod:`fqhma.data.wild` (else by :func:`render`, as the environments A and B)."""
+        return any(getattr(self, f.name) != f.default for f in fields(self) if f.name in WILD_KEYS)
+
+
+def _num_in(lo, hi):
+    return lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and lo <= v <= hi
+
+
+#: The keys of an environment that draw what cameras do (docs/synthetic.md): name -> (check, allowed).
+#: Their defaults are those of :class:`Environment`; units: fractions of the body height for lengths.
+WILD_KEYS = {
+    "body": (lambda v: v in ("capsules", "figure"), "capsules (the tracker's model) | figure (fqhma.data.body)"),
+    "outfit": (lambda v: v in ("plain", "varied"), "plain | varied"),
+    "shadow": (_num_in(0, 0.9), "a number in [0, 0.9] (darkening of the floor in the shadow; 0: none)"),
+    "shadow_length": (_num_in(0.1, 3), "a number in [0.1, 3] (shadow length / body height)"),
+    "shadow_direction": (_num_in(-180, 180), "degrees in [-180, 180] (0 image-right, 90 up, -90 down)"),
+    "shadow_softness": (_num_in(0, 0.5), "a number in [0, 0.5] (blur std / body height)"),
+    "depth_change": (_num_in(1, 4), "a number in [1, 4] (largest end/start scale ratio; 1: none)"),
+    "zoom": (_num_in(1, 4), "a number in [1, 4] (largest zoom ratio in a clip; 1: none)"),
+    "shake": (_num_in(0, 10), "a number of px in [0, 10] (std of the camera's translation)"),
+    "light_drift": (_num_in(0, 0.5), "a number in [0, 0.5] (amplitude of the gain's slow change)"),
+    "edges": (_num_in(0, 1), "a number in [0, 1] (fraction of travelling clips entering or leaving)"),
+    "contrast": (_num_in(0, 200), "a number in [0, 200] (least RGB distance clothes-background)"),
+}
 
 
 def make_environment(name: str, **overrides) -> Environment:
@@ -211,6 +252,11 @@ class Motion:
     direction: int
     view: str
     style: dict = field(default_factory=dict)
+    #: per-frame image scale of ``lengths`` (T,), None for 1 (:mod:`fqhma.data.wild`: depth and zoom)
+    scale: np.ndarray | None = None
+    #: per-frame camera truth of :mod:`fqhma.data.wild` (``zoom``, ``shift_x``, ``shift_y``, ``ground_y``,
+    #: ``visible``: arrays (T,)), None for a static camera and a body wholly in view
+    camera: dict | None = None
 
     @property
     def n_frames(self) -> int:
@@ -222,7 +268,10 @@ class Motion:
 
     def landmarks(self) -> dict:
         """Landmarks in the image (px, y down), (T, 2) each: ``S, E, W, K, A, E2, W2, K2, A2, H, Hd``."""
-        return {k: sk.to_image(v, self.tx, self.ty) for k, v in self.world_landmarks().items()}
+        world = self.world_landmarks()
+        if self.scale is not None:
+            world = {k: v * self.scale[:, None] for k, v in world.items()}
+        return {k: sk.to_image(v, self.tx, self.ty) for k, v in world.items()}
 
 
 def sequence_id(subject: str, activity: str, environment: str, repetition: int) -> str:
@@ -664,6 +713,8 @@ def simulate(subject: Subject, activity: str, env: Environment, repetition: int,
 
 LANDMARKS = FULL.landmarks + ("H", "Hd")
 LENGTH_KEYS = ("trunk", "upper_arm", "forearm", "thigh", "shank", "head_radius", "neck")
+#: Per-frame camera truth in ``truth.parquet`` (units in its schema's metadata).
+CAMERA_COLUMNS = ("scale", "zoom", "shift_x", "shift_y", "visible")
 
 
 def truth_schema():
@@ -675,13 +726,20 @@ def truth_schema():
     cols = [pa.field(c, pa.string()) for c in ("sequence_id", "subject", "activity", "environment")]
     cols.append(pa.field("frame", pa.int32()))
     cols += [pa.field("tx", pa.float64()), pa.field("ty", pa.float64())]
+    cols += [pa.field(c, pa.float64()) for c in CAMERA_COLUMNS]
     cols += [pa.field(j, pa.float64()) for j in FULL.joints]
     cols += [pa.field(f"len_{k}", pa.float64()) for k in LENGTH_KEYS]
     for lm in LANDMARKS:
         cols += [pa.field(f"{lm}_x", pa.float64()), pa.field(f"{lm}_y", pa.float64())]
     units = {"frame": "0-based frame index", "tx,ty": "hip position in the image, px, y down",
              "joints": "rad in [0, 2 pi), conventions of fqhma/skeleton.py",
-             "len_*": "segment length, px", "<L>_x,<L>_y": "landmark position in the image, px, y down"}
+             "len_*": "segment length in this frame, px",
+             "<L>_x,<L>_y": "landmark position in the image, px, y down",
+             "scale": "image scale of the body in this frame relative to the environment's body_height "
+                      "x stature (depth and zoom; 1 for a static scene)",
+             "zoom": "camera zoom in this frame (1: the environment's base view)",
+             "shift_x,shift_y": "camera shake in this frame, px",
+             "visible": "fraction of the true silhouette inside the frame (1: wholly in view)"}
     meta = {"units": json.dumps(units), "skeleton": json.dumps("full"),
             "angle_convention": json.dumps("fqhma.skeleton: phi from the downward direction, "
                                            "counter-clockwise in the world frame (y up)"),
@@ -703,10 +761,17 @@ def truth_table(motions) -> "pa.Table":
         data["frame"].append(np.arange(T, dtype=np.int32))
         data["tx"].append(m.tx)
         data["ty"].append(m.ty)
+        scale = np.ones(T) if m.scale is None else np.asarray(m.scale, float)
+        cam = m.camera or {}
+        data["scale"].append(scale)
+        data["zoom"].append(np.asarray(cam.get("zoom", np.ones(T)), float))
+        data["shift_x"].append(np.asarray(cam.get("shift_x", np.zeros(T)), float))
+        data["shift_y"].append(np.asarray(cam.get("shift_y", np.zeros(T)), float))
+        data["visible"].append(np.asarray(cam.get("visible", np.ones(T)), float))
         for j in FULL.joints:
             data[j].append(m.angles[j])
         for k in LENGTH_KEYS:
-            data[f"len_{k}"].append(np.full(T, m.lengths[k]))
+            data[f"len_{k}"].append(m.lengths[k] * scale)
         for lm, xy in m.landmarks().items():
             data[f"{lm}_x"].append(xy[:, 0])
             data[f"{lm}_y"].append(xy[:, 1])
@@ -744,7 +809,7 @@ def index_table(rows) -> "pa.Table":
 
 
 #: Where the ground starts behind the body, as a fraction of the frame height, per background style.
-HORIZON = {"wall": 0.70, "field": 0.55}
+HORIZON = {"wall": 0.70, "field": 0.55, "room": 0.62}
 
 
 def background(env: Environment, seed: int) -> np.ndarray:
