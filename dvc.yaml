@@ -191,10 +191,12 @@ stages:
     deps:
       - ${dataset.root}
       - data/tracks.parquet
+      - data/silhouettes
       - stages/accuracy.py
       - stages/_common.py
       - fqhma/config.py
       - fqhma/evaluation/accuracy.py
+      - fqhma/data/silhouettes.py
       - fqhma/evaluation/paper.py
       - fqhma/fuzzy/circle.py
       - fqhma/fuzzy/numbers.py

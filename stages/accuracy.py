@@ -2,8 +2,10 @@
 quantisation and state disagreement after it, per joint (Sec. II-C, Table II); Table I's tracked
 arm angles and their states at t = 1, 13, 24 of the first sequence.
 
-Reads ``data/tracks.parquet`` and ``${dataset.root}/truth.parquet`` (absent for real datasets: the
-metrics then say so). Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``circle.orientation_offset``,
+Reads ``data/tracks.parquet``, ``${dataset.root}/truth.parquet`` (absent for real datasets: the
+metrics then say so) and ``data/silhouettes`` with the true masks under ``${dataset.root}/masks``
+(the extraction's IoU against the true shadow-free silhouettes). Per environment ``env.<E>.*``: Table
+II, the tracks' model IoU, lost and partial-view frames, the extraction's IoU. Params: ``circle.r``, ``circle.s``, ``circle.kappa0``, ``circle.orientation_offset``,
 ``tracking.skeleton``,
 ``tracking.particles``, ``dataset.root``. Writes ``metrics/tracking.json`` and
 ``metrics/quantization.json`` (flat keys, the paper's Table II figures beside ours as ``paper.*``).
@@ -15,6 +17,7 @@ from pathlib import Path
 from stages._common import is_int, log, main, require
 
 TRACKS = Path("data/tracks.parquet")
+SILHOUETTES = Path("data/silhouettes")
 METRICS = Path("metrics")
 
 
@@ -97,6 +100,13 @@ def run(cfg) -> None:
         for f, cell in zip(rows["frame"], quantization_table(rows[j].to_numpy(), circ)):
             quant[f"table_i.{j}.t{int(f) + 1}.degrees"] = cell["degrees"]
             quant[f"table_i.{j}.t{int(f) + 1}.state"] = cell["state"]
+    # per environment: Table II, the tracks' model IoU and the extraction against the true silhouettes
+    from fqhma.evaluation.accuracy import per_environment, silhouette_agreement
+
+    sil = silhouette_agreement(SILHOUETTES, root) if (SILHOUETTES / "index.parquet").exists() else None
+    if sil is not None and len(sil):
+        tracking["silhouette_iou"] = float(sil["iou"].mean())
+    tracking.update(per_environment(truth, tracks, skeleton, UnitCircle(**circle), sil))
     write_json(METRICS / "tracking.json", tracking)
     write_json(METRICS / "quantization.json", quant)
     log.info("accuracy: %d frames; hip %.1f%% -> %.1f%%, knee %.1f%% -> %.1f%% (before -> after)", rep["n_frames"],

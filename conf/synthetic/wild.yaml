@@ -28,15 +28,17 @@ environments:
     noise: 6.0
     blur: 0.7
     style: field
-  # KTH d1: outdoors, small figures (<= 40 px), soft shadows, lossy video, people entering and leaving
+  # KTH d1: outdoors (a monochrome camera looking down on the ground), small figures (<= 40 px),
+  # soft shadows, lossy video, people entering and leaving
   outdoor: &outdoor
     activities: [walk, jog, run, wave1, wave2]
     repetitions: 1
     body_height: 36.0
     noise: 5.0
     blur: 0.6
-    style: field
-    ground: 0.86
+    style: ground
+    ground: 0.8
+    grey: true
     codec: mp4v
     body: figure
     outfit: plain
@@ -52,7 +54,7 @@ environments:
   scale:
     <<: *outdoor
     body_height: 44.0
-    ground: 0.78
+    ground: 0.7
     shadow_direction: 30.0
     depth_change: 1.8
     zoom: 1.6
@@ -61,13 +63,13 @@ environments:
   # KTH d3: outdoors with different clothes: coats, skirts, loose trousers
   clothes:
     <<: *outdoor
-    body_height: 40.0
+    body_height: 60.0
     outfit: varied
     shadow_direction: 120.0
   # KTH d4: indoors, a hard shadow on the floor, flickering light
   indoor:
     <<: *outdoor
-    body_height: 56.0
+    body_height: 70.0
     noise: 4.0
     blur: 0.5
     style: room

@@ -36,7 +36,8 @@ def make_background(style: str, width: int, height: int, horizon: float, rng) ->
     """A textured static background (H, W, 3) float32 RGB 0-255.
 
     ``wall``: a brick wall above a pavement (``horizon`` = fraction of the height where the ground
-    starts); ``field``: sky, a tree line and grass; ``room``: a painted wall over a floor. ``rng``: numpy Generator.
+    starts); ``field``: sky, a tree line and grass; ``ground``: a textured ground seen from above with a strip of distant scenery (KTH outdoors);
+    ``room``: a painted wall over a floor. ``rng``: numpy Generator.
     """
     h, w = height, width
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
@@ -73,6 +74,15 @@ def make_background(style: str, width: int, height: int, horizon: float, rng) ->
         streak = _smooth_noise(rng, (h, 4 * w), (1.5, 4), (1, 1))[:, ::4]   # thin vertical streaks
         g = grass + 22 * streak[..., None] + 12 * _smooth_noise(rng, (h, w), (15,), (1,))[..., None]
         img[hz:] = g[hz:]
+    elif style == "ground":
+        # KTH's outdoor scenes: the camera looks down on a wide textured ground (gravel, short grass)
+        # with a strip of distant scenery at the top
+        base = np.array([150, 146, 134], np.float32) * rng.uniform(0.85, 1.1)
+        tone = rng.uniform(-18, 18, 3).astype(np.float32)
+        g = base + tone + 26 * _smooth_noise(rng, (h, w), (1, 2, 6, 40), (1.2, 1, 0.6, 1))[..., None]
+        img[:] = g
+        far = np.array([105, 112, 100], np.float32) + 12 * _smooth_noise(rng, (h, w), (3, 9), (1, 1))[..., None]
+        img[:hz] = far[:hz]
     elif style == "room":
         # indoors (KTH d4): a plain painted wall with a skirting board over a smooth lit floor
         wall = np.array([196, 188, 170], np.float32) * rng.uniform(0.9, 1.05)
@@ -87,7 +97,7 @@ def make_background(style: str, width: int, height: int, horizon: float, rng) ->
         img[hz:] = g[hz:]
         img[max(hz - 3, 0):hz] = wall * 0.55                 # skirting board
     else:
-        raise ValueError(f"unknown background style {style!r}: allowed 'wall', 'field', 'room'")
+        raise ValueError(f"unknown background style {style!r}: allowed 'wall', 'field', 'ground', 'room'")
     return np.clip(img, 0, 255)
 
 

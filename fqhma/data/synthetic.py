@@ -55,7 +55,7 @@ VIEW = {"walk": "side", "jog": "side", "run": "side", "jump": "side", "bend": "s
         "jack": "frontal", "wave1": "frontal", "wave2": "frontal"}
 #: Activities whose clips cross the frame; their direction alternates with the repetition.
 TRAVELLING = ("walk", "jog", "run", "jump")
-STYLES = ("wall", "field", "room")
+STYLES = ("wall", "field", "ground", "room")
 G = 9.81            # m/s^2
 BODY_M = 1.75       # metres of a body, to scale g to pixels
 FULL = sk.get_skeleton("full")
@@ -187,6 +187,7 @@ class Environment:
     light_drift: float = 0.0
     edges: float = 0.0
     contrast: float = 70.0
+    grey: bool = False
 
     @property
     def ground_y(self) -> float:
@@ -218,6 +219,7 @@ WILD_KEYS = {
     "light_drift": (_num_in(0, 0.5), "a number in [0, 0.5] (amplitude of the gain's slow change)"),
     "edges": (_num_in(0, 1), "a number in [0, 1] (fraction of travelling clips entering or leaving)"),
     "contrast": (_num_in(0, 200), "a number in [0, 200] (least RGB distance clothes-background)"),
+    "grey": (lambda v: isinstance(v, bool), "true | false (a monochrome camera, as KTH's)"),
 }
 
 
@@ -809,7 +811,7 @@ def index_table(rows) -> "pa.Table":
 
 
 #: Where the ground starts behind the body, as a fraction of the frame height, per background style.
-HORIZON = {"wall": 0.70, "field": 0.55, "room": 0.62}
+HORIZON = {"wall": 0.70, "field": 0.55, "ground": 0.12, "room": 0.62}
 
 
 def background(env: Environment, seed: int) -> np.ndarray:

@@ -17,7 +17,7 @@ and rendered (:func:`render`): the background warped by the camera, the subject'
 floor (an affine projection of its silhouette from the feet's ground row, of ``shadow_length`` body
 heights towards ``shadow_direction``, blurred by ``shadow_softness`` body heights, darkening the floor
 by ``shadow`` at its core), the body (:mod:`fqhma.data.body`, or the tracker's capsules), a slow drift
-of the light (``light_drift``: gain amplitude), optical blur and sensor noise. The true silhouette is
+of the light (``light_drift``: gain amplitude), optical blur, a monochrome sensor (``grey``) and noise. The true silhouette is
 the body alone, never its shadow; ``visible`` is the fraction of it inside the frame. Joint angles
 are unchanged by all of this (zoom and shake are a scale and a translation, not a rotation).
 """
@@ -33,6 +33,8 @@ from fqhma.data import body as bd
 MARGIN = 12
 #: Least fraction of the body's width in view for a frame to stay in an edge clip.
 MIN_VISIBLE = 0.25
+#: Rec. 601 luma weights of a monochrome camera (``grey``).
+LUMA = np.array([0.299, 0.587, 0.114])
 
 
 def _smoothstep(x):
@@ -175,9 +177,12 @@ def _colours(subject, figure, env, bg, motion):
     x_hi = int(np.clip(np.ceil(xs.max() + 20), x_lo + 1, w))
     refs = background_references(bg, x_lo, x_hi, int(np.clip(motion.ty.min() - 40, 0, bg.shape[0] - 1)))
     col = dict(figure.colours if figure is not None else subject.colours)
+    if env.grey:     # a monochrome camera sees luminance only: keep that apart
+        refs = np.repeat(refs @ LUMA[:, None], 3, axis=1)
     for k in ("shirt", "trousers", "coat", "skin"):
         if k in col:
-            col[k] = tuple(contrast_colour(col[k], refs, env.contrast))
+            c = np.asarray(col[k], float)
+            col[k] = tuple(contrast_colour(np.full(3, c @ LUMA) if env.grey else c, refs, env.contrast))
     return col
 
 
@@ -247,7 +252,11 @@ def render(motion, subject, env, big, seed: int, figure=None):
         img *= gain[t]
         if env.blur > 0:
             img = cv2.GaussianBlur(img, (0, 0), env.blur)
-        n = rng.normal(0, env.noise, (H, W, 1)) + rng.normal(0, env.noise / 3, (H, W, 3))
+        if env.grey:
+            img = np.repeat(img @ LUMA[:, None], 3, axis=2)
+            n = rng.normal(0, env.noise, (H, W, 1))
+        else:
+            n = rng.normal(0, env.noise, (H, W, 1)) + rng.normal(0, env.noise / 3, (H, W, 3))
         frames[t] = np.clip(np.rint(img + n), 0, 255).astype(np.uint8)
     cam["visible"] = visible
     return frames, masks, visible

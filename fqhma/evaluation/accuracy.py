@@ -127,3 +127,74 @@ def tracking_errors(truth_df, tracks_df, skeleton_name: str, match_sides: bool =
     out["side_matching"] = "per_sequence" if match_sides else "none"
     out["strict"] = strict if match_sides else None
     return out
+
+
+def silhouette_agreement(silhouettes_dir, root) -> "pd.DataFrame":
+    """Per frame, the IoU of the extracted silhouettes (``silhouettes_dir/<sequence_id>.npz``, listed in
+    its ``index.parquet``) against the true ones of the synthetic dataset at ``root``
+    (``masks/<sequence_id>.npz``: the body without its shadow). Columns ``sequence_id, environment,
+    frame, iou``; sequences without true masks are left out. Two empty masks agree (IoU 1)."""
+    from pathlib import Path
+
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    from fqhma.data.silhouettes import iou
+    from fqhma.io import load_masks
+
+    silhouettes_dir, root = Path(silhouettes_dir), Path(root)
+    sil = pq.read_table(silhouettes_dir / "index.parquet").to_pandas()
+    index = pq.read_table(root / "index.parquet").to_pandas()
+    truth_masks = dict(zip(index["sequence_id"], index["masks"])) if "masks" in index else {}
+    parts = []
+    for r in sil.itertuples():
+        rel = truth_masks.get(r.sequence_id) or ""
+        if not rel:
+            continue
+        got = load_masks(silhouettes_dir / f"{r.sequence_id}.npz")
+        want = load_masks(root / rel)[r.start_frame:r.start_frame + len(got)]
+        if want.shape != got.shape:
+            raise ValueError(f"{silhouettes_dir / (r.sequence_id + '.npz')}: shape {got.shape}, "
+                             f"the true masks {root / rel} give {want.shape}")
+        parts.append(pd.DataFrame({"sequence_id": r.sequence_id, "environment": r.environment,
+                                   "frame": np.arange(len(got)), "iou": iou(got, want)}))
+    cols = ["sequence_id", "environment", "frame", "iou"]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
+
+
+def per_environment(truth, tracks, skeleton_name: str, circle, silhouettes=None) -> dict:
+    """Flat metrics per environment ``env.<E>.*`` of side-aligned ``truth`` and ``tracks`` (track
+    tables matched on sequence_id, frame): Table II (``<joint>.mae_deg``, ``<joint>.after_pct``),
+    ``landmark_error_px``, the model-silhouette IoU of the tracks (``mean_iou``), ``lost_pct``,
+    ``partial_pct`` (frames with the body partly out of view, from truth's ``visible``), and, given
+    ``silhouettes`` (:func:`silhouette_agreement`), ``silhouette_iou`` of extraction against truth."""
+    from fqhma.fuzzy.circle import quantization_report
+
+    skel = sk.get_skeleton(skeleton_name)
+    out = {}
+    env_of = truth.drop_duplicates("sequence_id").set_index("sequence_id")["environment"]
+    tr_env = tracks["sequence_id"].map(env_of)
+    for env in sorted(env_of.unique()):
+        t, k = truth[truth["environment"] == env], tracks[tr_env == env]
+        if k.empty:
+            continue
+        p = f"env.{env}."
+        rep = quantization_report(t, k, skel, circle)
+        out[p + "n_sequences"] = int(k["sequence_id"].nunique())
+        out[p + "n_frames"] = int(rep["n_frames"])
+        for j in skel.joints:
+            out[p + f"{j}.mae_deg"] = rep[j]["mae_deg"]
+            out[p + f"{j}.after_pct"] = rep[j]["after_pct"]
+        m = t.merge(k, on=["sequence_id", "frame"], suffixes=("_t", "_k"))
+        out[p + "landmark_error_px"] = float(np.mean([np.hypot(m[f"{L}_x_t"] - m[f"{L}_x_k"],
+                                                               m[f"{L}_y_t"] - m[f"{L}_y_k"]).mean()
+                                                      for L in skel.landmarks]))
+        if "iou" in k:
+            out[p + "mean_iou"] = float(k["iou"].mean())
+        if "lost" in k:
+            out[p + "lost_pct"] = float(100 * k["lost"].mean())
+        if "visible" in t:
+            out[p + "partial_pct"] = float(100 * (t["visible"] < 0.99).mean())
+        if silhouettes is not None and (silhouettes["environment"] == env).any():
+            out[p + "silhouette_iou"] = float(silhouettes.loc[silhouettes["environment"] == env, "iou"].mean())
+    return out

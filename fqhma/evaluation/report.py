@@ -164,6 +164,37 @@ def accuracy_table(quantization: dict, tracking: dict | None = None) -> list[str
     return L + _table(["joint", "before (deg)", "before (% range)", "after (% frames)", "paper (800 ; 2000)"], rows) + [""]
 
 
+def environment_table(tracking: dict) -> list[str]:
+    """Table II per environment (markdown lines), old and new environments side by side: the
+    extraction's IoU against the true shadow-free silhouettes, the tracks' model IoU, lost and
+    partial-view frames, landmark error and each joint's mean absolute angle error (degrees).
+    ``tracking``: the flat metrics of the ``accuracy`` stage (keys ``env.<E>.*``)."""
+    envs = sorted({k.split(".")[1] for k in tracking if k.startswith("env.")},
+                  key=lambda e: (len(e) > 1, e))        # the one-letter environments (A, B) first
+    if not envs:
+        return []
+    joints = [k.split(".")[2] for k in tracking if k.startswith(f"env.{envs[0]}.") and k.endswith(".mae_deg")]
+
+    def cell(e, key, fmt):
+        v = tracking.get(f"env.{e}.{key}")
+        return "–" if v is None else fmt.format(v)
+
+    rows = [["sequences"] + [cell(e, "n_sequences", "{:d}") for e in envs],
+            ["frames"] + [cell(e, "n_frames", "{:d}") for e in envs],
+            ["silhouette IoU (extracted vs true)"] + [cell(e, "silhouette_iou", "{:.3f}") for e in envs],
+            ["model IoU (tracks)"] + [cell(e, "mean_iou", "{:.3f}") for e in envs],
+            ["lost frames (%)"] + [cell(e, "lost_pct", "{:.1f}") for e in envs],
+            ["partly out of view (% frames)"] + [cell(e, "partial_pct", "{:.1f}") for e in envs],
+            ["landmark error (px)"] + [cell(e, "landmark_error_px", "{:.1f}") for e in envs]]
+    rows += [[f"{j} (deg)"] + [cell(e, f"{j}.mae_deg", "{:.1f}") for e in envs] for j in joints]
+    L = ["## Table II by environment: extraction and tracking against the truth", "",
+         "Per rendering environment (docs/synthetic.md): the extracted silhouettes' IoU against the true "
+         "silhouettes without their shadows, the tracked model's IoU with the extracted silhouette, lost and "
+         "partial-view frames, and the tracking error before quantisation (mean absolute angle error, "
+         "degrees).", ""]
+    return L + _table(["", *envs], rows) + [""]
+
+
 def render_results(metrics_by_set: dict, params: dict, experiments: list | None = None,
                    figures: dict | None = None, accuracy: dict | None = None) -> str:
     """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
@@ -213,6 +244,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
 
     if accuracy and accuracy.get("quantization"):
         L += accuracy_table(accuracy["quantization"], accuracy.get("tracking"))
+        L += environment_table(accuracy.get("tracking") or {})
 
     # Tables III-V
     for tab, title in (("III", "S1"), ("IV", "S2"), ("V", "S3")):

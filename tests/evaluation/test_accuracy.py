@@ -65,3 +65,51 @@ def test_align_sides_undoes_a_left_right_swap():
     d_t = sk.segment_directions({j: truth[j].to_numpy() for j in sk.get_skeleton("full").joints})
     d_a = sk.segment_directions({j: aligned[j].to_numpy() for j in sk.get_skeleton("full").joints})
     np.testing.assert_allclose(sk.angle_difference(d_a["thigh"], d_t["thigh2"]), 0.0, atol=1e-9)
+
+
+def test_per_environment_metrics_and_silhouette_agreement(tmp_path):
+    """Two environments: perfect tracks in one, a knee offset in the other; the extraction's IoU
+    counted directly on masks written to disk."""
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fqhma.evaluation.accuracy import per_environment, silhouette_agreement
+    from fqhma.fuzzy.circle import UnitCircle
+    from fqhma.io import save_masks
+    from tests.stages.test_stage_quantize import make_tracks
+
+    truth = make_tracks(n_per_class=1, noise=0.0)
+    seqs = sorted(truth["sequence_id"].unique())
+    env_of = {s: ("A" if i % 2 else "wild") for i, s in enumerate(seqs)}
+    truth["environment"] = truth["sequence_id"].map(env_of)
+    truth["visible"] = np.where(truth["environment"] == "wild", 0.5, 1.0)
+    tracks = truth.copy()
+    off = tracks["environment"] == "wild"
+    tracks.loc[off, "knee"] = sk.wrap(tracks.loc[off, "knee"] + 0.2)
+    # masks: the truth a 4x4 square, the extraction its 4x2 half in the wild sequences
+    (tmp_path / "sil").mkdir()
+    (tmp_path / "root" / "masks").mkdir(parents=True)
+    rows = []
+    for s in seqs:
+        T = int((truth["sequence_id"] == s).sum())
+        want = np.zeros((T, 8, 8), bool)
+        want[:, 2:6, 2:6] = True
+        got = want.copy()
+        if env_of[s] == "wild":
+            got[:, :, 4:] = False
+        save_masks(tmp_path / "root" / "masks" / f"{s}.npz", want)
+        save_masks(tmp_path / "sil" / f"{s}.npz", got)
+        rows.append({"sequence_id": s, "environment": env_of[s], "start_frame": 0, "masks": f"masks/{s}.npz"})
+    df = pd.DataFrame(rows)
+    pq.write_table(pa.Table.from_pandas(df.drop(columns="masks"), preserve_index=False), tmp_path / "sil" / "index.parquet")
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / "root" / "index.parquet")
+    sil = silhouette_agreement(tmp_path / "sil", tmp_path / "root")
+    assert set(sil.groupby("environment")["iou"].mean().round(9).items()) == {("A", 1.0), ("wild", 0.5)}
+    out = per_environment(truth, tracks, "full", UnitCircle(), sil)
+    assert out["env.A.knee.mae_deg"] == pytest.approx(0, abs=1e-9)
+    assert out["env.wild.knee.mae_deg"] == pytest.approx(np.degrees(0.2))
+    assert out["env.wild.hip.mae_deg"] == pytest.approx(0, abs=1e-9)
+    assert out["env.wild.silhouette_iou"] == pytest.approx(0.5) and out["env.A.silhouette_iou"] == 1.0
+    assert out["env.wild.partial_pct"] == 100.0 and out["env.A.partial_pct"] == 0.0
+    assert out["env.A.n_sequences"] + out["env.wild.n_sequences"] == len(seqs)

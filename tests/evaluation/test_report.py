@@ -204,3 +204,19 @@ def test_tables_vi_and_vii_say_why_the_fhmm_equals_the_hmm_where_one_subject_tra
     p = _params()
     p["eval"]["methods"] = ["qnt", "hmm"]  # no FHMM evaluated: nothing to explain
     assert FHMM_ONE_SUBJECT not in render_results(_metrics(), p)
+
+
+def test_table_ii_by_environment_sets_old_and_new_side_by_side():
+    from fqhma.evaluation.report import environment_table
+
+    t = {"env.A.n_sequences": 4, "env.A.silhouette_iou": 0.91, "env.A.mean_iou": 0.85, "env.A.hip.mae_deg": 9.5,
+         "env.indoor.n_sequences": 3, "env.indoor.silhouette_iou": 0.55, "env.indoor.hip.mae_deg": 21.0,
+         "env.B.n_sequences": 2, "env.B.hip.mae_deg": 11.0}
+    lines = environment_table(t)
+    assert lines[0].startswith("## Table II by environment")
+    head = next(x for x in lines if x.startswith("|  |"))
+    assert head.split("|")[2:5] == [" A ", " B ", " indoor "]
+    sil = next(x for x in lines if x.startswith("| silhouette IoU"))
+    assert "0.910" in sil and "0.550" in sil and "–" in sil
+    assert "| hip (deg) | 9.5 | 11.0 | 21.0 |" in lines
+    assert environment_table({"mean_iou": 0.8}) == []
