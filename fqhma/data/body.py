@@ -149,7 +149,9 @@ def _unit(v):
 
 
 def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float = 0.78):
-    """The figure's layers back to front: ``[(rgb, [sdf(X, Y) -> px, ...]), ...]`` for one frame.
+    """The figure's layers back to front: ``[(rgb, [shape, ...]), ...]`` for one frame; a shape is
+    ``("cone", a, b, r1, r2)``, ``("poly", points, rounding)`` or ``("ellipse", centre, axis, ra, rb)``
+    (px, see :func:`shape_sdf`).
 
     ``lm``: landmark name -> image position (px, y down) of the ``full`` skeleton (``H, S, Hd, E, W,
     K, A, E2, W2, K2, A2``); ``h``: body height in the image (px); ``facing``: +1 image-right, -1 left;
@@ -178,7 +180,7 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
         w0 = 1.35 * (fig.hip if frontal else fig.seat)
         prof = [(hem, -w0, w0)] + [(a, lo * 1.12, hi * 1.12) for a, lo, hi in prof]
     torso_pts = [P(a, hi) for a, _, hi in prof] + [P(a, lo) for a, lo, _ in reversed(prof)]
-    torso = [lambda X, Y, p=torso_pts: sd_polygon(X, Y, p) - 0.012 * h]
+    torso = [("poly", np.array(torso_pts), 0.012 * h)]
 
     sleeve = 0.010 if fig.top == "coat" else 0.004
     limb = dict(fig.limbs)
@@ -187,7 +189,7 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
 
     def limb_sdf(key, a, b, extra=0.0):
         r1, r2 = limb[key]
-        return lambda X, Y: sd_round_cone(X, Y, a, b, (r1 + extra) * h, (r2 + extra) * h)
+        return ("cone", a, b, (r1 + extra) * h, (r2 + extra) * h)
 
     def arm(side, off):
         E, W = np.asarray(lm["E" + side], float) + off, np.asarray(lm["W" + side], float) + off
@@ -195,8 +197,7 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
         d = _unit(W - E)
         upper = [limb_sdf("upper_arm", Sx, E, sleeve)]
         fore = [limb_sdf("forearm", E, W, sleeve if fig.long_sleeves else 0.0)]
-        hand = [lambda X, Y, cc=W + d * (0.45 * fig.hand * h), dd=d:
-                sd_ellipse(X, Y, cc, dd, 0.5 * fig.hand * h, 0.022 * h)]
+        hand = [("ellipse", W + d * (0.45 * fig.hand * h), d, 0.5 * fig.hand * h, 0.022 * h)]
         return [(top, upper), (top if fig.long_sleeves else c["skin"], fore), (c["skin"], hand)]
 
     def leg(side, off):
@@ -204,13 +205,12 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
         Hx = H + off
         d = _unit(A - K)
         if frontal:
-            shoe = [lambda X, Y, cc=A + d * (0.02 * h): sd_ellipse(X, Y, cc, np.array([1.0, 0.0]),
-                                                                  0.035 * h, 0.025 * h)]
+            shoe = [("ellipse", A + d * (0.02 * h), np.array([1.0, 0.0]), 0.035 * h, 0.025 * h)]
         else:
             fw = facing * np.array([d[1], -d[0]])       # along the foot, towards the toes
             pts = [A - fw * (0.035 * fig.foot / 0.14 * h) + d * (0.03 * h), A + fw * (fig.foot * h) + d * (0.03 * h),
                    A + fw * (0.5 * fig.foot * h) - d * (0.005 * h), A - fw * (0.02 * h) - d * (0.01 * h)]
-            shoe = [lambda X, Y, p=pts: sd_polygon(X, Y, p) - 0.008 * h]
+            shoe = [("poly", np.array(pts), 0.008 * h)]
         shank_col = c["skin"] if fig.bottom in ("skirt", "shorts") else bottom
         return [(bottom, [limb_sdf("thigh", Hx, K)]), (shank_col, [limb_sdf("shank", K, A)]),
                 (c["shoes"], shoe)]
@@ -234,12 +234,11 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
 
     head_axis = -u
     head_c = Hd + u * (0.012 * h)
-    head = [lambda X, Y: sd_ellipse(X, Y, head_c, head_axis, fig.head[1] * h, fig.head[0] * h)]
+    head = [("ellipse", head_c, head_axis, fig.head[1] * h, fig.head[0] * h)]
     neck = [limb_sdf_fixed(S, head_c, fig.neck * h)]
     hair_back = 0.0 if frontal else 0.012
     hair_c = head_c + u * (0.012 * h) - n * (hair_back * h)
-    hair = [lambda X, Y: sd_ellipse(X, Y, hair_c, head_axis, (fig.head[1] + 0.006) * h,
-                                    (fig.head[0] + 0.007) * h)]
+    hair = [("ellipse", hair_c, head_axis, (fig.head[1] + 0.006) * h, (fig.head[0] + 0.007) * h)]
     long_hair = [limb_sdf_fixed(head_c - n * (hair_back * h), S + u * (0.02 * lt) - n * (1.5 * hair_back * h),
                                 0.9 * fig.head[0] * h, 0.8 * fig.head[0] * h)]
 
@@ -263,9 +262,8 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
 
 
 def limb_sdf_fixed(a, b, r1, r2=None):
-    """A round cone from ``a`` (radius ``r1`` px) to ``b`` (``r2``, default ``r1``) as an sdf."""
-    r2 = r1 if r2 is None else r2
-    return lambda X, Y: sd_round_cone(X, Y, a, b, r1, r2)
+    """A round cone from ``a`` (radius ``r1`` px) to ``b`` (``r2``, default ``r1``) as a shape."""
+    return ("cone", np.asarray(a, float), np.asarray(b, float), r1, r1 if r2 is None else r2)
 
 
 def _skirt(lm, H, u, n, lt, h, fig, frontal):
@@ -278,7 +276,7 @@ def _skirt(lm, H, u, n, lt, h, fig, frontal):
     hi = max(across.max(), fig.hip * h if frontal else fig.seat * h) + 0.045 * h
     w = (fig.hip if frontal else fig.seat) * h * 1.05
     pts = [H + u * (0.30 * lt) + n * w, H + u * hem + n * hi, H + u * hem + n * lo, H + u * (0.30 * lt) - n * w]
-    return lambda X, Y: sd_polygon(X, Y, pts) - 0.008 * h
+    return ("poly", np.array(pts), 0.008 * h)
 
 
 def capsule_layers(lm: dict, widths: dict, head_radius: float, colours: dict, view: str, shade: float = 0.78):
@@ -302,20 +300,58 @@ def capsule_layers(lm: dict, widths: dict, head_radius: float, colours: dict, vi
     return out
 
 
+def shape_box(shape):
+    """Bounding box ``(xmin, ymin, xmax, ymax)`` (px) of a shape of :func:`layers`."""
+    kind = shape[0]
+    if kind == "cone":
+        _, a, b, r1, r2 = shape
+        lo = np.minimum(np.asarray(a) - r1, np.asarray(b) - r2)
+        hi = np.maximum(np.asarray(a) + r1, np.asarray(b) + r2)
+    elif kind == "poly":
+        pts, r = shape[1], shape[2]
+        lo, hi = pts.min(0) - r, pts.max(0) + r
+    else:
+        c, ra, rb = np.asarray(shape[1]), shape[3], shape[4]
+        lo, hi = c - max(ra, rb), c + max(ra, rb)
+    return lo[0], lo[1], hi[0], hi[1]
+
+
+def shape_sdf(shape, X, Y):
+    """Signed distance (px) of the grid ``X, Y`` to a shape of :func:`layers`."""
+    kind = shape[0]
+    if kind == "cone":
+        return sd_round_cone(X, Y, *shape[1:])
+    if kind == "poly":
+        return sd_polygon(X, Y, shape[1]) - shape[2]
+    return sd_ellipse(X, Y, *shape[1:])
+
+
 def rasterise(layer_list, x0: int, y0: int, width: int, height: int):
     """Composite ``layer_list`` (:func:`layers`) on the pixel grid of columns ``x0 .. x0+width-1`` and
     rows ``y0 .. y0+height-1`` (which may lie partly outside the frame). Returns premultiplied colour
-    (height, width, 3) float and coverage alpha (height, width) in [0, 1]."""
-    X, Y = np.meshgrid(np.arange(x0, x0 + width, dtype=float), np.arange(y0, y0 + height, dtype=float))
+    (height, width, 3) float and coverage alpha (height, width) in [0, 1]. Each layer is evaluated
+    on the part of the grid within a pixel of its shapes' bounding boxes only."""
     col = np.zeros((height, width, 3))
     alpha = np.zeros((height, width))
-    for rgb, sdfs in layer_list:
-        d = sdfs[0](X, Y)
-        for f in sdfs[1:]:
-            d = np.minimum(d, f(X, Y))
+    for rgb, shapes in layer_list:
+        boxes = np.array([shape_box(sh) for sh in shapes])
+        c0 = int(np.clip(np.floor(boxes[:, 0].min()) - 1 - x0, 0, width))
+        r0 = int(np.clip(np.floor(boxes[:, 1].min()) - 1 - y0, 0, height))
+        c1 = int(np.clip(np.ceil(boxes[:, 2].max()) + 2 - x0, 0, width))
+        r1 = int(np.clip(np.ceil(boxes[:, 3].max()) + 2 - y0, 0, height))
+        if c1 <= c0 or r1 <= r0:
+            continue
+        X, Y = np.meshgrid(np.arange(x0 + c0, x0 + c1, dtype=float), np.arange(y0 + r0, y0 + r1, dtype=float))
+        d = shape_sdf(shapes[0], X, Y)
+        for sh in shapes[1:]:
+            d = np.minimum(d, shape_sdf(sh, X, Y))
         a = np.clip(0.5 - d, 0.0, 1.0)
-        col = col * (1 - a[..., None]) + a[..., None] * np.asarray(rgb, float)
-        alpha = alpha * (1 - a) + a
+        sub = col[r0:r1, c0:c1]
+        sub *= 1 - a[..., None]
+        sub += a[..., None] * np.asarray(rgb, float)
+        al = alpha[r0:r1, c0:c1]
+        al *= 1 - a
+        al += a
     return col, alpha
 
 
