@@ -82,6 +82,100 @@ synthetic:
       noise: 6.0
       blur: 0.7
       style: field
+    outdoor:
+      activities:
+      - walk
+      - run
+      repetitions: 1
+      subjects: 2
+      body_height: 36.0
+      noise: 5.0
+      blur: 0.6
+      style: ground
+      ground: 0.8
+      grey: true
+      codec: mp4v
+      body: figure
+      outfit: plain
+      shadow: 0.35
+      shadow_length: 0.6
+      shadow_direction: 160.0
+      shadow_softness: 0.06
+      shake: 0.4
+      light_drift: 0.05
+      edges: 0.5
+      contrast: 35.0
+    scale:
+      activities:
+      - walk
+      - run
+      repetitions: 1
+      subjects: 2
+      body_height: 44.0
+      noise: 5.0
+      blur: 0.6
+      style: ground
+      ground: 0.7
+      grey: true
+      codec: mp4v
+      body: figure
+      outfit: plain
+      shadow: 0.35
+      shadow_length: 0.6
+      shadow_direction: 30.0
+      shadow_softness: 0.06
+      shake: 0.6
+      light_drift: 0.05
+      edges: 0.3
+      contrast: 35.0
+      depth_change: 1.8
+      zoom: 1.6
+    clothes:
+      activities:
+      - walk
+      - run
+      repetitions: 1
+      subjects: 2
+      body_height: 60.0
+      noise: 5.0
+      blur: 0.6
+      style: ground
+      ground: 0.8
+      grey: true
+      codec: mp4v
+      body: figure
+      outfit: varied
+      shadow: 0.35
+      shadow_length: 0.6
+      shadow_direction: 120.0
+      shadow_softness: 0.06
+      shake: 0.4
+      light_drift: 0.05
+      edges: 0.5
+      contrast: 35.0
+    indoor:
+      activities:
+      - walk
+      - run
+      repetitions: 1
+      subjects: 2
+      body_height: 70.0
+      noise: 4.0
+      blur: 0.5
+      style: room
+      ground: 0.9
+      grey: true
+      codec: mp4v
+      body: figure
+      outfit: plain
+      shadow: 0.5
+      shadow_length: 0.9
+      shadow_direction: 70.0
+      shadow_softness: 0.02
+      shake: 0.4
+      light_drift: 0.08
+      edges: 0.5
+      contrast: 35.0
 extract:
   source: video
   low: 18.0

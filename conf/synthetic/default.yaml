@@ -20,7 +20,11 @@ masks: true
 # worker processes rendering sequences in parallel (output does not depend on it)
 n_jobs: 2
 # rendering environments: activities, repetitions per subject, body height (px) of a stature-1
-# subject, sensor noise (grey levels, std), optical blur (px, std), background style (wall | field)
+# subject, sensor noise (grey levels, std), optical blur (px, std), background style (wall | field |
+# ground | room); optional: ground (row of the feet, fraction of the height), subjects (the first n),
+# codec, and what cameras do (docs/synthetic.md). A and B: the tracker's own body under a static camera;
+# outdoor, scale, clothes, indoor: KTH's four scenarios with another body (a small part of them here:
+# synthetic=wild renders them in full).
 environments:
   A:
     activities: [walk, jog, run, bend, jack, jump, wave1, wave2]
@@ -36,3 +40,55 @@ environments:
     noise: 6.0
     blur: 0.7
     style: field
+  # KTH d1: outdoors (a monochrome camera looking down on the ground), small figures (<= 40 px),
+  # soft shadows, lossy video, people entering and leaving
+  outdoor: &outdoor
+    activities: [walk, run]
+    repetitions: 1
+    subjects: 2
+    body_height: 36.0
+    noise: 5.0
+    blur: 0.6
+    style: ground
+    ground: 0.8
+    grey: true
+    codec: mp4v
+    body: figure
+    outfit: plain
+    shadow: 0.35
+    shadow_length: 0.6
+    shadow_direction: 160.0
+    shadow_softness: 0.06
+    shake: 0.4
+    light_drift: 0.05
+    edges: 0.5
+    contrast: 35.0
+  # KTH d2: outdoors with scale change: walking towards / away from the camera, and zooming
+  scale:
+    <<: *outdoor
+    body_height: 44.0
+    ground: 0.7
+    shadow_direction: 30.0
+    depth_change: 1.8
+    zoom: 1.6
+    shake: 0.6
+    edges: 0.3
+  # KTH d3: outdoors with different clothes: coats, skirts, loose trousers
+  clothes:
+    <<: *outdoor
+    body_height: 60.0
+    outfit: varied
+    shadow_direction: 120.0
+  # KTH d4: indoors, a hard shadow on the floor, flickering light
+  indoor:
+    <<: *outdoor
+    body_height: 70.0
+    noise: 4.0
+    blur: 0.5
+    style: room
+    ground: 0.9
+    shadow: 0.5
+    shadow_length: 0.9
+    shadow_direction: 70.0
+    shadow_softness: 0.02
+    light_drift: 0.08

@@ -25,3 +25,19 @@ environments:
     noise: 6.0
     blur: 0.7
     style: field
+  # one KTH-like environment (docs/synthetic.md), two clips
+  indoor:
+    activities: [walk]
+    repetitions: 1
+    subjects: 2
+    body_height: 60.0
+    noise: 4.0
+    blur: 0.5
+    style: room
+    ground: 0.9
+    grey: true
+    codec: mp4v
+    body: figure
+    shadow: 0.5
+    shadow_direction: 70.0
+    edges: 1.0
