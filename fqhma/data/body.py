@@ -28,7 +28,7 @@ BOTTOMS = ("trousers", "loose", "skirt", "shorts")
 HAIRS = ("short", "long", "none")
 _HAIR_COLOURS = [(25, 20, 18), (60, 40, 25), (110, 75, 40), (190, 160, 100), (150, 150, 150)]
 _COATS = [(60, 55, 50), (30, 35, 55), (120, 95, 60), (140, 30, 35), (200, 195, 185), (45, 70, 50)]
-_SHOES = [(25, 25, 25), (70, 50, 35), (210, 210, 210)]
+_SHOES = [(25, 25, 25), (70, 50, 35), (120, 115, 110)]
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ def make_figure(seed: int, index: int, colours: dict, outfit: str = "plain") -> 
     col["shoes"] = tuple(np.array(_SHOES[rng.integers(len(_SHOES))], float))
     col["coat"] = tuple(np.array(_COATS[w.integers(len(_COATS))], float) * w.uniform(0.85, 1.1))
     return Figure(shoulder=u(0.115, 0.135) * build ** 0.5, hip=u(0.085, 0.10) * (1.1 if female else 1.0),
-                  chest=u(0.060, 0.075) * build, waist=u(0.050, 0.060) * build, seat=u(0.055, 0.068) * build,
+                  chest=u(0.070, 0.085) * build, waist=u(0.060, 0.072) * build, seat=u(0.065, 0.078) * build,
                   limbs=limbs, head=(u(0.050, 0.058), u(0.064, 0.072)), neck=u(0.022, 0.027),
                   hand=u(0.045, 0.055), foot=u(0.13, 0.15), hair=hair, top=top, bottom=bottom,
                   long_sleeves=long_sleeves, colours=col)
@@ -177,12 +177,12 @@ def layers(fig: Figure, lm: dict, h: float, facing: int, view: str, shade: float
                 (0.78, -0.85 * fig.chest, fig.chest), (1.02, -0.7 * fig.chest, 0.6 * fig.chest)]
     if fig.top == "coat":   # a coat down to mid-thigh, flared
         hem = -0.75 * (0.245 / 0.288)  # mid-thigh, in trunk lengths
-        w0 = 1.35 * (fig.hip if frontal else fig.seat)
-        prof = [(hem, -w0, w0)] + [(a, lo * 1.12, hi * 1.12) for a, lo, hi in prof]
+        w0 = 1.4 * (fig.hip if frontal else fig.seat)
+        prof = [(hem, -w0, w0)] + [(a, lo * 1.2, hi * 1.2) for a, lo, hi in prof]
     torso_pts = [P(a, hi) for a, _, hi in prof] + [P(a, lo) for a, lo, _ in reversed(prof)]
     torso = [("poly", np.array(torso_pts), 0.012 * h)]
 
-    sleeve = 0.010 if fig.top == "coat" else 0.004
+    sleeve = 0.014 if fig.top == "coat" else 0.004
     limb = dict(fig.limbs)
     if fig.bottom == "loose":
         limb["thigh"], limb["shank"] = (0.060, 0.050), (0.050, 0.047)
