@@ -48,6 +48,8 @@ stages:
       - fqhma/config.py
       - fqhma/data/synthetic.py
       - fqhma/data/render.py
+      - fqhma/data/wild.py
+      - fqhma/data/body.py
       - fqhma/data/video.py
       - fqhma/skeleton.py
       - fqhma/io.py
@@ -240,10 +242,12 @@ stages:
       - reports/checked.txt
       - ${dataset.root}
       - data/tracks.parquet
+      - data/silhouettes
       - stages/accuracy.py
       - stages/_common.py
       - fqhma/config.py
       - fqhma/evaluation/accuracy.py
+      - fqhma/data/silhouettes.py
       - fqhma/evaluation/paper.py
       - fqhma/fuzzy/circle.py
       - fqhma/fuzzy/numbers.py

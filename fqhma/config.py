@@ -106,11 +106,12 @@ def numbers(item: Spec, *, least: int = 1) -> Spec:
 
 
 # ---------------------------------------------------------------------------------------------- fields
-def param(default=MISSING, spec: Spec | None = None, *, factory=MISSING, each=None):
+def param(default=MISSING, spec: Spec | None = None, *, factory=MISSING, each=None, optional: bool = False):
     """A dataclass field that is a configuration key: its default, its :class:`Spec`; ``factory``
     builds a mutable default (a nested parameter dataclass is its own factory); ``each``: the
-    dataclass of every value of a mapping field (``synthetic.environments.<name>``)."""
-    md = {"spec": spec, "each": each}
+    dataclass of every value of a mapping field (``synthetic.environments.<name>``); ``optional``: the
+    key may be left out of the configuration (it then takes its default)."""
+    md = {"spec": spec, "each": each, "optional": optional}
     if factory is not MISSING:
         return field(default_factory=factory, metadata=md)
     return field(default=default, metadata=md)
@@ -184,7 +185,7 @@ def build(cls, d, key: str, partial: bool = False):
             continue
         k = f"{key}.{f.name}"
         if f.name not in d:
-            if partial:
+            if partial or f.metadata.get("optional"):
                 continue
             raise ConfigError(f"config key {k!r} is missing")
         kw[f.name] = _value(f, d[f.name], k, partial)

@@ -1,6 +1,7 @@
 """Stage `synthesize`: render the embedded synthetic dataset into `data/synthetic/` (issue 2).
 
-Writes, as one atomic folder: `videos/<sequence_id>.avi` (decoded back and checked frame for frame),
+Writes, as one atomic folder: `videos/<sequence_id>.avi` (decoded back and checked frame for frame;
+lossy codecs: its size),
 `backgrounds/<env>.png` (the empty scene), `masks/<sequence_id>.npz` (true silhouettes, if
 `synthetic.masks`), `index.parquet` and `truth.parquet` (docs/architecture.md). Reads `synthetic.*`.
 """
@@ -11,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stages._common import log, main, progress
+from stages._common import is_num, log, main, progress
 
 OUT = Path("data/synthetic")
 
@@ -19,17 +20,25 @@ OUT = Path("data/synthetic")
 def _config(cfg) -> dict:
     """All `synthetic.*` values, validated before any work (ConfigError names key, value, allowed)."""
     from fqhma.config import as_mapping, from_config
+    from fqhma.data import synthetic as sy
     from fqhma.data.synthetic import SyntheticParams
 
-    return as_mapping(from_config(SyntheticParams, cfg, "synthetic"))
+    c = as_mapping(from_config(SyntheticParams, cfg, "synthetic"))
+    for e in c["environments"].values():  # the renderer's shape: optional keys resolved, the camera's apart
+        e["wild"] = {w: e.pop(w) for w in sy.WILD_KEYS}
+        e["subjects"] = c["subjects"] if e["subjects"] is None else e["subjects"]
+        e["codec"] = c["codec"] if e["codec"] is None else e["codec"]
+    return c
 
 
 def _environment(name, e, c):
     from fqhma.data import synthetic as sy
 
+    wild = {w: (float(v) if is_num(v) else v) for w, v in e["wild"].items() if v is not None}
     return sy.make_environment(name, style=e["style"], body_height=float(e["body_height"]),
                                noise=float(e["noise"]), blur=float(e["blur"]), width=c["width"],
-                               height=c["height"], fps=float(c["fps"]))
+                               height=c["height"], fps=float(c["fps"]),
+                               ground=None if e["ground"] is None else float(e["ground"]), **wild)
 
 
 def _render_one(job):
@@ -37,17 +46,23 @@ def _render_one(job):
     from fqhma.data import render as rd
     from fqhma.data import synthetic as sy
 
-    c, root, env, bg, subject_index, activity, rep = job
+    c, root, env, bg, subject_index, activity, rep, codec = job
     seed = c["seed"]
     subject = sy.make_subject(seed, subject_index)
     rng = np.random.default_rng([seed, 41, subject_index, sy._code(activity), sy._code(env.name), rep])
     n = c["frames"] + int(rng.integers(-c["frames_jitter"], c["frames_jitter"] + 1))
-    motion = sy.simulate(subject, activity, env, rep, n, seed)
-    frames, masks = sy.render(motion, subject, env, bg, seed)
+    if env.wild:
+        from fqhma.data import wild
+
+        motion = wild.simulate(subject, activity, env, rep, n, seed)
+        frames, masks, _ = wild.render(motion, subject, env, bg, seed, wild.figure_for(subject, env, seed))
+    else:
+        motion = sy.simulate(subject, activity, env, rep, n, seed)
+        frames, masks = sy.render(motion, subject, env, bg, seed)
     video = Path("videos") / f"{motion.sequence_id}.avi"
-    rd.write_avi(root / video, frames, env.fps, c["codec"])
+    rd.write_avi(root / video, frames, env.fps, codec)
     decoded = rd.read_avi(root / video)
-    if decoded.shape != frames.shape or (c["codec"] == "FFV1" and not np.array_equal(decoded, frames)):
+    if decoded.shape != frames.shape or (codec == "FFV1" and not np.array_equal(decoded, frames)):
         raise ValueError(f"{root / video}: decoded {decoded.shape} differs from the {frames.shape} written")
     mask_path = Path("masks") / f"{motion.sequence_id}.npz"
     if c["masks"]:
@@ -76,15 +91,21 @@ def run(cfg) -> None:
             (root / "masks").mkdir()
         jobs = []
         for name, env in envs.items():
-            bg = sy.background(env, c["seed"])
+            if env.wild:
+                from fqhma.data import wild
+
+                bg = wild.background(env, c["seed"])
+                view = wild.base_view(bg)
+            else:
+                bg = view = sy.background(env, c["seed"])
             with atomic_path(root / "backgrounds" / f"{name}.png", ".png") as tmp:
-                if not cv2.imwrite(str(tmp), np.rint(bg).astype(np.uint8)[..., ::-1]):
+                if not cv2.imwrite(str(tmp), np.rint(view).astype(np.uint8)[..., ::-1]):
                     raise ValueError(f"{tmp}: cannot write the background image")
             e = c["environments"][name]
-            for s in range(c["subjects"]):
+            for s in range(e["subjects"]):
                 for a in e["activities"]:
                     for r in range(1, e["repetitions"] + 1):
-                        jobs.append((c, root, env, bg, s, a, r))
+                        jobs.append((c, root, env, bg, s, a, r, e["codec"]))
         log.info("synthesize: %d sequences in %d environments -> %s", len(jobs), len(envs), OUT)
         if c["n_jobs"] > 1:
             with ProcessPoolExecutor(c["n_jobs"]) as ex:

@@ -20,10 +20,15 @@ DEFAULT_FILE = {g: ("synthetic" if g == "dataset" else "default") for g in GROUP
 def test_dataclass_defaults_are_the_config_defaults(group):
     conf = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / group / f"{DEFAULT_FILE[group]}.yaml"))
     conf.pop("defaults", None)
-    want = defaults(GROUPS[group])
+    from dataclasses import fields
+
+    # a mapping of named entries (synthetic.environments.<name>) is the file's data: each entry is checked
+    # against its dataclass when the file composes (below), not against a default
+    named = {f.name for f in fields(GROUPS[group]) if f.metadata.get("each") is not None}
+    want = {k: v for k, v in defaults(GROUPS[group]).items() if k not in named}
     assert want == {k: v for k, v in conf.items() if k in want}, f"conf/{group} and {GROUPS[group].__name__} differ"
     # and a key without a default is one whose value belongs to the file (a dataset's sets)
-    assert set(conf) - set(want) <= {"sets"}
+    assert set(conf) - set(want) <= {"sets"} | named
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "conf").glob("*/*.yaml")), ids=lambda p: f"{p.parent.name}/{p.stem}")
