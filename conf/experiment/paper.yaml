@@ -7,6 +7,7 @@ tracking:
   skeleton: half            # Sec. II-A: one arm and one leg, 5 DOF
   runs: 1                   # one track per sequence
   estimate: mean            # condensation's weighted particle mean
+  damping: 1.0              # constant velocity plus Gaussian noise (Sec. II-B), the velocities kept whole
   refine: 0                 # no local search on the best particle
   arm_proposals: false      # no data-driven proposals: plain predict / weigh / resample (Sec. II-B)
   leg_proposals: false
