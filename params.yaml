@@ -188,6 +188,7 @@ qnt:
   normalization: shift
   translation: tracked
   sides: sorted
+  orientation_distance: circular
   lost_frames: drop
   velocity: true
   angular_velocity: mean

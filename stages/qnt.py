@@ -1,7 +1,7 @@
 """Stage qnt: data/states.parquet -> data/qnt.parquet (the qualitative normalised template, eq. 15).
 
 Params: ``circle`` (``r, s, kappa0, orientation_offset``: checked against the states' metadata) and
-``qnt`` (``m, normalization, translation, sides, lost_frames, velocity, angular_velocity,
+``qnt`` (``m, normalization, translation, sides, lost_frames, orientation_distance, velocity, angular_velocity,
 angular_velocity_scale, hip_speed_scale, velocity_weight, arm_velocity_weight, hip_speed_weight,
 symmetry_weight, symmetry_joints, trunk_weight, arm_weight, hip_vertical_weight, hip_vertical_scale,
 asymmetry_weight, asymmetry_joints, asymmetry_scale``).
@@ -43,7 +43,8 @@ def run(cfg) -> None:
     except ValueError as e:
         raise ValueError(f"{STATES}: {e}") from None
     info = {"normalization": p["normalization"], "translation": p["translation"], "velocity": p["velocity"],
-            "sides": p["sides"], "lost_frames": p["lost_frames"], "symmetry_weight": p["symmetry_weight"],
+            "sides": p["sides"], "lost_frames": p["lost_frames"],
+            "orientation_distance": p["orientation_distance"], "symmetry_weight": p["symmetry_weight"],
             "symmetry_joints": list(p["symmetry_joints"]), "trunk_weight": p["trunk_weight"],
             "arm_weight": p["arm_weight"], "asymmetry_weight": p["asymmetry_weight"],
             "asymmetry_joints": list(p["asymmetry_joints"]), "asymmetry_scale": p["asymmetry_scale"],

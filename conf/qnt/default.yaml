@@ -20,6 +20,9 @@ translation: tracked
 # (5 tracker seeds) S2 95.4 +- 2.6 -> 96.6 +- 2.4, all 10 92.2 +- 2.5 -> 93.5 +- 1.8 (wave1 82 -> 94, wave2 92 -> 87);
 # real KTH S1 70.5 -> 69.9.
 sides: sorted
+# orientation_distance: circular (orientation states compared on the circle: one state's step costs 1/r, across
+# the cut at 0 = 2 pi too) | linear (their positions state/r on [0, 1])
+orientation_distance: circular
 # lost_frames: drop (the frames the tracker flagged lost, where it coasts on its dynamics: a body out of
 # view, an empty silhouette; a sequence keeps all its frames if fewer than two would remain) | keep
 lost_frames: drop

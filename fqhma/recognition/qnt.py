@@ -44,6 +44,9 @@ NORMALIZATIONS = ("resample", "shift", "cycle")
 ANGULAR_VELOCITY_MODES = ("frame", "mean")
 TRANSLATIONS = ("tracked", "kinematics")
 LOST_FRAMES = ("drop", "keep")
+#: ``qnt.orientation_distance``: orientation states compared on the circle (:func:`circular_orientations`)
+#: or as their positions ``state / r`` on ``[0, 1]``.
+ORIENTATION_DISTANCES = ("circular", "linear")
 
 #: Defaults of the velocity features (the stage passes the config's values).
 DEFAULT_ANGULAR_VELOCITY_SCALE = 0.3  # rad/frame: a running hip at 25 fps peaks near this
@@ -414,7 +417,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
                symmetry_weight: float = 0.0, symmetry_joints=SYMMETRY_JOINTS, trunk_weight: float = 1.0,
                hip_vertical_weight: float = 0.0, hip_vertical_scale: float = DEFAULT_HIP_VERTICAL_SCALE,
                arm_weight: float = 1.0, asymmetry_weight: float = 0.0, asymmetry_joints=("hip", "knee"),
-               asymmetry_scale: float = DEFAULT_ASYMMETRY_SCALE, **velocity_kw):
+               asymmetry_scale: float = DEFAULT_ASYMMETRY_SCALE, orientation_distance: str = "circular",
+               **velocity_kw):
     """QNTs of every sequence of a states table: ``(ids DataFrame, X (n, m, F) float32, feature names)``.
 
     ``translation``: ``tracked`` (the states of the tracked landmarks' distances) or ``kinematics``
@@ -435,7 +439,9 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
     ``velocity``) appends the hip's mean vertical speed (:func:`build_qnt`; the states table must have
     the ``hip_vertical_speed`` column); 0 = none. ``asymmetry_weight`` > 0 appends
     :func:`asymmetry_features` of ``asymmetry_joints`` (scale ``asymmetry_scale`` rad) times that weight,
-    repeated on every frame (a choice of ours); 0 = none.
+    repeated on every frame (a choice of ours); 0 = none. ``orientation_distance``: ``circular`` (the
+    orientation columns as points of a circle, :func:`circular_orientations`, after the kinematics and the
+    symmetry features are taken from the state positions) or ``linear`` (the positions ``state / r``).
     """
     for key, val in (("trunk_weight", trunk_weight), ("arm_weight", arm_weight),
                      ("symmetry_weight", symmetry_weight), ("hip_vertical_weight", hip_vertical_weight),
@@ -446,6 +452,8 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         raise ValueError(f"hip_vertical_scale must be a number > 0, got {hip_vertical_scale!r}")
     if translation not in TRANSLATIONS:
         raise ValueError(f"translation {translation!r} unknown: allowed {TRANSLATIONS}")
+    if orientation_distance not in ORIENTATION_DISTANCES:
+        raise ValueError(f"orientation_distance {orientation_distance!r} unknown: allowed {ORIENTATION_DISTANCES}")
     if sides not in SIDES:
         raise ValueError(f"sides {sides!r} unknown: allowed {SIDES}")
     if lost_frames not in LOST_FRAMES:
@@ -497,12 +505,42 @@ def build_qnts(states, *, r: int, s: int, kappa0: float, m: int = 24, normalizat
         A = asymmetry_weight * np.stack([a for a, _ in asym])
         X = np.concatenate([X, np.repeat(A[:, None, :], X.shape[1], axis=1).astype(X.dtype)], axis=2)
         names = names + asym[0][1]
-    if trunk_weight != 1.0 and "trunk.orientation" in names:
-        X[:, :, names.index("trunk.orientation")] *= trunk_weight
-    arms = [k for k, n in enumerate(names) if n.split(".")[0] in ARM_JOINTS and n.endswith(".orientation")]
+    if orientation_distance == "circular":
+        X, names = circular_orientations(X, names, r)
+    trunk = [k for k, n in enumerate(names) if n.split(".")[:2] == ["trunk", "orientation"]]
+    if trunk_weight != 1.0 and trunk:
+        X[:, :, trunk] *= trunk_weight
+    arms = [k for k, n in enumerate(names) if n.split(".")[0] in ARM_JOINTS and n.split(".")[1:2] == ["orientation"]]
     if arm_weight != 1.0 and arms:
         X[:, :, arms] *= arm_weight
     return ids, X, names
+
+
+def circular_orientations(X: np.ndarray, features, r: int):
+    """QNTs whose orientation columns (``<joint>.orientation``, state positions ``state / r`` in
+    ``(0, 1]``) are replaced by the point of a circle, ``rho (cos 2 pi x, sin 2 pi x)`` with ``rho =
+    1 / (2 r sin(pi / r))`` (columns ``<joint>.orientation.cos`` and ``.sin``, in place of the one).
+
+    The Euclidean distance between two such points is the chord ``2 rho sin(pi k / r)`` of the ``k``
+    states between them the short way round: one state's step costs ``1 / r`` (as between linear
+    positions), across the circle's cut too, where the linear positions of states ``r`` and 1 are
+    ``(r - 1) / r`` apart (docs/paper-reading.md §5). The metric stays Euclidean, so the classifier's
+    inner products and its FFT over time shifts are unchanged. Returns ``(X', names')``.
+    """
+    cols = [k for k, n in enumerate(features) if n.endswith(".orientation")]
+    if not cols:
+        return X, list(features)
+    rho = 1.0 / (2.0 * r * np.sin(np.pi / r))
+    ang = 2.0 * np.pi * X[:, :, cols].astype(float)
+    pieces, names, last = [], [], 0
+    for j, k in enumerate(cols):
+        pieces.append(X[:, :, last:k])
+        pieces.append(np.stack([rho * np.cos(ang[:, :, j]), rho * np.sin(ang[:, :, j])], axis=2).astype(X.dtype))
+        names += list(features[last:k]) + [f"{features[k]}.cos", f"{features[k]}.sin"]
+        last = k + 1
+    pieces.append(X[:, :, last:])
+    names += list(features[last:])
+    return np.concatenate(pieces, axis=2), names
 
 
 def asymmetry_features(seq: dict, parts, orientation_shift: float = 0.0, joints=("hip", "knee"),
@@ -550,8 +588,9 @@ def qnt_table(ids, X, features, info: dict):
         raise ValueError(f"qnt_table: {F} features but {len(features)} names")
     meta = {"m": str(m), "features": json.dumps(list(features)), "normalization": str(info["normalization"])}
     meta.update({k: json.dumps(v) for k, v in info.items() if k != "normalization"})
-    meta["units"] = json.dumps({"qnt": "state positions state/n in (0, 1] (eq. 7) and velocity features "
-                                       "(fqhma.recognition.qnt docstring), row-major (m, F)",
+    meta["units"] = json.dumps({"qnt": "state positions state/n in (0, 1] (eq. 7; orientation_distance circular: "
+                                       "<joint>.orientation.cos/.sin, points of a circle of radius 1/(2 r sin(pi/r))) "
+                                       "and velocity features (fqhma.recognition.qnt docstring), row-major (m, F)",
                                 "n_frames": "frames the template was built from (lost ones dropped with qnt.lost_frames = drop)"})
     schema = pa.schema([("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
                         ("environment", pa.string()), ("run", pa.int32()), ("n_frames", pa.int32()),
@@ -689,6 +728,8 @@ def qnt_params(cfg) -> dict:
         "velocity": require(cfg, "qnt.velocity", lambda v: isinstance(v, bool), "true | false"),
         "sides": require(cfg, "qnt.sides", lambda v: v in SIDES, " | ".join(SIDES)),
         "lost_frames": require(cfg, "qnt.lost_frames", lambda v: v in LOST_FRAMES, " | ".join(LOST_FRAMES)),
+        "orientation_distance": require(cfg, "qnt.orientation_distance", lambda v: v in ORIENTATION_DISTANCES,
+                                        " | ".join(ORIENTATION_DISTANCES)),
         "angular_velocity_mode": require(cfg, "qnt.angular_velocity", lambda v: v in ANGULAR_VELOCITY_MODES,
                                          " | ".join(ANGULAR_VELOCITY_MODES)),
     }

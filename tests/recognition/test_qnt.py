@@ -394,7 +394,8 @@ def test_build_qnts_appends_the_weighted_symmetry_features():
     parts = [("shoulder", "orientation"), ("shoulder2", "orientation"), ("hip", "orientation"),
              ("hip2", "orientation"), ("K", "translation")]
     st = _random_states(parts, "jack", 9, 12)
-    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean")
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean",
+              orientation_distance="linear")
     _, X0, n0 = build_qnts(st, **kw)
     _, X1, n1 = build_qnts(st, symmetry_weight=1.5, **kw)
     assert n1 == n0 + ["shoulder.symmetry", "hip.symmetry"]
@@ -402,36 +403,48 @@ def test_build_qnts_appends_the_weighted_symmetry_features():
     np.testing.assert_array_equal(X1[..., len(n0):], symmetry_features(X0, n0, 1.5)[0])
     with pytest.raises(ValueError, match="symmetry_weight"):
         build_qnts(st, symmetry_weight=-1.0, **kw)
+    # on the circle the symmetry features are the same: taken from the state positions
+    _, Xc, nc = build_qnts(st, symmetry_weight=1.5, **{**kw, "orientation_distance": "circular"})
+    assert nc[-2:] == n1[-2:]
+    np.testing.assert_array_equal(Xc[..., -2:], X1[..., -2:])
     _, X2, n2 = build_qnts(st, symmetry_weight=1.5, symmetry_joints=("hip",), **kw)
     assert n2 == n0 + ["hip.symmetry"]
     np.testing.assert_array_equal(X2, np.concatenate([X0, X1[..., -1:]], axis=2))
 
 
-def test_trunk_weight_scales_only_the_trunk_orientation_states():
+@pytest.mark.parametrize("dist", ["linear", "circular"])
+def test_trunk_weight_scales_only_the_trunk_orientation_states(dist):
     parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("shoulder2", "orientation"), ("S", "translation")]
     st = _random_states(parts, "bend", 10, 12)
-    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean", symmetry_weight=2.0)
+    kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean", symmetry_weight=2.0,
+              orientation_distance=dist)
     _, X1, names = build_qnts(st, **kw)
     _, X3, names3 = build_qnts(st, trunk_weight=3.0, **kw)
     assert names3 == names
+    trunk = {"trunk.orientation"} if dist == "linear" else {"trunk.orientation.cos", "trunk.orientation.sin"}
+    assert trunk <= set(names)
     for k, n in enumerate(names):
-        np.testing.assert_allclose(X3[..., k], X1[..., k] * (3.0 if n == "trunk.orientation" else 1.0), rtol=1e-6)
+        np.testing.assert_allclose(X3[..., k], X1[..., k] * (3.0 if n in trunk else 1.0), rtol=1e-6)
     with pytest.raises(ValueError, match="trunk_weight"):
         build_qnts(st, trunk_weight=-1.0, **kw)
 
 
-def test_arm_weight_scales_the_arms_orientation_states_not_their_symmetry():
+@pytest.mark.parametrize("dist", ["linear", "circular"])
+def test_arm_weight_scales_the_arms_orientation_states_not_their_symmetry(dist):
     parts = [("trunk", "orientation"), ("shoulder", "orientation"), ("elbow", "orientation"),
              ("shoulder2", "orientation"), ("elbow2", "orientation"), ("hip", "orientation"), ("W", "translation")]
     st = _random_states(parts, "wave2", 10, 12)
     kw = dict(r=16, s=12, kappa0=5.0, m=6, normalization="resample", angular_velocity_mode="mean", symmetry_weight=2.0,
-              symmetry_joints=("shoulder", "elbow"))
+              symmetry_joints=("shoulder", "elbow"), orientation_distance=dist)
     _, X1, names = build_qnts(st, **kw)
     _, Xh, namesh = build_qnts(st, arm_weight=0.5, trunk_weight=2.0, **kw)
     assert namesh == names and "shoulder.symmetry" in names
-    arm = {"shoulder.orientation", "elbow.orientation", "shoulder2.orientation", "elbow2.orientation"}
+    ends = ("",) if dist == "linear" else (".cos", ".sin")
+    arm = {f"{j}.orientation{e}" for j in ("shoulder", "elbow", "shoulder2", "elbow2") for e in ends}
+    trunk = {f"trunk.orientation{e}" for e in ends}
+    assert arm | trunk <= set(names)
     for k, n in enumerate(names):
-        f = 0.5 if n in arm else 2.0 if n == "trunk.orientation" else 1.0  # velocities, W, symmetry: as they were
+        f = 0.5 if n in arm else 2.0 if n in trunk else 1.0  # velocities, W, symmetry: as they were
         np.testing.assert_allclose(Xh[..., k], X1[..., k] * f, rtol=1e-6)
     _, X0, _ = build_qnts(st, arm_weight=0.0, **kw)
     assert not X0[..., [names.index(n) for n in arm]].any()
@@ -530,3 +543,44 @@ def test_build_qnts_appends_the_weighted_asymmetry_on_every_frame():
         np.testing.assert_allclose(Xs[..., len(n0):], X1[..., len(n0):], rtol=1e-6)
     with pytest.raises(ValueError, match="asymmetry_weight"):
         build_qnts(st, asymmetry_weight=-1.0, **kw)
+
+
+def _one_joint_states(states_by_sequence, r=16, kappa0=5.0):
+    """A states table of one-frame-per-step sequences of a shoulder (orientation) and a wrist (translation):
+    ``states_by_sequence``: sequence_id -> the shoulder's orientation states (1-based), one per frame."""
+    qs = quantity_space(r, kappa0)
+    rows = []
+    for sid, states in states_by_sequence.items():
+        for f, st in enumerate(states):
+            x = float(qs.params[st - 1, :2].mean())  # the middle of the state's core
+            for p, c, v in (("shoulder", "orientation", x), ("W", "translation", 0.5)):
+                rows.append(dict(sequence_id=sid, subject=sid, activity="wave1", environment="A", frame=f, part=p,
+                                 component=c, normalized=v, velocity=0.0, hip_speed=0.0))
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("normalization", ["resample", "shift"])
+def test_one_states_step_across_the_cut_costs_one_state(normalization):
+    """On the circle states r and 1 are neighbours: a template one state away across the cut is as near
+    as one a state away anywhere else (1 / r), and k states cost the chord of k steps the short way."""
+    r, m = 16, 6
+    seqs = {"a16": [16] * m, "b1": [1] * m, "c5": [5] * m, "d6": [6] * m, "e2": [2] * m, "f9": [9] * m}
+    kw = dict(r=r, s=12, kappa0=5.0, m=m, normalization=normalization, velocity=False)
+    ids, X, names = build_qnts(_one_joint_states(seqs, r), orientation_distance="circular", **kw)
+    assert names == ["shoulder.orientation.cos", "shoulder.orientation.sin", "W.translation"]
+    clf = QNTClassifier(shift=normalization == "shift").fit(X, ids["sequence_id"])
+    D = pd.DataFrame(clf.distances(X), index=ids["sequence_id"], columns=clf.classes_[clf.template_codes_])
+    step = np.sqrt(m) / r  # one state on each of m frames
+    np.testing.assert_allclose(D.loc["a16", "b1"], step, rtol=1e-6)
+    np.testing.assert_allclose(D.loc["c5", "d6"], step, rtol=1e-6)
+    np.testing.assert_allclose(D.loc["a16", "e2"], np.sqrt(m) * np.sin(2 * np.pi / r) / (r * np.sin(np.pi / r)), rtol=1e-6)
+    # the farthest state is r/2 steps away, not r - 1
+    assert D.loc["b1", "f9"] == pytest.approx(D.to_numpy().max())
+    # linear positions: the step across the cut costs r - 1 states
+    ids, Xl, _ = build_qnts(_one_joint_states(seqs, r), orientation_distance="linear", **kw)
+    Dl = pd.DataFrame(QNTClassifier().fit(Xl, ids["sequence_id"]).distances(Xl), index=ids["sequence_id"],
+                      columns=ids["sequence_id"])
+    np.testing.assert_allclose(Dl.loc["a16", "b1"], (r - 1) * step, rtol=1e-6)
+    np.testing.assert_allclose(Dl.loc["c5", "d6"], step, rtol=1e-6)
+    with pytest.raises(ValueError, match="orientation_distance"):
+        build_qnts(_one_joint_states(seqs, r), orientation_distance="chord", **kw)
