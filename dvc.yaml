@@ -217,6 +217,7 @@ stages:
       - plots
       - stages/report.py
       - stages/_common.py
+      - conf/experiment/paper.yaml
       - fqhma/config.py
       - fqhma/evaluation/report.py
       - fqhma/evaluation/paper.py

@@ -4,7 +4,9 @@ Usage: ``python -m stages.report`` (from the repo root). Reads ``metrics/<set>.j
 ``dataset.sets`` that has one, ``params.yaml`` (the config behind the figures), the figures under
 ``plots/<set>/`` and, when present, ``reports/experiments.json`` (other particle counts: Table VIII).
 ``python -m stages.report --collect`` first writes ``reports/experiments.json`` from
-``dvc exp show --json`` (run it after a sweep, outside ``dvc repro``).
+``dvc exp show --json`` (run it after a sweep, outside ``dvc repro``). An experiment that holds every value of
+``conf/experiment/paper.yaml`` on this run's dataset is the paper's method: its rows stand beside ours
+(``dvc repro``, ``dvc exp run -S experiment=paper``, then ``python -m stages.report --collect``).
 """
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ from omegaconf import OmegaConf
 from stages._common import is_int, log, main, require
 
 METRICS, PLOTS, REPORTS = Path("metrics"), Path("plots"), Path("reports")
+#: The paper's method's values: its experiment's rows stand beside ours.
+PAPER_PRESET = Path("conf/experiment/paper.yaml")
 
 
 def collect_experiments(path=REPORTS / "experiments.json") -> None:
@@ -63,7 +67,8 @@ def run(cfg, argv=None):
     accuracy = {k: json.loads((METRICS / f"{k}.json").read_text())
                 for k in ("quantization", "tracking") if (METRICS / f"{k}.json").exists()}
     params = OmegaConf.to_container(cfg, resolve=True)
-    write_text(REPORTS / "results.md", render_results(metrics, params, experiments, figures, accuracy))
+    preset = OmegaConf.to_container(OmegaConf.load(PAPER_PRESET), resolve=True) if PAPER_PRESET.exists() else None
+    write_text(REPORTS / "results.md", render_results(metrics, params, experiments, figures, accuracy, preset))
     log.info("wrote %s (sets %s)", REPORTS / "results.md", sorted(metrics))
 
 

@@ -50,6 +50,17 @@ def _rows_by_set(metrics_by_set):
     return [(p, s) for p in PAPER_SETS for s in _our_sets(metrics_by_set, p)]
 
 
+def _rows_with_paper(metrics_by_set, paper_by_set):
+    """(paper set, our set, metrics, label suffix) for every row of Tables VI, VII and X: ours, then the
+    paper's method's where it was collected."""
+    out = []
+    for p, s in _rows_by_set(metrics_by_set):
+        out.append((p, s, metrics_by_set.get(s), ""))
+        if s in paper_by_set:
+            out.append((p, s, paper_by_set[s], ", the paper's method"))
+    return out
+
+
 def _prefix(method: str) -> str:
     return "" if method == "qnt" else f"{method}."
 
@@ -117,6 +128,71 @@ def parse_experiments(exp_show: list) -> list[dict]:
     return out
 
 
+def _leaves(d: dict, prefix: str = "") -> dict:
+    """A nested dict's leaves as ``{"a.b.c": value}``."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.update(_leaves(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def is_paper_method(params: dict, preset: dict) -> bool:
+    """Whether a run's composed ``params`` hold every value the ``preset`` (conf/experiment/paper.yaml's
+    keys, nested) sets: the paper's method, whatever the dataset."""
+    have = _leaves(params)
+    return all(k in have and have[k] == v for k, v in _leaves(preset).items())
+
+
+def paper_method_metrics(experiments, params: dict, preset: dict | None) -> dict:
+    """``{set: metrics}`` of the paper's method (:func:`is_paper_method`) on this run's dataset (name and
+    root) among ``experiments`` (:func:`parse_experiments`; the first match of a set wins); empty when there
+    is no preset, no such experiment, or this run is the paper's method itself."""
+    if not preset or is_paper_method(params, preset):
+        return {}
+    ds = params.get("dataset") or {}
+    out = {}
+    for e in experiments or []:
+        p = e.get("params") or {}
+        pds = p.get("dataset") or {}
+        if pds.get("name") != ds.get("name") or pds.get("root") != ds.get("root") or not is_paper_method(p, preset):
+            continue
+        for s, m in (e.get("metrics") or {}).items():
+            if m and "ccr_mean" in m and s not in out:
+                out[s] = m
+    return out
+
+
+#: The report's first words: what the default method is (the paper's QNT and the named additions).
+HEADER = (
+    "The default method is the paper's: condensation tracking of an articulated 2-D skeleton, quantisation onto "
+    "the fuzzy qualitative unit circle (r = 16, s = 12), qualitative normalised templates (eq. 15) and the "
+    "nearest template under the Euclidean metric, with orientation states compared on the circle. To it, "
+    "by default, we add choices of ours, each listed with its evidence in docs/decisions.md: the full "
+    "skeleton (both arms and legs), a tracker with data-driven proposals, a local search, a pose prior, "
+    "smoothing and a thin-parts term, three tracker runs per sequence, the tracked landmarks instead of "
+    "fuzzy qualitative kinematics, time-shift normalisation, a turned circle, per-frame side ordering, lost "
+    "frames dropped, crisp whole-sequence velocity features (joint speeds, hip speed and bounce), the legs' "
+    "symmetry and asymmetry, and weights on the trunk's and the arms' states. `-S experiment=paper` runs the "
+    "paper's method without them; its rows stand beside ours below where that experiment was collected.")
+
+
+def comparison_table(metrics_by_set: dict, paper_by_set: dict, methods) -> list[str]:
+    """Ours against the paper's method (markdown lines): per set, the main rate of every method."""
+    if not paper_by_set:
+        return []
+    rows = []
+    for s in sorted(metrics_by_set):
+        for label, m in (("ours", metrics_by_set[s]), ("the paper's method", paper_by_set.get(s))):
+            rows.append([f"`{s}`", label] + [_pct(_num(m, f"{_prefix(k)}ccr_mean")) for k in methods])
+    return (["## Ours against the paper's method (mean CCR %, half the subjects training)", "",
+             "The paper's method: `-S experiment=paper` (conf/experiment/paper.yaml) on the same data, "
+             "collected from `dvc exp show` (`python -m stages.report --collect`).", ""]
+            + _table(["set", "method"] + [METHOD_NAMES[k] for k in methods], rows) + [""])
+
+
 def _by_particles(experiments, params, metrics_by_set) -> dict:
     """Particle count -> {set: metrics}, from the runs whose dataset and circle/qnt/eval config are
     this run's (``tracking.particles`` may differ, ``tracking.runs`` may not); the current run wins at its own count."""
@@ -165,7 +241,7 @@ def accuracy_table(quantization: dict, tracking: dict | None = None) -> list[str
 
 
 def render_results(metrics_by_set: dict, params: dict, experiments: list | None = None,
-                   figures: dict | None = None, accuracy: dict | None = None) -> str:
+                   figures: dict | None = None, accuracy: dict | None = None, paper_preset: dict | None = None) -> str:
     """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
     in every cell (percent), the AUCs of Fig. 9, the figures, and the data and config behind ours.
 
@@ -173,7 +249,9 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     paper's by its name (:func:`paper_set`: ``s3`` or ``s3_<variant>``), the others get a table of their own;
     ``params``: the composed configuration (dict); ``experiments``: :func:`parse_experiments` records
     (other particle counts, Table VIII); ``figures``: set -> list of (caption, relative image path);
-    ``accuracy``: ``{"quantization": ..., "tracking": ...}`` metrics of the accuracy stage (Table II).
+    ``accuracy``: ``{"quantization": ..., "tracking": ...}`` metrics of the accuracy stage (Table II);
+    ``paper_preset``: conf/experiment/paper.yaml's values, which find the paper's method among ``experiments``
+    (:func:`paper_method_metrics`) for a row of its own in every table but VIII and IX.
     """
     ds = params.get("dataset", {})
     tr = params.get("tracking", {})
@@ -181,7 +259,8 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     N = tr.get("particles")
     runs = _by_particles(experiments, params, metrics_by_set)
     methods = list(ev.get("methods", ["qnt", "hmm", "fhmm", "mhi"]))
-    L = ["# Results: the paper's tables beside ours", "",
+    paper_runs = paper_method_metrics(experiments, params, paper_preset)
+    L = ["# Results: the paper's tables beside ours", "", HEADER, "",
          "Every cell reads **paper / ours**, in percent (the paper: Chan & Liu, IEEE TFS 2009; its numbers "
          "as read in docs/paper-reading.md). `–`: no figure (the paper has none, or this run did not produce one).", "",
          "## Data and configuration behind our figures", "",
@@ -211,6 +290,7 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
                  "`dvc exp show` (reports/experiments.json)")
     L.append("")
 
+    L += comparison_table(metrics_by_set, paper_runs, methods)
     if accuracy and accuracy.get("quantization"):
         L += accuracy_table(accuracy["quantization"], accuracy.get("tracking"))
 
@@ -225,6 +305,10 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
                 m = runs.get(n, {}).get(s)
                 rows.append([f"({n}){tag}"] + [_cell(PAPER[tab].get(n, {}).get(c),
                                                       _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
+            if s in paper_runs:
+                m = paper_runs[s]
+                rows.append([f"the paper's method ({N}){tag}"] + [_cell(PAPER[tab].get(N, {}).get(c),
+                                                                        _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
             for meth in methods:
                 if meth == "qnt":
                     continue
@@ -250,14 +334,14 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
             + ["QNT 20 % (not in the paper)", "QNT 50 % (not in the paper)"]
             + [f"MEI/MHI {f} % (not in the paper)" for f in FRACTIONS])
     rows = []
-    for ps, s in _rows_by_set(metrics_by_set):
-        m, P = metrics_by_set.get(s), PAPER["VI"][ps]
+    for ps, s, m, tag in _rows_with_paper(metrics_by_set, paper_runs):
+        P = PAPER["VI"][ps]
         cells = [_cell(P["hmm"][k], _num(m, f"hmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
         cells += [_cell(P["fhmm"][k], _num(m, f"fhmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
         cells += [_cell(P["qnt"], _num(m, "train_pct_1.ccr_mean"))]
         cells += [_cell(None, _num(m, f"train_pct_{f}.ccr_mean")) for f in FRACTIONS[1:]]
         cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
-        rows.append([_label(ps, s)] + cells)
+        rows.append([_label(ps, s) + tag] + cells)
     L += _table([""] + head, rows) + [""]
     L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
 
@@ -287,15 +371,14 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
         return "–" if v is None or None in v else f"{v[0]:g} ({v[1]:g}) [{v[2]:g}]"
 
     rows = []
-    for ps, s in _rows_by_set(metrics_by_set):
-        m = metrics_by_set.get(s)
+    for ps, s, m, tag in _rows_with_paper(metrics_by_set, paper_runs):
         cells = []
         for meth in ("hmm", "fhmm", "qnt", "mhi"):
             p = _prefix(meth)
             ours = [_num(m, f"{p}one_subject.{k}") for k in ("mean", "worst", "best")]
             ours = None if None in ours else tuple(round(100 * x, 1) for x in ours)
             cells.append(f"{trio(PAPER['VII'][ps].get(meth))} / {trio(ours)}")
-        rows.append([_label(ps, s)] + cells)
+        rows.append([_label(ps, s) + tag] + cells)
     L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
     L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
 
@@ -331,15 +414,15 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
           f"Operation counts as the paper computes them, 2N + M^2 T with T the number of classes; ours with "
           f"N = {N}, M = {M_states}.", ""]
     rows = []
-    for ps, s in _rows_by_set(metrics_by_set):
-        m, P = metrics_by_set.get(s), PAPER["X"][ps]
+    for ps, s, m, tag in _rows_with_paper(metrics_by_set, paper_runs):
+        P = PAPER["X"][ps]
         T_ours = int(m["n_classes"]) if m and "n_classes" in m else None
         for k, (name, meth) in enumerate((("Particle Filtering + Standard HMM", "hmm"),
                                           ("Particle Filtering + FHMM", "fhmm"), ("QNT", "qnt"))):
             paper_ops = 2 * 400 if meth == "qnt" else 2 * 2000 + 16 * P["T"]
             ours_ops = None if N is None else (2 * N if meth == "qnt" else
                                                (None if T_ours is None else 2 * N + M_states ** 2 * T_ours))
-            rows.append([_label(ps, s) if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
+            rows.append([_label(ps, s) + tag if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
                          _cell(P[meth], _num(m, f"{_prefix(meth)}ccr_mean")),
                          "–" if (v := _num(m, f"{_prefix(meth)}time_per_recognition_s")) is None else f"{v:.2e}"])
     L += _table(["", "Algorithm", "Complexity paper / ours", "Recognition rate", "ours: s / recognition"], rows) + [""]
@@ -354,6 +437,9 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
             if not classes:  # no QNT among the methods: the classes of the first method that has some
                 classes = sorted({k.split("ccr.", 1)[1] for k in m if ".ccr." in k})
             rows = [_class_row(m, METHOD_NAMES[meth], _prefix(meth), classes) for meth in methods]
+            if s in paper_runs:
+                rows += [_class_row(paper_runs[s], f"{METHOD_NAMES[meth]}, the paper's method", _prefix(meth), classes)
+                         for meth in methods]
             L += [f"Set `{s}`:", ""] + _table(["method"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
 
     # figures

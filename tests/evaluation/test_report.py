@@ -204,3 +204,33 @@ def test_tables_vi_and_vii_say_why_the_fhmm_equals_the_hmm_where_one_subject_tra
     p = _params()
     p["eval"]["methods"] = ["qnt", "hmm"]  # no FHMM evaluated: nothing to explain
     assert FHMM_ONE_SUBJECT not in render_results(_metrics(), p)
+
+
+def test_the_papers_method_gets_a_row_beside_ours_in_every_table():
+    from fqhma.evaluation.report import is_paper_method
+
+    preset = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "experiment" / "paper.yaml"))
+    ours = _params()
+    paper = json.loads(json.dumps(ours))
+    for group, values in preset.items():
+        for k, v in values.items():
+            paper[group][k] = v if not isinstance(v, dict) else {**paper[group].get(k, {}), **v}
+    assert is_paper_method(paper, preset) and not is_paper_method(ours, preset)
+    other_data = json.loads(json.dumps(paper))
+    other_data["dataset"]["name"] = "weizmann"
+    recs = [{"name": "paper-w", "params": other_data, "metrics": {"s1": _metrics(0.3)["s1"]}},
+            {"name": "paper", "params": paper, "metrics": _metrics(-0.2)}]
+    text = render_results(_metrics(), ours, recs, paper_preset=preset)
+    comp = [line for line in text.split("## Ours against the paper's method")[1].split("\n## ")[0].splitlines()
+            if line.startswith("| ")]
+    # ours then the paper's method (not the other dataset's run), every method's main rate
+    assert comp[2] == "| `s1` | ours | 50.0 | 60.0 | 70.0 | 80.0 |"
+    assert comp[3] == "| `s1` | the paper's method | 30.0 | 40.0 | 50.0 | 60.0 |"
+    row = next(r for r in _table(text, "III") if r.startswith("| the paper's method (400) |"))
+    assert row.split(" | ")[1].endswith("/ 30.0")  # walk: the paper's figure / the paper's method's
+    for title in ("VI", "VII", "X"):
+        assert any("S2, the paper's method" in row for row in _table(text, title)), title
+    # without the experiment, or when this run is the paper's method, no such rows
+    assert "Ours against" not in render_results(_metrics(), ours, recs[:1], paper_preset=preset)
+    assert "Ours against" not in render_results(_metrics(), paper, recs, paper_preset=preset)
+    assert render_results(_metrics(), ours).startswith("# Results")
