@@ -5,6 +5,6 @@ r: 16
 s: 12
 # kappa0: core width of every state in units of its spread alpha (corrected eq. 6); > 0
 kappa0: 5.0
-# orientation_offset: turn of the orientation states in state spacings, in [0, 1) (ours): 0 puts a crossing
-# on pi (upright trunk, straight knee and hip of fqhma/skeleton.py); 0.5 centres a state on pi
+# orientation_offset: turn of the orientation states in state spacings, in [0, 1): 0 puts a crossing on pi
+# (upright trunk, straight knee and hip), 0.5 centres a state there (ours: docs/decisions.md#orientation-offset)
 orientation_offset: 0.5
