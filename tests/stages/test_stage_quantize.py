@@ -59,7 +59,7 @@ def make_tracks(n_per_class=3, n_frames=40, skeleton="full", seed=0, noise=0.02)
 
 def _write_cfg(path, **over):
     cfg = {"tracking": {"skeleton": "full"}, "circle": {"r": 16, "s": 12, "kappa0": 5.0, "orientation_offset": 0.5},
-           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "velocity": True, "angular_velocity": "frame",
+           "qnt": {"m": 24, "normalization": "resample", "translation": "tracked", "sides": "tracked", "lost_frames": "drop", "orientation_distance": "circular", "velocity": True, "angular_velocity": "frame",
                    "angular_velocity_scale": 0.3,
                    "hip_speed_scale": 0.25, "velocity_weight": 1.0, "arm_velocity_weight": None, "hip_speed_weight": 1.0,
                    "symmetry_weight": 0.0, "symmetry_joints": ["shoulder", "elbow", "hip", "knee"], "trunk_weight": 1.0, "arm_weight": 1.0,
@@ -125,7 +125,10 @@ def test_quantize_then_qnt_end_to_end(workdir, skeleton):
 
     X, ids, info = read_qnt("data/qnt.parquet")
     full = skeleton == "full"  # + hip speed, vertical speed (+ the knees' asymmetry: both sides)
-    assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + 2 + full)
+    # the orientation states as points of a circle: two columns each (qnt.orientation_distance = circular)
+    assert X.shape == (tracks.sequence_id.nunique(), 24, P + skel.n_joints + skel.n_joints + 2 + full)
+    assert info["orientation_distance"] == "circular"
+    assert info["features"][:2] == [f"{skel.joints[0]}.orientation.cos", f"{skel.joints[0]}.orientation.sin"]
     assert info["normalization"] == "resample" and len(info["features"]) == X.shape[2]
     assert info["features"][-2 - full:] == ["hip.speed", "hip.vertical_speed"] + ["knee.asymmetry"] * full
     assert info["velocity_features"]["hip_vertical_weight"] == 1.0
@@ -165,7 +168,7 @@ def test_quantize_rejects_bad_config_before_work(workdir, key, value):
 
 @pytest.mark.parametrize("key,value", [("qnt.m", 1), ("qnt.normalization", "dtw"), ("qnt.velocity", "yes"),
                                        ("qnt.angular_velocity", "max"), ("qnt.velocity_weight", -1),
-                                       ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"),
+                                       ("qnt.translation", "fuzzy"), ("qnt.lost_frames", "skip"), ("qnt.orientation_distance", "chord"),
                                        ("qnt.arm_velocity_weight", -0.5), ("qnt.symmetry_weight", -1.0),
                                        ("qnt.symmetry_joints", ["hip", "toe"]), ("qnt.symmetry_joints", []),
                                        ("qnt.symmetry_joints", "hip"), ("qnt.trunk_weight", -2.0), ("qnt.arm_weight", -1),
