@@ -11,6 +11,8 @@ tracker's steps need their own track tables, given as ``NAME=PATH`` (the track s
 * ``full``: ``experiment=paper tracking.skeleton=full`` (both arms and legs, plain condensation);
 * ``ours``: the defaults (``tracking.runs`` 3, or 1: then the last step is left out).
 
+After the steps, check rows change one key of ours with one run (the orientation distance, the offset).
+
 A step whose track table is not given is left out (printed as ``-``). Each figure is the pipeline's
 main rate (``ccr_mean`` of ``metrics/<set>.json``): 50 subject-disjoint permutations, half the
 training subjects, ``eval.seed``; the QNT as the ``quantize`` and ``qnt`` stages build it, recognised as
@@ -63,6 +65,11 @@ STEPS = (
     ("+ hip bounce 1.5 (real-tuned) = ours, one run", "hip-vertical", "ours", 1, {"hip_vertical_weight": 1.5}),
     ("+ three tracker runs = ours", "runs", "ours", 3, {}),
 )
+#: Rows beside the ablation, each one change from ours with one run (not cumulative).
+CHECKS = (
+    ("ours, one run, linear state positions", "orientation-distance", "ours", 1, {"orientation_distance": "linear"}),
+    ("ours, one run, offset 0", "orientation-offset", "ours", 1, {"orientation_offset": 0.0}),
+)
 
 
 def qnts(tracks, circle: dict, qnt: dict, runs: int):
@@ -108,13 +115,18 @@ def qnt_rate(meta, X, spec: dict, ev: dict, shift: bool) -> float:
     return P.summarize(res, y, np.unique(y))["ccr_mean"]
 
 
-def ablation(tracks: dict, sets: dict, ev: dict, steps=STEPS, log=print) -> list[dict]:
-    """One row per step: label, anchor, tracks, runs and ``rates`` (set -> % or None when left out)."""
+def ablation(tracks: dict, sets: dict, ev: dict, steps=STEPS, checks=CHECKS, log=print) -> list[dict]:
+    """One row per step (cumulative), then per check (each one change from the last one-run step): label,
+    anchor, tracks, runs and ``rates`` (set -> % or None when left out)."""
     import pandas as pd
 
     tables = {k: pd.read_parquet(p) for k, p in tracks.items()}
     circle, qnt, rows = dict(PAPER_CIRCLE), dict(PAPER_QNT), []
-    for label, anchor, name, runs, change in steps:
+    for i, (label, anchor, name, runs, change) in enumerate(list(steps) + list(checks)):
+        if i == len(steps):  # the checks start from ours with one run
+            base = (dict(circle), dict(qnt))
+        if i >= len(steps):
+            circle, qnt = dict(base[0]), dict(base[1])
         for k, v in change.items():
             (circle if k in circle else qnt)[k] = v
         row = {"step": label, "anchor": anchor, "tracks": name, "runs": runs, "rates": {}}
