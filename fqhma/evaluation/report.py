@@ -175,8 +175,10 @@ HEADER = (
     "smoothing and a thin-parts term, three tracker runs per sequence, the tracked landmarks instead of "
     "fuzzy qualitative kinematics, time-shift normalisation, a turned circle, per-frame side ordering, lost "
     "frames dropped, crisp whole-sequence velocity features (joint speeds, hip speed and bounce), the legs' "
-    "symmetry and asymmetry, and weights on the trunk's and the arms' states. `-S experiment=paper` runs the "
-    "paper's method without them; its rows stand beside ours below where that experiment was collected.")
+    "symmetry and asymmetry, and weights on the trunk's and the arms' states (the trunk's weight and the hip's "
+    "bounce were tuned on the real Weizmann figures). `-S experiment=paper` runs the paper's method without "
+    "them; its rows stand beside ours below where that experiment was collected. This run's configuration "
+    "is listed under 'Data and configuration behind our figures'.")
 
 
 def comparison_table(metrics_by_set: dict, paper_by_set: dict, methods) -> list[str]:
