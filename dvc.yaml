@@ -272,6 +272,7 @@ stages:
       - plots
       - stages/report.py
       - stages/_common.py
+      - conf/experiment/paper.yaml
       - fqhma/config.py
       - fqhma/data/datasets.py
       - fqhma/evaluation/report.py
