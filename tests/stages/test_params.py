@@ -51,3 +51,23 @@ def test_every_dataset_config_has_the_keys_the_stages_declare():
         cfg = OmegaConf.create(compose.composed([f"dataset={f.stem}"]))
         missing = [k for k in _declared_params() if OmegaConf.select(cfg, k, default="<none>") == "<none>"]
         assert not missing, f"dataset={f.stem} lacks {missing}"
+
+
+def test_every_choice_of_ours_has_its_entry_in_the_decisions():
+    """Each key whose default differs from the paper's method (conf/experiment/paper.yaml) is named in
+    docs/decisions.md."""
+    from omegaconf import OmegaConf
+
+    def leaves(d, prefix=""):
+        out = {}
+        for k, v in d.items():
+            out.update(leaves(v, f"{prefix}{k}.") if isinstance(v, dict) and v else {f"{prefix}{k}": v})
+        return out
+
+    default = leaves(OmegaConf.to_container(OmegaConf.load(ROOT / "params.yaml")))
+    paper = leaves(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "experiment" / "paper.yaml")))
+    assert set(paper) <= set(default), sorted(set(paper) - set(default))
+    doc = (ROOT / "docs" / "decisions.md").read_text()
+    ours = [k for k, v in paper.items() if default[k] != v]
+    assert len(ours) > 20
+    assert not [k for k in ours if f"`{k}" not in doc]
