@@ -75,6 +75,7 @@ stages:
       - fqhma/tracking/filter.py
       - fqhma/tracking/likelihood.py
       - fqhma/tracking/proposals.py
+      - fqhma/tracking/resampling.py
       - fqhma/tracking/seeds.py
       - fqhma/skeleton.py
       - fqhma/io.py
