@@ -145,7 +145,7 @@ def test_fqhma_overlay_describe_and_segment(repo, tmp_path):
     assert p.returncode == 0, p.stderr
     assert "the knee bends to" in p.stdout and "a cycle every" in p.stdout
     d = json.loads((tmp_path / "d.json").read_text())["descriptions"][0]
-    assert d["activity"]["name"] and 0 <= d["activity"]["confidence"] <= 1 and d["limbs"]["leg"]["period_s"] > 0
+    assert d["activity"]["name"] and 0 <= d["activity"]["confidence"] <= 1 and d["period_s"] > 0
     a, b = (load_masks(path / f"data/silhouettes/s01_{x}_A_1.npz") for x in ("jack", "walk"))
     save_masks(tmp_path / "joined.npz", np.concatenate([a, b]))
     p = _fqhma(path, env, "segment", str(tmp_path / "joined.npz"), "--exclude-subject", "s01",
