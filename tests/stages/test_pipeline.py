@@ -116,6 +116,7 @@ def test_compute_change_reruns_nothing(repo):
         assert status() == before
     finally:
         params.write_text(text)
+    _exp(path, env)  # back to the committed config (whatever an earlier test left)
     assert not _ran(_exp(path, env, "compute.executor=dask", "compute.n_jobs=3"))
 
 
