@@ -2,7 +2,7 @@
 # The paper's method as it describes it (Chan & Liu 2009), each of our additions off:
 # `dvc exp run -S experiment=paper` or `python -m stages.compose experiment=paper`.
 # Where the paper is silent the reading of docs/paper-reading.md stands; the automatic initialisation
-# stays (the paper initialises by hand). docs/decisions.md lists every key set here and what it gains.
+# stays (the paper initialises by hand). docs/decisions.md lists every key set here, what it gains and the ablation.
 tracking:
   skeleton: half            # Sec. II-A: one arm and one leg, 5 DOF
   runs: 1                   # one track per sequence
@@ -27,6 +27,7 @@ circle:
 qnt:
   normalization: resample   # eq. 15 on tracks resampled to m frames
   translation: kinematics   # landmark states by fuzzy qualitative kinematics (eqs. 9-14)
+  orientation_distance: circular  # the circle's states compared on it (docs/paper-reading.md §5)
   sides: tracked
   lost_frames: keep
   velocity: false           # the QNT's states only
