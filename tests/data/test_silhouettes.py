@@ -146,18 +146,23 @@ def test_registration_recovers_shift_and_gain():
     a, _ = render("walk", t=25, seed=8)
     b, _ = render("walk", t=25, seed=9, shift=(2, -3), gain=1.1)
     ba, bb = median_background(a), median_background(b)
-    warped, cc = register_background(ba, bb)
-    # as below: ECC's own correlation follows the CPU's code path (0.94 here; the small images' fell from
-    # about 0.85 to 0.75 on another CPU), so the claim is made on the images: the warped donor correlates
-    # with the target far better than the donor does (here 0.48 -> 0.94) and differs from it far less
-    assert cc > 0
+    _assert_registered(ba, bb, margin=8)  # (here 0.48 -> 0.94)
+    assert register_background(ba, bb[:-1])[1] == -1.0
+
+
+def _assert_registered(donor, target, margin):
+    """``register_background(donor, target)`` succeeds and its warped donor matches the target far better
+    than the donor does. ECC's own correlation follows the CPU's code path (the small images' fell from
+    about 0.85 to 0.75 on another CPU), so the claim is made on the images: correlation with the target up
+    by 0.2 at least, mean difference (``margin`` px in from the border) halved at least."""
     import cv2
 
-    grey = [cv2.cvtColor(np.asarray(x, np.float32), cv2.COLOR_BGR2GRAY).ravel() for x in (ba, warped, bb)]
+    warped, cc = register_background(donor, target)
+    assert cc > 0
+    grey = [cv2.cvtColor(np.asarray(x, np.float32), cv2.COLOR_BGR2GRAY).ravel() for x in (donor, warped, target)]
     assert np.corrcoef(grey[1], grey[2])[0, 1] > np.corrcoef(grey[0], grey[2])[0, 1] + 0.2
-    inner = (slice(8, -8), slice(8, -8))
-    assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
-    assert register_background(ba, bb[:-1])[1] == -1.0
+    inner = (slice(margin, -margin), slice(margin, -margin))
+    assert np.abs(warped[inner] - target[inner]).mean() < 0.5 * np.abs(donor[inner] - target[inner]).mean()
 
 
 @pytest.mark.parametrize("scale, refine_fails", [(0.75, False), (0.5, False), (0.5, True)])
@@ -185,15 +190,7 @@ def test_registration_of_small_images(scale, refine_fails, monkeypatch):
     size = (round(a.shape[2] * scale), round(a.shape[1] * scale))
     ba, bb = (cv2.resize(median_background(v), size, interpolation=cv2.INTER_AREA) for v in (a, b))
     assert min(ba.shape[:2]) < 2 * ECC_MIN_SIDE
-    warped, cc = register_background(ba, bb)
-    # ECC's own correlation is taken on its masked last pass and varies with the CPU's code path (0.75 to
-    # 0.85 here); what the registration is for is judged on the images: the warped donor matches the
-    # target far better than the donor does (here 0.55 -> 0.93, mean difference 17.8 -> 3.1 grey levels)
-    assert cc > 0
-    grey = [cv2.cvtColor(np.asarray(x, np.float32), cv2.COLOR_BGR2GRAY).ravel() for x in (ba, warped, bb)]
-    assert np.corrcoef(grey[1], grey[2])[0, 1] > np.corrcoef(grey[0], grey[2])[0, 1] + 0.2
-    inner = (slice(6, -6), slice(6, -6))
-    assert np.abs(warped[inner] - bb[inner]).mean() < 0.5 * np.abs(ba[inner] - bb[inner]).mean()
+    _assert_registered(ba, bb, margin=6)  # (here 0.55 -> 0.93, mean difference 17.8 -> 3.1 grey levels)
     if refine_fails:
         assert len(calls) == 2
 
