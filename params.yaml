@@ -90,6 +90,8 @@ extract:
   shadow_max: 0.97
   shadow_chroma: 4.0
   shadow_texture: 0.15
+  shadow_flat: 0.5
+  shadow_flat_std: 2.5
   open_radius: 1
   close_radius: 2
   max_hole: 50
@@ -106,6 +108,13 @@ extract:
   donors: 5
   donor_min_cc: 0.6
   donor_min_span: 0.3
+  inplace: auto
+  inplace_never_free: 0.1
+  inplace_min_free: 3
+  inplace_min_blob: 20
+  inplace_grow: 4
+  inplace_window: 2
+  inplace_refine: grabcut
   isolate_decoder: true
   decode_timeout: 300
 tracking:
