@@ -141,6 +141,7 @@ tracking:
     width_scale: 1.0
     w_thin: 1.0
     thin_radius: 0.03
+    off_image: unseen
     thin_scope: in_place
   init:
     height_frames: 10
@@ -173,6 +174,10 @@ tracking:
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5
+  scale: frame
+  scale_window: 25
+  scale_range: 1.6
+  scale_rate: 0.02
   resample_threshold: 1.0
   estimate: map
   layers: 1

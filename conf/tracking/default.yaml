@@ -26,6 +26,7 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
   w_thin: 1.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's): a pixel of a thin arm or shank counts 1 + w_thin/w_fg times a trunk pixel (0 = off)
   thin_radius: 0.03       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.tracking.likelihood.thin_parts)
+  off_image: unseen       # model pixels off the image: unseen (not counted: a body partly out of the frame is drawn where it is) | background (counted as model on background: pushed into the view)
   thin_scope: in_place    # bodies w_thin applies to: in_place (a silhouette that does not travel init.facing_travel body heights, as prior.arm_exclusion_scope) | all
                           # (an option of ours, new 2026-12-22. w_thin 0 -> 1, thin_radius 0.03, scope in_place, three runs, 50 permutations: synthetic tracker seeds 0-2, landmarks 2.954 -> 2.926 px, shoulders 16.2/17.5 -> 15.7/17.5 deg, elbows 15.9/18.6 -> 15.6/18.5, hips and knees within 0.01, trunk 1.87 -> 1.95, QNT mean of s1/s2/s3 at 1/20/50 % 96.84 -> 96.83;
                           #  real, tracker seeds 0-4: Weizmann S2 98.9 -> 99.8 (100, 98.8, 100, 100, 100), all 10 98.9 -> 99.4, KTH S1 and S3 the same tracks (every body travels).
@@ -67,6 +68,10 @@ shoulder_stop: level      # where an upper arm's range stops: level (fqhma.skele
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
+scale: frame              # sequence: one body height (init.height) | frame: the height follows the silhouette's (head top to sole, the init.height_percentile over scale_window frames of whole silhouettes), scaled from the start frame's searched shape
+scale_window: 25          # frames (odd) of that running percentile
+scale_range: 1.6          # frame: a silhouette is a whole body when upright and its height is within this factor of the sequence's (init.height) either way (d2's zoom: up to 1.4)
+scale_rate: 0.02          # largest relative change of that height per frame, outwards from the start frame (a walker 5 m away nearing at 1.5 m/s: 1.2 % at 25 frames/s)
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
 estimate: map             # map (best particle: the proposals and the local search land on it) | mean (weighted particle mean)
                           # (189 synthetic sequences, N=400, mean -> map: knee 5.3 -> 5.1 deg; at N=2000 the mean dilutes the refined particle among more particles)
