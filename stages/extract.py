@@ -178,8 +178,9 @@ def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail) -> None:
 
 def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail) -> None:
     """Background subtraction per sequence (its own frame range: KTH's camera moves between the
-    repetitions of a clip), then a second pass that repairs the backgrounds of people who stay in place
-    with donors of the same scene."""
+    repetitions of a clip; a person in place gets a background from his own video, ``extract.inplace``),
+    then a second pass that repairs the backgrounds of people who stay in place with donors of the same
+    scene where it has them."""
     by_video: OrderedDict[Path, list[Sequence]] = OrderedDict()
     for s in seqs:
         if s.video is None:
@@ -201,6 +202,9 @@ def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail) -> None:
             for s in group:
                 try:
                     masks, info = extract_silhouettes(parts[s.sequence_id], params)
+                    if info["in_place"]:  # (no donor yet: from the video alone; pass 2 may repair it)
+                        log.info("%s: the person stays in place (%.0f %% of the cover never free): background "
+                                 "re-estimated from the video alone", s.sequence_id, 100 * info["never_free"])
                     row = _write(s, masks, frames.shape, root, tmp)
                     done[s.sequence_id] = (np.clip(info["background"], 0, 255).astype(np.uint8),
                                            motion_span(masks), s.scene, row)
