@@ -114,7 +114,7 @@ extract:
   inplace_min_blob: 20
   inplace_grow: 4
   inplace_window: 2
-  inplace_refine: grabcut
+  inplace_refine: none
   isolate_decoder: true
   decode_timeout: 300
 tracking:

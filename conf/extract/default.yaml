@@ -37,8 +37,8 @@ inplace_min_free: 3     # frames a pixel must be free to have a background of it
 inplace_min_blob: 20    # px: first-pass blobs this large make up the cover (>= 1)
 inplace_grow: 4         # px the cover's boxes grow by
 inplace_window: 2       # frames: a frame's cover is the union of its boxes over +- this many frames
-inplace_refine: grabcut # grabcut: the uncertain area re-decided on each frame's own colours (cv2.grabCut) | none
-                        # (chosen on the synthetic set's in-place videos against their true masks; see docs/real-video.md)
+inplace_refine: none    # grabcut: the uncertain area re-decided on each frame's own colours (cv2.grabCut) | none
+                        # (chosen on the synthetic set's in-place videos, environment A, 4 per activity, against their rendered masks: none -> grabcut bend 0.64 -> 0.56, jack 0.38 -> 0.25, wave1 0.04 -> 0.00)
 # Decoding in a child process: an OpenCV crash (SIGABRT) becomes an error naming the file.
 isolate_decoder: true
 decode_timeout: 300     # seconds per video before the decoder is killed (null: no limit)

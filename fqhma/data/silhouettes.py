@@ -98,8 +98,8 @@ class SubtractionParams:
     inplace_min_blob: int = 20  # px: first-pass blobs at least this large make up the person's cover
     inplace_grow: int = 4  # px the cover's boxes grow by
     inplace_window: int = 2  # frames: a frame's cover is the union of its boxes over +- this many frames
-    inplace_refine: str = "grabcut"  # in the uncertain (inpainted) area and along the silhouette's edge
-    #                                  there: grabcut (each frame's own colour models) | none
+    inplace_refine: str = "none"  # in the uncertain (inpainted) area and along the silhouette's edge
+    #                               there: grabcut (each frame's own colour models) | none
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "SubtractionParams":

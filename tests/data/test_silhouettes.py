@@ -215,9 +215,9 @@ def test_stationary_person_from_its_own_video():
     median_only, _ = extract_silhouettes(frames, dataclasses.replace(P, inplace="off"))
     alone, info = extract_silhouettes(frames, P)
     assert info["in_place"] and info["never_free"] > P.inplace_never_free
-    assert iou(alone, truth).mean() > max(0.8, iou(median_only, truth).mean() + 0.2)
-    plain, _ = extract_silhouettes(frames, dataclasses.replace(P, inplace_refine="none"))
-    assert iou(plain, truth).mean() > 0.6  # (GrabCut: 0.72 -> 0.87 on this scene)
+    assert iou(alone, truth).mean() > max(0.6, iou(median_only, truth).mean() + 0.2)
+    cut, _ = extract_silhouettes(frames, dataclasses.replace(P, inplace_refine="grabcut"))
+    assert iou(cut, truth).mean() > 0.8  # (this scene's plain colours: 0.72 -> 0.87)
     walk, wtruth = render("walk", t=30, seed=3)
     m, winfo = extract_silhouettes(walk, P)
     assert not winfo["in_place"] and winfo["never_free"] < P.inplace_never_free
@@ -295,5 +295,8 @@ def test_real_weizmann_against_official_masks(weizmann_dir):
     assert info["donors_used"] == 2
     median_only, _ = extract_silhouettes(frames["eli_jack"], dataclasses.replace(P, inplace="off"))
     assert iou(fixed, truth["eli_jack"]).mean() > max(0.75, iou(median_only, truth["eli_jack"]).mean() + 0.1)
-    # from its own video alone (issue 22): the in-place background, the torso back
-    assert own is not None and iou(own, truth["eli_jack"]).mean() > 0.8
+    # from its own video alone (issue 22): the in-place background, the torso back (0.795; with
+    # GrabCut in the uncertain area 0.844)
+    assert iou(own, truth["eli_jack"]).mean() > 0.75
+    cut, _ = extract_silhouettes(frames["eli_jack"], dataclasses.replace(P, inplace_refine="grabcut"))
+    assert iou(cut, truth["eli_jack"]).mean() > 0.8
