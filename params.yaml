@@ -174,7 +174,7 @@ tracking:
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5
-  scale: frame
+  scale: sequence
   scale_window: 25
   scale_range: 1.6
   scale_rate: 0.02

@@ -68,7 +68,8 @@ shoulder_stop: level      # where an upper arm's range stops: level (fqhma.skele
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
-scale: frame              # sequence: one body height (init.height) | frame: the height follows the silhouette's (head top to sole, the init.height_percentile over scale_window frames of whole silhouettes), scaled from the start frame's searched shape
+scale: sequence           # sequence: one body height (init.height) | frame: the height follows the silhouette's (head top to sole, the init.height_percentile over scale_window frames of whole silhouettes), scaled from the start frame's searched shape
+                          # (opt-in: synthetic environment A walk/run/jack/bend, true masks, 400 particles, one run, sequence -> frame with off_image unseen: knees 4.4/4.2 -> 5.0/5.1 deg, hips 4.1 -> 4.6, landmarks 3.30 -> 3.50 px, bend's IoU 0.89 -> 0.81 (a long bend shortens the window's height); on KTH S1 it raises the model IoU, see docs/real-video.md)
 scale_window: 25          # frames (odd) of that running percentile
 scale_range: 1.6          # frame: a silhouette is a whole body when upright and its height is within this factor of the sequence's (init.height) either way (d2's zoom: up to 1.4)
 scale_rate: 0.02          # largest relative change of that height per frame, outwards from the start frame (a walker 5 m away nearing at 1.5 m/s: 1.2 % at 25 frames/s)

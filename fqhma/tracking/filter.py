@@ -227,7 +227,7 @@ class TrackerParams:
     min_area: int = 20               # px: smaller silhouettes count as empty
     lost_iou: float = 0.2            # best particle's IoU below this flags the frame lost
     reinit_after: int = 5            # lost frames with a silhouette after which the search reruns
-    scale: str = "frame"             # sequence (one body height) | frame (the height follows the silhouette: :func:`frame_heights`)
+    scale: str = "sequence"          # sequence (one body height) | frame (the height follows the silhouette: :func:`frame_heights`)
     scale_window: int = 25           # frame: frames (odd) of the running percentile of the per-frame heights
     scale_rate: float = 0.02         # frame: largest relative height change per frame, away from the start frame
     scale_range: float = 1.6         # frame: a whole body's silhouette height is within this factor of the sequence's

@@ -175,9 +175,7 @@ def test_plain_condensation_tracks(walk):
 
 def test_partitioned_sampling_tracks(walk):
     masks, truth = walk
-    # (the sampling scheme on the one-height tracker: this seed's run is the unlucky one of six with
-    # scale frame, whose start height is a window's percentile, not the sequence's)
-    out = tr.track_sequence(masks[:30], _params(partitioned=True, refine=0, scale="sequence"), 4)
+    out = tr.track_sequence(masks[:30], _params(partitioned=True, refine=0), 4)
     df = pd.DataFrame(out)
     df["sequence_id"] = "walk"
     t = truth.iloc[:30]
@@ -931,9 +929,9 @@ def test_the_tracker_scores_thin_parts_of_its_body_height_only_when_weighed(monk
     radii = []
     orig = lk.prepare_frame
 
-    def spy(mask, edge_clip, thin_radius=0.0):
+    def spy(mask, edge_clip, thin_radius=0.0, off_image=True):
         radii.append(thin_radius)
-        return orig(mask, edge_clip, thin_radius)
+        return orig(mask, edge_clip, thin_radius, off_image)
     monkeypatch.setattr(lk, "prepare_frame", spy)
     walker = walk_truth(24, speed=2.0, x0=40.0)[0]
     still = np.stack([walker[0]] * 6)
