@@ -141,7 +141,7 @@ tracking:
     width_scale: 1.0
     w_thin: 1.0
     thin_radius: 0.03
-    off_image: unseen
+    off_image: background
     thin_scope: in_place
   init:
     height_frames: 10

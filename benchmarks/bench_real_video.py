@@ -5,7 +5,8 @@ same run on the same clips.
 Usage: ``python benchmarks/bench_real_video.py KTH_ROOT [--clips 3] [--sequences 4] [--repeat 2]``
 
 ``before``: ``extract.inplace: off``, ``extract.shadow_flat: 0``, ``tracking.scale: sequence``,
-``tracking.likelihood.off_image: background`` (the code's behaviour without them); ``now``: the defaults.
+``tracking.likelihood.off_image: background`` (the code's behaviour without them); ``now``: the extract
+defaults, ``tracking.scale: frame`` and ``off_image: unseen`` (the tracker's opt-in real-video options).
 Extract: every repetition of a clip (its frame range of ``00sequences.txt``) through
 :func:`fqhma.data.silhouettes.extract_silhouettes`, decoding excluded. Tracking: 400 particles, one run
 per sequence, the silhouettes of the ``now`` extraction for both. Process CPU time (one thread),
@@ -54,7 +55,7 @@ def main(argv=None) -> int:
     chosen = list(dict.fromkeys(list(by_env.values()) + clips))[:args.clips]
     ex = {"before": SubtractionParams(inplace="off", shadow_flat=0.0), "now": SubtractionParams()}
     tp = {"before": TrackerParams(scale="sequence", likelihood=lk.LikelihoodParams(off_image="background")),
-          "now": TrackerParams()}
+          "now": TrackerParams(scale="frame", likelihood=lk.LikelihoodParams(off_image="unseen"))}
     ext = {k: [] for k in ex}
     masks = []
     for p in chosen:

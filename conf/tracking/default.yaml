@@ -26,7 +26,8 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   width_scale: 1.0        # drawn widths = fqhma.skeleton.segment_widths(height) * width_scale
   w_thin: 1.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's): a pixel of a thin arm or shank counts 1 + w_thin/w_fg times a trunk pixel (0 = off)
   thin_radius: 0.03       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.tracking.likelihood.thin_parts)
-  off_image: unseen       # model pixels off the image: unseen (not counted: a body partly out of the frame is drawn where it is) | background (counted as model on background: pushed into the view)
+  off_image: background   # model pixels off the image: background (counted as model on background: pushed into the view) | unseen (not counted: a body partly out of the frame may be drawn where it is)
+                          # (opt-in: synthetic environment A walk/run/jack/bend, true masks, 400 particles, one run: knee2 4.2 -> 4.7, elbow2 13.0 -> 14.0 deg, elbow 13.4 -> 12.1, landmarks 3.30 -> 3.37 px, bodies always in view, so run-to-run noise, but past 0.3 deg)
   thin_scope: in_place    # bodies w_thin applies to: in_place (a silhouette that does not travel init.facing_travel body heights, as prior.arm_exclusion_scope) | all
                           # (an option of ours, new 2026-12-22. w_thin 0 -> 1, thin_radius 0.03, scope in_place, three runs, 50 permutations: synthetic tracker seeds 0-2, landmarks 2.954 -> 2.926 px, shoulders 16.2/17.5 -> 15.7/17.5 deg, elbows 15.9/18.6 -> 15.6/18.5, hips and knees within 0.01, trunk 1.87 -> 1.95, QNT mean of s1/s2/s3 at 1/20/50 % 96.84 -> 96.83;
                           #  real, tracker seeds 0-4: Weizmann S2 98.9 -> 99.8 (100, 98.8, 100, 100, 100), all 10 98.9 -> 99.4, KTH S1 and S3 the same tracks (every body travels).

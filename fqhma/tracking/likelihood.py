@@ -84,7 +84,7 @@ class LikelihoodParams:
     #: Model pixels off the image (:data:`OFF_IMAGE`): ``background`` (they count as model on the
     #: background: the body is pushed into the view) or ``unseen`` (not counted: a body partly out of
     #: the frame is drawn where it is).
-    off_image: str = "unseen"
+    off_image: str = "background"
 
     def __post_init__(self):
         for k in ("beta", "w_bg", "w_fg", "w_edge", "width_scale", "w_thin", "thin_radius"):

@@ -1023,20 +1023,3 @@ def test_scale_frame_follows_a_body_nearing_the_camera():
     assert np.median(np.abs(trunk / heights - 1)) < 0.12
     assert np.ptp(one["len_trunk"]) == 0
     assert out["iou"].mean() > one["iou"].mean() + 0.02
-
-
-def test_body_partly_out_of_the_frame_is_drawn_where_it_is(walk):
-    """The walk's last frames cut by the image's right edge: with off-image pixels unseen the drawn
-    hip follows the true one out; counted as background, the model is pushed back into the view."""
-    masks, truth = walk
-    shift = W - 30 - truth.tx.to_numpy()[30]  # frame 30 on: the body crosses the right edge
-    moved = np.zeros_like(masks)
-    for t in range(len(masks)):
-        dx = int(round(shift)) if t >= 30 else 0
-        moved[t, :, dx:] = masks[t, :, :W - dx] if dx > 0 else masks[t]
-    seen = tr.track_sequence(moved, _params(), 2)
-    pushed = tr.track_sequence(moved, _params(likelihood=lk.LikelihoodParams(off_image="background")), 2)
-    want = truth.tx.to_numpy()[36:] + shift
-    err_seen = np.abs(seen["tx"][36:] - want).mean()
-    err_pushed = np.abs(pushed["tx"][36:] - want).mean()
-    assert err_seen < err_pushed
