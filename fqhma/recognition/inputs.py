@@ -141,6 +141,19 @@ def read_background(path: Path, shape, dec=None, max_frames: int = 300) -> np.nd
 
 
 # ------------------------------------------------------------------------------ checks before work
+def frame_range(path, frames, n: int, note: str = "") -> tuple[int, int]:
+    """``--frames (start, stop)`` (stop None: to the end) within an input of ``n`` frames, as
+    ``(start, stop)`` with stop cut at ``n``; InputError when it starts past the end or leaves fewer than
+    two frames."""
+    start, stop = frames
+    if start >= n:
+        raise InputError(f"{path}: --frames starts at {start}, the input has {n} frames{note}")
+    stop = n if stop is None else min(stop, n)
+    if stop - start < 2:
+        raise InputError(f"{path}: --frames {start}:{stop} leaves {stop - start} frame(s) of {n}: at least 2 needed")
+    return start, stop
+
+
 def inspect_input(path, options: FootageOptions = FootageOptions(), dec=None) -> InputInfo:
     """Check one input against ``options`` without decoding it: it exists, is a video, a ``.npz`` of
     masks or a folder of mask images (a single image is refused: it is not a motion), has at least two
@@ -181,12 +194,7 @@ def inspect_input(path, options: FootageOptions = FootageOptions(), dec=None) ->
         raise InputError(f"{path}: --background applies to videos, not to masks")
     n = info.n_frames
     if options.frames is not None and n > 0:
-        start, stop = options.frames
-        if start >= n:
-            raise InputError(f"{path}: --frames starts at {start}, the input has {n} frames (0-based)")
-        stop = n if stop is None else min(stop, n)
-        if stop - start < 2:
-            raise InputError(f"{path}: --frames {start}:{stop} leaves {stop - start} frame(s) of {n}: at least 2 needed")
+        frame_range(path, options.frames, n, " (0-based)")
     elif 0 < n < 2:
         raise InputError(f"{path}: {n} frame: a motion needs at least 2")
     return info
@@ -254,12 +262,7 @@ def read_footage(path, options: FootageOptions, extract, templates_fps: float, t
     info["source_fps"] = float(fps)
     T = len(masks) if masks is not None else len(frames)
     if options.frames is not None:
-        start, stop = options.frames
-        if start >= T:
-            raise InputError(f"{path}: --frames starts at {start}, the input has {T} frames")
-        stop = T if stop is None else min(stop, T)
-        if stop - start < 2:
-            raise InputError(f"{path}: --frames {start}:{stop} leaves {stop - start} frame(s) of {T}: at least 2 needed")
+        start, stop = frame_range(path, options.frames, T)
         if masks is not None:
             masks = masks[start:stop]
         else:
