@@ -46,3 +46,16 @@ def kth_dir(shared_data) -> Path:
     if not p.is_dir():
         pytest.skip("kth is absent")
     return p
+
+
+def decoded_frames(video) -> tuple[int, float]:
+    """``(frames, fps)`` of a video as OpenCV decodes it, frame by frame (not the container's count)."""
+    import cv2
+
+    cap = cv2.VideoCapture(str(video))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    fps = cap.get(cv2.CAP_PROP_FPS)
+    cap.release()
+    return n, fps

@@ -2,13 +2,13 @@
 rate (also when frame-rate matching kept every other frame), and the GIF preview is written."""
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
 
 from fqhma.recognition.footage import Analysis, Recognition
 from fqhma.recognition.inputs import Footage
 from fqhma.recognition.overlay import source_frames, write_gif, write_overlay
+from tests.conftest import decoded_frames
 from tests.recognition.truth_templates import truth
 
 
@@ -22,23 +22,13 @@ def _footage(T=20):
                    np.arange(len(t))), Analysis("q", np.asarray(masks, bool), 25.0, [None], [t])
 
 
-def _decode(path):
-    cap = cv2.VideoCapture(str(path))
-    n = 0
-    while cap.read()[0]:
-        n += 1
-    fps = cap.get(cv2.CAP_PROP_FPS)
-    cap.release()
-    return n, fps
-
-
 @pytest.mark.parametrize("suffix", [".mp4", ".avi"])
 def test_overlay_decodes_with_the_inputs_frames(tmp_path, suffix):
     foot, an = _footage()
     rec = Recognition("walk", {"walk": 1.0, "run": 2.5}, {"sequence_id": "x"}, 1.5, float("nan"), False)
     out = tmp_path / f"o{suffix}"
     write_overlay(out, foot, an, recognition=rec)
-    assert _decode(out) == (len(foot.masks), pytest.approx(25.0))
+    assert decoded_frames(out) == (len(foot.masks), pytest.approx(25.0))
     assert not list(tmp_path.glob(".*tmp*"))
     write_gif(tmp_path / "o.gif", foot, an, recognition=rec)
     from PIL import Image
@@ -56,4 +46,4 @@ def test_overlay_of_a_resampled_input_has_the_source_frames(tmp_path):
     shown, fps = source_frames(foot)
     assert fps == 50.0 and len(shown) == 20 and (np.abs(foot.source_index[shown] - np.arange(20)) <= 1).all()
     write_overlay(tmp_path / "o.mp4", foot, an)
-    assert _decode(tmp_path / "o.mp4") == (20, pytest.approx(50.0))
+    assert decoded_frames(tmp_path / "o.mp4") == (20, pytest.approx(50.0))

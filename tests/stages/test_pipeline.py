@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, decoded_frames
 
 pytestmark = pytest.mark.slow
 
@@ -170,18 +170,6 @@ def _fqhma(repo, env, *args):
     return _run([sys.executable, "-m", "fqhma.cli", *args], repo, env, check=False)
 
 
-def _frames(video) -> tuple[int, float]:
-    import cv2
-
-    cap = cv2.VideoCapture(str(video))
-    n = 0
-    while cap.read()[0]:
-        n += 1
-    fps = cap.get(cv2.CAP_PROP_FPS)
-    cap.release()
-    return n, fps
-
-
 def test_fqhma_overlay_describe_and_segment(repo, tmp_path):
     """The fqhma command on the tiny run: recognise with an overlay that decodes with the input's frame
     count and rate; a description of a walk that tells the knee's bend and the cycle; two clips'
@@ -194,7 +182,7 @@ def test_fqhma_overlay_describe_and_segment(repo, tmp_path):
     video = "data/synthetic/videos/s01_walk_A_1.avi"
     p = _fqhma(path, env, "recognise", video, "--overlay", str(tmp_path / "o.mp4"), "--gif", str(tmp_path / "o.gif"))
     assert p.returncode == 0, p.stderr
-    assert _frames(tmp_path / "o.mp4") == _frames(path / video)
+    assert decoded_frames(tmp_path / "o.mp4") == decoded_frames(path / video)
     assert (tmp_path / "o.gif").stat().st_size > 0
     p = _fqhma(path, env, "describe", video, "--exclude-subject", "s01", "--out", str(tmp_path / "d.json"))
     assert p.returncode == 0, p.stderr
