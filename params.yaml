@@ -185,6 +185,8 @@ extract:
   shadow_max: 0.97
   shadow_chroma: 4.0
   shadow_texture: 0.15
+  shadow_flat: 0.5
+  shadow_flat_std: 2.5
   open_radius: 1
   close_radius: 2
   max_hole: 50
@@ -201,6 +203,13 @@ extract:
   donors: 5
   donor_min_cc: 0.6
   donor_min_span: 0.3
+  inplace: auto
+  inplace_never_free: 0.1
+  inplace_min_free: 3
+  inplace_min_blob: 20
+  inplace_grow: 4
+  inplace_window: 2
+  inplace_refine: none
   isolate_decoder: true
   decode_timeout: 300
 tracking:
@@ -227,6 +236,7 @@ tracking:
     w_thin: 1.0
     thin_radius: 0.03
     thin_scope: in_place
+    off_image: background
   init:
     height_frames: 10
     start: height
@@ -258,6 +268,10 @@ tracking:
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5
+  scale: sequence
+  scale_window: 25
+  scale_range: 1.6
+  scale_rate: 0.02
   resample_threshold: 1.0
   resampling: systematic
   estimate: map

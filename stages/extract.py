@@ -207,6 +207,9 @@ def _subtract_clip(job):
         try:
             d = None if donors is None else donors[s.sequence_id]
             masks, info = extract_silhouettes(parts[s.sequence_id], params, **({} if d is None else {"donors": d}))
+            if info.get("in_place") and d is None:
+                warnings.append(f"{s.sequence_id}: the person stays in place ({100 * info['never_free']:.0f} % of "
+                                "the cover never free): background from the video alone unless donors repair it")
             out.append((s.sequence_id, pack_masks(masks, s.sequence_id), frames.shape,
                         int((masks.sum((1, 2)) == 0).sum()),
                         np.clip(info["background"], 0, 255).astype(np.uint8), motion_span(masks),
@@ -217,8 +220,9 @@ def _subtract_clip(job):
 
 
 def _from_video(seqs, root, params, isolate, timeout, tmp, rows, fail, ex, bar) -> None:
-    """Background subtraction per sequence, a task per clip; then a second pass that repairs the
-    backgrounds of people who stay in place with donors of the same scene."""
+    """Background subtraction per sequence, a task per clip (a person in place gets a background from
+    his own video, ``extract.inplace``); then a second pass that repairs the backgrounds of people who
+    stay in place with donors of the same scene where it has them."""
     by_video: OrderedDict[Path, list[Sequence]] = OrderedDict()
     for s in seqs:
         if s.video is None:

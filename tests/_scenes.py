@@ -14,13 +14,15 @@ def background(h=96, w=128, seed=0) -> np.ndarray:
     return (base + rng.normal(0, 4, (h, w, 1))).astype(np.float32)
 
 
-def person_mask(h, w, cx, cy, arm_phase=0.0) -> np.ndarray:
-    """Body (torso, head, legs) centred at (cx, cy) plus two arms raised by ``arm_phase`` in [0, 1]."""
+def person_mask(h, w, cx, cy, arm_phase=0.0, spread=0.0) -> np.ndarray:
+    """Body (torso, head, legs) centred at (cx, cy) plus two arms raised by ``arm_phase`` in [0, 1];
+    the feet ``spread`` px further apart each."""
     yy, xx = np.mgrid[0:h, 0:w]
     m = (abs(xx - cx) <= 5) & (yy >= cy - 14) & (yy <= cy + 6)  # torso
     m |= (xx - cx) ** 2 + (yy - (cy - 20)) ** 2 <= 25  # head
-    m |= (abs(xx - (cx - 3)) <= 2) & (yy > cy + 6) & (yy <= cy + 24)  # legs
-    m |= (abs(xx - (cx + 3)) <= 2) & (yy > cy + 6) & (yy <= cy + 24)
+    for side in (-1, 1):  # legs, leaning out by ``spread`` at the feet
+        lx = cx + side * (3 + spread * (yy - cy - 6) / 18.0)
+        m |= (abs(xx - lx) <= 2) & (yy > cy + 6) & (yy <= cy + 24)
     ang = np.pi * (0.1 + 0.8 * arm_phase)  # from hanging down to raised
     for side in (-1, 1):
         for s in np.linspace(0, 16, 33):
@@ -34,7 +36,8 @@ def render(kind="walk", t=30, h=96, w=128, seed=0, shift=(0, 0), gain=1.0, shado
            bg_seed=0):
     """Frames uint8 (T, H, W, 3) and true masks bool (T, H, W).
 
-    ``walk``: the person crosses the field; ``stay``: torso fixed at the centre, arms waving.
+    ``walk``: the person crosses the field; ``stay``: torso fixed at the centre, arms waving; ``jack``:
+    a jumping jack at the centre: arms waving, feet spreading by up to 8 px, the body rising by 3 px.
     ``shift`` moves the camera by whole pixels, ``gain`` scales the exposure, ``shadow`` casts a
     darker, same-chroma patch beside the feet.
     """
@@ -48,8 +51,9 @@ def render(kind="walk", t=30, h=96, w=128, seed=0, shift=(0, 0), gain=1.0, shado
             cx, phase = int(15 + (w - 30) * k / max(t - 1, 1)), 0.1
         else:
             cx, phase = w // 2, 0.5 + 0.5 * np.sin(2 * np.pi * k / 12)
-        cy = h // 2
-        m = person_mask(h, w, cx, cy, phase)
+        jack = kind == "jack"
+        cy = h // 2 - (int(round(3 * phase)) if jack else 0)
+        m = person_mask(h, w, cx, cy, phase, 8.0 * phase if jack else 0.0)
         img = bg.copy()
         if shadow:
             yy, xx = np.mgrid[0:h, 0:w]

@@ -22,6 +22,7 @@ likelihood:               # log p(O|x) = -beta (w_bg model_bg + w_fg fg_uncovere
   w_thin: 1.0             # weight of the silhouette's thin parts left uncovered (their pixels over the silhouette's); 0 = off, the paper's (docs/decisions.md#thin-parts)
   thin_radius: 0.03       # body heights: radius of the disc whose opening of the silhouette is its core; what it does not reach is thin (fqhma.tracking.likelihood.thin_parts)
   thin_scope: in_place    # bodies w_thin applies to: in_place (a silhouette that does not travel init.facing_travel body heights) | all
+  off_image: background   # model pixels off the image: background (count as model on background: the body is pushed into view) | unseen (not counted: a body partly out of the frame is drawn where it is; docs/decisions.md#off-image)
 init:                     # automatic initialisation unless pose is given (the paper initialises by hand: docs/decisions.md#initialisation)
   height_frames: 10       # first whole frames for the initial velocity, the start frame (start: height) and the height (height: first)
   start: height           # height: the filter starts from the one of the first height_frames whole frames whose bounding box is nearest the body's height | first: the first whole frame
@@ -53,6 +54,10 @@ shoulder_stop: level      # where an upper arm's range stops: level (fqhma.skele
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
+scale: sequence           # body height: sequence (one, init.height) | frame (follows the silhouette's head-top-to-sole height, the init.height_percentile over scale_window frames of whole bodies; docs/decisions.md#scale)
+scale_window: 25          # frame: frames (odd, >= 1) of that running percentile
+scale_range: 1.6          # frame: a whole body is upright and within this factor of init.height either way, > 1
+scale_rate: 0.02          # frame: largest relative change of the height per frame, outwards from the start frame, in (0, 1)
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
 resampling: systematic    # systematic (the paper's) | stratified | residual | multinomial (docs/decisions.md#resampling)
 estimate: map             # map (best particle: the proposals and the local search land on it) | mean (weighted particle mean, the paper's; docs/decisions.md#estimate)

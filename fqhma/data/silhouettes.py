@@ -55,6 +55,12 @@ def iou(a, b) -> np.ndarray:
 # Parameters
 
 
+#: Values of ``extract.inplace`` (see :func:`inplace_background`) and ``extract.inplace_refine``
+#: (:func:`refine_uncertain`).
+INPLACE_MODES = ("auto", "always", "off")
+REFINES = ("grabcut", "none")
+
+
 @dataclass(frozen=True)
 class SubtractionParams:
     """Background subtraction parameters, the ``extract.*`` keys (distances in grey levels of 0..255,
@@ -68,6 +74,11 @@ class SubtractionParams:
     shadow_max: float = param(0.97, number(0, 1.5, lo_open=True))
     shadow_chroma: float = param(4.0, number(0, unit="grey levels"))
     shadow_texture: float = param(0.15, number(-1, 1, hi_open=True))
+    #: where the background is too plain for that test: a shadow's brightness ratio is at least this
+    #: (a soft shadow on a plain wall or floor), in [shadow_min, shadow_max); 0 = off
+    shadow_flat: float = param(0.5, number(0, 1.5))
+    #: ... and the frame's 7x7 patch stays as plain: RMS detail below this
+    shadow_flat_std: float = param(2.5, number(0, unit="grey levels"))
     open_radius: int = param(1, integer(0, unit="px"))
     close_radius: int = param(2, integer(0, unit="px"))
     max_hole: int = param(50, integer(0, unit="px"))
@@ -85,12 +96,29 @@ class SubtractionParams:
     donors: int = param(5, integer(0))
     donor_min_cc: float = param(0.6, number(-1, 1))
     donor_min_span: float = param(0.3, number(0, 1, unit="of the width"))
+    #: background of a person who stays in place, from the video alone, when no donor repaired it
+    #: (:func:`inplace_background`): auto (when inplace_never_free says so) | always | off
+    inplace: str = param("auto", one_of(INPLACE_MODES))
+    #: auto: re-estimate when more than this share of the person's cover is free in fewer than
+    #: inplace_min_free frames
+    inplace_never_free: float = param(0.1, number(0, 1))
+    inplace_min_free: int = param(3, integer(1, unit="frames"))  # a pixel free in fewer frames is inpainted
+    inplace_min_blob: int = param(20, integer(1, unit="px"))     # first-pass blobs this large make up the cover
+    inplace_grow: int = param(4, integer(0, unit="px"))          # the cover's boxes grow by this
+    inplace_window: int = param(2, integer(0, unit="frames"))    # a frame's cover: its boxes over +- this many frames
+    #: in the uncertain (inpainted) area and along the silhouette's edge there: grabcut (each frame's
+    #: own colour models, :func:`refine_uncertain`) | none
+    inplace_refine: str = param("none", one_of(REFINES))
 
     def __post_init__(self):
         check_fields(self)
         for key, ok, allowed in (("high", self.high >= self.low, f"a number >= low = {self.low:g}"),
                                  ("shadow_max", self.shadow_max > self.shadow_min,
                                   f"a number in (shadow_min = {self.shadow_min:g}, 1.5]"),
+                                 ("shadow_flat", self.shadow_flat == 0
+                                  or self.shadow_min <= self.shadow_flat < self.shadow_max,
+                                  f"0 (off) or a number in [shadow_min = {self.shadow_min:g}, "
+                                  f"shadow_max = {self.shadow_max:g})"),
                                  ("repair_threshold_min", self.repair_threshold_min <= self.repair_threshold,
                                   f"a number in (0, repair_threshold = {self.repair_threshold:g}]")):
             if not ok:
@@ -250,8 +278,133 @@ def repair_background(background, donors, params: SubtractionParams = Subtractio
         info["fill"] = "copy"
         return np.where(bad[..., None] > 0, ref, background).astype(np.float32), bad.astype(bool), info
     info["fill"] = "inpaint"
-    fixed = cv2.inpaint(np.clip(background, 0, 255).astype(np.uint8), bad, 5, cv2.INPAINT_TELEA)
+    fixed = cv2.inpaint(np.clip(background, 0, 255).astype(np.uint8), bad, INPAINT_RADIUS, cv2.INPAINT_TELEA)
     return fixed.astype(np.float32), bad.astype(bool), info
+
+
+# ---------------------------------------------------------------------------------------------------
+# A person who stays in place, from the video alone
+
+
+def _disk(r: int) -> np.ndarray:
+    import cv2
+
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+
+
+def person_cover(weak, params: SubtractionParams = SubtractionParams()) -> np.ndarray:
+    """Where the person may be, per frame -> bool (T, H, W): every blob of at least ``inplace_min_blob``
+    px of the (opened) first-pass foreground ``weak`` (T, H, W), taken as one bounding box grown by
+    ``inplace_grow`` px, unioned over +- ``inplace_window`` frames. Boxes rather than the blobs: against
+    a median that holds the person, his first-pass silhouette is fragments (limbs that moved) around
+    a torso that did not."""
+    import cv2
+
+    weak = np.asarray(weak, bool)
+    t_, h, w = weak.shape
+    one = np.zeros(weak.shape, bool)
+    g = params.inplace_grow
+    for t in range(t_):
+        x = weak[t].astype(np.uint8)
+        if params.open_radius > 0:
+            x = cv2.morphologyEx(x, cv2.MORPH_OPEN, _disk(params.open_radius))
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(x, connectivity=8)
+        keep = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= params.inplace_min_blob) + 1
+        if keep.size == 0:
+            continue
+        x0, y0 = stats[keep, cv2.CC_STAT_LEFT].min(), stats[keep, cv2.CC_STAT_TOP].min()
+        x1 = (stats[keep, cv2.CC_STAT_LEFT] + stats[keep, cv2.CC_STAT_WIDTH]).max()
+        y1 = (stats[keep, cv2.CC_STAT_TOP] + stats[keep, cv2.CC_STAT_HEIGHT]).max()
+        one[t, max(0, y0 - g):min(h, y1 + g), max(0, x0 - g):min(w, x1 + g)] = True
+    out = one.copy()
+    for k in range(1, min(params.inplace_window, t_ - 1) + 1):
+        out[k:] |= one[:-k]
+        out[:-k] |= one[k:]
+    return out
+
+
+def never_free_fraction(cover, min_free: int = 3) -> float:
+    """Share of the area ever covered (``cover`` bool (T, H, W)) that is free in fewer than ``min_free``
+    frames: about 0 for a person who crosses the field, large for one who stays in place."""
+    cover = np.asarray(cover, bool)
+    union = cover.any(0)
+    if not union.any():
+        return 0.0
+    return float(((~cover).sum(0) < min_free)[union].mean())
+
+
+def inplace_background(frames, cover, params: SubtractionParams = SubtractionParams()):
+    """Background of a video whose person never leaves the frame: per pixel, the median over the
+    frames (at most ``background_frames``, evenly spaced) where it lies outside the person's ``cover``
+    (:func:`person_cover`); pixels free in fewer than ``inplace_min_free`` frames are inpainted (Telea)
+    from the rest and returned as uncertain.
+
+    Returns ``(background float32 (H, W, 3), uncertain bool (H, W))``.
+    """
+    import cv2
+
+    frames = _check_frames(frames)
+    cover = np.asarray(cover, bool)
+    idx = np.unique(np.linspace(0, len(frames) - 1, min(len(frames), params.background_frames)).round().astype(int))
+    free = ~cover[idx]
+    data = np.where(free[..., None], frames[idx].astype(np.float32), np.nan)
+    unknown = free.sum(0) < params.inplace_min_free
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():  # (all-NaN pixels: the unknown ones, inpainted below)
+            warnings.simplefilter("ignore", RuntimeWarning)
+            bg = np.nanmedian(data, axis=0)
+    bg = np.where(unknown[..., None] | ~np.isfinite(bg), 0.0, bg)
+    if unknown.any():
+        bg = cv2.inpaint(np.clip(bg, 0, 255).astype(np.uint8), unknown.astype(np.uint8), INPAINT_RADIUS,
+                         cv2.INPAINT_TELEA).astype(np.float32)
+    return bg.astype(np.float32), unknown
+
+
+def refine_uncertain(frames, masks, uncertain, edge: int = 2, iters: int = 3, pad: int = 10) -> np.ndarray:
+    """Silhouettes ``masks`` (T, H, W) re-decided where the background is ``uncertain`` (H, W), and
+    within ``edge`` px of their outline there, by GrabCut (``iters`` iterations) on each frame's
+    own colours: the rest of the silhouette is definite person, the rest of the region (the uncertain
+    area's box grown by ``pad`` px) definite background. An inpainted background is a guess; the
+    person's and the scene's colours in the same frame are not. Deterministic (OpenCV's RNG seeded)."""
+    import cv2
+
+    frames = _check_frames(frames)
+    out = np.asarray(masks, bool).copy()
+    uncertain = np.asarray(uncertain, bool)
+    if not uncertain.any():
+        return out
+    ys, xs = np.nonzero(uncertain)
+    h, w = uncertain.shape
+    y0, y1 = max(0, ys.min() - pad), min(h, ys.max() + pad + 1)
+    x0, x1 = max(0, xs.min() - pad), min(w, xs.max() + pad + 1)
+    unc = uncertain[y0:y1, x0:x1]
+    k = _disk(edge)
+    cv2.setRNGSeed(0)
+    for t in range(len(out)):
+        m = out[t, y0:y1, x0:x1].astype(np.uint8)
+        if not m.any():
+            continue
+        near = cv2.dilate(unc.astype(np.uint8), _disk(2 * edge)) > 0
+        free = unc | ((cv2.dilate(m, k) > 0) & ~(cv2.erode(m, k) > 0) & near)
+        lab = np.where(m > 0, cv2.GC_FGD, cv2.GC_BGD).astype(np.uint8)
+        lab[free] = np.where(m[free] > 0, cv2.GC_PR_FGD, cv2.GC_PR_BGD)
+        if not (lab == cv2.GC_BGD).any() or not ((lab == cv2.GC_FGD) | (lab == cv2.GC_PR_FGD)).any():
+            continue
+        bgd, fgd = np.zeros((1, 65)), np.zeros((1, 65))
+        try:
+            cv2.grabCut(np.ascontiguousarray(frames[t, y0:y1, x0:x1]), lab, None, bgd, fgd, iters,
+                        cv2.GC_INIT_WITH_MASK)
+        except cv2.error:  # (a colour model without samples: the frame keeps its silhouette)
+            continue
+        fg = (lab == cv2.GC_FGD) | (lab == cv2.GC_PR_FGD)
+        out[t, y0:y1, x0:x1] = np.where(free, fg, m > 0)
+    return out
+
+
+#: Radius (px) of the Telea inpainting of an uncertain background (donor repair and in place).
+INPAINT_RADIUS = 5
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -277,6 +430,20 @@ def local_correlation(frames, background, window: int = 7) -> np.ndarray:
     per pixel and frame -> float32 (T, H, W) in [-1, 1]; 0 where the texture (std) a shadow would leave
     of the background patch is under 3 grey levels (not measurable above noise) or the frame patch has
     less than half of it."""
+    return patch_texture(frames, background, window)[0]
+
+
+#: Grey-level std under which a background patch's texture, as a shadow would leave it, is not
+#: measurable above sensor noise (:func:`patch_texture`).
+FLAT_STD = 2.0
+
+
+def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0):
+    """``(correlation, flat)``: :func:`local_correlation`'s map, and bool (T, H, W) where the background
+    patch is flat (its texture as a shadow would leave it under :data:`FLAT_STD`, so the correlation
+    cannot tell) and the frame patch is flat too (RMS over the patch of the frame minus its 1.5 px
+    Gaussian blur under ``flat_std`` grey levels; all False when 0):
+    a soft shadow on a plain wall darkens it and stays plain, a person brings edges and folds."""
     import cv2
 
     gb = cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY)
@@ -284,6 +451,7 @@ def local_correlation(frames, background, window: int = 7) -> np.ndarray:
     mb = box(gb)
     vb = box(gb * gb) - mb * mb
     out = np.empty(frames.shape[:3], np.float32)
+    flat = np.zeros(frames.shape[:3], bool)
     for k, f in enumerate(frames):
         g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY).astype(np.float32)
         mf = box(g)
@@ -293,9 +461,13 @@ def local_correlation(frames, background, window: int = 7) -> np.ndarray:
         # a shadow keeps the texture, attenuated like the brightness; a flat patch (uniform clothes)
         # has no texture to correlate, whatever its noise does
         shadow_sb = sb * mf / np.maximum(mb, 1.0)  # the background's texture as a shadow would leave it
-        textured = (shadow_sb >= 2.0) & (sf >= 0.5 * shadow_sb)  # measurable above sensor noise
+        textured = (shadow_sb >= FLAT_STD) & (sf >= 0.5 * shadow_sb)  # measurable above sensor noise
         out[k] = np.where(textured, cov / np.maximum(sf * sb, 1e-6), 0.0)
-    return out
+        if flat_std > 0:  # the frame's detail: what a 1.5 px blur takes away (a soft shadow's gradient
+            #              is not detail, a person's edges and folds are)
+            hp = np.sqrt(box((g - cv2.GaussianBlur(g, (0, 0), 1.5)) ** 2))
+            flat[k] = (shadow_sb < FLAT_STD) & (hp < flat_std)
+    return out, flat
 
 
 def illumination_gain(ratio, window: int) -> np.ndarray:
@@ -326,13 +498,17 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
         gain = illumination_gain(ratio, params.illumination_window)
     else:
         gain = np.ones((t, h, w), np.float32)
-    if params.shadow_texture > 0:
-        texture = local_correlation(frames, bg)
+    flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
+    if params.shadow_texture > 0 or flat_std > 0:
+        texture, flat = patch_texture(frames, bg, flat_std=flat_std)
+        if params.shadow_texture <= 0:
+            texture = np.ones((t, h, w), np.float32)
     else:
-        texture = np.ones((t, h, w), np.float32)
+        texture, flat = np.ones((t, h, w), np.float32), np.zeros((t, h, w), np.bool_)
     weak = np.empty((t, h, w), np.bool_)
     strong = np.empty((t, h, w), np.bool_)
-    _evidence(frames, bg, ratio, gain, texture, np.float32(params.shadow_texture), margin, np.float32(params.low), np.float32(params.high),
+    _evidence(frames, bg, ratio, gain, texture, np.float32(params.shadow_texture), flat,
+              np.float32(params.shadow_flat if params.shadow_flat > 0 else np.inf), margin, np.float32(params.low), np.float32(params.high),
               np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
               weak, strong)
     return weak, strong
@@ -353,7 +529,7 @@ def _brightness_ratio(frames, bg):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _evidence(frames, bg, ratio, gain, texture, shadow_texture, margin, low, high, shadow_min, shadow_max,
+def _evidence(frames, bg, ratio, gain, texture, shadow_texture, flat, shadow_flat, margin, low, high, shadow_min, shadow_max,
               shadow_chroma, weak, strong):
     t, h, w, _ = frames.shape
     for k in range(t):
@@ -369,7 +545,7 @@ def _evidence(frames, bg, ratio, gain, texture, shadow_texture, margin, low, hig
                     d2 += (f - b) * (f - b)
                     c2 += (f - a * b) * (f - a * b)
                 shadow = ((a > shadow_min) and (a < shadow_max) and (c2 < shadow_chroma * shadow_chroma)
-                          and texture[k, y, x] >= shadow_texture)
+                          and (texture[k, y, x] >= shadow_texture or (flat[k, y, x] and a >= shadow_flat)))
                 m = margin[y, x]
                 lo = low + m
                 hi = high + m
@@ -404,6 +580,21 @@ def clean_masks(weak, strong, params: SubtractionParams = SubtractionParams()) -
     return out
 
 
+def keep_largest(masks, min_area: int = 1) -> np.ndarray:
+    """Each frame's largest 8-connected blob of ``masks`` (T, H, W); a frame whose largest blob is under
+    ``min_area`` px is empty."""
+    import cv2
+
+    out = np.zeros(np.shape(masks), bool)
+    for t, x in enumerate(np.asarray(masks, bool)):
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(x.astype(np.uint8), connectivity=8)
+        if n > 1:
+            j = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+            if stats[j, cv2.CC_STAT_AREA] >= min_area:
+                out[t] = lab == j
+    return out
+
+
 def segment(frames, background, params: SubtractionParams = SubtractionParams(), margin=None) -> np.ndarray:
     """Silhouettes bool (T, H, W) of ``frames`` uint8 (T, H, W, 3) against ``background`` (H, W, 3);
     ``margin`` (H, W) raises both thresholds locally (see :func:`foreground_evidence`)."""
@@ -426,10 +617,15 @@ def motion_span(masks) -> float:
 
 def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(), donors=()):
     """Silhouettes of one video: median background, repaired with ``donors`` (other videos' median
-    backgrounds of the same scene) when given, then :func:`segment`.
+    backgrounds of the same scene) when given; when no donor repaired it, re-estimated from this
+    video alone if its person stays in place (``params.inplace``: :func:`person_cover`,
+    :func:`never_free_fraction`, :func:`inplace_background`); then :func:`segment`, with thresholds
+    raised by ``repair_margin`` where the background is uncertain (inpainted).
 
     Returns ``(masks bool (T, H, W), info dict)`` with ``background`` (float32 (H, W, 3)),
-    ``repaired_fraction`` (of the image) and the keys of :func:`repair_background`'s info.
+    ``repaired_fraction`` (of the image), the keys of :func:`repair_background`'s info, ``never_free``
+    (:func:`never_free_fraction` of the first pass; NaN when not measured) and ``in_place`` (whether
+    the background was re-estimated from the video alone).
     """
     frames = _check_frames(frames)
     bg = median_background(frames, params.background_frames)
@@ -437,8 +633,22 @@ def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(),
     info = {"donors_used": 0, "fill": "none"}
     if len(donors) and params.donors > 0:
         bg, repaired, info = repair_background(bg, list(donors)[:params.donors], params)
+    info.update(never_free=float("nan"), in_place=False)
     margin = np.where(repaired, params.repair_margin, 0.0) if info["fill"] == "inpaint" else None
+    if info["donors_used"] == 0 and params.inplace != "off":
+        weak, strong = foreground_evidence(frames, bg, params)
+        cover = person_cover(weak, params)
+        info["never_free"] = never_free_fraction(cover, params.inplace_min_free)
+        if params.inplace == "always" or info["never_free"] > params.inplace_never_free:
+            bg, repaired = inplace_background(frames, cover, params)
+            info["in_place"], info["fill"] = True, "inpaint"
+            margin = np.where(repaired, params.repair_margin, 0.0)
+        else:  # (the first pass is the answer: no need to weigh the evidence twice)
+            masks = clean_masks(weak, strong, params)
+            return masks, {**info, "background": bg, "repaired_fraction": 0.0}
     masks = segment(frames, bg, params, margin=margin)
+    if info["in_place"] and params.inplace_refine == "grabcut":
+        masks = keep_largest(refine_uncertain(frames, masks, repaired), params.min_area)
     return masks, {**info, "background": bg, "repaired_fraction": float(repaired.mean())}
 
 

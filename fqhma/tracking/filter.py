@@ -181,6 +181,10 @@ REFINE_BYS = ("limb", "coordinate")
 ESTIMATES = ("mean", "map")
 
 
+#: Values of ``tracking.scale``: one body height per sequence, or one per frame.
+SCALES = ("sequence", "frame")
+
+
 @dataclass(frozen=True)
 class TrackerParams:
     """Everything :func:`track_sequence` needs (see conf/tracking/default.yaml for the meanings)."""
@@ -200,6 +204,11 @@ class TrackerParams:
     min_area: int = param(20, integer(0, unit="px"))             # smaller silhouettes count as empty
     lost_iou: float = param(0.2, number(0, 1))                   # best particle's IoU below this flags the frame lost
     reinit_after: int = param(5, integer(1, unit="frames"))      # lost frames with a silhouette after which the search reruns
+    scale: str = param("sequence", one_of(SCALES))               # sequence (one body height) | frame (the height follows the silhouette: :func:`frame_heights`)
+    scale_window: int = param(25, Spec(lambda v: is_int(v) and v >= 1 and v % 2 == 1,
+                                       "an odd integer >= 1 (frames)"))  # frame: the running percentile's window
+    scale_range: float = param(1.6, number(1))                   # frame: a whole body's height is within this factor of the sequence's
+    scale_rate: float = param(0.02, number(0, 1, unit="per frame"))  # frame: largest relative height change per frame, away from the start frame
     resample_threshold: float = param(1.0, number(0, 1))         # resample when ESS < threshold * particles
     resampling: str = param("systematic", one_of(SCHEMES))       # systematic | stratified | residual | multinomial (fqhma.tracking.resampling)
     estimate: str = param("map", one_of(ESTIMATES))              # map (best particle) | mean (weighted)
@@ -435,6 +444,17 @@ class BodyModel:
     def dim(self) -> int:
         return len(self.names)
 
+    def set_height(self, height: float) -> None:
+        """Draw the same body ``height`` px tall from here on (segment lengths and widths scale
+        with it; the state's angles and hip position mean the same)."""
+        height = float(height)
+        if height == self.height:
+            return
+        self.height = height
+        self.lengths, self.radii = lk.body_dimensions(height, self.shape.width_scale)
+        self.radii["trunk"] *= self.shape.trunk_scale
+        self._plans, self._capsule_plan, self._last_caps = {}, None, None
+
     def angles(self, X: np.ndarray) -> dict:
         return {j: X[:, 2 + i] for i, j in enumerate(self.skeleton.joints)}
 
@@ -552,34 +572,92 @@ def head_top(mask: np.ndarray, min_run: float) -> int:
     return int(rows[ok[0]] if ok.size else rows[0])
 
 
+def silhouette_heights(masks: np.ndarray, frames, head_width: float = 0.11) -> np.ndarray:
+    """Per frame of ``frames`` (with a silhouette pixel each), the body height it shows (px): the
+    sole's row minus :func:`head_top` with runs of ``head_width`` x the box height, raised by the depth
+    at which a round head of the model's proportions is that wide (see :func:`sequence_height`)."""
+    hs = np.empty(len(frames))
+    for i, t in enumerate(frames):
+        top, bottom, _, _ = bounding_box(masks[t])
+        box = bottom - top + 1
+        run = head_width * box
+        radius = sk.PROPORTIONS["head_radius"] * box
+        depth = radius - np.sqrt(max(radius * radius - 0.25 * run * run, 0.0))
+        hs[i] = bottom - head_top(masks[t], run) + depth + 1
+    return hs
+
+
+def plausible_frames(masks: np.ndarray, whole, reference: float, scale_range: float,
+                     head_width: float = 0.11) -> np.ndarray:
+    """The frames of ``whole`` whose silhouette may be the whole body: upright (box taller than half
+    its width, even in a stride) and showing a height within ``scale_range`` times ``reference`` px
+    either way (a fragment, or a shadow left behind on the ground, is not the body)."""
+    whole = np.asarray(whole, int)
+    if whole.size == 0:
+        return whole
+    hs = silhouette_heights(masks, whole, head_width)
+    upright = np.array([_box_aspect(masks[t]) >= 0.5 for t in whole])
+    ok = upright & (hs >= reference / scale_range) & (hs <= reference * scale_range)
+    return whole[ok]
+
+
+def frame_heights(masks: np.ndarray, whole, T: int, percentile: float = 75.0, head_width: float = 0.11,
+                  window: int = 25) -> np.ndarray:
+    """Body height per frame (T,) px, following a person who nears the camera or a zoom: the
+    ``percentile`` of the :func:`silhouette_heights` of the ``whole`` frames (whole bodies:
+    :func:`plausible_frames`) within ``window`` frames centred on each frame (the nearest whole
+    frame's window where it holds none). A percentile over a window as over a sequence: a stride or a
+    bend does not shrink the body, a few frames with a shadow do not stretch it."""
+    whole = np.asarray(whole, int)
+    if whole.size == 0:
+        raise ValueError("body height: no whole silhouette to measure")
+    hs = silhouette_heights(masks, whole, head_width)
+    half = window // 2
+    out = np.empty(T)
+    for t in range(T):
+        near = np.abs(whole - t) <= half
+        if not near.any():  # outside every window: the nearest whole frame's
+            c = whole[int(np.argmin(np.abs(whole - t)))]
+            near = np.abs(whole - c) <= half
+        out[t] = np.percentile(hs[near], percentile)
+    return out
+
+
+def _box_aspect(mask: np.ndarray) -> float:
+    """Height over width of a non-empty mask's bounding box."""
+    top, bottom, left, right = bounding_box(mask)
+    return (bottom - top + 1) / (right - left + 1)
+
+
+def limit_rate(h: np.ndarray, t0: int, rate: float) -> np.ndarray:
+    """``h`` (T,) with its relative change per frame held to ``rate``, outwards from frame ``t0`` (whose
+    value stands): a body nears the camera or a zoom runs smoothly; a run of frames whose silhouette is
+    something else (a shadow left behind, a body half in view) cannot make it jump."""
+    out = np.array(h, float, copy=True)
+    for t in range(t0 + 1, len(out)):
+        out[t] = np.clip(out[t], out[t - 1] * (1 - rate), out[t - 1] * (1 + rate))
+    for t in range(t0 - 1, -1, -1):
+        out[t] = np.clip(out[t], out[t + 1] * (1 - rate), out[t + 1] * (1 + rate))
+    return out
+
+
 def sequence_height(masks: np.ndarray, frames, percentile: float = 75.0, head_width: float = 0.11) -> float:
     """Body height (pixels, head top to sole) from all of ``frames``: per frame the sole's row minus
     :func:`head_top` with runs of ``head_width`` x the box height (raised by the depth at which a round
     head of the model's proportions is that wide), then the ``percentile`` over frames.
     Raised arms do not count (a box-based height grows 20 % with them), and no single frame decides
     (a stride or a bend makes a frame's silhouette shorter than the body)."""
-    hs = []
-    for t in frames:
-        if not masks[t].any():
-            continue
-        top, bottom, _, _ = bounding_box(masks[t])
-        box = bottom - top + 1
-        run = head_width * box
-        # the first row as wide as the run lies below the head's top: by this much for a round head
-        # of the model's proportions
-        radius = sk.PROPORTIONS["head_radius"] * box
-        depth = radius - np.sqrt(max(radius * radius - 0.25 * run * run, 0.0))
-        hs.append(bottom - head_top(masks[t], run) + depth + 1)
-    if not hs:
+    frames = [t for t in frames if masks[t].any()]
+    if not frames:
         raise ValueError("body height: none of the frames has a silhouette pixel")
-    return float(np.percentile(hs, percentile))
+    return float(np.percentile(silhouette_heights(masks, frames, head_width), percentile))
 
 
 def prepare_frame(mask: np.ndarray, params: lk.LikelihoodParams, height: float) -> lk.Frame:
     """``mask`` prepared for scoring a body ``height`` px tall: its thin parts (``params.thin_radius``
     body heights) only when they are weighed (``w_thin`` > 0)."""
     radius = params.thin_radius * height if params.w_thin > 0 else 0.0
-    return lk.prepare_frame(mask, params.edge_clip, radius)
+    return lk.prepare_frame(mask, params.edge_clip, radius, off_image=params.off_image == "background")
 
 
 def initial_pose_search(mask: np.ndarray, skeleton: sk.Skeleton, height0: float, params: TrackerParams,
@@ -979,11 +1057,19 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
         else:
             h0 = estimate_height(masks, whole, params.init.height_frames)
+        if params.scale == "frame":  # the whole bodies among the whole silhouettes; the search starts
+            #                          at one of them, from the height near it (frame_heights)
+            body = plausible_frames(masks, whole, h0, params.scale_range, params.init.head_width)
+            whole = body if body.size else whole
+            seen = frame_heights(masks, whole, T, params.init.height_percentile, params.init.head_width,
+                                 params.scale_window)
         travel = travel_facing(masks, whole, params.init.facing_travel * h0)
         if facing is None:
             facing = travel
         params = _in_scope(params, travel)
         t0 = start_frame(masks, whole, h0, params.init.height_frames, params.init.start)
+        if params.scale == "frame":
+            h0 = float(seen[t0])
         best = None
         for f in ((1, -1) if facing in (None, "pose") else (facing,)):
             x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
@@ -999,6 +1085,11 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             if j in skel.joints:
                 x0[2 + skel.joint_index(j)] = v
     model = BodyModel(skel, height, params, facing)
+    # the body's height per frame (None: one for the sequence): the searched shape's, scaled as the
+    # silhouette's height changes from the start frame's
+    heights = None
+    if params.scale == "frame" and present.size and params.init.pose is None:
+        heights = height.height * limit_rate(seen, t0, params.scale_rate) / seen[t0]
     x0 = model.clip(x0)
     sx, sv = _noise_vectors(model, params.noise)
     spread = np.full(model.dim, params.init.spread)
@@ -1025,7 +1116,9 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     def step(t, X, V, predict, lost_run, sign):
         """Filter frame ``t``: predict (unless the first), weigh, refine, estimate, resample.
         ``sign`` -1 runs backwards in time: the particles' velocities then point to the past."""
-        frame = prepare_frame(masks[t], params.likelihood, height.height)
+        if heights is not None:
+            model.set_height(heights[t])
+        frame = prepare_frame(masks[t], params.likelihood, model.height)
         empty = areas[t] < params.min_area
         if predict:
             # predict: constant velocity with noise, limits stop a joint; a fraction of the
@@ -1126,10 +1219,20 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
         est, est_v = smooth_estimates(est, model, w, params.smooth_order)
     est[:, 2:] = np.mod(est[:, 2:], sk.TWO_PI)  # (the shoulders' range may start below 0)
 
-    # the drawn estimate's overlap with each frame's silhouette, all capsules drawn at once
-    caps = model.capsules(est)
-    for t in range(T):
-        iou[t] = lk.iou_from_stats(lk.render_stats(caps[t:t + 1], frames[t]), frames[t].fg_area)[0]
+    # the drawn estimate's overlap with each frame's silhouette, all capsules of one height drawn at once
+    body = np.full(T, model.height) if heights is None else heights
+    lengths = {k: np.zeros(T) for k in LENGTH_KEYS}
+    lm = {}
+    for h in np.unique(body):
+        sel = np.flatnonzero(body == h)
+        model.set_height(h)
+        caps = model.capsules(est[sel])
+        for i, t in enumerate(sel):
+            iou[t] = lk.iou_from_stats(lk.render_stats(caps[i:i + 1], frames[t]), frames[t].fg_area)[0]
+        for k in LENGTH_KEYS:
+            lengths[k][sel] = model.lengths[k]
+        for name, v in model.landmarks_image(est[sel]).items():
+            lm.setdefault(name, np.zeros((T, 2)))[sel] = v
 
     out = {"frame": np.arange(T, dtype=np.int32)}
     for i, name in enumerate(model.names):
@@ -1138,8 +1241,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     for i, j in enumerate(skel.joints):
         out[f"{j}_vel"] = est_v[:, 2 + i]
     for k in LENGTH_KEYS:
-        out[f"len_{k}"] = np.full(T, model.lengths[k])
-    lm = model.landmarks_image(est)
+        out[f"len_{k}"] = lengths[k]
     for name in landmark_names(skel):
         out[f"{name}_x"], out[f"{name}_y"] = lm[name][:, 0], lm[name][:, 1]
     out["ess"], out["log_likelihood"], out["iou"], out["lost"] = ess, loglik, iou, lost

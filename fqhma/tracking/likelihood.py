@@ -60,6 +60,8 @@ STATS = ("area", "inter", "outline_n", "outline_dist", "inter_thin")
 MAX_EDGE_CLIP = 1000.0
 #: Values of :attr:`LikelihoodParams.thin_scope`.
 THIN_SCOPES = ("in_place", "all")
+#: Values of :attr:`LikelihoodParams.off_image`.
+OFF_IMAGE = ("background", "unseen")
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,10 @@ class LikelihoodParams:
     #: Bodies the tracker weighs thin parts for (:data:`THIN_SCOPES`; it sets ``w_thin`` to 0 for the
     #: others): ``in_place``, a silhouette that does not travel (fqhma.tracking.filter.travel_facing), or ``all``.
     thin_scope: str = param("in_place", one_of(THIN_SCOPES))
+    #: Model pixels off the image (:data:`OFF_IMAGE`): ``background`` (they count as model on the
+    #: background: the body is pushed into the view) or ``unseen`` (not counted: a body partly out of
+    #: the frame is drawn where it is).
+    off_image: str = param("background", one_of(OFF_IMAGE))
 
     def __post_init__(self):
         check_fields(self)
@@ -102,6 +108,7 @@ class Frame:
     thin: np.ndarray = None     # (H, W) bool: the silhouette's thin parts (:func:`thin_parts`; None: none)
     thin_cols: np.ndarray = None  # (NW, H) uint64: ``thin`` packed as fg_cols
     thin_area: int = field(init=False, default=0)  # thin-part pixels (counted from ``thin``)
+    off_image: bool = True  # model pixels off the image count in ``area`` (False: only those on it)
 
     def __post_init__(self):
         if self.fg_cols is None:
@@ -227,10 +234,11 @@ def thin_parts(mask: np.ndarray, radius: float) -> np.ndarray:
     return thin
 
 
-def prepare_frame(mask: np.ndarray, edge_clip: float, thin_radius: float = 0.0) -> Frame:
+def prepare_frame(mask: np.ndarray, edge_clip: float, thin_radius: float = 0.0, off_image: bool = True) -> Frame:
     """``mask`` (H, W) bool packed in 64-bit words, with its edge distance transform (pixels, clipped
     at ``edge_clip``): the exact Euclidean distance to the nearest :func:`silhouette_edges` pixel;
-    and its :func:`thin_parts` for a disc of ``thin_radius`` px (0: none)."""
+    and its :func:`thin_parts` for a disc of ``thin_radius`` px (0: none). ``off_image``: whether the
+    model's pixels off the image count in its area (see :func:`render_stats`)."""
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise ValueError(f"silhouette must be a 2-D (H, W) array, got shape {m.shape}")
@@ -248,7 +256,7 @@ def prepare_frame(mask: np.ndarray, edge_clip: float, thin_radius: float = 0.0) 
         valid = _VALID[W] = _pack_rows(np.ones((1, W), bool))
         valid.flags.writeable = False  # (shared by every frame of that width)
     thin = thin_parts(m, thin_radius)
-    return Frame(m, dt, fg_bits, valid, int(area), fg_cols, thin)
+    return Frame(m, dt, fg_bits, valid, int(area), fg_cols, thin, off_image=bool(off_image))
 
 
 _VALID: dict = {}  # image width -> the valid-column words of prepare_frame
@@ -554,18 +562,19 @@ def _extent(caps, p):
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False, inline="always")
-def _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb):
+def _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb, s_lo, s_hi, ka, kb, off_image):
     """Statistics ``(area, inter, outline_n, outline_dist, inter_thin)`` of the pixels in box rows ``s_lo .. s_hi``
     and words ``ka .. kb`` of ``bits`` (:func:`_render_stats_kernel`'s box: row ``i`` is image row
     ``Y0 + i - 1``, word ``k`` image word ``qb + k``); the outline of a row depends on the rows above
-    and below it. ``outline`` is scratch space."""
+    and below it. ``outline`` is scratch space. ``off_image``: the area counts pixels off the image."""
     nwi = fg_cols.shape[0]
     H = fg_cols.shape[1]
     area = 0
-    for k in range(ka, kb + 1):
-        col = bits[k, s_lo:s_hi + 1]
-        for j in range(s_hi - s_lo + 1):
-            area += np.int64(_popcount(col[j]))
+    if off_image:
+        for k in range(ka, kb + 1):
+            col = bits[k, s_lo:s_hi + 1]
+            for j in range(s_hi - s_lo + 1):
+                area += np.int64(_popcount(col[j]))
     # the rows and words inside the image: off it there is no silhouette and no outline counted
     inter = 0
     thin = 0
@@ -589,6 +598,8 @@ def _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb, s_lo, s_hi
         thc = thin_cols[q, Y0 + i_lo - 1:Y0 + i_hi]
         for j in range(ni):
             m = cur[j]
+            if not off_image:
+                area += np.int64(_popcount(m & vq))
             inter += np.int64(_popcount(m & fgc[j]))
             thin += np.int64(_popcount(m & thc[j]))
             # outline: model pixels with a 4-neighbour outside the model
@@ -610,7 +621,7 @@ def _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb, s_lo, s_hi
 
 
 @nb.njit(cache=True, error_model="numpy", boundscheck=False)
-def _render_stats_kernel(caps, fg_cols, thin_cols, valid, dt, out):
+def _render_stats_kernel(caps, fg_cols, thin_cols, valid, dt, out, off_image):
     """:func:`render_stats` into ``out`` (P, 5); returns 0, or (nothing done) 1 if a coordinate is not
     finite, 2 if a radius is negative, 3 if a coordinate is beyond +-_MAX_COORD px.
 
@@ -825,7 +836,7 @@ def _render_stats_kernel(caps, fg_cols, thin_cols, valid, dt, out):
             ka = min(pk0, lk0)
             kb = max(pk0 + nw - 1, lk1)
             o_area, o_inter, o_nout, o_sout, o_thin = _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0,
-                                                                  qb, s_lo, s_hi, ka, kb)
+                                                                  qb, s_lo, s_hi, ka, kb, off_image)
             row_a = max(ra, 1)
             row_b = min(rb, RB)
             for k in range(ka, kb + 1):
@@ -872,7 +883,7 @@ def _render_stats_kernel(caps, fg_cols, thin_cols, valid, dt, out):
                     m2 = (_ONES << (hi_b & np.uint64(63))) if hi_b < np.uint64(64) else _ZERO
                     row[j] |= m1 & ~m2
         n_area, n_inter, n_nout, n_sout, n_thin = _rows_stats(bits, outline, fg_cols, thin_cols, valid, dt, Y0, qb,
-                                                              s_lo, s_hi, ka, kb)
+                                                              s_lo, s_hi, ka, kb, off_image)
         if delta:
             l_area = l_area - o_area + n_area
             l_inter = l_inter - o_inter + n_inter
@@ -897,7 +908,7 @@ def _render_stats_kernel(caps, fg_cols, thin_cols, valid, dt, out):
 def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
     """Per-particle ``(P, 5)`` statistics :data:`STATS` of the drawn model against ``frame``.
 
-    ``area``: model pixels (including those off the image); ``inter``: model pixels on the
+    ``area``: model pixels (including those off the image, unless ``frame.off_image`` is False); ``inter``: model pixels on the
     silhouette; ``outline_n``: model outline pixels inside the image (model pixels with a 4-neighbour
     outside the model); ``outline_dist``: sum of their clipped edge distances (pixels);
     ``inter_thin``: model pixels on the silhouette's thin parts (``frame.thin``).
@@ -906,7 +917,8 @@ def render_stats(caps: np.ndarray, frame: Frame) -> np.ndarray:
     if caps.ndim != 3 or caps.shape[2] != 5:
         raise ValueError(f"capsules must have shape (P, C, 5), got {caps.shape}")
     out = np.empty((caps.shape[0], len(STATS)))
-    bad = _render_stats_kernel(caps, frame.fg_cols, frame.thin_cols, frame.valid_bits, frame.dt, out)
+    bad = _render_stats_kernel(caps, frame.fg_cols, frame.thin_cols, frame.valid_bits, frame.dt, out,
+                               bool(frame.off_image))
     if bad:
         raise ValueError({1: "capsules contain non-finite coordinates", 2: "capsules have a negative radius",
                           3: f"capsule coordinates beyond +-{_MAX_COORD:g} px"}[bad])
@@ -982,7 +994,7 @@ def rasterize(caps: np.ndarray, shape) -> np.ndarray:
 
 
 def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodParams,
-                        thin_radius: float = 0.0) -> np.ndarray:
+                        thin_radius: float = 0.0, off_image: bool = True) -> np.ndarray:
     """The same likelihood as :func:`log_likelihood` (of ``prepare_frame(mask, params.edge_clip,
     thin_radius)``), one particle at a time on full-image masks (the straightforward implementation:
     the speed baseline and an oracle for the kernel). The canvas grows to hold a model that leaves
@@ -1008,7 +1020,7 @@ def loop_log_likelihood(caps: np.ndarray, mask: np.ndarray, params: LikelihoodPa
         outline_big = big & ~ndimage.binary_erosion(big, border_value=0)
         model = big[top:top + H, left:left + W]
         outline = outline_big[top:top + H, left:left + W]
-        stats = np.array([[big.sum(), (model & m).sum(), outline.sum(), dt[outline].sum(), (model & thin).sum()]],
+        stats = np.array([[big.sum() if off_image else model.sum(), (model & m).sum(), outline.sum(), dt[outline].sum(), (model & thin).sum()]],
                          float)
         out[p] = log_likelihood_from_stats(stats, fg, params, int(thin.sum()))[0]
     return out

@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fqhma.data.silhouettes import (ECC_MIN_SIDE, SubtractionParams, _fill_small_holes, extract_silhouettes, iou,
-                                    median_background, motion_span, register_background, repair_background, segment)
+                                    median_background, motion_span, never_free_fraction, person_cover,
+                                    register_background, repair_background, segment)
 from fqhma.io import load_masks, save_masks
 from tests._scenes import render
 
@@ -199,7 +200,7 @@ def test_stationary_person_needs_donors():
     """Torso never moves: it is part of its own median. Donor videos of the same (shifted, brighter)
     scene in which people cross repair the background; an unrelated scene is rejected."""
     frames, truth = render("stay", t=36, seed=10)
-    own, _ = extract_silhouettes(frames, P)
+    own, _ = extract_silhouettes(frames, dataclasses.replace(P, inplace="off"))
     donors = [median_background(render("walk", t=30, seed=11 + i, shift=(i, -i), gain=1 + 0.05 * i)[0])
               for i in range(3)]
     fixed, info = extract_silhouettes(frames, P, donors=donors)
@@ -211,10 +212,72 @@ def test_stationary_person_needs_donors():
     assert info["donors_used"] == 0 and not repaired.any()
 
 
+def test_stationary_person_from_its_own_video():
+    """No donor: the in-place rule fires for a person who stays (much of his cover is never free) and
+    not for one who crosses; the background re-estimated from the video alone recovers the torso."""
+    frames, truth = render("jack", t=36, seed=10)
+    median_only, _ = extract_silhouettes(frames, dataclasses.replace(P, inplace="off"))
+    alone, info = extract_silhouettes(frames, P)
+    assert info["in_place"] and info["never_free"] > P.inplace_never_free
+    assert iou(alone, truth).mean() > max(0.6, iou(median_only, truth).mean() + 0.2)
+    cut, _ = extract_silhouettes(frames, dataclasses.replace(P, inplace_refine="grabcut"))
+    assert iou(cut, truth).mean() > 0.8  # (this scene's plain colours: 0.72 -> 0.87)
+    walk, wtruth = render("walk", t=30, seed=3)
+    m, winfo = extract_silhouettes(walk, P)
+    assert not winfo["in_place"] and winfo["never_free"] < P.inplace_never_free
+    off, _ = extract_silhouettes(walk, dataclasses.replace(P, inplace="off"))
+    assert np.array_equal(m, off)  # a crossing person's silhouettes are today's
+
+
+def test_person_cover_and_never_free_oracle():
+    """The cover is the blobs' joint box grown and unioned over the window; the never-free share
+    counts covered pixels free in fewer than min_free frames (brute force)."""
+    weak = np.zeros((5, 20, 30), bool)
+    weak[2, 5:10, 8:12] = True  # one blob in frame 2
+    weak[2, 12:14, 20:22] = True  # 4 px: under min_blob, ignored
+    p = dataclasses.replace(P, inplace_min_blob=10, inplace_grow=1, inplace_window=1, open_radius=0)
+    cover = person_cover(weak, p)
+    box = np.zeros((20, 30), bool)
+    box[4:11, 7:13] = True
+    for t in range(5):
+        assert np.array_equal(cover[t], box if t in (1, 2, 3) else np.zeros_like(box))
+    for mf in (1, 2, 3):
+        free = (~cover).sum(0)
+        want = (free[cover.any(0)] < mf).mean()
+        assert never_free_fraction(cover, mf) == pytest.approx(want)
+    assert never_free_fraction(np.zeros((3, 4, 4), bool)) == 0.0
+
+
+def test_soft_shadow_on_a_plain_wall():
+    """A soft (blurred) shadow on an untextured wall: the texture test cannot tell it, the plain-wall
+    rule removes it; a person in uniform grey clothes on the same wall stays."""
+    import cv2
+
+    h, w, t = 60, 80, 6
+    bg = np.full((h, w, 3), 170.0, np.float32)
+    rng = np.random.default_rng(0)
+    frames = np.empty((t, h, w, 3), np.uint8)
+    truth = np.zeros((t, h, w), bool)
+    for k in range(t):
+        shade = np.zeros((h, w), np.float32)
+        shade[15:50, 40 + k:65 + k] = 1.0
+        shade = cv2.GaussianBlur(shade, (0, 0), 4.0)
+        img = bg * (1 - 0.3 * shade)[..., None]
+        img[10:50, 20 + k:30 + k] = (90, 90, 90)  # the person: flat grey, sharp edges
+        truth[k, 10:50, 20 + k:30 + k] = True
+        frames[k] = np.clip(img + rng.normal(0, 1.0, img.shape), 0, 255).astype(np.uint8)
+    off = segment(frames, bg, dataclasses.replace(P, shadow_flat=0.0))
+    on = segment(frames, bg, P)
+    assert iou(on, truth).mean() > 0.85
+    assert iou(on, truth).mean() > iou(off, truth).mean() + 0.2
+
+
 def test_params_validation():
     SubtractionParams()
     for bad, key in [(dict(low=0), "low"), (dict(high=1.0), "high"), (dict(illumination_window=4), "illumination_window"),
-                     (dict(shadow_min=0.99), "shadow_max")]:
+                     (dict(shadow_min=0.99), "shadow_max"), (dict(inplace="sometimes"), "inplace"),
+                     (dict(inplace_never_free=1.5), "inplace_never_free"), (dict(inplace_refine="snake"), "inplace_refine"),
+                     (dict(shadow_flat=0.1), "shadow_flat"), (dict(inplace_min_free=0), "inplace_min_free")]:
         with pytest.raises(ValueError, match=f"extract.{key}"):
             SubtractionParams(**bad)
 
@@ -234,4 +297,10 @@ def test_real_weizmann_against_official_masks(weizmann_dir):
     own, _ = extract_silhouettes(frames["eli_jack"], P)
     fixed, info = extract_silhouettes(frames["eli_jack"], P, donors=donors)
     assert info["donors_used"] == 2
-    assert iou(fixed, truth["eli_jack"]).mean() > max(0.75, iou(own, truth["eli_jack"]).mean() + 0.1)
+    median_only, _ = extract_silhouettes(frames["eli_jack"], dataclasses.replace(P, inplace="off"))
+    assert iou(fixed, truth["eli_jack"]).mean() > max(0.75, iou(median_only, truth["eli_jack"]).mean() + 0.1)
+    # from its own video alone (issue 22): the in-place background, the torso back (0.795; with
+    # GrabCut in the uncertain area 0.844)
+    assert iou(own, truth["eli_jack"]).mean() > 0.75
+    cut, _ = extract_silhouettes(frames["eli_jack"], dataclasses.replace(P, inplace_refine="grabcut"))
+    assert iou(cut, truth["eli_jack"]).mean() > 0.8

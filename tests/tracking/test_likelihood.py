@@ -303,17 +303,32 @@ def test_render_stats_matches_reference(inside):
     check_stats(lk.render_stats(caps, frame), caps, mask, reference_dt(mask, 6.0))
 
 
-@pytest.mark.parametrize("w_thin, radius", [(0.0, 0.0), (2.5, 4.0)])
-def test_loop_equals_vectorised_likelihood(w_thin, radius):
+@pytest.mark.parametrize("w_thin, radius, off_image", [(0.0, 0.0, True), (2.5, 4.0, True), (0.0, 0.0, False),
+                                                       (2.5, 4.0, False)])
+def test_loop_equals_vectorised_likelihood(w_thin, radius, off_image):
     rng = np.random.default_rng(11)
     mask = _blob_mask(rng) | _arm_mask()
     params = lk.LikelihoodParams(beta=10.0, w_edge=0.7, edge_clip=7.0, w_thin=w_thin)
     caps = np.concatenate([_random_caps(rng, 8, True), _random_caps(rng, 8, False)])
-    frame = lk.prepare_frame(mask, params.edge_clip, radius)
+    frame = lk.prepare_frame(mask, params.edge_clip, radius, off_image=off_image)
     assert (frame.thin_area > 0) == (radius > 0)
     a = lk.log_likelihood(caps, frame, params)
-    b = lk.loop_log_likelihood(caps, mask, params, radius)
+    b = lk.loop_log_likelihood(caps, mask, params, radius, off_image=off_image)
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
+
+
+def test_off_image_pixels_not_counted_when_unseen():
+    """With ``off_image`` False the area is the model's pixels on the image (brute-force raster),
+    the other statistics are the same as with it True."""
+    rng = np.random.default_rng(5)
+    mask = _blob_mask(rng)
+    caps = _random_caps(rng, 12, False)
+    seen = lk.render_stats(caps, lk.prepare_frame(mask, 6.0, off_image=False))
+    every = lk.render_stats(caps, lk.prepare_frame(mask, 6.0))
+    for p in range(len(caps)):
+        assert seen[p, 0] == lk.rasterize(caps[p], mask.shape).sum()
+    np.testing.assert_array_equal(seen[:, 1:], every[:, 1:])
+    assert (seen[:, 0] <= every[:, 0]).all() and (seen[:, 0] < every[:, 0]).any()
 
 
 def test_rasterize_is_distance_to_segment():

@@ -219,6 +219,11 @@ def test_params_validation():
         tr.TrackerParams.from_dict({"prior": {"ankle": 1.0}})
     p = tr.TrackerParams.from_dict({"particles": 5, "noise": {"angle": 0.2}, "init": {"samples": 9}})
     assert p.noise.angle == 0.2 and p.init.samples == 9
+    for bad in [dict(scale="zoom"), dict(scale_window=4), dict(scale_rate=-0.1), dict(scale_range=0.5)]:
+        with pytest.raises(ValueError, match=list(bad)[0]):
+            tr.TrackerParams(**bad)
+    with pytest.raises(ValueError, match="off_image"):
+        lk.LikelihoodParams(off_image="outside")
 
 
 # --- errors against the truth --------------------------------------------------------------------
@@ -879,9 +884,9 @@ def test_the_tracker_scores_thin_parts_of_its_body_height_only_when_weighed(monk
     radii = []
     orig = lk.prepare_frame
 
-    def spy(mask, edge_clip, thin_radius=0.0):
+    def spy(mask, edge_clip, thin_radius=0.0, off_image=True):
         radii.append(thin_radius)
-        return orig(mask, edge_clip, thin_radius)
+        return orig(mask, edge_clip, thin_radius, off_image)
     monkeypatch.setattr(lk, "prepare_frame", spy)
     walker = walk_truth(24, speed=2.0, x0=40.0)[0]
     still = np.stack([walker[0]] * 6)
@@ -917,3 +922,59 @@ def test_the_tracker_scores_thin_parts_of_its_body_height_only_when_weighed(monk
         lk.LikelihoodParams(thin_radius=float("inf"))
     with pytest.raises(ValueError, match="thin_scope"):
         lk.LikelihoodParams(thin_scope="travelling")
+
+
+# --- body scale per frame, bodies partly in view -----------------------------------------------
+
+def test_frame_heights_follow_the_body_and_ignore_flat_blobs():
+    """Standing bodies growing from 60 to 90 px: each frame's height is the window's percentile of
+    the per-frame heights (oracle: sequence_height over that window); a flat blob (a shadow left on the
+    ground) is no whole body; limit_rate holds every change to the rate, outwards from t0."""
+    hs = np.linspace(60, 90, 16)
+    masks = np.stack([_render(tr.BodyModel(FULL, h, tr.TrackerParams()), _standing(
+        tr.BodyModel(FULL, h, tr.TrackerParams()), ty=130 - 0.55 * h)) for h in hs])
+    frames = np.arange(len(masks))
+    got = tr.frame_heights(masks, frames, len(masks), 75.0, 0.11, 5)
+    for t in frames:
+        near = frames[np.abs(frames - t) <= 2]
+        assert got[t] == pytest.approx(tr.sequence_height(masks, near, 75.0, 0.11))
+    assert np.all(np.diff(got) >= 0) and got[-1] > 1.3 * got[0]
+    flat = np.zeros((1, H, W), bool)
+    flat[0, 120:128, 20:100] = True  # wider than tall
+    tiny = np.zeros((1, H, W), bool)
+    tiny[0, 60:70, 60:66] = True  # upright, but far shorter than the body
+    both = np.concatenate([masks, flat, tiny])
+    keep = tr.plausible_frames(both, np.arange(len(both)), 75.0, 1.6)
+    assert list(keep) == list(frames)
+    jump = np.r_[np.full(5, 80.0), np.full(5, 40.0)]
+    lim = tr.limit_rate(jump, 2, 0.02)
+    assert lim[2] == 80.0 and np.all(np.abs(np.diff(lim)) <= 0.02 * lim[:-1] + 1e-9)
+
+
+def zoom_walk(T, h0=60.0, rate=0.01):
+    """A walk whose body grows by ``rate`` per frame (a person nearing the camera), feet on one line."""
+    masks, df = walk_truth(T, height=h0)
+    heights = h0 * (1 + rate) ** np.arange(T)
+    t = np.arange(T)
+    a = {j: np.asarray(df[j], float) for j in FULL.joints}
+    out = np.zeros_like(masks)
+    for k in range(T):
+        L, R = lk.body_dimensions(heights[k])
+        ty = 125.0 - (L["thigh"] + L["shank"])
+        caps = lk.particle_capsules({j: a[j][k:k + 1] for j in a}, df.tx.to_numpy()[k:k + 1], np.array([ty]),
+                                    L, R, FULL)
+        out[k] = lk.rasterize(caps[0], (H, W))
+    return out, heights, t
+
+
+def test_scale_frame_follows_a_body_nearing_the_camera():
+    """The body grows 40 % over the sequence: with scale frame the drawn trunk grows with it and the
+    model overlaps the silhouettes better than with one height for the sequence."""
+    masks, heights, _ = zoom_walk(34)
+    out = tr.track_sequence(masks, _params(scale="frame"), 1)
+    one = tr.track_sequence(masks, _params(scale="sequence"), 1)
+    trunk = out["len_trunk"] / sk.PROPORTIONS["trunk"]
+    assert np.corrcoef(trunk, heights)[0, 1] > 0.9
+    assert np.median(np.abs(trunk / heights - 1)) < 0.12
+    assert np.ptp(one["len_trunk"]) == 0
+    assert out["iou"].mean() > one["iou"].mean() + 0.02
