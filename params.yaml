@@ -272,6 +272,7 @@ tracking:
   scale_window: 25
   scale_range: 1.6
   scale_rate: 0.02
+  scale_change: 0.15
   resample_threshold: 1.0
   resampling: systematic
   estimate: map

@@ -181,8 +181,9 @@ REFINE_BYS = ("limb", "coordinate")
 ESTIMATES = ("mean", "map")
 
 
-#: Values of ``tracking.scale``: one body height per sequence, or one per frame.
-SCALES = ("sequence", "frame")
+#: Values of ``tracking.scale``: one body height per sequence, one per frame, or per frame for a body
+#: that travels and changes size (:func:`scale_changes`).
+SCALES = ("sequence", "frame", "auto")
 
 
 @dataclass(frozen=True)
@@ -209,6 +210,7 @@ class TrackerParams:
                                        "an odd integer >= 1 (frames)"))  # frame: the running percentile's window
     scale_range: float = param(1.6, number(1))                   # frame: a whole body's height is within this factor of the sequence's
     scale_rate: float = param(0.02, number(0, 1, unit="per frame"))  # frame: largest relative height change per frame, away from the start frame
+    scale_change: float = param(0.15, number(0))                 # auto: per frame when the windowed height changes by more than this fraction
     resample_threshold: float = param(1.0, number(0, 1))         # resample when ESS < threshold * particles
     resampling: str = param("systematic", one_of(SCHEMES))       # systematic | stratified | residual | multinomial (fqhma.tracking.resampling)
     estimate: str = param("map", one_of(ESTIMATES))              # map (best particle) | mean (weighted)
@@ -623,6 +625,13 @@ def frame_heights(masks: np.ndarray, whole, T: int, percentile: float = 75.0, he
     return out
 
 
+def scale_changes(heights: np.ndarray, change: float) -> bool:
+    """Whether a body's windowed heights (px, :func:`frame_heights` on its whole frames) change by more
+    than ``change`` (a fraction): their largest over their smallest exceeds ``1 + change``."""
+    h = np.asarray(heights, float)
+    return bool(h.size) and float(h.max()) > (1.0 + change) * float(h.min())
+
+
 def _box_aspect(mask: np.ndarray) -> float:
     """Height over width of a non-empty mask's bounding box."""
     top, bottom, left, right = bounding_box(mask)
@@ -958,6 +967,20 @@ def travel_facing(masks: np.ndarray, frames, distance: float, n: int = 3):
     return 1 if end > start else -1
 
 
+def travel_distance(masks: np.ndarray, frames, n: int = 3) -> float:
+    """Distance (px, in the image plane) between the silhouette's centroid over the first and over the
+    last ``n`` of ``frames`` (medians; 0 with fewer than two non-empty frames): a body walking towards
+    the camera travels too, though its column may hardly change."""
+    f = np.asarray(frames)
+    f = f[[masks[t].any() for t in f]] if f.size else f
+    if f.size < 2:
+        return 0.0
+    k = min(n, f.size // 2)
+    start = np.median([_centroid(masks[t]) for t in f[:k]], axis=0)
+    end = np.median([_centroid(masks[t]) for t in f[-k:]], axis=0)
+    return float(np.hypot(*(end - start)))
+
+
 def _centroid(mask: np.ndarray) -> tuple[float, float]:
     """Mean column and row (px) of a non-empty mask's pixels: exact integer sums over the count (the
     value ``np.mean`` of the pixels' indices gives)."""
@@ -1057,13 +1080,18 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
         else:
             h0 = estimate_height(masks, whole, params.init.height_frames)
-        if params.scale == "frame":  # the whole bodies among the whole silhouettes; the search starts
-            #                          at one of them, from the height near it (frame_heights)
-            body = plausible_frames(masks, whole, h0, params.scale_range, params.init.head_width)
-            whole = body if body.size else whole
-            seen = frame_heights(masks, whole, T, params.init.height_percentile, params.init.head_width,
-                                 params.scale_window)
         travel = travel_facing(masks, whole, params.init.facing_travel * h0)
+        if params.scale != "sequence":  # the whole bodies among the whole silhouettes; the search
+            #                              starts at one of them, from the height near it (frame_heights)
+            body = plausible_frames(masks, whole, h0, params.scale_range, params.init.head_width)
+            body = body if body.size else whole
+            seen = frame_heights(masks, body, T, params.init.height_percentile, params.init.head_width,
+                                 params.scale_window)
+            moves = travel_distance(masks, whole) >= params.init.facing_travel * h0
+            if params.scale == "frame" or (moves and scale_changes(seen[body], params.scale_change)):
+                params = replace(params, scale="frame")
+                whole = body
+                travel = travel_facing(masks, whole, params.init.facing_travel * h0)
         if facing is None:
             facing = travel
         params = _in_scope(params, travel)

@@ -951,9 +951,9 @@ def test_frame_heights_follow_the_body_and_ignore_flat_blobs():
     assert lim[2] == 80.0 and np.all(np.abs(np.diff(lim)) <= 0.02 * lim[:-1] + 1e-9)
 
 
-def zoom_walk(T, h0=60.0, rate=0.01):
+def zoom_walk(T, h0=60.0, rate=0.01, speed=1.0):
     """A walk whose body grows by ``rate`` per frame (a person nearing the camera), feet on one line."""
-    masks, df = walk_truth(T, height=h0)
+    masks, df = walk_truth(T, height=h0, speed=speed)
     heights = h0 * (1 + rate) ** np.arange(T)
     t = np.arange(T)
     a = {j: np.asarray(df[j], float) for j in FULL.joints}
@@ -978,3 +978,21 @@ def test_scale_frame_follows_a_body_nearing_the_camera():
     assert np.median(np.abs(trunk / heights - 1)) < 0.12
     assert np.ptp(one["len_trunk"]) == 0
     assert out["iou"].mean() > one["iou"].mean() + 0.02
+
+
+def test_scale_auto_is_frame_for_a_travelling_body_that_grows_and_sequence_for_one_that_does_not():
+    """auto: the walker nearing the camera (40 % over the sequence) is tracked as with scale frame;
+    a walker of one size, one growing by less than scale_change, and one that grows but stays nearly in
+    place (travels 0.3 of its height: a bend's height changes too), as with scale sequence (bit for
+    bit: the same columns)."""
+    grows, _, _ = zoom_walk(34, speed=1.5)  # travels 50 px, 0.6 of its height
+    for masks, like in ((grows, "frame"), (zoom_walk(34, rate=0.002, speed=1.5)[0], "sequence"),
+                        (walk_truth(30, height=60.0, speed=1.5)[0], "sequence"), (zoom_walk(34)[0], "sequence")):
+        auto = tr.track_sequence(masks, _params(scale="auto"), 1)
+        ref = tr.track_sequence(masks, _params(scale=like), 1)
+        assert auto.keys() == ref.keys()
+        for k in ref:
+            np.testing.assert_array_equal(auto[k], ref[k], err_msg=f"{like}: {k}")
+    assert tr.scale_changes(np.array([60.0, 68.9]), 0.15) is False
+    assert tr.scale_changes(np.array([60.0, 69.1]), 0.15) is True
+    assert tr.scale_changes(np.array([]), 0.15) is False
