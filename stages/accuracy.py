@@ -50,6 +50,10 @@ def run(cfg) -> None:
                     lost_pct=float(100 * tracks["lost"].mean()) if "lost" in tracks else None)
     if "iou" in tracks:  # per activity: the real-silhouette bar of the tracker (no truth needed)
         tracking.update({f"iou.{a}": float(v) for a, v in tracks.groupby("activity")["iou"].mean().items()})
+    if (SILHOUETTES / "index.parquet").exists():  # what each frame shows: lost and partly seen bodies
+        from fqhma.evaluation.accuracy import view_frames, view_report
+
+        tracking.update(view_report(tracks, view_frames(SILHOUETTES)))
     if not truth_path.exists():
         log.info("accuracy: %s absent (a real dataset): no ground-truth figures", truth_path)
         write_json(METRICS / "tracking.json", dict(tracking, ground_truth=False))

@@ -4,6 +4,8 @@ left limb from a right one). Kept apart from :mod:`fqhma.tracking.filter` so tha
 invalidate the tracks DVC has cached."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from fqhma import skeleton as sk
@@ -197,4 +199,48 @@ def per_environment(truth, tracks, skeleton_name: str, circle, silhouettes=None)
             out[p + "partial_pct"] = float(100 * (t["visible"] < 0.99).mean())
         if silhouettes is not None and (silhouettes["environment"] == env).any():
             out[p + "silhouette_iou"] = float(silhouettes.loc[silhouettes["environment"] == env, "iou"].mean())
+    return out
+
+
+def view_frames(silhouettes_dir) -> "pd.DataFrame":
+    """Per frame of every extracted sequence (``data/silhouettes``): ``empty`` (no silhouette pixel)
+    and ``edge`` (the silhouette touches the image's border: the body is partly out of view), with
+    the sequence's ``activity`` and ``environment``. Needs no ground truth."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    from fqhma.io import load_masks
+
+    silhouettes_dir = Path(silhouettes_dir)
+    sil = pq.read_table(silhouettes_dir / "index.parquet").to_pandas()
+    parts = []
+    for r in sil.itertuples():
+        m = load_masks(silhouettes_dir / f"{r.sequence_id}.npz").astype(bool)
+        border = m[:, 0].any(1) | m[:, -1].any(1) | m[:, :, 0].any(1) | m[:, :, -1].any(1)
+        parts.append(pd.DataFrame({"sequence_id": r.sequence_id, "activity": r.activity,
+                                   "environment": r.environment, "frame": np.arange(len(m)),
+                                   "empty": ~m.reshape(len(m), -1).any(1), "edge": border}))
+    cols = ["sequence_id", "activity", "environment", "frame", "empty", "edge"]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
+
+
+def view_report(tracks, views) -> dict:
+    """Flat metrics of the tracks against what each frame shows (:func:`view_frames`, matched on
+    sequence_id, frame), overall and per ``activity.<a>.`` and ``env.<E>.``: ``mean_iou`` (the tracks'
+    model-silhouette IoU over frames with a silhouette), ``lost_pct`` (% of all frames lost),
+    ``lost_whole_pct`` (% of the frames with a whole body in view, a silhouette clear of the border,
+    that are lost), ``edge_pct`` (% of frames whose body is partly out of view) and ``empty_pct``
+    (% of frames with no silhouette)."""
+    m = tracks[["sequence_id", "frame", "iou", "lost"]].merge(
+        views, on=["sequence_id", "frame"], how="inner", validate="one_to_one")
+    out = {}
+    groups = [("", m)] + [(f"activity.{a}.", g) for a, g in m.groupby("activity")] \
+        + [(f"env.{e}.", g) for e, g in m.groupby("environment")]
+    for p, g in groups:
+        seen, whole = ~g["empty"], ~g["empty"] & ~g["edge"]
+        out[p + "view.mean_iou"] = float(g.loc[seen, "iou"].mean()) if seen.any() else None
+        out[p + "view.lost_pct"] = float(100 * g["lost"].mean())
+        out[p + "view.lost_whole_pct"] = float(100 * g.loc[whole, "lost"].mean()) if whole.any() else 0.0
+        out[p + "view.edge_pct"] = float(100 * (seen & g["edge"]).mean())
+        out[p + "view.empty_pct"] = float(100 * g["empty"].mean())
     return out

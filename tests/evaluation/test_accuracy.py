@@ -113,3 +113,38 @@ def test_per_environment_metrics_and_silhouette_agreement(tmp_path):
     assert out["env.wild.silhouette_iou"] == pytest.approx(0.5) and out["env.A.silhouette_iou"] == 1.0
     assert out["env.wild.partial_pct"] == 100.0 and out["env.A.partial_pct"] == 0.0
     assert out["env.A.n_sequences"] + out["env.wild.n_sequences"] == len(seqs)
+
+
+def test_view_report_counts_what_each_frame_shows(tmp_path):
+    """Two sequences, their frames empty, cut by the border or whole, and lost flags: the report's
+    percentages against counts made by hand."""
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fqhma.evaluation.accuracy import view_frames, view_report
+    from fqhma.io import save_masks
+
+    m = np.zeros((4, 20, 30), bool)
+    m[1, 5:10, 5:10] = True     # whole
+    m[2, 5:10, 0:4] = True      # touches the left border
+    m[3, 15:20, 10:12] = True   # touches the bottom
+    n = np.zeros((2, 20, 30), bool)
+    n[:, 3:8, 10:15] = True     # whole, both frames
+    save_masks(tmp_path / "a.npz", m)
+    save_masks(tmp_path / "b.npz", n)
+    pq.write_table(pa.table({"sequence_id": ["a", "b"], "activity": ["walk", "run"], "environment": ["d1", "d2"]}),
+                   tmp_path / "index.parquet")
+    views = view_frames(tmp_path)
+    assert views["empty"].tolist() == [True, False, False, False, False, False]
+    assert views["edge"].tolist() == [False, False, True, True, False, False]
+    tracks = pd.DataFrame({"sequence_id": ["a"] * 4 + ["b"] * 2, "frame": [0, 1, 2, 3, 0, 1],
+                           "iou": [0.0, 0.8, 0.4, 0.6, 0.9, 0.7], "lost": [True, False, True, False, True, False]})
+    r = view_report(tracks, views)
+    assert r["view.empty_pct"] == pytest.approx(100 / 6)
+    assert r["view.edge_pct"] == pytest.approx(200 / 6)
+    assert r["view.lost_pct"] == pytest.approx(50.0)
+    assert r["view.lost_whole_pct"] == pytest.approx(100 / 3)   # frames a1, b0, b1: b0 lost
+    assert r["view.mean_iou"] == pytest.approx(np.mean([0.8, 0.4, 0.6, 0.9, 0.7]))
+    assert r["activity.walk.view.lost_whole_pct"] == 0.0 and r["env.d2.view.lost_whole_pct"] == 50.0
+    assert r["activity.walk.view.mean_iou"] == pytest.approx(0.6)
