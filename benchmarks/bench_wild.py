@@ -34,7 +34,7 @@ def run_once(kind: str, extra) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        cfg = composed(_overrides(kind) + ["synthetic.n_jobs=1", "tracking.n_jobs=1", *extra])
+        cfg = composed(_overrides(kind) + ["synthetic.n_jobs=1", "compute.n_jobs=1", *extra])
         (tmp / "params.yaml").write_text(render(cfg))
         env = {**os.environ, "PYTHONPATH": str(ROOT), "TQDM_DISABLE": "1"}
         times = {}
