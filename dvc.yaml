@@ -142,6 +142,11 @@ stages:
       - tracking.min_area
       - tracking.lost_iou
       - tracking.reinit_after
+      - tracking.scale
+      - tracking.scale_window
+      - tracking.scale_range
+      - tracking.scale_rate
+      - tracking.scale_change
       - tracking.resample_threshold
       - tracking.resampling
       - tracking.estimate

@@ -113,3 +113,15 @@ def test_no_stage_lists_the_compute_keys():
             for p in ([p] if isinstance(p, str) else list(p.values())[0] if isinstance(p, dict) else p):
                 bad = [k for k in keys if k == p or k.startswith(p + ".") or p.startswith(k + ".")]
                 assert not bad, f"stage {name!r} lists params {p!r}, which covers {bad}"
+
+
+@pytest.mark.parametrize("stage,group", [("track", "tracking"), ("extract", "extract")])
+def test_stage_lists_every_key_of_its_group(stage, group):
+    """A key the stage reads but dvc.yaml does not list would change its output without rerunning it
+    (the stage cache would hand back the old one)."""
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    listed = [p for p in yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"][stage]["params"]
+              if isinstance(p, str)]
+    missing = [f"{group}.{k}" for k in params[group]
+               if not any(f"{group}.{k}" == p or f"{group}.{k}".startswith(p + ".") or p == group for p in listed)]
+    assert not missing, f"dvc.yaml stage {stage!r} does not list {missing}"
