@@ -187,6 +187,7 @@ extract:
   shadow_texture: 0.15
   shadow_flat: 0.5
   shadow_flat_std: 2.5
+  shadow_flat_noise: 0.0
   open_radius: 1
   close_radius: 2
   max_hole: 50
@@ -268,11 +269,11 @@ tracking:
   min_area: 20
   lost_iou: 0.2
   reinit_after: 5
-  scale: sequence
+  scale: auto
   scale_window: 25
   scale_range: 1.6
   scale_rate: 0.02
-  scale_change: 0.15
+  scale_change: 0.1
   resample_threshold: 1.0
   resampling: systematic
   estimate: map

@@ -13,6 +13,7 @@ tracking:
   leg_proposals: false
   root_proposals: false
   smooth: 0                 # the filter's estimates as they are
+  scale: sequence           # one body height per sequence (the hand-initialised model's)
   likelihood:
     w_thin: 0.0             # silhouette overlap both ways and edge distance only
   prior:                    # no pose prior beyond the joint limits

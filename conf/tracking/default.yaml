@@ -54,11 +54,11 @@ shoulder_stop: level      # where an upper arm's range stops: level (fqhma.skele
 min_area: 20              # px: a smaller silhouette counts as empty (frame coasted, lost)
 lost_iou: 0.2             # the best particle's IoU with the silhouette below this flags the frame lost
 reinit_after: 5           # consecutive lost frames with a silhouette before the pose search reruns
-scale: sequence           # body height: sequence (one, init.height) | frame (follows the silhouette's head-top-to-sole height, the init.height_percentile over scale_window frames of whole bodies) | auto (frame for a body that travels and changes size by more than scale_change; docs/decisions.md#scale)
+scale: auto               # body height: sequence (one, init.height) | frame (follows the silhouette's head-top-to-sole height, the init.height_percentile over scale_window frames of whole bodies) | auto (frame for a body that travels and changes size by more than scale_change; docs/decisions.md#scale)
 scale_window: 25          # frame: frames (odd, >= 1) of that running percentile
 scale_range: 1.6          # frame: a whole body is upright and within this factor of init.height either way, > 1
 scale_rate: 0.02          # frame: largest relative change of the height per frame, outwards from the start frame, in (0, 1)
-scale_change: 0.15        # auto: the windowed height's largest over its smallest exceeds 1 + this, >= 0
+scale_change: 0.10        # auto: the windowed height's largest over its smallest exceeds 1 + this, >= 0
 resample_threshold: 1.0   # resample when ESS < threshold * particles (1 = every frame)
 resampling: systematic    # systematic (the paper's) | stratified | residual | multinomial (docs/decisions.md#resampling)
 estimate: map             # map (best particle: the proposals and the local search land on it) | mean (weighted particle mean, the paper's; docs/decisions.md#estimate)

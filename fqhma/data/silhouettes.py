@@ -79,6 +79,9 @@ class SubtractionParams:
     shadow_flat: float = param(0.5, number(0, 1.5))
     #: ... and the frame's 7x7 patch stays as plain: RMS detail below this
     shadow_flat_std: float = param(2.5, number(0, unit="grey levels"))
+    #: ... or below this many times the frame's median detail (its sensor and codec noise: a noisy
+    #: camera's plain wall is as plain as that); 0 = shadow_flat_std alone
+    shadow_flat_noise: float = param(0.0, number(0))
     open_radius: int = param(1, integer(0, unit="px"))
     close_radius: int = param(2, integer(0, unit="px"))
     max_hole: int = param(50, integer(0, unit="px"))
@@ -438,11 +441,12 @@ def local_correlation(frames, background, window: int = 7) -> np.ndarray:
 FLAT_STD = 2.0
 
 
-def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0):
+def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0, flat_noise: float = 0.0):
     """``(correlation, flat)``: :func:`local_correlation`'s map, and bool (T, H, W) where the background
     patch is flat (its texture as a shadow would leave it under :data:`FLAT_STD`, so the correlation
     cannot tell) and the frame patch is flat too (RMS over the patch of the frame minus its 1.5 px
-    Gaussian blur under ``flat_std`` grey levels; all False when 0):
+    Gaussian blur under ``flat_std`` grey levels, or under ``flat_noise`` times that RMS's median over
+    the frame, its noise; all False when ``flat_std`` is 0):
     a soft shadow on a plain wall darkens it and stays plain, a person brings edges and folds."""
     import cv2
 
@@ -466,7 +470,7 @@ def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0):
         if flat_std > 0:  # the frame's detail: what a 1.5 px blur takes away (a soft shadow's gradient
             #              is not detail, a person's edges and folds are)
             hp = np.sqrt(box((g - cv2.GaussianBlur(g, (0, 0), 1.5)) ** 2))
-            flat[k] = (shadow_sb < FLAT_STD) & (hp < flat_std)
+            flat[k] = (shadow_sb < FLAT_STD) & (hp < max(flat_std, flat_noise * float(np.median(hp))))
     return out, flat
 
 
@@ -500,7 +504,7 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
         gain = np.ones((t, h, w), np.float32)
     flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
     if params.shadow_texture > 0 or flat_std > 0:
-        texture, flat = patch_texture(frames, bg, flat_std=flat_std)
+        texture, flat = patch_texture(frames, bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
         if params.shadow_texture <= 0:
             texture = np.ones((t, h, w), np.float32)
     else:

@@ -205,12 +205,12 @@ class TrackerParams:
     min_area: int = param(20, integer(0, unit="px"))             # smaller silhouettes count as empty
     lost_iou: float = param(0.2, number(0, 1))                   # best particle's IoU below this flags the frame lost
     reinit_after: int = param(5, integer(1, unit="frames"))      # lost frames with a silhouette after which the search reruns
-    scale: str = param("sequence", one_of(SCALES))               # sequence (one body height) | frame (the height follows the silhouette: :func:`frame_heights`)
+    scale: str = param("auto", one_of(SCALES))                   # sequence (one body height) | frame (the height follows the silhouette: :func:`frame_heights`) | auto
     scale_window: int = param(25, Spec(lambda v: is_int(v) and v >= 1 and v % 2 == 1,
                                        "an odd integer >= 1 (frames)"))  # frame: the running percentile's window
     scale_range: float = param(1.6, number(1))                   # frame: a whole body's height is within this factor of the sequence's
     scale_rate: float = param(0.02, number(0, 1, unit="per frame"))  # frame: largest relative height change per frame, away from the start frame
-    scale_change: float = param(0.15, number(0))                 # auto: per frame when the windowed height changes by more than this fraction
+    scale_change: float = param(0.10, number(0))                 # auto: per frame when the windowed height changes by more than this fraction
     resample_threshold: float = param(1.0, number(0, 1))         # resample when ESS < threshold * particles
     resampling: str = param("systematic", one_of(SCHEMES))       # systematic | stratified | residual | multinomial (fqhma.tracking.resampling)
     estimate: str = param("map", one_of(ESTIMATES))              # map (best particle) | mean (weighted)
