@@ -1,5 +1,6 @@
 """Wall time of the recogniser's tracking of one query: its ``tracking.runs`` runs one after another
-against the same runs in a pool of ``compute.n_jobs`` processes (``fqhma.recognition.footage.track_runs``), same run.
+against the same runs on the command's executor, a pool of ``--jobs`` processes (``fqhma.compute.executor``,
+``processes``; ``fqhma.recognition.footage.track_runs``), same run.
 
 Usage: ``python benchmarks/bench_recognise.py [--frames 50] [--runs 3] [--jobs 2] [--repeat 2]``
 
@@ -11,10 +12,8 @@ serial / pool; the tracks are checked equal.
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from bench_tracking import rendered_walk  # noqa: E402
 def main(argv=None) -> int:
     from omegaconf import OmegaConf
 
+    from fqhma.compute import Compute, executor
     from fqhma.recognition.footage import track_runs
     from fqhma.tracking.filter import tracking_params
 
@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     masks = rendered_walk(args.frames)[0]
     serial_runs = track_runs(masks, tp, "walk")  # (numba compiled and cached before timing)
     times = {"serial": [], "pool": []}
-    with ProcessPoolExecutor(max_workers=args.jobs, mp_context=mp.get_context("spawn")) as pool:
+    with executor(Compute("processes", None, args.jobs), n_tasks=args.runs) as pool:
         track_runs(masks[:3], tp, "warm", pool)  # the workers' imports and numba caches, before timing
         for _ in range(args.repeat):
             t0 = time.perf_counter()

@@ -210,10 +210,16 @@ def stale_stages() -> list[str] | None:
     return sorted(status)
 
 
+class WorkerDied(RuntimeError):
+    """A worker process of the tracker runs' pool died (out of memory, killed): the input's runs are lost
+    and the pool is broken."""
+
+
 class Job:
     """Everything checked before any work: the options, the settings, the templates, the inputs."""
 
     def __init__(self, args):
+        from fqhma.compute import compute_params
         from fqhma.data.video import Decoder
         from fqhma.recognition.footage import Settings
         from fqhma.recognition.inputs import check_background, inspect_input
@@ -227,6 +233,7 @@ class Job:
         self.options = FootageOptions(args.background, args.frames, args.fps, args.match_fps, args.height)
         cfg = load_config(args)
         self.settings = Settings.from_config(cfg)
+        self.compute = compute_params(cfg)  # where the tracker runs go (compute.*; never changes an answer)
         folder = args.templates or DEFAULT_FOLDER
         templates_file(folder)  # (before asking DVC: "no templates" says more than "out of date")
         if args.templates is None and not args.allow_stale:
@@ -265,21 +272,29 @@ class Job:
                  len(self.templates.ids), len(self.templates.classes), ", ".join(self.templates.classes),
                  self.templates.file, self.templates.fps, self.templates.height)
 
-    def pool(self):
-        from fqhma.recognition.footage import RunPool
+    def executor(self):
+        """The executor of the tracker runs (:func:`fqhma.compute.executor` of ``compute.*``; a local pool or
+        cluster of at most ``tracking.runs`` workers), a context manager: its workers stop on leaving."""
+        from fqhma.compute import executor
 
-        tp = self.settings.tracking
-        return RunPool(min(tp["n_jobs"], tp["runs"]))
+        return executor(self.compute, n_tasks=self.settings.tracking["runs"])
 
-    def analyse(self, path, pool):
-        """Read, track: ``(Footage, Analysis)``."""
+    def analyse(self, path, ex):
+        """Read, track on ``ex`` (:meth:`executor`): ``(Footage, Analysis)``; :class:`WorkerDied` when a
+        process of ``ex``'s pool died."""
+        from concurrent.futures.process import BrokenProcessPool
+
         from fqhma.recognition.footage import analyse
         from fqhma.recognition.inputs import read_footage
 
         t = self.templates
         foot = read_footage(path, self.options, self.settings.extract, t.fps, t.height, self.decoder)
         try:
-            an = analyse(foot.masks, foot.fps, self.settings, self.args.sequence_id or Path(path).stem, pool, str(path))
+            an = analyse(foot.masks, foot.fps, self.settings, self.args.sequence_id or Path(path).stem, ex, str(path))
+        except BrokenProcessPool:
+            raise WorkerDied(f"{path}: a tracker worker process died (out of memory, or killed) before its "
+                             f"{self.settings.tracking['runs']} runs were tracked; compute.n_jobs = 1 tracks "
+                             "them in this process") from None
         except ValueError as e:
             if "no silhouette" in str(e):
                 raise InputError(f"{path}: no silhouette in any frame ({foot.info['silhouettes']}): a person who "
@@ -332,27 +347,36 @@ def templates_record(job) -> dict:
             "runs": int(job.settings.tracking["runs"])}
 
 
+def _attempt(job, work, path, ex):
+    """``work(path, ex)``'s record, or the input's error record: ``(record, the error or None)``."""
+    sid = job.args.sequence_id or Path(path).stem
+    try:
+        return work(path, ex), None
+    except (InputError, ValueError, FileNotFoundError, WorkerDied) as e:
+        log.error("%s", e)
+        return {"input": str(path), "sequence_id": sid, "error": str(e)}, e
+    except Exception as e:  # noqa: BLE001 - anything else about this input (decoder, memory): go on
+        log.debug("%s", path, exc_info=True)
+        msg = f"{path}: {type(e).__name__}: {e}"
+        log.error("%s", msg)
+        return {"input": str(path), "sequence_id": sid, "error": msg}, e
+
+
 def _each_input(job, work):
-    """Run ``work(path, pool) -> record`` on each input; an input that fails at work is reported and
-    the others go on. Returns ``(records, failed)``."""
+    """Run ``work(path, ex) -> record`` on each input, ``ex`` the tracker runs' executor (one for all the
+    inputs); an input that fails at work is reported and the others go on (on a fresh executor after a
+    worker died). Yields ``(records, failed)`` after each input."""
     records, failed = [], 0
-    with job.pool() as pool:
-        for path in job.args.inputs:
-            sid = job.args.sequence_id or Path(path).stem
-            try:
-                rec = work(path, pool)
-            except (InputError, ValueError, FileNotFoundError) as e:
-                failed += 1
-                log.error("%s", e)
-                rec = {"input": str(path), "sequence_id": sid, "error": str(e)}
-            except Exception as e:  # noqa: BLE001 - anything else about this input (decoder, memory): go on
-                failed += 1
-                log.debug("%s", path, exc_info=True)
-                msg = f"{path}: {type(e).__name__}: {e}"
-                log.error("%s", msg)
-                rec = {"input": str(path), "sequence_id": sid, "error": msg}
-            records.append(rec)
-            yield records, failed
+    todo = list(job.args.inputs)
+    while todo:
+        with job.executor() as ex:
+            while todo:
+                rec, error = _attempt(job, work, todo.pop(0), ex)
+                records.append(rec)
+                failed += error is not None
+                yield records, failed
+                if isinstance(error, WorkerDied):
+                    break  # (leaving the block stops the broken pool's processes)
 
 
 def cmd_recognise(job) -> int:
@@ -361,8 +385,8 @@ def cmd_recognise(job) -> int:
 
     args = job.args
 
-    def work(path, pool):
-        foot, an = job.analyse(path, pool)
+    def work(path, ex):
+        foot, an = job.analyse(path, ex)
         res, quality = recognise_analysis(an, job.templates, job.settings)
         if args.sheet is not None:
             from fqhma.tracking.drawing import track_contact_sheet, write_png
@@ -389,8 +413,8 @@ def cmd_describe(job) -> int:
 
     args = job.args
 
-    def work(path, pool):
-        foot, an = job.analyse(path, pool)
+    def work(path, ex):
+        foot, an = job.analyse(path, ex)
         res, _ = recognise_analysis(an, job.templates, job.settings)
         d = describe(an, job.settings, res)
         job.draw(foot, an, res)
@@ -430,8 +454,8 @@ def cmd_segment(job) -> int:
 
     args = job.args
     path = args.inputs[0]
-    with job.pool() as pool:
-        foot, an = job.analyse(path, pool)
+    with job.executor() as ex:
+        foot, an = job.analyse(path, ex)
     bounds = sg.window_bounds(len(an.masks), an.fps, args.window, args.step)
     costs = sg.window_costs(an, bounds, job.templates, job.settings)
     segs = sg.segment_costs(costs, bounds, job.templates.classes, len(an.masks), args.switch_cost)
@@ -476,7 +500,7 @@ def main(argv=None) -> int:
     try:
         job = Job(args)
         return args.func(job)
-    except (ConfigError, FileNotFoundError, InputError, ValueError) as e:
+    except (ConfigError, FileNotFoundError, InputError, ValueError, WorkerDied) as e:
         for line in str(e).splitlines():
             log.error("%s", line)
         return 2

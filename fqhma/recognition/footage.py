@@ -15,15 +15,12 @@ template of another subject is flagged as unlike the training data (:func:`novel
 """
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fqhma.fuzzy.circle import ID_COLUMNS
 from fqhma.recognition.qnt import QNTClassifier
-
-log = logging.getLogger("fqhma.recognition.footage")
 
 
 def match_frame_rate(n_frames: int, fps: float, target_fps: float, tolerance: float = 0.05) -> np.ndarray:
@@ -207,45 +204,6 @@ class Settings:
         return TrackerParams.from_dict(self.tracking["params"])
 
 
-class RunPool:
-    """Where a query's tracker runs are computed: ``n_jobs`` worker processes (spawned), or this process
-    when ``n_jobs`` is 1. The runs come out the same either way (each is a function of its seed). A
-    worker that dies (out of memory, killed) breaks the pool: the runs are then tracked here, one after
-    another, from then on, with a warning. The one place the recogniser makes processes."""
-
-    def __init__(self, n_jobs: int = 1):
-        self.n_jobs = int(n_jobs)
-        self._pool = None
-        if self.n_jobs > 1:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor
-
-            self._pool = ProcessPoolExecutor(max_workers=self.n_jobs, mp_context=mp.get_context("spawn"))
-
-    def map(self, fn, jobs: list, what: str = "") -> list:
-        from concurrent.futures.process import BrokenProcessPool
-
-        if self._pool is None or len(jobs) < 2:
-            return [fn(j) for j in jobs]
-        try:
-            return list(self._pool.map(fn, jobs))
-        except BrokenProcessPool:
-            log.warning("%s: a tracker process died; the runs are tracked one after another from here on", what)
-            self.close()
-            return [fn(j) for j in jobs]
-
-    def close(self) -> None:
-        pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-
 def _track_run(job):
     """Worker: one tracker run of a query (masks, tracker params dict, seed) -> column dict."""
     from fqhma.tracking.filter import TrackerParams, track_sequence
@@ -254,18 +212,18 @@ def _track_run(job):
     return track_sequence(masks, TrackerParams.from_dict(params), seed)
 
 
-def track_runs(masks: np.ndarray, tp: dict, sequence_id: str, pool=None, what: str = "") -> list[dict]:
+def track_runs(masks: np.ndarray, tp: dict, sequence_id: str, ex=None) -> list[dict]:
     """The ``tracking.runs`` tracks of one query, seeded as the track stage seeds its runs
-    (``tp``: :func:`fqhma.tracking.filter.tracking_params`); in ``pool``'s processes when one is given
-    (a :class:`RunPool`, or anything with ``map(fn, jobs)``)."""
+    (``tp``: :func:`fqhma.tracking.filter.tracking_params`), in the runs' order; on ``ex`` when one is given
+    (an executor of :mod:`fqhma.compute`, or anything whose ``map(fn, tasks)`` keeps the tasks' order), else
+    here. A task that fails raises here as ``ex`` raises it (a pool worker that dies:
+    ``concurrent.futures.process.BrokenProcessPool``)."""
     from fqhma.tracking.seeds import run_seed
 
     jobs = [(masks, tp["params"], run_seed(tp["seed"], sequence_id, r)) for r in range(tp["runs"])]
-    if pool is None:
+    if ex is None:
         return [_track_run(j) for j in jobs]
-    if isinstance(pool, RunPool):
-        return pool.map(_track_run, jobs, what or sequence_id)
-    return list(pool.map(_track_run, jobs))
+    return list(ex.map(_track_run, jobs))
 
 
 @dataclass
@@ -286,14 +244,14 @@ class Analysis:
         return self.tracks[0]
 
 
-def analyse(masks, fps: float, settings: Settings, sequence_id: str, pool=None, what: str = "") -> Analysis:
-    """Track one query's silhouettes ``tracking.runs`` times; ValueError naming ``what`` when no frame
-    has a silhouette or a track is not finite."""
+def analyse(masks, fps: float, settings: Settings, sequence_id: str, ex=None, what: str = "") -> Analysis:
+    """Track one query's silhouettes ``tracking.runs`` times (on ``ex``, see :func:`track_runs`); ValueError
+    naming ``what`` when no frame has a silhouette or a track is not finite."""
     what = what or sequence_id
     seen = int((masks.reshape(len(masks), -1).sum(1) >= settings.tracker.min_area).sum())
     if seen == 0:
         raise ValueError(f"{what}: no silhouette in any frame")
-    outs = track_runs(masks, settings.tracking, sequence_id, pool, what)
+    outs = track_runs(masks, settings.tracking, sequence_id, ex)
     tracks = []
     for out in outs:
         track = track_table(out, sequence_id, settings.skeleton)

@@ -191,17 +191,26 @@ def test_silhouettes_of_a_mask_folder_and_file(tmp_path, extract_params):
         silhouettes(folder, _args("--background", "x.png"), extract_params, 25.0, 144)
 
 
-def test_a_querys_runs_tracked_in_parallel_are_the_serial_ones():
-    """track_runs: the tracking.runs tracks of a query, seeded as the track stage seeds them (run r of
-    sequence q is fqhma.tracking.seeds.run_seed(seed, q, r)); in a process pool they come out the same, in order."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
+EXECUTORS = [("processes", 2)]
+try:
+    import distributed  # noqa: F401
 
+    EXECUTORS += [("dask", 1)]
+except ImportError:
+    pass
+
+
+@pytest.mark.parametrize("executor,n_jobs", EXECUTORS, ids=lambda v: str(v))
+def test_a_querys_runs_tracked_on_an_executor_are_the_serial_ones(executor, n_jobs):
+    """track_runs: the tracking.runs tracks of a query, seeded as the track stage seeds them (run r of
+    sequence q is fqhma.tracking.seeds.run_seed(seed, q, r)); on fqhma.compute's executors (the ones the
+    command opens: a process pool, a local dask cluster) they come out the same, in order, from one map."""
     from omegaconf import OmegaConf
 
-    from fqhma.tracking.filter import TrackerParams, track_sequence
+    from fqhma.compute import Compute
+    from fqhma.compute import executor as open_executor
     from fqhma.recognition.footage import track_runs
-    from fqhma.tracking.filter import tracking_params
+    from fqhma.tracking.filter import TrackerParams, track_sequence, tracking_params
     from fqhma.tracking.seeds import run_seed
     from tests.conftest import ROOT
 
@@ -218,16 +227,17 @@ def test_a_querys_runs_tracked_in_parallel_are_the_serial_ones():
     assert not np.array_equal(serial[0]["tx"], serial[1]["tx"])  # the runs differ
     calls = []
 
-    class Spy:  # the pool's map, counted
-        def __init__(self, pool):
-            self.pool = pool
+    class Spy:  # the executor's map, counted
+        def __init__(self, ex):
+            self.ex = ex
 
         def map(self, fn, jobs):
             calls.append(len(jobs))
-            return self.pool.map(fn, jobs)
+            return self.ex.map(fn, jobs)
 
-    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
-        parallel = track_runs(masks, tp, "q", Spy(pool))
+    with open_executor(Compute(executor, None, n_jobs), n_tasks=tp["runs"]) as ex:
+        assert type(ex).__name__ == {"processes": "Processes", "dask": "Dask"}[executor]
+        parallel = track_runs(masks, tp, "q", Spy(ex))
     assert calls == [3]
     for a, b in zip(serial, parallel, strict=True):
         assert a.keys() == b.keys()

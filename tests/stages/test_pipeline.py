@@ -269,48 +269,65 @@ def test_tracker_runs_rerun_track_and_reach_the_recogniser(repo, tmp_path):
     """tracking.runs = 2: track and what follows rerun; evaluate ensembles the runs; the recogniser tracks
     its query twice, seeded as the track stage seeds the runs, so a dataset video matches its own
     templates in both runs (class distance 0). With compute.n_jobs = 2 (no stage depends on it) the
-    track stage and the recogniser track in two processes."""
+    track stage and the recogniser track in two processes; on a local dask cluster of one worker the
+    recogniser's answer is the same to the last bit (every distance, the nearest template, the track's quality)."""
+    import yaml
+
     path, env, _ = repo
     ran = _ran(_exp(path, env, "tracking.runs=2", "compute.n_jobs=2"))
     assert "track" in ran and not {"synthesize", "extract"} & ran
     assert json.loads((path / "metrics" / "s1.json").read_text())["tracker_runs"] == 2
     out = tmp_path / "r.json"
-    p = _recognise(path, env, "data/synthetic/videos/s01_walk_A_1.avi", "--out", str(out))
+    video = "data/synthetic/videos/s01_walk_A_1.avi"
+    p = _recognise(path, env, video, "--out", str(out))
     assert p.returncode == 0, p.stderr
     ans = json.loads(out.read_text())["answers"][0]
     assert ans["runs"] == 2 and ans["activity"] == "walk" and ans["distances"]["walk"] < 1e-4
+    pytest.importorskip("distributed", reason="the dask extra is not installed: pip install -e '.[test,dask]'")
+    params = yaml.safe_load((path / "params.yaml").read_text())
+    params["compute"].update(executor="dask", n_jobs=1)
+    (tmp_path / "dask.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    p = _recognise(path, env, video, "--out", str(tmp_path / "d.json"), "--params", str(tmp_path / "dask.yaml"))
+    assert p.returncode == 0, p.stderr
+    assert json.loads((tmp_path / "d.json").read_text())["answers"][0] == ans
 
 
-def test_recogniser_goes_on_serially_when_a_tracker_process_dies(repo, tmp_path, monkeypatch, caplog):
-    """A worker of the recogniser's pool that dies (out of memory, killed) breaks the pool: the runs are
-    then tracked one after another in the main process, with a warning, and the answer is the one the
-    pool would have given (the runs are functions of their seeds). Here every worker exits at once."""
+def test_recogniser_reports_a_dying_tracker_process_and_goes_on(repo, tmp_path, monkeypatch):
+    """A worker of the recogniser's process pool (fqhma.compute's ``processes`` executor) that dies (out of
+    memory, killed) fails its input with one clear line; its pool's processes are gone, and the next
+    input is tracked on a fresh pool, with the answer it has without the death (its own template, class
+    distance 0). Here every worker of the first pool exits at once."""
     import concurrent.futures
-    import logging
     from concurrent.futures import ProcessPoolExecutor
+
+    import psutil
 
     from fqhma.cli import main
 
     path, env, _ = repo
     _exp(path, env, "tracking.runs=2", "compute.n_jobs=2")
-    pools = []
+    pools, pids = [], []
 
     class DyingPool(ProcessPoolExecutor):
         def __init__(self, *a, **kw):
             super().__init__(*a, **kw)
+            self.dies = not pools
             pools.append(self)
 
-        def map(self, fn, *iterables, **kw):
-            return super().map(os._exit, [3])  # the worker process exits: BrokenProcessPool
+        def submit(self, fn, *args, **kw):
+            f = super().submit(os._exit, 3) if self.dies else super().submit(fn, *args, **kw)
+            pids.extend(self._processes or ())
+            return f
 
     monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", DyingPool)
     monkeypatch.chdir(path)
     out = tmp_path / "r.json"
-    video = "data/synthetic/videos/s01_walk_A_1.avi"
-    with caplog.at_level(logging.WARNING):
-        code = main(["recognise", video, "--out", str(out), "--allow-stale"])
-    assert code == 0
-    assert len(pools) == 1 and pools[0]._broken
-    assert "a tracker process died" in caplog.text and "s01_walk_A_1.avi" in caplog.text
-    ans = json.loads(out.read_text())["answers"][0]
-    assert ans["runs"] == 2 and ans["activity"] == "walk" and ans["distances"]["walk"] < 1e-4
+    video, masks = "data/synthetic/videos/s01_walk_A_1.avi", "data/silhouettes/s02_jack_A_1.npz"
+    code = main(["recognise", video, masks, "--out", str(out), "--allow-stale"])
+    assert code == 2
+    assert len(pools) == 2 and pools[0]._broken and not pools[1]._broken
+    assert pids and not [pid for pid in set(pids) if psutil.pid_exists(pid)], "a worker process was left behind"
+    died, ans = json.loads(out.read_text())["answers"]
+    assert died["input"] == video and "error" in died and "activity" not in died
+    assert died["error"].startswith(f"{video}: a tracker worker process died") and "\n" not in died["error"]
+    assert ans["runs"] == 2 and ans["activity"] == "jack" and ans["distances"]["jack"] < 1e-4
