@@ -3,6 +3,7 @@ cell (:mod:`fqhma.evaluation.paper`)."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from fqhma.evaluation.paper import PAPER, PAPER_TABLE_II
@@ -273,6 +274,277 @@ def environment_table(tracking: dict) -> list[str]:
     return L + _table(["", *envs], rows) + [""]
 
 
+@dataclass(frozen=True)
+class _Run:
+    """What the report's sections read: ``metrics`` (set -> flat metrics of ``stages.evaluate``), the composed
+    ``params``, the ``eval.*`` dict ``ev`` and its ``methods``, the particle count ``N``, ``runs`` (particle
+    count -> {set: metrics}: :func:`_by_particles`) and ``paper_runs`` (set -> the paper's method's metrics)."""
+
+    metrics: dict
+    params: dict
+    ev: dict
+    methods: list
+    N: int | None
+    runs: dict
+    paper_runs: dict
+
+    @classmethod
+    def of(cls, metrics_by_set, params, experiments, paper_preset) -> _Run:
+        ev = params.get("eval", {})
+        return cls(metrics_by_set, params, ev, list(ev.get("methods", ["qnt", "hmm", "fhmm", "mhi"])),
+                   params.get("tracking", {}).get("particles"), _by_particles(experiments, params, metrics_by_set),
+                   paper_method_metrics(experiments, params, paper_preset))
+
+    @property
+    def fhmm_note(self) -> list[str]:
+        """:data:`FHMM_ONE_SUBJECT` as a paragraph where the FHMM is evaluated."""
+        return [FHMM_ONE_SUBJECT, ""] if "fhmm" in self.methods else []
+
+
+def _preamble() -> list[str]:
+    return ["# Results: the paper's tables beside ours", "", HEADER, "",
+            "Every cell reads **paper / ours**, in percent (the paper: Chan & Liu, IEEE TFS 2009; its numbers "
+            "as read in docs/paper-reading.md). `–`: no figure (the paper has none, or this run did not produce one).", ""]
+
+
+def _set_line(s: str, m: dict, sd: dict) -> str:
+    """The configuration list's line of set ``s`` (``m``: its metrics, ``sd``: its ``dataset.sets`` entry)."""
+    untrained = ("" if not m.get("n_untrained_test_sequences") else
+                 f"; left out {m['n_untrained_test_sequences']} test sequences of classes without training "
+                 "sequences (" + ", ".join(f"{k[len('untrained.'):]}: {v}" for k, v in sorted(m.items())
+                                            if k.startswith("untrained.")) + ")")
+    return (f"- set `{s}`: {m.get('n_sequences')} sequences of {m.get('n_subjects')} subjects, "
+            f"activities {sd.get('activities')}, trained on environments {sd.get('train_environments')}, "
+            f"tested on {sd.get('test_environments')}; {m.get('n_train_subjects')} training subjects per "
+            f"permutation; whole evaluation {m.get('time_evaluate_s', float('nan')):.1f} s" + untrained)
+
+
+def _configuration(r: _Run, experiments) -> list[str]:
+    """The data and configuration behind our figures: dataset, tracker, circle, QNT, protocol, each set."""
+    p, ev = r.params, r.ev
+    ds, tr, circle, qnt = (p.get(k, {}) for k in ("dataset", "tracking", "circle", "qnt"))
+    L = ["## Data and configuration behind our figures", "",
+         f"- dataset `{ds.get('name')}` (root `{ds.get('root')}`), tracking with N = {r.N} particles "
+         f"(skeleton `{tr.get('skeleton')}`, {tr.get('runs', 1)} tracker run(s) per sequence), circle r = {circle.get('r')}, "
+         f"s = {circle.get('s')}, kappa0 = {circle.get('kappa0')}; "
+         f"QNT m = {qnt.get('m')}, normalization `{qnt.get('normalization')}`",
+         "- the QNT's other options (`qnt.*`; several are choices of ours, not the paper's: "
+         "conf/qnt/default.yaml says which): "
+         + ", ".join(f"{k} = {v}" for k, v in qnt.items() if k not in ("m", "normalization")),
+         f"- protocol: {ev.get('permutations')} subject-disjoint random permutations (seed {ev.get('seed')}), "
+         f"training fraction {ev.get('train_fraction')} for Tables III-V, {ev.get('train_fractions')} for "
+         f"Table VI; methods {r.methods}; the HMMs' track features: sides `{ev.get('hmm', {}).get('sides')}`, "
+         f"lost frames `{ev.get('hmm', {}).get('lost_frames')}` (`eval.hmm.*`)"]
+    L += [_set_line(s, m, ds.get("sets", {}).get(s, {})) for s, m in sorted(r.metrics.items())]
+    if experiments:
+        L.append(f"- Table VIII and the particle rows of Tables III-V also use {len(experiments)} runs from "
+                 "`dvc exp show` (reports/experiments.json)")
+    return L + [""]
+
+
+def _class_rate_rows(r: _Run, tab: str, s: str, classes) -> list[list[str]]:
+    """Table ``tab``'s rows of our set ``s``: QNT at every particle count, the paper's method's, the other methods'."""
+    tag = "" if s == TABLE_SETS[tab][0] else f" {s}"
+    rows = []
+    for n in sorted(set(PARTICLES) | set(r.runs)):
+        m = r.runs.get(n, {}).get(s)
+        rows.append([f"({n}){tag}"] + [_cell(PAPER[tab].get(n, {}).get(c), _num(m, f"ccr.{_class_key(m, c)}"))
+                                       for c in classes])
+    if s in r.paper_runs:
+        m = r.paper_runs[s]
+        rows.append([f"the paper's method ({r.N}){tag}"] + [_cell(PAPER[tab].get(r.N, {}).get(c),
+                                                                  _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
+    m = r.metrics.get(s)
+    for meth in r.methods:
+        if meth != "qnt":
+            p = _prefix(meth)
+            rows.append([f"{METHOD_NAMES[meth]} ({r.N}){tag}, not in the paper"]
+                        + [_cell(None, _num(m, f"{p}ccr.{_class_key(m, c, p)}")) for c in classes])
+    return rows
+
+
+def _class_rate_table(r: _Run, tab: str, title: str) -> list[str]:
+    """Table III, IV or V (``tab``): CCR per class of the paper's set ``title``."""
+    paper, classes = TABLE_SETS[tab]
+    rows = [row for s in _our_sets(r.metrics, paper) for row in _class_rate_rows(r, tab, s, classes)]
+    return ([f"## Table {tab}: recognition rate for {title} (QNT; CCR per class)", ""]
+            + _table(["Particles"] + [HEADERS[c] for c in classes], rows) + [""])
+
+
+def _auc_table(r: _Run) -> list[str]:
+    """Fig. 9's areas under the ROC curves of S1, the paper's QNT beside each of our methods."""
+    s1 = r.metrics.get("s1")
+
+    def auc(c, meth):
+        v = _num(s1, f"{_prefix(meth)}auc.{_class_key(s1, c, _prefix(meth))}")
+        return "–" if v is None else f"{v:.3f}"
+
+    rows = [[HEADERS[c], f"{PAPER['auc'][c]:.3f}"] + [auc(c, meth) for meth in r.methods] for c in ("jog", "run", "walk")]
+    return (["## Fig. 9: area under the ROC curve, S1 (leave-one-subject-out verification)", ""]
+            + _table(["Activity", "paper (QNT)"] + [f"ours {METHOD_NAMES[m]}" for m in r.methods], rows) + [""])
+
+
+def _training_size_cells(P: dict, m: dict | None) -> list[str]:
+    """Table VI's cells of one row: HMM, FHMM and QNT by training fraction (``P``: the paper's row), MEI/MHI."""
+    cells = [_cell(P["hmm"][k], _num(m, f"hmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
+    cells += [_cell(P["fhmm"][k], _num(m, f"fhmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
+    cells += [_cell(P["qnt"], _num(m, "train_pct_1.ccr_mean"))]
+    cells += [_cell(None, _num(m, f"train_pct_{f}.ccr_mean")) for f in FRACTIONS[1:]]
+    return cells + [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
+
+
+def _training_size_table(r: _Run) -> list[str]:
+    """Table VI: the average classification rate by training fraction."""
+    head = ([f"HMM {f} %" for f in FRACTIONS] + [f"FHMM {f} %" for f in FRACTIONS] + ["QNT 1 %"]
+            + ["QNT 20 % (not in the paper)", "QNT 50 % (not in the paper)"]
+            + [f"MEI/MHI {f} % (not in the paper)" for f in FRACTIONS])
+    rows = [[_label(ps, s) + tag] + _training_size_cells(PAPER["VI"][ps], m)
+            for ps, s, m, tag in _rows_with_paper(r.metrics, r.paper_runs)]
+    return (["## Table VI: comparison with the HMM and FHMM (average classification rate by training-data size)", ""]
+            + _table([""] + head, rows) + [""] + r.fhmm_note)
+
+
+def _per_class_block(r: _Run, s: str, m: dict, fr: list[str]) -> list[str]:
+    """Set ``s``'s table of CCR per class by method and training fraction (``fr``); none without those figures."""
+    heads = tuple(f"{_prefix(meth)}train_pct_{f}.ccr." for meth in r.methods for f in fr)
+    classes = sorted({k.split("ccr.", 1)[1] for k in m if k.startswith(heads)})
+    if not classes:
+        return []
+    rows = [_class_row(m, f"{METHOD_NAMES[meth]} {f} %", f"{_prefix(meth)}train_pct_{f}.", classes)
+            for meth in r.methods for f in fr if f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m]
+    subjects = ", ".join(f"{f} %: {m[f'train_pct_{f}.n_train_subjects']}" for f in fr
+                         if f"train_pct_{f}.n_train_subjects" in m)
+    return ([f"Set `{s}`" + (f" ({subjects} training subjects)" if subjects else "") + ":", ""]
+            + _table(["method, training"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""])
+
+
+def _training_size_per_class(r: _Run) -> list[str]:
+    """Table VI per class (the paper gives its class means only); older metrics have none: no section."""
+    fr = [f for f in FRACTIONS if any(f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m
+                                      for m in r.metrics.values() for meth in r.methods)]
+    blocks = [line for s, m in sorted(r.metrics.items()) for line in _per_class_block(r, s, m, fr)]
+    if not blocks:
+        return []
+    return ["## Table VI per class (ours; the paper gives the class means only): CCR per class by training "
+            "fraction", ""] + blocks
+
+
+def _trio(v) -> str:
+    """``mean (worst) [best]``; ``–`` without all three."""
+    return "–" if v is None or None in v else f"{v[0]:g} ({v[1]:g}) [{v[2]:g}]"
+
+
+def _one_subject_cell(ps: str, m: dict | None, meth: str) -> str:
+    p = _prefix(meth)
+    ours = [_num(m, f"{p}one_subject.{k}") for k in ("mean", "worst", "best")]
+    ours = None if None in ours else tuple(round(100 * x, 1) for x in ours)
+    return f"{_trio(PAPER['VII'][ps].get(meth))} / {_trio(ours)}"
+
+
+def _one_subject_table(r: _Run) -> list[str]:
+    """Table VII: each subject as the only training data in turn."""
+    rows = [[_label(ps, s) + tag] + [_one_subject_cell(ps, m, meth) for meth in ("hmm", "fhmm", "qnt", "mhi")]
+            for ps, s, m, tag in _rows_with_paper(r.metrics, r.paper_runs)]
+    return (["## Table VII: each subject as the only training data in turn: mean (worst) [best]", ""]
+            + _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""] + r.fhmm_note)
+
+
+def _particles_table(r: _Run) -> list[str]:
+    """Table VIII: the rates by particle count (the runs collected from ``dvc exp show``)."""
+    L = ["## Table VIII: classification rate by tracking resolution (particles N)", ""]
+    if len(r.runs) <= 1:
+        L += ["Only this run's N is available; sweep with `dvc exp run --queue -S 'tracking.particles=400,800,2000'`, "
+              "`dvc queue start -j 2`, then `python -m stages.report --collect`.", ""]
+    rows = []
+    for ps, s in _rows_by_set(r.metrics):
+        P = PAPER["VIII"][ps]
+        cells = [_cell(P[meth][k], _num(r.runs.get(n, {}).get(s), f"{meth}.ccr_mean"))
+                 for meth in ("hmm", "fhmm") for k, n in enumerate(PARTICLES)]
+        cells.append(_cell(P["qnt"], _num(r.runs.get(400, {}).get(s), "ccr_mean")))
+        rows.append([_label(ps, s)] + cells)
+    return L + _table([""] + [f"{M} N={n}" for M in ("HMM", "FHMM") for n in PARTICLES] + ["QNT N=400"], rows) + [""]
+
+
+def _seconds(m: dict | None, key: str) -> str:
+    v = _num(m, key)
+    return "–" if v is None else f"{v:.2e}"
+
+
+def _time_table(r: _Run) -> list[str]:
+    """Table IX: the paper's complexities beside our measured time per recognition."""
+    algorithms = [["Particle Filtering + Standard HMM", "O(2N) + O(M^2 T)", "hmm"],
+                  ["Particle Filtering + FHMM", "O(2N) + O(M^2 T)", "fhmm"], ["QNT", "O(2N)", "qnt"],
+                  ["MEI/MHI (not in the paper)", "O(H W T)", "mhi"]]
+    cols = _rows_by_set(r.metrics)
+    rows = [[a, c] + [_seconds(r.metrics.get(s), f"{_prefix(k)}time_per_recognition_s") for _, s in cols]
+            for a, c, k in algorithms]
+    return (["## Table IX: computational complexity, with our measured time per recognition", "",
+             f"The paper's time per recognition (QNT): {PAPER['time_per_recognition_s']} s. Ours below is the wall "
+             "time of the recogniser on one test sequence given its representation (QNT, codebook symbols of the "
+             "track features, MEI/MHI descriptors built from the silhouettes, whose cost is included), averaged "
+             "over the permutations; tracking is a separate stage.", ""]
+            + _table(["Algorithm", "Complexity (paper)"] + [f"ours: s / recognition, {_label(ps, s)}" for ps, s in cols],
+                     rows) + [""])
+
+
+def _complexity_rows(r: _Run, M_states: int, ps: str, s: str, m: dict | None, tag: str) -> list[list[str]]:
+    """Table X's rows of one set: per algorithm the operation counts, the rate and our time per recognition."""
+    P = PAPER["X"][ps]
+    T_ours = int(m["n_classes"]) if m and "n_classes" in m else None
+    rows = []
+    for k, (name, meth) in enumerate((("Particle Filtering + Standard HMM", "hmm"),
+                                      ("Particle Filtering + FHMM", "fhmm"), ("QNT", "qnt"))):
+        paper_ops = 2 * 400 if meth == "qnt" else 2 * 2000 + 16 * P["T"]
+        ours_ops = None if r.N is None else (2 * r.N if meth == "qnt" else
+                                             (None if T_ours is None else 2 * r.N + M_states ** 2 * T_ours))
+        rows.append([_label(ps, s) + tag if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
+                     _cell(P[meth], _num(m, f"{_prefix(meth)}ccr_mean")),
+                     _seconds(m, f"{_prefix(meth)}time_per_recognition_s")])
+    return rows
+
+
+def _complexity_table(r: _Run) -> list[str]:
+    """Table X: complexity (operation counts as the paper computes them) versus recognition rate."""
+    M_states = r.ev.get("hmm", {}).get("n_states", 4)
+    rows = [row for ps, s, m, tag in _rows_with_paper(r.metrics, r.paper_runs)
+            for row in _complexity_rows(r, M_states, ps, s, m, tag)]
+    return (["## Table X: complexity versus recognition rate", "",
+             f"Operation counts as the paper computes them, 2N + M^2 T with T the number of classes; ours with "
+             f"N = {r.N}, M = {M_states}.", ""]
+            + _table(["", "Algorithm", "Complexity paper / ours", "Recognition rate", "ours: s / recognition"], rows)
+            + [""])
+
+
+def _other_set(r: _Run, s: str) -> list[str]:
+    """The table of a set that is none of the paper's: CCR per class and their mean, by method."""
+    m = r.metrics[s]
+    classes = sorted(k[len("ccr."):] for k in m if k.startswith("ccr."))
+    if not classes:  # no QNT among the methods: the classes of the first method that has some
+        classes = sorted({k.split("ccr.", 1)[1] for k in m if ".ccr." in k})
+    rows = [_class_row(m, METHOD_NAMES[meth], _prefix(meth), classes) for meth in r.methods]
+    if s in r.paper_runs:
+        rows += [_class_row(r.paper_runs[s], f"{METHOD_NAMES[meth]}, the paper's method", _prefix(meth), classes)
+                 for meth in r.methods]
+    return [f"Set `{s}`:", ""] + _table(["method"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
+
+
+def _other_sets(r: _Run) -> list[str]:
+    """The sets that are none of the paper's (e.g. all10), a table each; no section without them."""
+    others = sorted(s for s in r.metrics if paper_set(s) is None)
+    if not others:
+        return []
+    return (["## Other protocol sets (not in the paper): CCR per class and its class mean", ""]
+            + [line for s in others for line in _other_set(r, s)])
+
+
+def _figures(figures: dict | None) -> list[str]:
+    """The figures, set by set: ``figures``: set -> list of (caption, relative image path)."""
+    if not figures:
+        return []
+    return (["## Figures (Fig. 8 confusion matrices, Fig. 9 ROC curves; ours)", ""]
+            + [line for _, figs in sorted(figures.items()) for caption, rel in figs for line in (f"![{caption}]({rel})", "")])
+
+
 def render_results(metrics_by_set: dict, params: dict, experiments: list | None = None,
                    figures: dict | None = None, accuracy: dict | None = None, paper_preset: dict | None = None) -> str:
     """The results report (markdown): the paper's Tables III-X in its layout with ``paper / ours``
@@ -286,200 +558,15 @@ def render_results(metrics_by_set: dict, params: dict, experiments: list | None 
     ``paper_preset``: conf/experiment/paper.yaml's values, which find the paper's method among ``experiments``
     (:func:`paper_method_metrics`) for a row of its own in every table but VIII and IX.
     """
-    ds = params.get("dataset", {})
-    tr = params.get("tracking", {})
-    ev = params.get("eval", {})
-    N = tr.get("particles")
-    runs = _by_particles(experiments, params, metrics_by_set)
-    methods = list(ev.get("methods", ["qnt", "hmm", "fhmm", "mhi"]))
-    paper_runs = paper_method_metrics(experiments, params, paper_preset)
-    L = ["# Results: the paper's tables beside ours", "", HEADER, "",
-         "Every cell reads **paper / ours**, in percent (the paper: Chan & Liu, IEEE TFS 2009; its numbers "
-         "as read in docs/paper-reading.md). `–`: no figure (the paper has none, or this run did not produce one).", "",
-         "## Data and configuration behind our figures", "",
-         f"- dataset `{ds.get('name')}` (root `{ds.get('root')}`), tracking with N = {N} particles "
-         f"(skeleton `{tr.get('skeleton')}`, {tr.get('runs', 1)} tracker run(s) per sequence), circle r = {params.get('circle', {}).get('r')}, "
-         f"s = {params.get('circle', {}).get('s')}, kappa0 = {params.get('circle', {}).get('kappa0')}; "
-         f"QNT m = {params.get('qnt', {}).get('m')}, normalization `{params.get('qnt', {}).get('normalization')}`",
-         "- the QNT's other options (`qnt.*`; several are choices of ours, not the paper's: "
-         "conf/qnt/default.yaml says which): "
-         + ", ".join(f"{k} = {v}" for k, v in params.get("qnt", {}).items() if k not in ("m", "normalization")),
-         f"- protocol: {ev.get('permutations')} subject-disjoint random permutations (seed {ev.get('seed')}), "
-         f"training fraction {ev.get('train_fraction')} for Tables III-V, {ev.get('train_fractions')} for "
-         f"Table VI; methods {methods}; the HMMs' track features: sides `{ev.get('hmm', {}).get('sides')}`, "
-         f"lost frames `{ev.get('hmm', {}).get('lost_frames')}` (`eval.hmm.*`)"]
-    for s, m in sorted(metrics_by_set.items()):
-        sd = ds.get("sets", {}).get(s, {})
-        L.append(f"- set `{s}`: {m.get('n_sequences')} sequences of {m.get('n_subjects')} subjects, "
-                 f"activities {sd.get('activities')}, trained on environments {sd.get('train_environments')}, "
-                 f"tested on {sd.get('test_environments')}; {m.get('n_train_subjects')} training subjects per "
-                 f"permutation; whole evaluation {m.get('time_evaluate_s', float('nan')):.1f} s"
-                 + ("" if not m.get("n_untrained_test_sequences") else
-                    f"; left out {m['n_untrained_test_sequences']} test sequences of classes without training "
-                    "sequences (" + ", ".join(f"{k[len('untrained.'):]}: {v}" for k, v in sorted(m.items())
-                                               if k.startswith("untrained.")) + ")"))
-    if experiments:
-        L.append(f"- Table VIII and the particle rows of Tables III-V also use {len(experiments)} runs from "
-                 "`dvc exp show` (reports/experiments.json)")
-    L.append("")
-
-    L += comparison_table(metrics_by_set, paper_runs, methods)
+    r = _Run.of(metrics_by_set, params, experiments, paper_preset)
+    L = _preamble() + _configuration(r, experiments) + comparison_table(metrics_by_set, r.paper_runs, r.methods)
     if accuracy and accuracy.get("quantization"):
         L += accuracy_table(accuracy["quantization"], accuracy.get("tracking"))
         L += environment_table(accuracy.get("tracking") or {})
-
-    # Tables III-V
     for tab, title in (("III", "S1"), ("IV", "S2"), ("V", "S3")):
-        paper, classes = TABLE_SETS[tab]
-        L += [f"## Table {tab}: recognition rate for {title} (QNT; CCR per class)", ""]
-        rows = []
-        for s in _our_sets(metrics_by_set, paper):
-            tag = "" if s == paper else f" {s}"
-            for n in sorted(set(PARTICLES) | set(runs)):
-                m = runs.get(n, {}).get(s)
-                rows.append([f"({n}){tag}"] + [_cell(PAPER[tab].get(n, {}).get(c),
-                                                      _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
-            if s in paper_runs:
-                m = paper_runs[s]
-                rows.append([f"the paper's method ({N}){tag}"] + [_cell(PAPER[tab].get(N, {}).get(c),
-                                                                        _num(m, f"ccr.{_class_key(m, c)}")) for c in classes])
-            for meth in methods:
-                if meth == "qnt":
-                    continue
-                m = metrics_by_set.get(s)
-                p = _prefix(meth)
-                rows.append([f"{METHOD_NAMES[meth]} ({N}){tag}, not in the paper"]
-                            + [_cell(None, _num(m, f"{p}ccr.{_class_key(m, c, p)}")) for c in classes])
-        L += _table(["Particles"] + [HEADERS[c] for c in classes], rows) + [""]
-
-    # Fig. 9 AUC
-    s1 = metrics_by_set.get("s1")
-    L += ["## Fig. 9: area under the ROC curve, S1 (leave-one-subject-out verification)", ""]
-    rows = []
-    for c in ("jog", "run", "walk"):
-        rows.append([HEADERS[c], f"{PAPER['auc'][c]:.3f}"]
-                    + [("–" if (v := _num(s1, f"{_prefix(meth)}auc.{_class_key(s1, c, _prefix(meth))}")) is None
-                        else f"{v:.3f}") for meth in methods])
-    L += _table(["Activity", "paper (QNT)"] + [f"ours {METHOD_NAMES[m]}" for m in methods], rows) + [""]
-
-    # Table VI
-    L += ["## Table VI: comparison with the HMM and FHMM (average classification rate by training-data size)", ""]
-    head = ([f"HMM {f} %" for f in FRACTIONS] + [f"FHMM {f} %" for f in FRACTIONS] + ["QNT 1 %"]
-            + ["QNT 20 % (not in the paper)", "QNT 50 % (not in the paper)"]
-            + [f"MEI/MHI {f} % (not in the paper)" for f in FRACTIONS])
-    rows = []
-    for ps, s, m, tag in _rows_with_paper(metrics_by_set, paper_runs):
-        P = PAPER["VI"][ps]
-        cells = [_cell(P["hmm"][k], _num(m, f"hmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
-        cells += [_cell(P["fhmm"][k], _num(m, f"fhmm.train_pct_{f}.ccr_mean")) for k, f in enumerate(FRACTIONS)]
-        cells += [_cell(P["qnt"], _num(m, "train_pct_1.ccr_mean"))]
-        cells += [_cell(None, _num(m, f"train_pct_{f}.ccr_mean")) for f in FRACTIONS[1:]]
-        cells += [_cell(None, _num(m, f"mhi.train_pct_{f}.ccr_mean")) for f in FRACTIONS]
-        rows.append([_label(ps, s) + tag] + cells)
-    L += _table([""] + head, rows) + [""]
-    L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
-
-    # Table VI per class (the paper gives its class means only); older metrics have none
-    fr = [f for f in FRACTIONS if any(f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m
-                                      for m in metrics_by_set.values() for meth in methods)]
-    blocks = []
-    for s, m in sorted(metrics_by_set.items()):
-        heads = tuple(f"{_prefix(meth)}train_pct_{f}.ccr." for meth in methods for f in fr)
-        classes = sorted({k.split("ccr.", 1)[1] for k in m if k.startswith(heads)})
-        if not classes:
-            continue
-        rows = [_class_row(m, f"{METHOD_NAMES[meth]} {f} %", f"{_prefix(meth)}train_pct_{f}.", classes)
-                for meth in methods for f in fr if f"{_prefix(meth)}train_pct_{f}.ccr_mean" in m]
-        subjects = ", ".join(f"{f} %: {m[f'train_pct_{f}.n_train_subjects']}" for f in fr
-                             if f"train_pct_{f}.n_train_subjects" in m)
-        blocks += [f"Set `{s}`" + (f" ({subjects} training subjects)" if subjects else "") + ":", ""]
-        blocks += _table(["method, training"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
-    if blocks:
-        L += ["## Table VI per class (ours; the paper gives the class means only): CCR per class by training "
-              "fraction", ""] + blocks
-
-    # Table VII
-    L += ["## Table VII: each subject as the only training data in turn: mean (worst) [best]", ""]
-
-    def trio(v):
-        return "–" if v is None or None in v else f"{v[0]:g} ({v[1]:g}) [{v[2]:g}]"
-
-    rows = []
-    for ps, s, m, tag in _rows_with_paper(metrics_by_set, paper_runs):
-        cells = []
-        for meth in ("hmm", "fhmm", "qnt", "mhi"):
-            p = _prefix(meth)
-            ours = [_num(m, f"{p}one_subject.{k}") for k in ("mean", "worst", "best")]
-            ours = None if None in ours else tuple(round(100 * x, 1) for x in ours)
-            cells.append(f"{trio(PAPER['VII'][ps].get(meth))} / {trio(ours)}")
-        rows.append([_label(ps, s) + tag] + cells)
-    L += _table(["", "HMM", "FHMM", "QNT", "MEI/MHI (not in the paper)"], rows) + [""]
-    L += [FHMM_ONE_SUBJECT, ""] if "fhmm" in methods else []
-
-    # Table VIII
-    L += ["## Table VIII: classification rate by tracking resolution (particles N)", ""]
-    if len(runs) <= 1:
-        L += ["Only this run's N is available; sweep with `dvc exp run --queue -S 'tracking.particles=400,800,2000'`, "
-              "`dvc queue start -j 2`, then `python -m stages.report --collect`.", ""]
-    rows = []
-    for ps, s in _rows_by_set(metrics_by_set):
-        P = PAPER["VIII"][ps]
-        cells = [_cell(P[meth][k], _num(runs.get(n, {}).get(s), f"{meth}.ccr_mean"))
-                 for meth in ("hmm", "fhmm") for k, n in enumerate(PARTICLES)]
-        cells.append(_cell(P["qnt"], _num(runs.get(400, {}).get(s), "ccr_mean")))
-        rows.append([_label(ps, s)] + cells)
-    L += _table([""] + [f"{M} N={n}" for M in ("HMM", "FHMM") for n in PARTICLES] + ["QNT N=400"], rows) + [""]
-
-    # Tables IX-X
-    M_states = ev.get("hmm", {}).get("n_states", 4)
-    L += ["## Table IX: computational complexity, with our measured time per recognition", "",
-          f"The paper's time per recognition (QNT): {PAPER['time_per_recognition_s']} s. Ours below is the wall "
-          "time of the recogniser on one test sequence given its representation (QNT, codebook symbols of the "
-          "track features, MEI/MHI descriptors built from the silhouettes, whose cost is included), averaged "
-          "over the permutations; tracking is a separate stage.", ""]
-    rows = [["Particle Filtering + Standard HMM", "O(2N) + O(M^2 T)", "hmm"],
-            ["Particle Filtering + FHMM", "O(2N) + O(M^2 T)", "fhmm"], ["QNT", "O(2N)", "qnt"],
-            ["MEI/MHI (not in the paper)", "O(H W T)", "mhi"]]
-    cols = _rows_by_set(metrics_by_set)
-    L += _table(["Algorithm", "Complexity (paper)"] + [f"ours: s / recognition, {_label(ps, s)}" for ps, s in cols],
-                [[a, c] + [("–" if (v := _num(metrics_by_set.get(s), f"{_prefix(k)}time_per_recognition_s")) is None
-                            else f"{v:.2e}") for _, s in cols] for a, c, k in rows]) + [""]
-    L += ["## Table X: complexity versus recognition rate", "",
-          f"Operation counts as the paper computes them, 2N + M^2 T with T the number of classes; ours with "
-          f"N = {N}, M = {M_states}.", ""]
-    rows = []
-    for ps, s, m, tag in _rows_with_paper(metrics_by_set, paper_runs):
-        P = PAPER["X"][ps]
-        T_ours = int(m["n_classes"]) if m and "n_classes" in m else None
-        for k, (name, meth) in enumerate((("Particle Filtering + Standard HMM", "hmm"),
-                                          ("Particle Filtering + FHMM", "fhmm"), ("QNT", "qnt"))):
-            paper_ops = 2 * 400 if meth == "qnt" else 2 * 2000 + 16 * P["T"]
-            ours_ops = None if N is None else (2 * N if meth == "qnt" else
-                                               (None if T_ours is None else 2 * N + M_states ** 2 * T_ours))
-            rows.append([_label(ps, s) + tag if k == 0 else "", name, f"O({paper_ops}) / O({ours_ops if ours_ops else '–'})",
-                         _cell(P[meth], _num(m, f"{_prefix(meth)}ccr_mean")),
-                         "–" if (v := _num(m, f"{_prefix(meth)}time_per_recognition_s")) is None else f"{v:.2e}"])
-    L += _table(["", "Algorithm", "Complexity paper / ours", "Recognition rate", "ours: s / recognition"], rows) + [""]
-
-    # sets that are none of the paper's (e.g. all10)
-    others = sorted(s for s in metrics_by_set if paper_set(s) is None)
-    if others:
-        L += ["## Other protocol sets (not in the paper): CCR per class and its class mean", ""]
-        for s in others:
-            m = metrics_by_set[s]
-            classes = sorted(k[len("ccr."):] for k in m if k.startswith("ccr."))
-            if not classes:  # no QNT among the methods: the classes of the first method that has some
-                classes = sorted({k.split("ccr.", 1)[1] for k in m if ".ccr." in k})
-            rows = [_class_row(m, METHOD_NAMES[meth], _prefix(meth), classes) for meth in methods]
-            if s in paper_runs:
-                rows += [_class_row(paper_runs[s], f"{METHOD_NAMES[meth]}, the paper's method", _prefix(meth), classes)
-                         for meth in methods]
-            L += [f"Set `{s}`:", ""] + _table(["method"] + [HEADERS.get(c, c) for c in classes] + ["mean"], rows) + [""]
-
-    # figures
-    if figures:
-        L += ["## Figures (Fig. 8 confusion matrices, Fig. 9 ROC curves; ours)", ""]
-        for s, figs in sorted(figures.items()):
-            for caption, rel in figs:
-                L += [f"![{caption}]({rel})", ""]
+        L += _class_rate_table(r, tab, title)
+    for section in (_auc_table, _training_size_table, _training_size_per_class, _one_subject_table,
+                    _particles_table, _time_table, _complexity_table, _other_sets):
+        L += section(r)
+    L += _figures(figures)
     return "\n".join(L).rstrip() + "\n"

@@ -250,3 +250,33 @@ def test_the_papers_method_gets_a_row_beside_ours_in_every_table():
     assert "Ours against" not in render_results(_metrics(), ours, recs[:1], paper_preset=preset)
     assert "Ours against" not in render_results(_metrics(), paper, recs, paper_preset=preset)
     assert render_results(_metrics(), ours).startswith("# Results")
+
+
+def test_the_sections_come_in_order_each_where_its_figures_are():
+    """Every section of the report, in order, with all inputs given (the paper's method collected,
+    Table II's accuracy, a set of no paper's, figures); with none of them, only the sections that need
+    nothing but this run's metrics, in the same order."""
+    preset = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "experiment" / "paper.yaml"))
+    ours = _params()
+    paper = json.loads(json.dumps(ours))
+    for group, values in preset.items():
+        for k, v in values.items():
+            paper[group][k] = v if not isinstance(v, dict) else {**paper[group].get(k, {}), **v}
+    metrics = {**_metrics(), "all10": {"n_sequences": 63, "ccr_mean": 0.7, "ccr.skip": 0.25}}
+    recs = [{"name": "paper", "params": paper, "metrics": _metrics(-0.2)}]
+    accuracy = {"quantization": {"ground_truth": True, "particles": 400, "r": 16, "hip.before_pct": 5.0,
+                                 "hip.after_pct": 40.0},
+                "tracking": {"hip.mae_deg": 14.2, "env.A.n_sequences": 4, "env.A.hip.mae_deg": 9.5}}
+    figures = {"s1": [("s1: roc", "../plots/s1/roc.png")]}
+    full = render_results(metrics, ours, recs, figures, accuracy, preset)
+    heads = [line[3:].split(":")[0].split(" (")[0] for line in full.splitlines() if line.startswith("## ")]
+    always_before = ["Data and configuration behind our figures"]
+    always = ["Table III", "Table IV", "Table V", "Fig. 9", "Table VI", "Table VI per class", "Table VII",
+              "Table VIII", "Table IX", "Table X"]
+    assert heads == always_before + ["Ours against the paper's method", "Table II", "Table II by environment"] + \
+        always + ["Other protocol sets", "Figures"]
+    assert full.startswith("# Results") and full.count("\n# ") == 0 and full.endswith("\n") and not full.endswith("\n\n")
+    assert full.index("![s1: roc](../plots/s1/roc.png)") > full.index("## Figures")
+    bare = render_results(_metrics(), ours)
+    assert [line[3:].split(":")[0].split(" (")[0] for line in bare.splitlines() if line.startswith("## ")] == \
+        always_before + always
