@@ -12,33 +12,23 @@ from pathlib import Path
 
 import numpy as np
 
-from stages._common import is_num, log, main, progress
+from stages._common import log, main, progress
 
 OUT = Path("data/synthetic")
 
 
-def _config(cfg) -> dict:
-    """All `synthetic.*` values, validated before any work (ConfigError names key, value, allowed)."""
+def _config(cfg) -> tuple[dict, dict]:
+    """All `synthetic.*` values, validated before any work (ConfigError names key, value, allowed): as a
+    mapping (each environment's `subjects` and `codec` resolved) and the renderer's environments by name."""
     from fqhma.config import as_mapping, from_config
     from fqhma.data import synthetic as sy
-    from fqhma.data.synthetic import SyntheticParams
 
-    c = as_mapping(from_config(SyntheticParams, cfg, "synthetic"))
-    for e in c["environments"].values():  # the renderer's shape: optional keys resolved, the camera's apart
-        e["wild"] = {w: e.pop(w) for w in sy.WILD_KEYS}
+    params = from_config(sy.SyntheticParams, cfg, "synthetic")
+    c = as_mapping(params)
+    for e in c["environments"].values():
         e["subjects"] = c["subjects"] if e["subjects"] is None else e["subjects"]
         e["codec"] = c["codec"] if e["codec"] is None else e["codec"]
-    return c
-
-
-def _environment(name, e, c):
-    from fqhma.data import synthetic as sy
-
-    wild = {w: (float(v) if is_num(v) else v) for w, v in e["wild"].items() if v is not None}
-    return sy.make_environment(name, style=e["style"], body_height=float(e["body_height"]),
-                               noise=float(e["noise"]), blur=float(e["blur"]), width=c["width"],
-                               height=c["height"], fps=float(c["fps"]),
-                               ground=None if e["ground"] is None else float(e["ground"]), **wild)
+    return c, {name: sy.environment(name, e, params) for name, e in params.environments.items()}
 
 
 def _render_one(job):
@@ -82,8 +72,7 @@ def run(cfg) -> None:
     from fqhma.data import synthetic as sy
     from fqhma.io import atomic_dir, atomic_path, write_parquet
 
-    c = _config(cfg)
-    envs = {name: _environment(name, e, c) for name, e in c["environments"].items()}
+    c, envs = _config(cfg)
     with atomic_dir(OUT) as root:
         (root / "videos").mkdir()
         (root / "backgrounds").mkdir()

@@ -93,10 +93,11 @@ STYLE = {
                   elbow_amp=(5, 15), lag=(0.0, 0.05)),
 }
 
-#: Presets of the two rendering environments (overridable by config): ``A`` a brick wall over a
-#: pavement (Weizmann-like), ``B`` a field under a sky (KTH outdoor-like), smaller, blurred, noisier.
+#: Presets of the two named rendering environments, the scene keys (:class:`Scene`) that are not given
+#: take them (a new name: ``A``'s): ``A`` a brick wall over a pavement (Weizmann-like; the keys'
+#: defaults, and the feet's row), ``B`` a field under a sky (KTH outdoor-like), smaller, blurred, noisier.
 ENVIRONMENTS = {
-    "A": dict(style="wall", body_height=66.0, noise=3.0, blur=0.0, ground=0.92),
+    "A": dict(ground=0.92),
     "B": dict(style="field", body_height=54.0, noise=6.0, blur=0.7, ground=0.86),
 }
 
@@ -162,35 +163,72 @@ def make_subject(seed: int, index: int) -> Subject:
     )
 
 
+#: The keys of a scene that draw what cameras do (docs/synthetic.md): away from their defaults, the
+#: scene is drawn by :mod:`fqhma.data.wild`. Units: fractions of the body height for lengths.
+WILD_KEYS = ("body", "outfit", "shadow", "shadow_length", "shadow_direction", "shadow_softness", "depth_change",
+             "zoom", "shake", "light_drift", "edges", "contrast", "grey")
+
+
 @dataclass(frozen=True)
-class Environment:
-    """A rendering environment: frame size (px), rate (frames/s), body height of a stature-1 subject
-    (px), ground row (fraction of the frame height), sensor noise (grey levels, std), optical blur
-    (px, std) and background ``style`` (one of :data:`STYLES`)."""
+class Scene:
+    """What a rendering environment looks like: the keys of ``synthetic.environments.<name>`` that the
+    renderer reads (meanings: conf/synthetic/default.yaml, docs/synthetic.md): body height of a stature-1
+    subject (px), sensor noise (grey levels, std), optical blur (px, std), background ``style`` (one of
+    :data:`STYLES`), ground row (fraction of the frame height; None: the preset of the environment's name,
+    :data:`ENVIRONMENTS`) and what cameras do (:data:`WILD_KEYS`). An optional key given as None takes its
+    default, as if left out."""
+
+    GROUP: ClassVar[str] = "synthetic.environments.<name>"
+
+    body_height: float = param(66.0, number(16, unit="px, at most 0.6 x synthetic.height"))
+    noise: float = param(3.0, number(0, 40, unit="grey levels"))
+    blur: float = param(0.0, number(0, 5, unit="px"))
+    style: str = param("wall", one_of(STYLES))
+    ground: float | None = param(None, number(0.5, 1, unit="fraction of the frame height").or_null(), optional=True)
+    # what cameras do (issue 26, :mod:`fqhma.data.wild`); the defaults leave the scene as A's and B's
+    body: str = param("capsules", one_of(("capsules", "figure"))
+                      .with_words("capsules (the tracker's model) | figure (fqhma.data.body)").or_null(), optional=True)
+    outfit: str = param("plain", one_of(("plain", "varied")).or_null(), optional=True)
+    shadow: float = param(0.0, number(0, 0.9, unit="darkening of the floor in the shadow; 0: none").or_null(),
+                          optional=True)
+    shadow_length: float = param(0.8, number(0.1, 3, unit="shadow length / body height").or_null(), optional=True)
+    shadow_direction: float = param(60.0, number(-180, 180, unit="degrees: 0 image-right, 90 up, -90 down")
+                                    .or_null(), optional=True)
+    shadow_softness: float = param(0.03, number(0, 0.5, unit="blur std / body height").or_null(), optional=True)
+    depth_change: float = param(1.0, number(1, 4, unit="largest end/start scale ratio; 1: none").or_null(),
+                                optional=True)
+    zoom: float = param(1.0, number(1, 4, unit="largest zoom ratio in a clip; 1: none").or_null(), optional=True)
+    shake: float = param(0.0, number(0, 10, unit="px, std of the camera's translation").or_null(), optional=True)
+    light_drift: float = param(0.0, number(0, 0.5, unit="amplitude of the gain's slow change").or_null(),
+                               optional=True)
+    edges: float = param(0.0, number(0, 1, unit="fraction of travelling clips entering or leaving").or_null(),
+                         optional=True)
+    contrast: float = param(70.0, number(0, 200, unit="least RGB distance clothes-background").or_null(),
+                            optional=True)
+    grey: bool = param(False, BOOLEAN.with_words("true | false (a monochrome camera, as KTH's)").or_null(),
+                       optional=True)
+
+    def __post_init__(self):
+        for f in fields(Scene):  # an optional key given as None: its default
+            if f.metadata.get("optional") and getattr(self, f.name) is None:
+                object.__setattr__(self, f.name, f.default)
+        check_fields(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Environment(Scene):
+    """A rendering environment: the :class:`Scene` of environment ``name`` (its ground row resolved) in
+    frames of ``width`` x ``height`` px at ``fps`` frames/s (``synthetic.*``)."""
 
     name: str
-    style: str = "wall"
-    body_height: float = 66.0
-    noise: float = 3.0
-    blur: float = 0.0
-    ground: float = 0.92
-    width: int = 180
-    height: int = 144
-    fps: float = 25.0
-    # what cameras do (issue 26, :mod:`fqhma.data.wild`); the defaults leave the scene as above
-    body: str = "capsules"
-    outfit: str = "plain"
-    shadow: float = 0.0
-    shadow_length: float = 0.8
-    shadow_direction: float = 60.0
-    shadow_softness: float = 0.03
-    depth_change: float = 1.0
-    zoom: float = 1.0
-    shake: float = 0.0
-    light_drift: float = 0.0
-    edges: float = 0.0
-    contrast: float = 70.0
-    grey: bool = False
+    width: int
+    height: int
+    fps: float
+
+    def __post_init__(self):
+        ground = ENVIRONMENTS.get(self.name, ENVIRONMENTS["A"])["ground"] if self.ground is None else self.ground
+        object.__setattr__(self, "ground", float(ground))
+        super().__post_init__()
 
     @property
     def ground_y(self) -> float:
@@ -200,41 +238,22 @@ class Environment:
     def wild(self) -> bool:
         """True when any key of :data:`WILD_KEYS` departs from its default: the scene is then drawn
         by :mod:`fqhma.data.wild` (else by :func:`render`, as the environments A and B)."""
-        return any(getattr(self, f.name) != f.default for f in fields(self) if f.name in WILD_KEYS)
+        return any(getattr(self, f.name) != f.default for f in fields(Scene) if f.name in WILD_KEYS)
 
 
-def _num_in(lo, hi):
-    return lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and lo <= v <= hi
+def make_environment(name: str, **keys) -> Environment:
+    """Environment ``name`` with the :class:`Scene` keys and the frame's ``width``, ``height`` and ``fps``
+    given in ``keys`` (None values ignored); a scene key not given takes the preset of ``name``
+    (:data:`ENVIRONMENTS`; a new name: ``A``'s), else its default; the frame, ``synthetic.*``'s defaults."""
+    frame = {f.name: f.default for f in fields(SyntheticParams) if f.name in ("width", "height", "fps")}
+    return Environment(name=name, **{**frame, **ENVIRONMENTS.get(name, ENVIRONMENTS["A"]),
+                                     **{k: v for k, v in keys.items() if v is not None}})
 
 
-#: The keys of an environment that draw what cameras do (docs/synthetic.md): name -> (check, allowed).
-#: Their defaults are those of :class:`Environment`; units: fractions of the body height for lengths.
-WILD_KEYS = {
-    "body": (lambda v: v in ("capsules", "figure"), "capsules (the tracker's model) | figure (fqhma.data.body)"),
-    "outfit": (lambda v: v in ("plain", "varied"), "plain | varied"),
-    "shadow": (_num_in(0, 0.9), "a number in [0, 0.9] (darkening of the floor in the shadow; 0: none)"),
-    "shadow_length": (_num_in(0.1, 3), "a number in [0.1, 3] (shadow length / body height)"),
-    "shadow_direction": (_num_in(-180, 180), "degrees in [-180, 180] (0 image-right, 90 up, -90 down)"),
-    "shadow_softness": (_num_in(0, 0.5), "a number in [0, 0.5] (blur std / body height)"),
-    "depth_change": (_num_in(1, 4), "a number in [1, 4] (largest end/start scale ratio; 1: none)"),
-    "zoom": (_num_in(1, 4), "a number in [1, 4] (largest zoom ratio in a clip; 1: none)"),
-    "shake": (_num_in(0, 10), "a number of px in [0, 10] (std of the camera's translation)"),
-    "light_drift": (_num_in(0, 0.5), "a number in [0, 0.5] (amplitude of the gain's slow change)"),
-    "edges": (_num_in(0, 1), "a number in [0, 1] (fraction of travelling clips entering or leaving)"),
-    "contrast": (_num_in(0, 200), "a number in [0, 200] (least RGB distance clothes-background)"),
-    "grey": (lambda v: isinstance(v, bool), "true | false (a monochrome camera, as KTH's)"),
-}
-
-
-def make_environment(name: str, **overrides) -> Environment:
-    """Environment ``name`` from the presets :data:`ENVIRONMENTS` (a new name starts from ``A``'s),
-    with ``overrides`` (None values ignored)."""
-    base = dict(ENVIRONMENTS.get(name, ENVIRONMENTS["A"]))
-    base.update({k: v for k, v in overrides.items() if v is not None})
-    if base["style"] not in STYLES:
-        raise ValueError(f"environment {name!r}: unknown background style {base['style']!r}, "
-                         f"allowed {list(STYLES)}")
-    return Environment(name=name, **base)
+def environment(name: str, params: EnvironmentParams, synthetic: SyntheticParams) -> Environment:
+    """The renderer's environment of ``synthetic.environments.<name>`` (``params``) in ``synthetic``'s frames."""
+    return Environment(name=name, width=synthetic.width, height=synthetic.height, fps=synthetic.fps,
+                       **{f.name: getattr(params, f.name) for f in fields(Scene)})
 
 
 @dataclass
@@ -840,44 +859,21 @@ def render(motion: Motion, subject: Subject, env: Environment, bg: np.ndarray, s
 
 
 @dataclass(frozen=True)
-class EnvironmentParams:
-    """One rendering environment of ``synthetic.environments.<name>`` (its meanings: conf/synthetic/default.yaml)."""
-
-    GROUP: ClassVar[str] = "synthetic.environments.<name>"
+class EnvironmentParams(Scene):
+    """One rendering environment of ``synthetic.environments.<name>``: its :class:`Scene` and what is rendered
+    in it (meanings: conf/synthetic/default.yaml)."""
 
     activities: tuple = param(("walk",), names(ACTIVITIES, what="activities"))
     repetitions: int = param(1, integer(1))
-    body_height: float = param(66.0, number(16, unit="px, at most 0.6 x synthetic.height"))
-    noise: float = param(3.0, number(0, 40, unit="grey levels"))
-    blur: float = param(0.0, number(0, 5, unit="px"))
-    style: str = param("wall", one_of(STYLES))
-    # optional (left out: the defaults of :class:`Environment`, all of synthetic's subjects, its codec)
-    ground: float | None = param(None, number(0.5, 1, unit="fraction of the frame height").or_null(), optional=True)
+    # optional (left out: all of synthetic's subjects, its codec)
     subjects: int | None = param(None, integer(1, unit="at most synthetic.subjects").or_null(" (all)"), optional=True)
     codec: str | None = param(None, one_of(FOURCCS).or_null(" (synthetic.codec)"), optional=True)
-    # what cameras do (WILD_KEYS, docs/synthetic.md); null or left out: none of it
-    body: str | None = param(None, Spec(*WILD_KEYS["body"]).or_null(), optional=True)
-    outfit: str | None = param(None, Spec(*WILD_KEYS["outfit"]).or_null(), optional=True)
-    shadow: float | None = param(None, Spec(*WILD_KEYS["shadow"]).or_null(), optional=True)
-    shadow_length: float | None = param(None, Spec(*WILD_KEYS["shadow_length"]).or_null(), optional=True)
-    shadow_direction: float | None = param(None, Spec(*WILD_KEYS["shadow_direction"]).or_null(), optional=True)
-    shadow_softness: float | None = param(None, Spec(*WILD_KEYS["shadow_softness"]).or_null(), optional=True)
-    depth_change: float | None = param(None, Spec(*WILD_KEYS["depth_change"]).or_null(), optional=True)
-    zoom: float | None = param(None, Spec(*WILD_KEYS["zoom"]).or_null(), optional=True)
-    shake: float | None = param(None, Spec(*WILD_KEYS["shake"]).or_null(), optional=True)
-    light_drift: float | None = param(None, Spec(*WILD_KEYS["light_drift"]).or_null(), optional=True)
-    edges: float | None = param(None, Spec(*WILD_KEYS["edges"]).or_null(), optional=True)
-    contrast: float | None = param(None, Spec(*WILD_KEYS["contrast"]).or_null(), optional=True)
-    grey: bool | None = param(None, Spec(*WILD_KEYS["grey"]).or_null(), optional=True)
-
-    def __post_init__(self):
-        check_fields(self)
 
 
 def _default_environments() -> dict:
-    return {"A": EnvironmentParams(("walk", "jog", "run", "bend", "jack", "jump", "wave1", "wave2"), 2, 66.0, 3.0, 0.0,
-                                   "wall"),
-            "B": EnvironmentParams(("walk", "jog", "run", "wave1", "wave2"), 1, 54.0, 6.0, 0.7, "field")}
+    return {"A": EnvironmentParams(activities=ACTIVITIES, repetitions=2, **ENVIRONMENTS["A"]),
+            "B": EnvironmentParams(activities=("walk", "jog", "run", "wave1", "wave2"), repetitions=1,
+                                   **ENVIRONMENTS["B"])}
 
 
 def _environment_names(v) -> bool:

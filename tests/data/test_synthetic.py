@@ -382,6 +382,33 @@ def _cfg(**over):
     return OmegaConf.create({"synthetic": c})
 
 
+def test_an_environments_keys_are_declared_once():
+    """The scene keys (name, default, check) are Scene's fields: the config's environment is a Scene plus
+    what is rendered in it, the renderer's a Scene plus its name and frame. From the config, a key left out,
+    a null and the default give the renderer the same environment (ground: the name's preset), ints come
+    as floats; in code, a bad value is refused with the config's words."""
+    from dataclasses import fields
+
+    from fqhma.config import ConfigError, from_config
+
+    scene = [f.name for f in fields(sy.Scene)]
+    assert set(sy.WILD_KEYS) < set(scene)
+    assert [f.name for f in fields(sy.EnvironmentParams)] == scene + ["activities", "repetitions", "subjects", "codec"]
+    assert [f.name for f in fields(sy.Environment)] == scene + ["name", "width", "height", "fps"]
+    both = {"activities": ["walk"], "repetitions": 1, "body_height": 54, "noise": 6.0, "blur": 0.7, "style": "field"}
+    envs = {"B": both, "X": both, "Bn": {**both, "ground": None, "shadow": None, "grey": None},
+            "Bd": {**both, "shadow": 0.0, "shadow_direction": 60, "grey": False}}
+    params = from_config(sy.SyntheticParams, _cfg(environments=envs), "synthetic")
+    got = {n: sy.environment(n, e, params) for n, e in params.environments.items()}
+    assert got["B"] == sy.make_environment("B") and got["B"].ground == 0.86 and got["X"].ground == 0.92
+    assert type(got["B"].body_height) is float and type(got["Bd"].shadow_direction) is float
+    same = lambda e: {f.name: getattr(e, f.name) for f in fields(sy.Scene) if f.name != "ground"}  # noqa: E731
+    assert same(got["Bn"]) == same(got["Bd"]) == same(got["B"]) and not got["Bn"].wild
+    with pytest.raises(ConfigError, match=r"'synthetic.environments.<name>.shadow' = 2.0 is invalid: allowed null or "
+                                          r"a number in \[0, 0.9\]"):
+        sy.make_environment("A", shadow=2.0)
+
+
 def test_stage_writes_the_dataset(tmp_path, monkeypatch):
     from stages import synthesize
 
