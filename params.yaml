@@ -184,10 +184,10 @@ extract:
   shadow_min: 0.3
   shadow_max: 0.97
   shadow_chroma: 4.0
-  shadow_texture: 0.15
+  shadow_texture: 0.3
   shadow_flat: 0.5
   shadow_flat_std: 2.5
-  shadow_flat_noise: 0.0
+  shadow_flat_noise: 1.3
   open_radius: 1
   close_radius: 2
   max_hole: 50

@@ -73,7 +73,7 @@ class SubtractionParams:
     shadow_min: float = param(0.3, number(0, 1.5, lo_open=True))
     shadow_max: float = param(0.97, number(0, 1.5, lo_open=True))
     shadow_chroma: float = param(4.0, number(0, unit="grey levels"))
-    shadow_texture: float = param(0.15, number(-1, 1, hi_open=True))
+    shadow_texture: float = param(0.3, number(-1, 1, hi_open=True))
     #: where the background is too plain for that test: a shadow's brightness ratio is at least this
     #: (a soft shadow on a plain wall or floor), in [shadow_min, shadow_max); 0 = off
     shadow_flat: float = param(0.5, number(0, 1.5))
@@ -81,7 +81,7 @@ class SubtractionParams:
     shadow_flat_std: float = param(2.5, number(0, unit="grey levels"))
     #: ... or below this many times the frame's median detail (its sensor and codec noise: a noisy
     #: camera's plain wall is as plain as that); 0 = shadow_flat_std alone
-    shadow_flat_noise: float = param(0.0, number(0))
+    shadow_flat_noise: float = param(1.3, number(0))
     open_radius: int = param(1, integer(0, unit="px"))
     close_radius: int = param(2, integer(0, unit="px"))
     max_hole: int = param(50, integer(0, unit="px"))
