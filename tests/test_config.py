@@ -77,3 +77,16 @@ def test_missing_keys_are_named():
     del cfg.qnt["trunk_weight"]
     with pytest.raises(ConfigError, match="'qnt.trunk_weight' is missing"):
         check_config(cfg)
+
+
+def test_every_pointer_to_docs_decisions_has_its_entry():
+    """conf/ comments and the library point at docs/decisions.md#<id>: each id is an anchor there."""
+    import re
+
+    from tests.conftest import ROOT
+
+    anchors = set(re.findall(r'<a id="([\w-]+)">', (ROOT / "docs" / "decisions.md").read_text()))
+    files = list((ROOT / "conf").rglob("*.yaml")) + list((ROOT / "fqhma").rglob("*.py"))
+    missing = {(f.relative_to(ROOT).as_posix(), i) for f in files
+               for i in re.findall(r"decisions\.md#([\w-]+)", f.read_text()) if i not in anchors}
+    assert not missing, f"pointers without an entry: {sorted(missing)}"

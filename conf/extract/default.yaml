@@ -7,7 +7,7 @@ shadow_min: 0.3         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_m
 shadow_max: 0.97
 shadow_chroma: 4.0      # ... and colour distortion ||I - aB|| below this
 shadow_texture: 0.3     # ... and local 7x7 correlation with the background above this (0: off; docs/decisions.md#shadows)
-shadow_flat: 0.5        # where the background is too plain for that test: a shadow's brightness ratio is at least this, in [shadow_min, shadow_max) (0: off; docs/decisions.md#flat-shadows)
+shadow_flat: 0.5        # where the background is too plain for that test: a shadow's brightness ratio is at least this, in [shadow_min, shadow_max) (0: off; docs/decisions.md#shadows)
 shadow_flat_std: 2.5    # ... and the frame stays plain there: RMS detail (frame minus its 1.5 px blur, 7x7) below this, grey levels > 0
 shadow_flat_noise: 1.3  # ... or below this many times the frame's median detail (its noise), >= 0 (0: off)
 open_radius: 1          # morphological opening radius (px): removes isolated noise
@@ -31,13 +31,13 @@ donor_min_span: 0.3     # a donor's silhouette centroid travels at least this fr
 # A person in place from the video alone, when no donor repaired the background: the first pass's blobs,
 # as per-frame boxes, cover the person; the background is the median over the frames where a pixel is
 # free, pixels free too rarely are inpainted and uncertain (repair_margin applies there).
-inplace: auto           # auto: when inplace_never_free says the person stays | always | off (docs/decisions.md#in-place)
+inplace: auto           # auto: when inplace_never_free says the person stays | always | off (docs/decisions.md#shadows)
 inplace_never_free: 0.1 # auto: more than this share of the covered area is free in < inplace_min_free frames, in [0, 1]
 inplace_min_free: 3     # frames a pixel must be free to have a background of its own (>= 1)
 inplace_min_blob: 20    # px: first-pass blobs this large make up the cover (>= 1)
 inplace_grow: 4         # px the cover's boxes grow by
 inplace_window: 2       # frames: a frame's cover is the union of its boxes over +- this many frames
-inplace_refine: none    # grabcut: the uncertain area re-decided on each frame's own colours (cv2.grabCut) | none (docs/decisions.md#in-place)
+inplace_refine: none    # grabcut: the uncertain area re-decided on each frame's own colours (cv2.grabCut) | none (docs/decisions.md#shadows)
 # Decoding in a child process: an OpenCV crash (SIGABRT) becomes an error naming the file.
 isolate_decoder: true
 decode_timeout: 300     # seconds per video before the decoder is killed (null: no limit)
