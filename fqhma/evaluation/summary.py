@@ -140,6 +140,49 @@ def class_tables(grouped: dict) -> list[str]:
     return out
 
 
+#: Columns of :func:`view_table`: the tracking metric (``metrics/tracking.json``) and its header.
+VIEW_COLUMNS = (("view.mean_iou", "model IoU"), ("view.lost_pct", "lost, % of frames"),
+                ("view.lost_whole_pct", "lost, % of frames with a whole body"),
+                ("view.edge_pct", "body partly in view, %"), ("view.empty_pct", "no silhouette, %"))
+
+
+def _num(values, scale: float = 1.0, digits: int = 1) -> str:
+    v = [scale * x for x in values if isinstance(x, (int, float)) and math.isfinite(x)]
+    if not v:
+        return "–"
+    if len(v) == 1:
+        return f"{v[0]:.{digits}f}"
+    mean = sum(v) / len(v)
+    sd = math.sqrt(sum((x - mean) ** 2 for x in v) / (len(v) - 1))
+    return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+
+
+def view_table(records: list, method) -> list[str]:
+    """Per dataset (video silhouettes) and method: the drawn model against what each frame shows, overall,
+    per activity and per environment (scenario), mean ± sd over the tracker seeds recorded."""
+    groups = defaultdict(dict)
+    for r in records:
+        p, m = r.get("params") or {}, (r.get("metrics") or {}).get("tracking") or {}
+        name = method(r)
+        if name is None or "view.lost_pct" not in m or (_get(p, ("extract", "source")) or "video") != "video":
+            continue
+        groups[(_get(p, ("dataset", "name")), name)].setdefault(_get(p, SEED_KEY), m)
+    out = []
+    for (ds, name), by_seed in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1] != "ours")):
+        ms = [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
+        parts = sorted({k.rsplit(".view.", 1)[0] for k in ms[0] if ".view." in k})
+        out += [f"#### {ds}, {'ours' if name == 'ours' else 'the paper'} ({len(ms)} seeds)", "",
+                "| frames | " + " | ".join(h for _, h in VIEW_COLUMNS) + " |", "|---|" + "---|" * len(VIEW_COLUMNS)]
+        for part in [""] + parts:
+            pre = f"{part}." if part else ""
+            cells = [_num([m.get(pre + k) for m in ms],
+                          digits=2 if k == "view.mean_iou" else 1) for k, _ in VIEW_COLUMNS]
+            label = part.replace("activity.", "").replace("env.", "") if part else "all"
+            out.append(f"| {label} | " + " | ".join(cells) + " |")
+        out.append("")
+    return out
+
+
 def timing_table(grouped: dict, machines: dict) -> list[str]:
     """Seconds of one set's whole evaluation (every recogniser, every fraction), per set, with the machine."""
     lines = ["| set | method | evaluation, s | machine |", "|---|---|---|---|"]
@@ -173,6 +216,10 @@ def render(records: list, method) -> str:
     return "\n".join(head + ["## The sets", "", BEGIN, *main_table(grouped), END, "",
                              "## The tracker's seeds", "", *seed_table(grouped), "",
                              "## Class by class", "", *class_tables(grouped),
+                             "## Tracking on video", "",
+                             "The drawn model's IoU with each frame's silhouette and the frames the tracker marks lost",
+                             "(`metrics/tracking.json`, `view.*`; a whole body is a silhouette clear of the image's",
+                             "border).", "", *(view_table(records, method) or ["No record has these figures yet.", ""]),
                              "## Time", "", *timing_table(grouped, machines), ""])
 
 

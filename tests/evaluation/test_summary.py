@@ -52,3 +52,23 @@ def test_render_cut_and_splice():
     assert S.splice(readme, table) == f"intro\n{table}\nrest\n"
     with pytest.raises(ValueError, match="results:begin"):
         S.splice("no markers", table)
+
+
+def test_view_table_gives_each_part_over_the_seeds():
+    def rec(seed, lost):
+        r = _record(seed)
+        r["params"]["extract"]["source"] = "video"
+        r["params"]["dataset"]["name"] = "kth"
+        r["metrics"]["tracking"] = {"view.mean_iou": 0.6 + 0.1 * seed, "view.lost_pct": lost, "view.lost_whole_pct": 1.0,
+                                    "view.edge_pct": 30.0, "view.empty_pct": 20.0,
+                                    "env.d2.view.mean_iou": 0.5, "env.d2.view.lost_pct": 2 * lost,
+                                    "env.d2.view.lost_whole_pct": 4.0, "env.d2.view.edge_pct": 1.0,
+                                    "env.d2.view.empty_pct": 0.0}
+        return r
+    masks = _record(2)  # official masks: no video silhouettes, left out
+    masks["metrics"]["tracking"] = {"view.lost_pct": 99.0}
+    lines = S.view_table([rec(0, 10.0), rec(1, 20.0), masks], _method)
+    assert lines[0] == "#### kth, ours (2 seeds)"
+    assert f"| all | 0.65 ± {statistics.stdev([0.6, 0.7]):.2f} | 15.0 ± {statistics.stdev([10.0, 20.0]):.1f} |" in lines[4]
+    assert lines[5].startswith("| d2 | 0.50 ± 0.00 | 30.0 ± 14.1 | 4.0 ± 0.0 |")
+    assert "99.0" not in "\n".join(lines)
