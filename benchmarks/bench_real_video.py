@@ -1,15 +1,15 @@
 """Speed on real video: the extract stage's seconds per KTH clip and the tracker's frames/s on KTH S1
-sequences, with this code's real-video options against the behaviour before them, interleaved in the
+sequences, with this code's real-video options against the code without them, interleaved in the
 same run on the same clips.
 
 Usage: ``python benchmarks/bench_real_video.py KTH_ROOT [--clips 3] [--sequences 4] [--repeat 2]``
 
-``before``: ``extract.inplace: off``, ``extract.shadow_flat: 0``, ``tracking.scale: sequence``,
-``tracking.likelihood.off_image: background`` (the code's behaviour without them); ``now``: the extract
-defaults, ``tracking.scale: frame`` and ``off_image: unseen`` (the tracker's opt-in real-video options).
+``without``: ``extract.inplace: off``, ``shadow_flat: 0``, ``shadow_texture: 0.15``, ``shadow_flat_noise: 0``,
+``tracking.scale: sequence`` (the code's behaviour without its real-video options); ``default``: the
+defaults.
 Extract: every repetition of a clip (its frame range of ``00sequences.txt``) through
 :func:`fqhma.data.silhouettes.extract_silhouettes`, decoding excluded. Tracking: 400 particles, one run
-per sequence, the silhouettes of the ``now`` extraction for both. Process CPU time (one thread),
+per sequence, the silhouettes of the ``default`` extraction for both. Process CPU time (one thread),
 best of ``--repeat``.
 """
 from __future__ import annotations
@@ -34,7 +34,6 @@ def main(argv=None) -> int:
     from fqhma.data.datasets import parse_kth_sequences
     from fqhma.data.silhouettes import SubtractionParams, extract_silhouettes
     from fqhma.data.video import read_video
-    from fqhma.tracking import likelihood as lk
     from fqhma.tracking.filter import TrackerParams, track_sequence
 
     ap = argparse.ArgumentParser()
@@ -53,15 +52,15 @@ def main(argv=None) -> int:
     for p in clips:
         by_env.setdefault(p.stem.replace("_uncomp", "")[-2:], p)
     chosen = list(dict.fromkeys(list(by_env.values()) + clips))[:args.clips]
-    ex = {"before": SubtractionParams(inplace="off", shadow_flat=0.0), "now": SubtractionParams()}
-    tp = {"before": TrackerParams(scale="sequence", likelihood=lk.LikelihoodParams(off_image="background")),
-          "now": TrackerParams(scale="frame", likelihood=lk.LikelihoodParams(off_image="unseen"))}
+    ex = {"without": SubtractionParams(inplace="off", shadow_flat=0.0, shadow_texture=0.15, shadow_flat_noise=0.0),
+          "default": SubtractionParams()}
+    tp = {"without": TrackerParams(scale="sequence"), "default": TrackerParams()}
     ext = {k: [] for k in ex}
     masks = []
     for p in chosen:
         frames = read_video(p)
         parts = [frames[a:b] for a, b in seqs[p.stem.replace("_uncomp", "")]]
-        extract_silhouettes(parts[0][:5], ex["now"])  # (numba compiled outside the timing)
+        extract_silhouettes(parts[0][:5], ex["default"])  # (numba compiled outside the timing)
         for k in ex:
             best = np.inf
             for _ in range(args.repeat):
@@ -69,15 +68,15 @@ def main(argv=None) -> int:
                 out = [extract_silhouettes(f, ex[k])[0] for f in parts]
                 best = min(best, time.process_time() - t0)
             ext[k].append(best)
-            if k == "now":
+            if k == "default":
                 masks.extend(out)
     print(f"extract, seconds per clip ({len(chosen)} clips: {', '.join(p.stem for p in chosen)}):")
     for k in ex:
         print(f"  {k:7s} {np.mean(ext[k]):.2f} s  (per clip: {', '.join(f'{x:.2f}' for x in ext[k])})")
-    print(f"  now / before: {np.mean(ext['now']) / np.mean(ext['before']):.2f}")
+    print(f"  default / without: {np.mean(ext['default']) / np.mean(ext['without']):.2f}")
     use = masks[:args.sequences]
     n = sum(len(m) for m in use)
-    track_sequence(use[0][:8], tp["now"], 0)  # (compile)
+    track_sequence(use[0][:8], tp["default"], 0)  # (compile)
     rate = {}
     for k in tp:
         best = np.inf
@@ -90,7 +89,7 @@ def main(argv=None) -> int:
     print(f"tracker, frames/s ({len(use)} sequences, {n} frames, 400 particles, initial search included):")
     for k in tp:
         print(f"  {k:7s} {rate[k]:.1f}")
-    print(f"  now / before: {rate['now'] / rate['before']:.2f}")
+    print(f"  default / without: {rate['default'] / rate['without']:.2f}")
     return 0
 
 
