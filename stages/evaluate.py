@@ -204,6 +204,7 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
         m[f"{p}one_subject.worst"] = float(np.min(one))
         m[f"{p}one_subject.best"] = float(np.max(one))
         lo = P.run_splits(fac, X, y, loso, with_scores=True, **kw)
+        m.update(P.per_subject_rates(lo, y, subj, prefix=f"{p}loso."))
         scores = np.concatenate([r.scores for r in lo])
         actual = np.concatenate([y[r.test] for r in lo])
         roc = P.roc_per_class(actual, scores, classes)

@@ -325,6 +325,24 @@ def run_splits(factory, X, y, splits, classes, groups=None, with_scores: bool = 
     return [_run_one(factory, X, y, groups, s, classes, with_scores) for s in splits]
 
 
+def per_subject_rates(results, y, subjects, prefix: str = "loso.") -> dict:
+    """Leave-one-subject-out, person by person: ``{prefix}<subject>.ccr`` (fraction of that subject's test
+    sequences recognised right when every other subject trains, one :class:`SplitResult` per subject),
+    ``{prefix}<subject>.n`` (its test sequences) and ``{prefix}ccr_mean`` (the mean over subjects)."""
+    y, subjects = np.asarray(y).astype(str), np.asarray(subjects).astype(str)
+    out, rates = {}, []
+    for r in results:
+        who = np.unique(subjects[r.test])
+        if len(who) != 1:
+            raise ValueError(f"a leave-one-subject-out split tests {len(who)} subjects")
+        rate = float(np.mean(r.predicted == y[r.test]))
+        out[f"{prefix}{who[0]}.ccr"], out[f"{prefix}{who[0]}.n"] = rate, int(len(r.test))
+        rates.append(rate)
+    if rates:
+        out[f"{prefix}ccr_mean"] = float(np.mean(rates))
+    return out
+
+
 def ccr_per_class(y_true, y_pred, classes) -> np.ndarray:
     """Correct classification rate of each class (NaN where the class has no test sample)."""
     y_true, y_pred = np.asarray(y_true).astype(str), np.asarray(y_pred).astype(str)

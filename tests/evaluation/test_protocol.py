@@ -193,3 +193,23 @@ def test_run_ensemble_sums_the_runs_scores():
     assert seen == {"n": 6, "groups": ["s1", "s1", "s2", "s2", "s3", "s3"]}
     with pytest.raises(ValueError, match="same number of runs"):
         RunEnsemble(Probe).fit([[1, 2], [1]], np.array(["a", "b"]))
+
+
+def test_per_subject_rates_count_each_persons_sequences():
+    """Three subjects, leave-one-subject-out with the nearest template: each subject's rate is the
+    share of its own sequences predicted right (counted here directly from the predictions)."""
+    rng = np.random.default_rng(0)
+    subj = np.repeat(["p1", "p2", "p3"], 6)
+    y = np.tile(np.repeat(["walk", "run"], 3), 3)
+    X = np.where(y == "walk", 0.0, 1.0)[:, None] + rng.normal(0, 0.6, (18, 4))
+    pool = np.ones(18, bool)
+    splits = P.leave_one_subject_out(subj, y, pool, pool)
+    res = P.run_splits(NearestTemplate, X, y, splits, classes=np.array(["run", "walk"]), groups=subj)
+    rates = P.per_subject_rates(res, y, subj)
+    for r in res:
+        who = subj[r.test][0]
+        assert rates[f"loso.{who}.ccr"] == pytest.approx(np.mean(r.predicted == y[r.test]))
+        assert rates[f"loso.{who}.n"] == 6
+    assert rates["loso.ccr_mean"] == pytest.approx(np.mean([rates[f"loso.{s}.ccr"] for s in ("p1", "p2", "p3")]))
+    with pytest.raises(ValueError, match="2 subjects"):
+        P.per_subject_rates([P.SplitResult(np.arange(12), np.array(["walk"] * 12), None, 0, 0, None)], y, subj)
