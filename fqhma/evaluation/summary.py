@@ -140,6 +140,28 @@ def class_tables(grouped: dict) -> list[str]:
     return out
 
 
+def person_tables(grouped: dict) -> list[str]:
+    """Per real set and method: leave-one-subject-out, person by person (``loso.<subject>.ccr``), one
+    row per person, one column per recogniser, mean ± sd over the tracker seeds."""
+    out = []
+    for key in sorted(grouped, key=_order):
+        ds, source, s, method = key
+        ms = grouped[key]
+        people = sorted({k.split(".")[1] for k in ms[0] if k.startswith("loso.") and k.endswith(".ccr")})
+        if ds == "synthetic" or not people:
+            continue
+        out += [f"#### {_label(ds, source, s)}, {'ours' if method == 'ours' else 'the paper'}", "",
+                "| person | sequences | " + " | ".join(n for _, n, _ in METHODS) + " |",
+                "|---|---|" + "---|" * len(METHODS)]
+        for who in people + ["mean"]:
+            k = "ccr_mean" if who == "mean" else f"{who}.ccr"
+            n = "" if who == "mean" else str(ms[0].get(f"loso.{who}.n", "–"))
+            out.append(f"| {who} | {n} | " + " | ".join(_stat([m.get(f"{pre}loso.{k}") for m in ms])
+                                                     for _, _, pre in METHODS) + " |")
+        out.append("")
+    return out
+
+
 #: Columns of :func:`view_table`: the tracking metric (``metrics/tracking.json``) and its header.
 VIEW_COLUMNS = (("view.mean_iou", "model IoU"), ("view.lost_pct", "lost, % of frames"),
                 ("view.lost_whole_pct", "lost, % of frames with a whole body"),
@@ -216,6 +238,10 @@ def render(records: list, method) -> str:
     return "\n".join(head + ["## The sets", "", BEGIN, *main_table(grouped), END, "",
                              "## The tracker's seeds", "", *seed_table(grouped), "",
                              "## Class by class", "", *class_tables(grouped),
+                             "## Person by person", "",
+                             "Leave-one-subject-out on the real sets: each person recognised with every other person's",
+                             "sequences as the templates (`loso.<person>.ccr` of the evaluate stage's metrics).", "",
+                             *(person_tables(grouped) or ["No record has these figures yet.", ""]),
                              "## Tracking on video", "",
                              "The drawn model's IoU with each frame's silhouette and the frames the tracker marks lost",
                              "(`metrics/tracking.json`, `view.*`; a whole body is a silhouette clear of the image's",

@@ -72,3 +72,17 @@ def test_view_table_gives_each_part_over_the_seeds():
     assert f"| all | 0.65 ± {statistics.stdev([0.6, 0.7]):.2f} | 15.0 ± {statistics.stdev([10.0, 20.0]):.1f} |" in lines[4]
     assert lines[5].startswith("| d2 | 0.50 ± 0.00 | 30.0 ± 14.1 | 4.0 ± 0.0 |")
     assert "99.0" not in "\n".join(lines)
+
+
+def test_person_tables_give_each_person_over_the_seeds():
+    recs = []
+    for seed, a in ((0, 1.0), (1, 0.5)):
+        r = _record(seed)
+        r["metrics"]["s2"].update({"loso.ido.ccr": a, "loso.ido.n": 4, "loso.eli.ccr": 1.0, "loso.eli.n": 3,
+                                   "loso.ccr_mean": (a + 1.0) / 2, "hmm.loso.ido.ccr": 0.25})
+        recs.append(r)
+    lines = S.person_tables(S.rows(recs, _method))
+    assert lines[0] == "#### Weizmann S2, official masks, ours"
+    assert lines[4] == "| eli | 3 | 100.0 ± 0.0 | – | – | – |"
+    assert lines[5].startswith(f"| ido | 4 | 75.0 ± {statistics.stdev([100.0, 50.0]):.1f} | 25.0 ± 0.0 |")
+    assert lines[6].startswith("| mean |  | 87.5 ± 17.7 |")
