@@ -1043,212 +1043,427 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
 
     ``seed``: an int or ``np.random.SeedSequence``; everything random is drawn from it, so the result
     is a function of (masks, params, seed) only. Columns: see :func:`track_columns`.
+
+    The start (:func:`_start`: frame, body height and scale, facing, initial pose), the particles
+    scattered around the initial pose, condensation frame by frame (:func:`_condensation_step`)
+    forward from the start frame and backward before it (:func:`_filter_sequence`), then the
+    smoothed estimates drawn and written out (:func:`_outputs`).
     """
+    masks = _checked_masks(masks)
+    T = masks.shape[0]
+    skel = sk.get_skeleton(params.skeleton)
+    rng = np.random.default_rng(seed)
+    areas = np.count_nonzero(masks.reshape(T, -1), axis=1)
+    present = np.flatnonzero(areas >= params.min_area)
+    start = _start(masks, present, skel, params, rng)
+    flt = _new_filter(masks, areas, start, skel, rng)
+    X, V = _initial_particles(flt, start)
+    track = _Track.zeros(T, flt.model.dim)
+    # with nothing ever seen the particles stay where initialised
+    _filter_sequence(flt, track, X, V, start.t0, moving=present.size > 0)
+    return _outputs(flt, track)
+
+
+def _checked_masks(masks) -> np.ndarray:
+    """``masks`` as a (T, H, W) bool array with T >= 1; a clear error otherwise."""
     masks = np.asarray(masks)
     if masks.ndim != 3:
         raise ValueError(f"silhouettes must be (T, H, W), got shape {masks.shape}")
     masks = masks.astype(bool, copy=False)
-    T = masks.shape[0]
-    if T == 0:
+    if masks.shape[0] == 0:
         raise ValueError("silhouettes have no frames: nothing to track")
-    skel = sk.get_skeleton(params.skeleton)
-    rng = np.random.default_rng(seed)
-    N = params.particles
-    areas = np.count_nonzero(masks.reshape(T, -1), axis=1)
-    present = np.flatnonzero(areas >= params.min_area)
+    return masks
 
-    # --- start frame: the first whose silhouette is whole (clear of the image border: a body
-    # entering the view would give too short a height), then (start_frame) an ordinary pose near
-    # it; a manual pose is for the first seen frame
-    whole = present
-    if present.size and params.init.pose is None:
-        whole = present[[not touches_border(masks[t]) for t in present]]
-        if whole.size == 0:
-            whole = present
-    t0 = int(whole[0]) if whole.size else 0
-    moving = present.size > 0  # with nothing ever seen the particles stay where initialised
 
-    # --- initial state
+# --- the start: frame, body height and scale, facing, initial pose
+
+
+@dataclass(frozen=True)
+class _Start:
+    """Where and how the filter of one sequence starts (:func:`_start`)."""
+
+    params: TrackerParams  # the tracker's, in scope for this body (:func:`_in_scope`), scale resolved
+    t0: int                # the start frame
+    whole: np.ndarray      # the frames of whole silhouettes (those after t0 give the initial velocity)
+    x0: np.ndarray         # initial state (D,), before clipping to the limits
+    shape: BodyShape       # the body's size (at the start frame)
+    facing: int            # +1 right, -1 left, 0 free (:data:`FACINGS`)
+    heights: np.ndarray | None  # body height per frame (T,) px; None: ``shape.height`` throughout
+
+
+def _start(masks: np.ndarray, present: np.ndarray, skel: sk.Skeleton, params: TrackerParams,
+           rng: np.random.Generator) -> _Start:
+    """The filter's start: from a manual pose (``init.pose``), from the initial pose search on the
+    silhouettes (``present``: the frames not empty), or, with nothing to see, a standing body."""
     facing = FACINGS[params.init.facing]
     if params.init.pose is not None:
-        x0, height = manual_pose(params.init.pose, skel)
-        facing = facing if facing in (1, -1) else 0
-        params = _in_scope(
-            params, travel_facing(masks, present, params.init.facing_travel * height.height))
-    elif present.size:
-        if params.init.height == "sequence":
-            h0 = sequence_height(masks, whole, params.init.height_percentile, params.init.head_width)
-        else:
-            h0 = estimate_height(masks, whole, params.init.height_frames)
-        travel = travel_facing(masks, whole, params.init.facing_travel * h0)
-        if params.scale != "sequence":  # the whole bodies among the whole silhouettes; the search
-            #                              starts at one of them, from the height near it (frame_heights)
-            body = plausible_frames(masks, whole, h0, params.scale_range, params.init.head_width)
-            body = body if body.size else whole
-            seen = frame_heights(masks, body, T, params.init.height_percentile, params.init.head_width,
-                                 params.scale_window)
-            moves = travel_distance(masks, whole) >= params.init.facing_travel * h0
-            if params.scale == "frame" or (moves and scale_changes(seen[body], params.scale_change)):
-                params = replace(params, scale="frame")
-                whole = body
-                travel = travel_facing(masks, whole, params.init.facing_travel * h0)
-        if facing is None:
-            facing = travel
-        params = _in_scope(params, travel)
-        t0 = start_frame(masks, whole, h0, params.init.height_frames, params.init.start)
-        if params.scale == "frame":
-            h0 = float(seen[t0])
-        best = None
-        for f in ((1, -1) if facing in (None, "pose") else (facing,)):
-            x, h, score = initial_pose_search(masks[t0], skel, h0, params, rng, f)
-            if best is None or score > best[2]:
-                best = (x, h, score, f)
-        x0, height, _, facing = best
-    else:  # nothing to see anywhere: an upright body of half the frame's height, centred
-        facing = facing if facing in (1, -1) else 0
-        H, W = masks.shape[1:]
-        height = BodyShape(0.5 * H, params.likelihood.width_scale)
-        x0 = np.array([0.5 * W, 0.5 * H] + [np.pi] * skel.n_joints)
-        for j, v in (("shoulder", 0.5 * np.pi), ("shoulder2", 0.5 * np.pi)):
-            if j in skel.joints:
-                x0[2 + skel.joint_index(j)] = v
-    model = BodyModel(skel, height, params, facing)
-    # the body's height per frame (None: one for the sequence): the searched shape's, scaled as the
-    # silhouette's height changes from the start frame's
+        return _manual_start(masks, present, skel, params, facing)
+    if present.size:
+        return _search_start(masks, _whole_frames(masks, present), skel, params, rng, facing)
+    return _unseen_start(masks, present, skel, params, facing)
+
+
+def _manual_start(masks, present, skel, params, facing) -> _Start:
+    """The manual pose, for the first seen frame; the knees free unless a facing is given."""
+    x0, shape = manual_pose(params.init.pose, skel)
+    params = _in_scope(params, travel_facing(masks, present, params.init.facing_travel * shape.height))
+    t0 = int(present[0]) if present.size else 0
+    return _Start(params, t0, present, x0, shape, facing if facing in (1, -1) else 0, None)
+
+
+def _unseen_start(masks, present, skel, params, facing) -> _Start:
+    """Nothing to see anywhere: an upright body of half the frame's height, centred, arms hanging."""
+    H, W = masks.shape[1:]
+    shape = BodyShape(0.5 * H, params.likelihood.width_scale)
+    x0 = np.array([0.5 * W, 0.5 * H] + [np.pi] * skel.n_joints)
+    for j, v in (("shoulder", 0.5 * np.pi), ("shoulder2", 0.5 * np.pi)):
+        if j in skel.joints:
+            x0[2 + skel.joint_index(j)] = v
+    return _Start(params, 0, present, x0, shape, facing if facing in (1, -1) else 0, None)
+
+
+def _whole_frames(masks: np.ndarray, present: np.ndarray) -> np.ndarray:
+    """The frames of ``present`` whose silhouette is clear of the image border (a body entering the
+    view would give too short a height); all of ``present`` when none is."""
+    whole = present[[not touches_border(masks[t]) for t in present]]
+    return whole if whole.size else present
+
+
+def _search_start(masks, whole, skel, params, rng, facing) -> _Start:
+    """The start found on the silhouettes: the body's height over the ``whole`` frames, its scale
+    (``tracking.scale``), the terms in scope for a body that travels or not, the start frame (an
+    ordinary pose near the first whole frame, :func:`start_frame`) and the initial pose search there;
+    ``facing`` None (auto) takes the way the body travels, and without one both are searched."""
+    ip = params.init
+    if ip.height == "sequence":
+        h0 = sequence_height(masks, whole, ip.height_percentile, ip.head_width)
+    else:
+        h0 = estimate_height(masks, whole, ip.height_frames)
+    params, whole, seen = _body_scale(masks, whole, h0, params)
+    travel = travel_facing(masks, whole, ip.facing_travel * h0)
+    params = _in_scope(params, travel)
+    t0 = start_frame(masks, whole, h0, ip.height_frames, ip.start)
+    if seen is not None:  # the search starts from the height near the start frame
+        h0 = float(seen[t0])
+    x0, shape, facing = _best_start_pose(masks[t0], skel, h0, params, rng, travel if facing is None else facing)
     heights = None
-    if params.scale == "frame" and present.size and params.init.pose is None:
-        heights = height.height * limit_rate(seen, t0, params.scale_rate) / seen[t0]
-    x0 = model.clip(x0)
+    if seen is not None:  # the searched shape's, scaled as the silhouette's height changes from t0's
+        heights = shape.height * limit_rate(seen, t0, params.scale_rate) / seen[t0]
+    return _Start(params, t0, whole, x0, shape, facing, heights)
+
+
+def _body_scale(masks, whole, h0, params):
+    """``(params, whole, seen)``: whether the body's height is followed frame by frame
+    (``tracking.scale``: ``frame``, or ``auto`` and a body that travels and changes size,
+    :func:`scale_changes`). If so, ``params`` with ``scale: frame``, the whole bodies among the whole
+    silhouettes (:func:`plausible_frames`) and their heights per frame (T,) px (:func:`frame_heights`);
+    else ``params`` and ``whole`` as given and None."""
+    if params.scale == "sequence":
+        return params, whole, None
+    ip = params.init
+    body = plausible_frames(masks, whole, h0, params.scale_range, ip.head_width)
+    body = body if body.size else whole
+    seen = frame_heights(masks, body, masks.shape[0], ip.height_percentile, ip.head_width, params.scale_window)
+    moves = travel_distance(masks, whole) >= ip.facing_travel * h0
+    if params.scale == "frame" or (moves and scale_changes(seen[body], params.scale_change)):
+        return replace(params, scale="frame"), body, seen
+    return params, whole, None
+
+
+def _best_start_pose(mask, skel, h0, params, rng, facing):
+    """``(state, BodyShape, facing)`` of the best :func:`initial_pose_search` on ``mask``: facing
+    ``facing``, or, for None or ``pose``, right then left (the first of equal scores)."""
+    best = None
+    for f in ((1, -1) if facing in (None, "pose") else (facing,)):
+        x, shape, score = initial_pose_search(mask, skel, h0, params, rng, f)
+        if best is None or score > best[2]:
+            best = (x, shape, score, f)
+    return best[0], best[1], best[3]
+
+
+# --- the filter: its constants, the particles, the per-frame results
+
+
+@dataclass(frozen=True)
+class _Filter:
+    """The condensation filter of one sequence: its silhouettes, body model, random generator and
+    the dynamics' constants (Sec. II-B)."""
+
+    masks: np.ndarray            # (T, H, W) bool
+    areas: np.ndarray            # silhouette pixels per frame (T,)
+    params: TrackerParams        # in scope for the body (:class:`_Start`)
+    model: BodyModel
+    rng: np.random.Generator
+    heights: np.ndarray | None   # body height per frame (px), None: the model's throughout
+    sx: np.ndarray               # the position noise's standard deviations (D,) px, rad
+    sv: np.ndarray               # the velocity noise's (D,) px/frame, rad/frame
+    damp: np.ndarray             # velocity kept per frame (D,): the joints' damping, 1 for tx, ty
+    spread: np.ndarray           # the initial particles' spread (D,) px, rad
+    parts: np.ndarray            # body part of each dimension (D,) (:func:`limb_partition`)
+    groups: list                 # the dimensions sampled in turn: one group, or the parts (partitioned)
+
+    @property
+    def n(self) -> int:
+        return self.params.particles
+
+
+def _new_filter(masks, areas, start: _Start, skel: sk.Skeleton, rng) -> _Filter:
+    """The filter for ``start``'s body."""
+    params = start.params
+    model = BodyModel(skel, start.shape, params, start.facing)
     sx, sv = _noise_vectors(model, params.noise)
     spread = np.full(model.dim, params.init.spread)
     spread[:2] = params.init.spread * 20.0
-    X = model.clip(x0 + rng.normal(0, 1, (N, model.dim)) * spread)
-    V = np.zeros_like(X)
-    V[:, :2] = centroid_velocity(masks, whole[whole >= t0], params.init.height_frames)
-    limb_dims = limb_partition(model)
+    parts = limb_partition(model)
     # damping applies to the joints only: a body's translation keeps its speed
     damp = np.full(model.dim, params.damping)
     damp[:2] = 1.0
+    groups = [np.flatnonzero(parts == k) for k in range(parts.max() + 1)] if params.partitioned \
+        else [np.arange(model.dim)]
+    return _Filter(masks, areas, params, model, rng, start.heights, sx, sv, damp, spread, parts, groups)
 
-    D = model.dim
-    est = np.zeros((T, D))
-    est_v = np.zeros((T, D))
-    ess = np.zeros(T)
-    loglik = np.zeros(T)
-    iou = np.zeros(T)
-    lost = np.zeros(T, bool)
-    frames = [None] * T
-    groups = [np.flatnonzero(limb_dims == k) for k in range(limb_dims.max() + 1)] if params.partitioned \
-        else [np.arange(D)]
 
-    def step(t, X, V, predict, lost_run, sign):
-        """Filter frame ``t``: predict (unless the first), weigh, refine, estimate, resample.
-        ``sign`` -1 runs backwards in time: the particles' velocities then point to the past."""
-        if heights is not None:
-            model.set_height(heights[t])
-        frame = prepare_frame(masks[t], params.likelihood, model.height)
-        empty = areas[t] < params.min_area
-        if predict:
-            # predict: constant velocity with noise, limits stop a joint; a fraction of the
-            # particles draws wider noise on one body part (they catch fast limb motions)
-            wide = params.noise.wide_fraction > 0  # (otherwise the scale is 1: nothing drawn)
-            part = wide_noise_parts(N, limb_dims, params.noise, rng) if wide else None
-            nv = rng.standard_normal((N, D))
-            nv *= sv
-            nx = rng.standard_normal((N, D))
-            nx *= sx
-            if wide:
-                widen_noise(nv, nx, part, limb_dims, float(params.noise.wide_factor))
-            # the deterministic drift first, for every part: the parts not yet sampled are then
-            # at their predicted place while an earlier part is weighed
-            V = V * damp
-            X = X + V
-            for g, dims in enumerate(groups):
-                # partitioned sampling (MacCormick & Isard): add one part's noise, weight,
-                # resample, then the next part's, so each step searches a few dimensions
-                _add_noise(X, V, nv, nx, dims, model.lo, model.hi)
-                if not empty and g < len(groups) - 1:
-                    ll = model.loglik(X, frame)
-                    idx = resample(params.resampling, np.exp(ll - ll.max()), rng)
-                    X, V, nv, nx = X[idx], V[idx], nv[idx], nx[idx]
-        if (not empty and lost_run >= params.reinit_after and params.init.pose is None):
-            x_new, _, _ = initial_pose_search(masks[t], skel, model.height, params, rng, model.facing)
-            x_new = model.clip(x_new)
-            X = model.clip(x_new + rng.normal(0, 1, (N, D)) * spread)
-            V = np.zeros_like(X)
-            lost_run = 0
-        if not empty:
-            # annealed layers: softened weights, resample, shrinking diffusion (Deutscher et al.)
-            for layer in range(params.layers - 1):
-                ll = model.loglik(X, frame) * 0.5 ** (params.layers - 1 - layer)
-                w = np.exp(ll - ll.max())
-                idx = resample(params.resampling, w, rng)
-                X, V = X[idx], V[idx]
-                X = model.clip(X + rng.normal(0, 1, (N, D)) * sx * params.layer_noise ** (layer + 1))
-        stats, ll = model.stats_and_score(X, frame)
-        if params.refine and not empty:
-            # local search from the best particle; the refined state replaces the weakest
-            # particle, with its own likelihood
-            b, k = int(np.argmax(ll)), int(np.argmin(ll))
-            x_start, s_start = X[b], ll[b]
-            if params.arm_proposals:
-                x_start, s_start = arm_proposals(x_start, s_start, model, frame)
-            # an arm that jumped starts at rest; a leg or the hip keeps its velocity (a stride
-            # goes on: 189 synthetic sequences, at rest -> kept: hip/knee 5.4/6.5 -> 4.8/5.9 deg)
-            v_start = np.where(x_start != X[b], 0.0, V[b])
-            if params.leg_proposals:
-                x_start, s_start = leg_proposals(x_start, s_start, model, frame)
-            if params.root_proposals:
-                x_start, s_start = root_proposals(x_start, s_start, model, frame)
-            if params.refine_by == "limb":
-                x_ref, stats_ref, ll_ref = limb_search(x_start, model, frame, params.refine)
-            else:
-                x_ref = local_sweeps(x_start, model, frame, params.refine)
-                stats_ref, ll_ref = model.stats_and_score(x_ref[None], frame)
-                stats_ref, ll_ref = stats_ref[0], ll_ref[0]
-            X[k], V[k] = x_ref, v_start + (x_ref - x_start)
-            stats[k], ll[k] = stats_ref, ll_ref
-        m = ll.max()
-        lik = np.exp(ll - m)
-        loglik[t] = m + np.log(np.mean(lik))
-        if empty:
-            w = np.full(N, 1.0 / N)  # no observation: coast on the dynamics
-        else:
-            w = lik / lik.sum()
-        ess[t] = 1.0 / np.sum(w * w)
-        if params.estimate == "map" and not empty:
-            i = int(np.argmax(w))
-            est[t], est_v[t] = X[i], sign * V[i]
-        else:
-            est[t], est_v[t] = weighted_mean(w, X), sign * weighted_mean(w, V)
-        frames[t] = frame
-        # lost: judged online by the best particle's overlap (the estimate's is computed below)
-        best_iou = lk.iou_from_stats(stats[int(np.argmax(w))][None], frame.fg_area)[0]
-        lost[t] = empty or best_iou < params.lost_iou
-        lost_run = lost_run + 1 if lost[t] else 0
-        if not empty and ess[t] < params.resample_threshold * N + 1e-9:
-            idx = resample(params.resampling, w, rng)
-            X, V = X[idx], V[idx]
-        return X, V, lost_run
+def _particles_around(flt: _Filter, x: np.ndarray) -> np.ndarray:
+    """``n`` particles (n, D) scattered around state ``x`` (clipped first) with the initial spread."""
+    x = flt.model.clip(x)
+    return flt.model.clip(x + flt.rng.normal(0, 1, (flt.n, flt.model.dim)) * flt.spread)
 
-    # forward from the start frame; then, from its posterior, backward over the frames before it
-    # (a body entering the view: the filter starts where it is whole, and follows it out backwards)
+
+def _initial_particles(flt: _Filter, start: _Start):
+    """``(X, V)``: the particles around the initial pose ("initialized ... with a Gaussian
+    distribution at time t = 0", Sec. II-B), at rest but for the silhouette's initial translation
+    velocity (:func:`centroid_velocity` over the whole frames from the start frame)."""
+    X = _particles_around(flt, start.x0)
+    V = np.zeros_like(X)
+    whole = start.whole
+    V[:, :2] = centroid_velocity(flt.masks, whole[whole >= start.t0], flt.params.init.height_frames)
+    return X, V
+
+
+@dataclass(frozen=True)
+class _Track:
+    """The filter's results per frame, filled in by :func:`_condensation_step`."""
+
+    est: np.ndarray       # (T, D) state estimate
+    est_v: np.ndarray     # (T, D) its velocity, forward in time
+    ess: np.ndarray       # (T,) effective sample size of the weights
+    loglik: np.ndarray    # (T,) log of the mean particle score
+    lost: np.ndarray      # (T,) bool
+    frames: list          # (T,) the prepared frames (lk.Frame)
+
+    @classmethod
+    def zeros(cls, T: int, D: int) -> _Track:
+        return cls(np.zeros((T, D)), np.zeros((T, D)), np.zeros(T), np.zeros(T), np.zeros(T, bool), [None] * T)
+
+
+def _filter_sequence(flt: _Filter, track: _Track, X, V, t0: int, moving: bool) -> None:
+    """Condensation forward from the start frame ``t0`` (no prediction there: the particles are the
+    initial ones); then, from its posterior with the velocities reversed, backward over the frames
+    before it (a body entering the view: the filter starts where it is whole, and follows it out
+    backwards). ``moving`` False: no prediction at all."""
+    T = len(track.frames)
     lost_run = 0
     for t in range(t0, T):
-        X, V, lost_run = step(t, X, V, moving and t > t0, lost_run, 1.0)
+        X, V, lost_run = _condensation_step(flt, track, t, X, V, moving and t > t0, lost_run, 1.0)
         if t == t0:
             X0, V0 = X.copy(), V.copy()
     X, V, lost_run = X0, -V0, 0
     for t in range(t0 - 1, -1, -1):
-        X, V, lost_run = step(t, X, V, moving, lost_run, -1.0)
+        X, V, lost_run = _condensation_step(flt, track, t, X, V, moving, lost_run, -1.0)
 
+
+# --- one condensation step
+
+
+def _condensation_step(flt: _Filter, track: _Track, t: int, X, V, predict: bool, lost_run: int, sign: float):
+    """Filter frame ``t`` into ``track``; returns ``(X, V, lost_run)`` for the next frame. Predict
+    with the dynamics (unless ``predict`` is False), re-initialise after ``reinit_after`` lost
+    frames, weigh by likelihood times pose prior (annealed layers first), refine the best particle,
+    estimate, judge lost, resample. An empty frame is coasted on the dynamics with uniform weights.
+    ``sign`` -1 runs backwards in time: the particles' velocities then point to the past."""
+    params, model = flt.params, flt.model
+    if flt.heights is not None:
+        model.set_height(flt.heights[t])
+    frame = prepare_frame(flt.masks[t], params.likelihood, model.height)
+    empty = flt.areas[t] < params.min_area
+    if predict:
+        X, V = _predict(flt, X, V, frame, empty)
+    if not empty and lost_run >= params.reinit_after and params.init.pose is None:
+        X, V = _reinitialised(flt, t)
+        lost_run = 0
+    if not empty:
+        X, V = _annealed(flt, X, V, frame)
+    stats, ll = model.stats_and_score(X, frame)
+    if params.refine and not empty:
+        _refine_best(flt, X, V, stats, ll, frame)
+    w, track.loglik[t] = _weights(ll, empty)
+    track.ess[t] = 1.0 / np.sum(w * w)
+    track.est[t], track.est_v[t] = _estimate(params.estimate, w, X, V, empty, sign)
+    track.frames[t] = frame
+    # lost: judged online by the best particle's overlap (the estimate's is computed at the end)
+    best_iou = lk.iou_from_stats(stats[int(np.argmax(w))][None], frame.fg_area)[0]
+    track.lost[t] = empty or best_iou < params.lost_iou
+    lost_run = lost_run + 1 if track.lost[t] else 0
+    if not empty and track.ess[t] < params.resample_threshold * flt.n + 1e-9:
+        idx = resample(params.resampling, w, flt.rng)
+        X, V = X[idx], V[idx]
+    return X, V, lost_run
+
+
+def _dynamics_noise(flt: _Filter):
+    """``(nv, nx)`` (n, D): one frame's Gaussian noise on the velocities and on the positions; a
+    fraction of the particles draws it wider on one body part (they catch fast limb motions)."""
+    params, n, D = flt.params, flt.n, flt.model.dim
+    wide = params.noise.wide_fraction > 0  # (otherwise the scale is 1: nothing drawn)
+    part = wide_noise_parts(n, flt.parts, params.noise, flt.rng) if wide else None
+    nv = flt.rng.standard_normal((n, D))
+    nv *= flt.sv
+    nx = flt.rng.standard_normal((n, D))
+    nx *= flt.sx
+    if wide:
+        widen_noise(nv, nx, part, flt.parts, float(params.noise.wide_factor))
+    return nv, nx
+
+
+def _predict(flt: _Filter, X, V, frame: lk.Frame, empty: bool):
+    """``(X, V)`` predicted by the dynamics: damped constant velocity plus Gaussian noise, the limits
+    stopping a joint. With partitioned sampling (MacCormick & Isard) one part's noise is added, the
+    particles weighed and resampled, then the next part's, so each step searches a few dimensions."""
+    nv, nx = _dynamics_noise(flt)
+    model, groups = flt.model, flt.groups
+    # the deterministic drift first, for every part: the parts not yet sampled are then at their
+    # predicted place while an earlier part is weighed
+    V = V * flt.damp
+    X = X + V
+    for g, dims in enumerate(groups):
+        _add_noise(X, V, nv, nx, dims, model.lo, model.hi)
+        if not empty and g < len(groups) - 1:
+            ll = model.loglik(X, frame)
+            idx = resample(flt.params.resampling, np.exp(ll - ll.max()), flt.rng)
+            X, V, nv, nx = X[idx], V[idx], nv[idx], nx[idx]
+    return X, V
+
+
+def _reinitialised(flt: _Filter, t: int):
+    """``(X, V)`` at rest around the initial pose search's answer on frame ``t`` (the body was lost)."""
+    model = flt.model
+    x_new, _, _ = initial_pose_search(flt.masks[t], model.skeleton, model.height, flt.params, flt.rng, model.facing)
+    X = _particles_around(flt, x_new)
+    return X, np.zeros_like(X)
+
+
+def _annealed(flt: _Filter, X, V, frame: lk.Frame):
+    """``(X, V)`` after ``layers - 1`` annealed layers (Deutscher et al.): softened weights,
+    resampling, a shrinking diffusion."""
+    params, model = flt.params, flt.model
+    for layer in range(params.layers - 1):
+        ll = model.loglik(X, frame) * 0.5 ** (params.layers - 1 - layer)
+        w = np.exp(ll - ll.max())
+        idx = resample(params.resampling, w, flt.rng)
+        X, V = X[idx], V[idx]
+        X = model.clip(X + flt.rng.normal(0, 1, (flt.n, model.dim)) * flt.sx * params.layer_noise ** (layer + 1))
+    return X, V
+
+
+def _refine_best(flt: _Filter, X, V, stats, ll, frame: lk.Frame) -> None:
+    """Local search from the best particle (after the data-driven proposals); the refined state
+    replaces the weakest particle, in place in ``X``, ``V``, ``stats`` and ``ll``, with its own score."""
+    b, k = int(np.argmax(ll)), int(np.argmin(ll))
+    x_start, v_start = _proposed(flt, X[b], ll[b], V[b], frame)
+    x_ref, stats_ref, ll_ref = _local_search(flt, x_start, frame)
+    X[k], V[k] = x_ref, v_start + (x_ref - x_start)
+    stats[k], ll[k] = stats_ref, ll_ref
+
+
+def _proposed(flt: _Filter, x, score, v, frame: lk.Frame):
+    """``(state, velocity)`` of particle ``x`` (of score ``score``) after the data-driven jumps that
+    are on (:mod:`fqhma.tracking.proposals`): arms, then a leg, then the hip."""
+    params, model = flt.params, flt.model
+    x_start, s_start = x, score
+    if params.arm_proposals:
+        x_start, s_start = arm_proposals(x_start, s_start, model, frame)
+    # an arm that jumped starts at rest; a leg or the hip keeps its velocity (a stride
+    # goes on: 189 synthetic sequences, at rest -> kept: hip/knee 5.4/6.5 -> 4.8/5.9 deg)
+    v_start = np.where(x_start != x, 0.0, v)
+    if params.leg_proposals:
+        x_start, s_start = leg_proposals(x_start, s_start, model, frame)
+    if params.root_proposals:
+        x_start, s_start = root_proposals(x_start, s_start, model, frame)
+    return x_start, v_start
+
+
+def _local_search(flt: _Filter, x, frame: lk.Frame):
+    """``(state, render_stats row, score)`` after ``refine`` rounds of local search from ``x``
+    (``refine_by``: :func:`limb_search` or :func:`local_sweeps`)."""
+    params, model = flt.params, flt.model
+    if params.refine_by == "limb":
+        return limb_search(x, model, frame, params.refine)
+    x_ref = local_sweeps(x, model, frame, params.refine)
+    stats_ref, ll_ref = model.stats_and_score(x_ref[None], frame)
+    return x_ref, stats_ref[0], ll_ref[0]
+
+
+def _weights(ll: np.ndarray, empty: bool):
+    """``(w, log-likelihood)`` from the particles' scores ``ll`` (P,): the normalised weights
+    ``w_i ~ exp(ll_i)`` (uniform for an empty frame: no observation) and the frame's
+    ``log mean_i exp(ll_i)``."""
+    m = ll.max()
+    lik = np.exp(ll - m)
+    loglik = m + np.log(np.mean(lik))
+    if empty:
+        w = np.full(ll.shape[0], 1.0 / ll.shape[0])  # no observation: coast on the dynamics
+    else:
+        w = lik / lik.sum()
+    return w, loglik
+
+
+def _estimate(rule: str, w, X, V, empty: bool, sign: float):
+    """``(state, velocity forward in time)`` of a frame from the weighted particles: ``rule`` ``map``
+    (the best particle; the mean for an empty frame) or ``mean``."""
+    if rule == "map" and not empty:
+        i = int(np.argmax(w))
+        return X[i], sign * V[i]
+    return weighted_mean(w, X), sign * weighted_mean(w, V)
+
+
+# --- the output columns
+
+
+def _outputs(flt: _Filter, track: _Track) -> dict:
+    """The columns (:func:`track_columns`): the estimates smoothed and wrapped, drawn at each frame's
+    body height for their lengths, landmarks and overlap with the silhouette."""
+    model, params = flt.model, flt.params
+    T = len(track.frames)
+    est, est_v = track.est, track.est_v
     w = smoothing_window(T, params.smooth, params.smooth_order) if params.smooth else 0
     if w:
         est, est_v = smooth_estimates(est, model, w, params.smooth_order)
     est[:, 2:] = np.mod(est[:, 2:], sk.TWO_PI)  # (the shoulders' range may start below 0)
+    iou, lengths, lm = _drawn(est, track.frames, model, flt.heights)
+    out = {"frame": np.arange(T, dtype=np.int32)}
+    for i, name in enumerate(model.names):
+        out[name] = est[:, i]
+    out["tx_vel"], out["ty_vel"] = est_v[:, 0], est_v[:, 1]
+    for i, j in enumerate(model.skeleton.joints):
+        out[f"{j}_vel"] = est_v[:, 2 + i]
+    for k in LENGTH_KEYS:
+        out[f"len_{k}"] = lengths[k]
+    for name in landmark_names(model.skeleton):
+        out[f"{name}_x"], out[f"{name}_y"] = lm[name][:, 0], lm[name][:, 1]
+    out["ess"], out["log_likelihood"], out["iou"], out["lost"] = track.ess, track.loglik, iou, track.lost
+    for k, v in out.items():  # the contract: never a NaN
+        if v.dtype.kind == "f" and not np.isfinite(v).all():
+            raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
+    return out
 
-    # the drawn estimate's overlap with each frame's silhouette, all capsules of one height drawn at once
+
+def _drawn(est: np.ndarray, frames: list, model: BodyModel, heights):
+    """``(iou (T,), lengths {k: (T,)} px, landmarks {name: (T, 2)} image px)`` of the estimates
+    ``est`` (T, D) drawn at each frame's body height (``heights``, None: the model's), all capsules
+    of one height drawn at once; ``iou``: the drawn estimate's overlap with the frame's silhouette."""
+    T = len(frames)
     body = np.full(T, model.height) if heights is None else heights
+    iou = np.zeros(T)
     lengths = {k: np.zeros(T) for k in LENGTH_KEYS}
     lm = {}
     for h in np.unique(body):
@@ -1261,22 +1476,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
             lengths[k][sel] = model.lengths[k]
         for name, v in model.landmarks_image(est[sel]).items():
             lm.setdefault(name, np.zeros((T, 2)))[sel] = v
-
-    out = {"frame": np.arange(T, dtype=np.int32)}
-    for i, name in enumerate(model.names):
-        out[name] = est[:, i]
-    out["tx_vel"], out["ty_vel"] = est_v[:, 0], est_v[:, 1]
-    for i, j in enumerate(skel.joints):
-        out[f"{j}_vel"] = est_v[:, 2 + i]
-    for k in LENGTH_KEYS:
-        out[f"len_{k}"] = lengths[k]
-    for name in landmark_names(skel):
-        out[f"{name}_x"], out[f"{name}_y"] = lm[name][:, 0], lm[name][:, 1]
-    out["ess"], out["log_likelihood"], out["iou"], out["lost"] = ess, loglik, iou, lost
-    for k, v in out.items():  # the contract: never a NaN
-        if v.dtype.kind == "f" and not np.isfinite(v).all():
-            raise FloatingPointError(f"tracking produced non-finite values in column {k!r}")
-    return out
+    return iou, lengths, lm
 
 
 @nb.njit(cache=True)
