@@ -396,41 +396,9 @@ class BodyModel:
         self.lengths, self.radii = lk.body_dimensions(shape.height, shape.width_scale)
         self.radii["trunk"] *= shape.trunk_scale
         self.names = ("tx", "ty") + skeleton.joints
-        limits = dict(skeleton.limits)
-        stop = SHOULDER_STOPS[params.shoulder_stop]
-        for j in ("shoulder", "shoulder2"):
-            if j in limits and stop is not None:
-                limits[j] = stop
-        for j, v in (params.limits or {}).items():
-            if j not in limits:
-                raise ValueError(f"tracking.limits: {j!r} is not a joint of skeleton {skeleton.name!r}")
-            lo, hi = float(v[0]), float(v[1])
-            if not (0.0 <= lo < hi < sk.TWO_PI):
-                raise ValueError(f"tracking.limits.{j} = {v!r}: need 0 <= lo < hi < 2 pi")
-            limits[j] = (lo, hi)
-        if facing:
-            # knees bend one way: facing right, knee <= pi and knee2 >= pi (up to the slack)
-            slack = params.init.facing_slack
-            for j, sign in (("knee", 1), ("knee2", -1)):
-                if j in limits:
-                    lo, hi = limits[j]
-                    if sign * facing > 0:
-                        limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
-                    else:
-                        limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
-        # prior: state index, rest angle, free range (rad) and tilt (nats) of each joint it covers
+        limits = _joint_limits(skeleton, params, facing)
         pr = params.prior
-        prior = []
-        for i, j in enumerate(skeleton.joints):
-            base = j.rstrip("2")
-            free = getattr(pr, base) if base in _PRIOR_REST else None
-            tilt = pr.shoulder_tilt if base == "shoulder" else 0.0
-            if free is not None or tilt > 0:
-                prior.append((2 + i, _PRIOR_REST[base], np.inf if free is None else free, tilt))
-        self._prior_index = np.array([p[0] for p in prior], np.int64)
-        self._prior_rest = np.array([p[1] for p in prior], float)
-        self._prior_free = np.array([p[2] for p in prior], float)
-        self._prior_tilt = np.array([p[3] for p in prior], float)
+        self._prior_index, self._prior_rest, self._prior_free, self._prior_tilt = _prior_terms(skeleton, pr)
         # the arms' capsule rows, when their exclusion term is on (looked up once: the local search
         # scores one state at a time)
         self._arm_caps = _arm_capsules(skeleton) if pr.arm_exclusion > 0 else None
@@ -529,6 +497,49 @@ class BodyModel:
         out = np.empty(X.shape)
         _clip_kernel(X.reshape(-1, X.shape[-1]), self.lo, self.hi, out.reshape(-1, X.shape[-1]))
         return out
+
+
+def _joint_limits(skeleton: sk.Skeleton, params: TrackerParams, facing: int) -> dict:
+    """Each joint's range ``{joint: (lo, hi)}`` rad in the tracker: the skeleton's, the shoulders'
+    stop (:data:`SHOULDER_STOPS`), ``tracking.limits`` over them, and for a body facing right (+1) or
+    left (-1) the knees bent one way (up to ``init.facing_slack``)."""
+    limits = dict(skeleton.limits)
+    stop = SHOULDER_STOPS[params.shoulder_stop]
+    for j in ("shoulder", "shoulder2"):
+        if j in limits and stop is not None:
+            limits[j] = stop
+    for j, v in (params.limits or {}).items():
+        if j not in limits:
+            raise ValueError(f"tracking.limits: {j!r} is not a joint of skeleton {skeleton.name!r}")
+        lo, hi = float(v[0]), float(v[1])
+        if not (0.0 <= lo < hi < sk.TWO_PI):
+            raise ValueError(f"tracking.limits.{j} = {v!r}: need 0 <= lo < hi < 2 pi")
+        limits[j] = (lo, hi)
+    if facing:
+        # knees bend one way: facing right, knee <= pi and knee2 >= pi (up to the slack)
+        slack = params.init.facing_slack
+        for j, sign in (("knee", 1), ("knee2", -1)):
+            if j in limits:
+                lo, hi = limits[j]
+                if sign * facing > 0:
+                    limits[j] = (lo, max(lo + 1e-6, min(hi, np.pi + slack)))
+                else:
+                    limits[j] = (min(hi - 1e-6, max(lo, np.pi - slack)), hi)
+    return limits
+
+
+def _prior_terms(skeleton: sk.Skeleton, pr: PriorParams):
+    """The joints' terms of the pose prior (:meth:`BodyModel.log_prior`): per joint it covers, its
+    state index, rest angle (rad), free range (rad, inf: none) and tilt (nats), as four arrays."""
+    prior = []
+    for i, j in enumerate(skeleton.joints):
+        base = j.rstrip("2")
+        free = getattr(pr, base) if base in _PRIOR_REST else None
+        tilt = pr.shoulder_tilt if base == "shoulder" else 0.0
+        if free is not None or tilt > 0:
+            prior.append((2 + i, _PRIOR_REST[base], np.inf if free is None else free, tilt))
+    return (np.array([p[0] for p in prior], np.int64), np.array([p[1] for p in prior], float),
+            np.array([p[2] for p in prior], float), np.array([p[3] for p in prior], float))
 
 
 # ----------------------------------------------------------------------------------------------

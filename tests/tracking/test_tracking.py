@@ -996,3 +996,41 @@ def test_scale_auto_is_frame_for_a_travelling_body_that_grows_and_sequence_for_o
     assert tr.scale_changes(np.array([60.0, 68.9]), 0.15) is False
     assert tr.scale_changes(np.array([60.0, 69.1]), 0.15) is True
     assert tr.scale_changes(np.array([]), 0.15) is False
+
+
+# --- the condensation step's pieces ----------------------------------------------------------------
+
+
+def test_weights_are_the_softmax_of_the_scores_and_the_frame_likelihood_their_log_mean():
+    """Normalised weights ``exp(ll_i) / sum_j exp(ll_j)`` and ``log mean_i exp(ll_i)`` (oracle:
+    scipy.special), also for scores whose exponentials underflow; uniform weights for an empty frame."""
+    from scipy.special import logsumexp, softmax
+
+    rng = np.random.default_rng(0)
+    for ll in (rng.normal(0, 3, 50), rng.normal(-2000, 5, 50), np.r_[-1e4, np.zeros(9)]):
+        w, loglik = tr._weights(ll, False)
+        np.testing.assert_allclose(w, softmax(ll), rtol=1e-12)
+        assert loglik == pytest.approx(logsumexp(ll) - np.log(ll.size), rel=1e-12)
+        w, loglik_empty = tr._weights(ll, True)
+        assert np.array_equal(w, np.full(ll.size, 1.0 / ll.size)) and loglik_empty == loglik
+
+
+def test_a_body_lost_for_reinit_after_frames_is_searched_again_where_it_reappears(walk, monkeypatch):
+    """Four empty frames (lost) then the body again: with ``reinit_after`` 4 the pose search reruns
+    on the first frame it reappears in; with 20 only the start frame is searched."""
+    masks = walk[0][:16].copy()
+    masks[6:10] = False
+    seen = []
+    orig = tr.initial_pose_search
+
+    def spy(mask, *a, **k):
+        seen.append(next(t for t in range(len(masks)) if np.array_equal(masks[t], mask)))
+        return orig(mask, *a, **k)
+    monkeypatch.setattr(tr, "initial_pose_search", spy)
+    fast = _params(particles=60, init=tr.InitParams(samples=200, rounds=1, keep=20, sweeps=0))
+    for after, again in ((4, True), (20, False)):
+        seen.clear()
+        out = tr.track_sequence(masks, replace(fast, reinit_after=after), 0)
+        assert out["lost"][6:10].all() and seen and seen[0] < 6  # (the start)
+        later = [t for t in seen if t >= 6]
+        assert (later[:1] == [10]) if again else not later, (after, seen)
