@@ -1065,7 +1065,7 @@ def track_sequence(masks: np.ndarray, params: TrackerParams, seed) -> dict:
     skel = sk.get_skeleton(params.skeleton)
     rng = np.random.default_rng(seed)
     areas = np.count_nonzero(masks.reshape(T, -1), axis=1)
-    present = np.flatnonzero(areas >= params.min_area)
+    present = np.flatnonzero(areas >= max(params.min_area, 1))  # (an empty frame is never a silhouette)
     start = _start(masks, present, skel, params, rng)
     flt = _new_filter(masks, areas, start, skel, rng)
     X, V = _initial_particles(flt, start)
@@ -1296,7 +1296,7 @@ def _condensation_step(flt: _Filter, track: _Track, t: int, X, V, predict: bool,
     if flt.heights is not None:
         model.set_height(flt.heights[t])
     frame = prepare_frame(flt.masks[t], params.likelihood, model.height)
-    empty = flt.areas[t] < params.min_area
+    empty = flt.areas[t] < max(params.min_area, 1)
     if predict:
         X, V = _predict(flt, X, V, frame, empty)
     if not empty and lost_run >= params.reinit_after and params.init.pose is None:

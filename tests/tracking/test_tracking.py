@@ -1034,3 +1034,16 @@ def test_a_body_lost_for_reinit_after_frames_is_searched_again_where_it_reappear
         assert out["lost"][6:10].all() and seen and seen[0] < 6  # (the start)
         later = [t for t in seen if t >= 6]
         assert (later[:1] == [10]) if again else not later, (after, seen)
+
+
+@pytest.mark.parametrize("scale", ["sequence", "auto"])
+def test_min_area_zero_treats_empty_frames_as_empty(walk, scale):
+    """min_area 0 lets every non-empty silhouette count, but an empty frame stays empty: tracked as
+    with min_area 1 (it coasts and is lost), not a crash."""
+    masks = walk[0][:24].copy()
+    masks[8:11] = False
+    zero = tr.track_sequence(masks, _params(min_area=0, scale=scale), 2)
+    one = tr.track_sequence(masks, _params(min_area=1, scale=scale), 2)
+    for k in one:
+        np.testing.assert_array_equal(zero[k], one[k], err_msg=k)
+    assert zero["lost"][8:11].all()
