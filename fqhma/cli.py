@@ -15,6 +15,7 @@ to date with the configuration and the code).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import math
 import os
@@ -70,6 +71,45 @@ def _height(text: str):
     if text.isdigit() and int(text) >= 16:
         return int(text)
     raise argparse.ArgumentTypeError(f"{text!r}: auto, none or an integer >= 16 (rows)")
+
+
+def _spec_type(spec, kind):
+    """An argparse type: ``kind`` (int or float) of the text, then the :class:`fqhma.config.Spec`'s check."""
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: allowed {spec.allowed}") from None
+        if not spec(v):
+            raise argparse.ArgumentTypeError(f"{text!r}: allowed {spec.allowed}")
+        return v
+    return parse
+
+
+def add_shot_options(p: argparse.ArgumentParser) -> None:
+    """``--no-shots`` and one ``--shot-NAME`` per field of :class:`fqhma.data.shots.ShotParams` (its
+    default and check are the field's)."""
+    from dataclasses import fields
+
+    from fqhma.data.shots import HELP, ShotParams
+
+    p.add_argument("--no-shots", dest="shots", action="store_false",
+                   help="do not cut a video at its scene cuts (default: each shot its own background, track and windows)")
+    for f in fields(ShotParams):
+        p.add_argument(f"--shot-{f.name.replace('_', '-')}", dest=f"shot_{f.name}", default=f.default,
+                       type=_spec_type(f.metadata["spec"], type(f.default)), metavar=f.name.upper(),
+                       help=f"{HELP[f.name]} (default %(default)s)")
+
+
+def shot_params(args):
+    """The :class:`fqhma.data.shots.ShotParams` of the ``--shot-*`` options (None with ``--no-shots``)."""
+    from dataclasses import fields
+
+    from fqhma.data.shots import ShotParams
+
+    if not args.shots:
+        return None
+    return ShotParams(**{f.name: getattr(args, f"shot_{f.name}") for f in fields(ShotParams)})
 
 
 def join_option_values(argv: list[str], options=("--frames",)) -> list[str]:
@@ -160,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--step", type=_positive, default=DEFAULT_STEP_S, help="seconds between windows (default %(default)s)")
     s.add_argument("--switch-cost", type=_non_negative, default=DEFAULT_SWITCH_COST,
                    help="cost of a change of activity in the smoothing, QNT distance units (default %(default)s)")
+    add_shot_options(s)
     s.add_argument("--out", type=Path, help="write the segments as JSON here")
     s.add_argument("--csv", type=Path, help="write the segments as CSV here (for dvc plots)")
     s.add_argument("--follow", action="store_true", help="read the input as it grows (a video or folder being "
@@ -271,21 +312,35 @@ class Job:
         tp = self.settings.tracking
         return RunPool(min(tp["n_jobs"], tp["runs"]))
 
-    def analyse(self, path, pool):
-        """Read, track: ``(Footage, Analysis)``."""
-        from fqhma.recognition.footage import analyse
+    def read(self, path, shots=None):
+        """The input at the templates' rate and size (:func:`fqhma.recognition.inputs.read_footage`)."""
         from fqhma.recognition.inputs import read_footage
 
         t = self.templates
-        foot = read_footage(path, self.options, self.settings.extract, t.fps, t.height, self.decoder)
-        try:
-            an = analyse(foot.masks, foot.fps, self.settings, self.args.sequence_id or Path(path).stem, pool, str(path))
-        except ValueError as e:
-            if "no silhouette" in str(e):
-                raise InputError(f"{path}: no silhouette in any frame ({foot.info['silhouettes']}): a person who "
-                                 "stays in place is part of the median background; give --background") from None
-            raise
-        return foot, an
+        return read_footage(path, self.options, self.settings.extract, t.fps, t.height, self.decoder, shots)
+
+    def analyse(self, path, pool):
+        """Read, track: ``(Footage, Analysis)``."""
+        from fqhma.recognition.footage import analyse
+
+        foot = self.read(path)
+        with _silhouette_hint(path, foot):
+            return foot, analyse(foot.masks, foot.fps, self.settings, self.args.sequence_id or Path(path).stem,
+                                 pool, str(path))
+
+    def analyse_shots(self, path, pool, shots=None):
+        """Read, cut a video into shots (``shots``: :class:`fqhma.data.shots.ShotParams`; None: one shot),
+        each with its own background and its own track: ``(Footage, Analysis, the shots (n, 2) frame
+        bounds, the shots with no silhouette)``."""
+        from fqhma.data.shots import shot_bounds
+        from fqhma.recognition.segment import analyse_shots
+
+        foot = self.read(path, shots)
+        bounds = shot_bounds(foot.cuts, len(foot.masks))
+        with _silhouette_hint(path, foot):
+            an, empty = analyse_shots(foot.masks, foot.fps, self.settings, self.args.sequence_id or Path(path).stem,
+                                      bounds, pool, str(path))
+        return foot, an, bounds, empty
 
     def draw(self, foot, an, rec=None, labels=None):
         """The overlay and the GIF preview, when asked for."""
@@ -303,6 +358,18 @@ class Job:
 
     def close(self):
         self.decoder.close()
+
+
+@contextlib.contextmanager
+def _silhouette_hint(path, foot):
+    """"No silhouette in any frame" from the tracking becomes an InputError saying why and what to do."""
+    try:
+        yield
+    except ValueError as e:
+        if "no silhouette" in str(e):
+            raise InputError(f"{path}: no silhouette in any frame ({foot.info['silhouettes']}): a person who "
+                             "stays in place is part of the median background; give --background") from None
+        raise
 
 
 def _finite(obj):
@@ -405,8 +472,9 @@ def cmd_describe(job) -> int:
 
 
 def segment_line(seg: dict) -> str:
-    return (f"{seg['start']}–{seg['end']} ({seg['start_s']:.2f}–{seg['end_s']:.2f} s) {seg['activity']} "
-            f"margin {seg['margin']:.3g}")
+    what = (f"{seg['activity']} margin {seg['margin']:.3g}" if seg["activity"] is not None
+            else f"not recognised: {seg.get('note', '')}")
+    return f"{seg['start']}–{seg['end']} ({seg['start_s']:.2f}–{seg['end_s']:.2f} s) {what}"
 
 
 def write_segments(job, segments: list[dict], fps: float, extra: dict | None = None) -> None:
@@ -419,31 +487,33 @@ def write_segments(job, segments: list[dict], fps: float, extra: dict | None = N
                                       "templates": templates_record(job), **(extra or {}), "segments": segments}))
     if args.csv is not None:
         rows = ["start,end,start_s,end_s,activity,margin"] + [
-            f"{s['start']},{s['end']},{s['start_s']},{s['end_s']},{s['activity']},{s['margin']:.6g}" for s in segments]
+            f"{s['start']},{s['end']},{s['start_s']},{s['end_s']},{s['activity'] or ''},{s['margin']:.6g}" for s in segments]
         write_text(args.csv, "\n".join(rows) + "\n")
 
 
 def cmd_segment(job) -> int:
     if job.args.follow:
         return follow(job)
+    from fqhma.config import as_mapping
     from fqhma.recognition import segment as sg
 
     args = job.args
     path = args.inputs[0]
     with job.pool() as pool:
-        foot, an = job.analyse(path, pool)
-    bounds = sg.window_bounds(len(an.masks), an.fps, args.window, args.step)
-    costs = sg.window_costs(an, bounds, job.templates, job.settings)
-    segs = sg.segment_costs(costs, bounds, job.templates.classes, len(an.masks), args.switch_cost)
+        foot, an, shots, empty = job.analyse_shots(path, pool, shot_params(args))
+    bounds, window_shot = sg.shot_windows(shots, an.fps, args.window, args.step)
+    costs = sg.window_costs(an, bounds, job.templates, job.settings) if len(bounds) else np.zeros((0, 0))
+    segs = sg.segment_shots(costs, bounds, window_shot, shots, job.templates.classes, args.switch_cost, empty)
     out = [s.as_dict(an.fps) for s in segs]
     for s in out:
         print(segment_line(s), flush=True)
     labels = np.empty(len(an.masks), object)
     for s in segs:
-        labels[s.start:s.end] = f"{s.activity} (margin {s.margin:.2f})"
+        labels[s.start:s.end] = f"{s.activity} (margin {s.margin:.2f})" if s.activity else f"({s.note})"
     job.draw(foot, an, labels=labels)
     write_segments(job, out, an.fps, {"frames": int(len(an.masks)), "source": foot.info,
-                                      "windows": int(len(bounds))})
+                                      "windows": int(len(bounds)), "cuts": [int(c) for c in foot.cuts],
+                                      "shots": None if shot_params(args) is None else as_mapping(shot_params(args))})
     return 0
 
 

@@ -79,6 +79,8 @@ class Footage:
     info: dict
     #: for each of these frames, the input frame it is (0-based, within ``--frames``)
     source_index: np.ndarray | None = None
+    #: the frames (of these) that start a new shot (:mod:`fqhma.data.shots`); empty: one shot
+    cuts: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
 def _natural(path: Path):
@@ -221,16 +223,18 @@ def check_background(path, dec=None) -> None:
 
 # ------------------------------------------------------------------------------------- reading
 def read_footage(path, options: FootageOptions, extract, templates_fps: float, templates_height: int,
-                 dec=None) -> Footage:
+                 dec=None, shots=None) -> Footage:
     """The input's silhouettes at the templates' frame rate and size (and a video's frames at that
     size). ``extract``: :func:`fqhma.data.silhouettes.subtraction_params`' ``(params, isolate,
-    timeout)``; ``dec``: a :class:`fqhma.data.video.Decoder` (None: one for this call)."""
+    timeout)``; ``dec``: a :class:`fqhma.data.video.Decoder` (None: one for this call); ``shots``: a
+    :class:`fqhma.data.shots.ShotParams` to cut the input into shots with (``Footage.cuts``; a video's
+    silhouettes are then taken per shot, each against its own background), None: one shot."""
     from fqhma.data.video import Decoder
 
     params, isolate, timeout = extract
     if dec is None:
         with Decoder(isolate=isolate, timeout=timeout) as d:
-            return read_footage(path, options, extract, templates_fps, templates_height, d)
+            return read_footage(path, options, extract, templates_fps, templates_height, d, shots)
     path = Path(path)
     info = {}
     frames = bg = None
@@ -281,12 +285,25 @@ def read_footage(path, options: FootageOptions, extract, templates_fps: float, t
     elif options.height != "none":
         height = int(options.height)
     info.update(source_height=int(H), height=int(height), source_frames=int(T), frames=int(len(keep)))
+    from fqhma.data.shots import shot_bounds, shot_cuts
+
     if masks is not None:
-        return Footage(resize_masks(masks[keep], height), None, out_fps, info, keep)
+        masks = resize_masks(masks[keep], height)
+        cuts = np.zeros(0, np.int64) if shots is None else shot_cuts(masks, shots)
+        if shots is not None:
+            info["cuts"] = [int(c) for c in cuts]
+        return Footage(masks, None, out_fps, info, keep, cuts)
     frames = resize_frames(frames[keep], height)
-    masks, how = silhouettes_of_frames(frames, params, bg, options.background)
-    info["silhouettes"] = how
-    return Footage(masks, frames, out_fps, info, keep)
+    if shots is None:
+        masks, how = silhouettes_of_frames(frames, params, bg, options.background)
+        info["silhouettes"] = how
+        return Footage(masks, frames, out_fps, info, keep)
+    cuts = shot_cuts(frames, shots)
+    parts = [silhouettes_of_frames(frames[a:b], params, bg, options.background) for a, b in shot_bounds(cuts, len(frames))]
+    masks = np.concatenate([m for m, _ in parts])
+    info["silhouettes"] = parts[0][1] + (f", per shot ({len(parts)} shots)" if len(parts) > 1 else "")
+    info["cuts"] = [int(c) for c in cuts]
+    return Footage(masks, frames, out_fps, info, keep, cuts)
 
 
 def silhouettes_of_frames(frames, params, bg=None, background=None):

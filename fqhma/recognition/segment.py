@@ -9,6 +9,14 @@ class. A window's label belongs to its centre; a boundary between two windows of
 put half way between their centres, so a boundary is found to within half a step of where the
 windows' evidence changes.
 
+Shots (:mod:`fqhma.data.shots`): a video that joins clips of different scenes is cut at its scene
+cuts first. Each shot is a clip of its own: its silhouettes are taken against its own background
+(:func:`fqhma.recognition.inputs.read_footage`), the tracker starts afresh at its first frame
+(:func:`analyse_shots`), its windows lie inside it (:func:`shot_windows`) and its Viterbi is its own
+(:func:`segment_shots`), so a cut is always a segment boundary. A shot shorter than a window is one
+window of what it has; one shorter than :data:`MIN_SHOT` frames, or with no silhouette, is a segment
+with no activity.
+
 Streaming (:class:`OnlineSegmenter`): the same Viterbi, run on the windows seen so far, decides a
 window once ``lag`` windows have followed it (fixed-lag decoding, its earlier decisions held fixed);
 with ``lag = floor((window / 2 - step / 2) / step)`` a segment's end is printed at most one window
@@ -118,18 +126,24 @@ def viterbi(costs: np.ndarray, switch_cost: float, start=None) -> np.ndarray:
 @dataclass
 class Segment:
     """Frames ``[start, end)`` of one activity; ``margin``: the mean over its windows of the next
-    class's distance minus this class's (QNT distance units; < 0 where smoothing overrode a window)."""
+    class's distance minus this class's (QNT distance units; < 0 where smoothing overrode a window);
+    ``shot``: the shot it lies in (0-based); ``activity`` None: not recognised, ``note`` says why."""
 
     start: int
     end: int
-    activity: str
+    activity: str | None
     margin: float
     windows: int
+    shot: int = 0
+    note: str = ""
 
     def as_dict(self, fps: float) -> dict:
-        return {"start": int(self.start), "end": int(self.end), "start_s": round(self.start / fps, 3),
-                "end_s": round(self.end / fps, 3), "activity": self.activity, "margin": float(self.margin),
-                "windows": int(self.windows)}
+        d = {"start": int(self.start), "end": int(self.end), "start_s": round(self.start / fps, 3),
+             "end_s": round(self.end / fps, 3), "activity": self.activity, "margin": float(self.margin),
+             "windows": int(self.windows), "shot": int(self.shot)}
+        if self.note:
+            d["note"] = self.note
+        return d
 
 
 def _centre(bounds, i) -> float:
@@ -164,6 +178,78 @@ def segments_from_labels(labels, costs, bounds, classes, n_frames: int, first: i
 def segment_costs(costs, bounds, classes, n_frames: int, switch_cost: float = DEFAULT_SWITCH_COST) -> list[Segment]:
     """The segments of a clip of ``n_frames`` frames from its windows' class distances."""
     return segments_from_labels(viterbi(costs, switch_cost), costs, bounds, classes, n_frames)
+
+
+# ----------------------------------------------------------------------------- shots
+#: Fewest frames a shot is recognised on (the fewest a window has).
+MIN_SHOT = 4
+
+
+def shot_windows(shots, fps: float, window_s: float, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The windows of each shot (``shots``: ``(n, 2)`` frame bounds ``[start, stop)``), none across a
+    cut: ``(bounds (n_windows, 2), the shot of each window (n_windows,))``; a shot shorter than a window
+    has one window of its frames, one shorter than :data:`MIN_SHOT` none."""
+    bounds, of = [np.zeros((0, 2), np.int64)], [np.zeros(0, np.int64)]
+    for k, (a, b) in enumerate(np.asarray(shots)):
+        if b - a < MIN_SHOT:
+            continue
+        w = window_bounds(int(b - a), fps, window_s, step_s) + a
+        bounds.append(w)
+        of.append(np.full(len(w), k))
+    return np.concatenate(bounds).astype(np.int64), np.concatenate(of)
+
+
+def segment_shots(costs, bounds, window_shot, shots, classes, switch_cost: float = DEFAULT_SWITCH_COST,
+                  empty=()) -> list[Segment]:
+    """The segments of every shot, each shot smoothed on its own (a cut is a boundary, a change of
+    activity at a cut costs nothing). ``costs``, ``bounds``: the windows' (:func:`shot_windows`);
+    ``empty``: the shots with no silhouette (not recognised)."""
+    segs = []
+    for k, (a, b) in enumerate(np.asarray(shots)):
+        idx = np.flatnonzero(window_shot == k)
+        if k in empty or idx.size == 0:
+            note = "no silhouette in the shot" if k in empty else f"shot shorter than {MIN_SHOT} frames"
+            segs.append(Segment(int(a), int(b), None, float("nan"), 0, k, note))
+            continue
+        c = np.asarray(costs)[idx]
+        part = segments_from_labels(viterbi(c, switch_cost), c, np.asarray(bounds)[idx], classes, int(b),
+                                    start_frame=int(a))
+        for sg in part:
+            sg.shot = k
+        segs += part
+    return segs
+
+
+def analyse_shots(masks, fps: float, settings, sequence_id: str, shots, pool=None, what: str = ""):
+    """Track each shot of silhouettes ``masks`` (T, H, W) on its own (``tracking.runs`` times), the
+    tracker starting afresh at the shot's first frame: an :class:`~fqhma.recognition.footage.Analysis`
+    of the whole clip (the shots' tracks joined, frames numbered through) and the shots with no
+    silhouette. Shot 0 is seeded as the clip (one shot tracks as :func:`~fqhma.recognition.footage.analyse`
+    tracks it), shot ``k`` from ``sequence_id@start``. ValueError naming ``what`` when no frame has a
+    silhouette or a track is not finite."""
+    from fqhma.fuzzy.circle import ID_COLUMNS
+    from fqhma.recognition.footage import Analysis, track_runs, track_table
+
+    what = what or sequence_id
+    area = masks.reshape(len(masks), -1).sum(1) >= settings.tracker.min_area
+    if not area.any():
+        raise ValueError(f"{what}: no silhouette in any frame")
+    runs, empty = [], []
+    for k, (a, b) in enumerate(np.asarray(shots)):
+        if not area[a:b].any():
+            empty.append(k)
+        sid = sequence_id if a == 0 else f"{sequence_id}@{a}"
+        outs = track_runs(masks[a:b], settings.tracking, sid, pool, what)
+        for out in outs:
+            out["frame"] = (np.asarray(out["frame"]) + a).astype(np.int32)
+        runs.append(outs)
+    joined = [{c: np.concatenate([np.asarray(shot[r][c]) for shot in runs]) for c in runs[0][r]}
+              for r in range(len(runs[0]))]
+    tracks = [track_table(out, sequence_id, settings.skeleton) for out in joined]
+    for t in tracks:
+        if not np.isfinite(t.drop(columns=list(ID_COLUMNS)).to_numpy(float)).all():
+            raise ValueError(f"{what}: the track has non-finite values")
+    return Analysis(sequence_id, masks, float(fps), joined, tracks), empty
 
 
 def decision_lag(fps: float, window_s: float, step_s: float) -> int:
