@@ -501,7 +501,7 @@ def cmd_segment(job) -> int:
     path = args.inputs[0]
     with job.pool() as pool:
         foot, an, shots, empty = job.analyse_shots(path, pool, shot_params(args))
-    bounds, window_shot = sg.shot_windows(shots, an.fps, args.window, args.step)
+    bounds, window_shot = sg.shot_windows(shots, an.fps, args.window, args.step, empty)
     costs = sg.window_costs(an, bounds, job.templates, job.settings) if len(bounds) else np.zeros((0, 0))
     segs = sg.segment_shots(costs, bounds, window_shot, shots, job.templates.classes, args.switch_cost, empty)
     out = [s.as_dict(an.fps) for s in segs]
@@ -526,7 +526,7 @@ def follow(job) -> int:
     source = open_source(str(args.inputs[0]), job.options, t.fps, t.height, idle=args.idle)
     seg = StreamSegmenter(source, job.templates, job.settings, args.window, args.step, args.switch_cost,
                           job.options.background, sequence_id=args.sequence_id or "stream",
-                          fps=job.options.fps, height=job.options.height)
+                          fps=job.options.fps, height=job.options.height, shots=shot_params(args))
     printed = []
     for s in seg.run():
         d = s.as_dict(seg.fps)

@@ -70,6 +70,20 @@ def test_argument_values(capsys):
             cli.parse_args(bad)
 
 
+def test_shot_options_are_the_detectors_parameters(capsys):
+    from fqhma.data.shots import ShotParams
+
+    assert cli.shot_params(cli.parse_args(["segment", "v.avi"])) == ShotParams()
+    assert cli.shot_params(cli.parse_args(["segment", "v.avi", "--no-shots"])) is None
+    assert cli.shot_params(cli.parse_args(["segment", "v.avi", "--shot-min-frames", "12"])).min_frames == 12
+    for bad, says in ((["--shot-ratio", "1"], "--shot-ratio: '1': allowed a number > 1"),
+                      (["--shot-bins", "8.5"], "--shot-bins: '8.5': allowed an integer in [2, 64]"),
+                      (["--shot-floor", "nan"], "--shot-floor: 'nan': allowed a number in [0, 1)")):
+        with pytest.raises(SystemExit):
+            cli.parse_args(["segment", "v.avi", *bad])
+        assert says in capsys.readouterr().err
+
+
 def test_outputs_are_checked(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")

@@ -12,7 +12,9 @@ framing or light) moves it at once.
 Silhouettes (a mask input) show no scene; there the measure is how far the silhouette jumps between
 frames (:func:`silhouette_distances`, in body heights): a cut puts the next clip's person elsewhere or
 at another size. A cut that leaves the silhouette where it was is not found there, and harms little:
-the tracker follows it.
+the tracker follows it. (A video's own silhouettes, taken against a background, jump too often, with
+a shadow or a part of the body missed, to be searched for cuts this way; two takes of one scene in
+one light, alike to a histogram, stay one shot.)
 
 The threshold is adaptive (:func:`detect_cuts`): frame ``t`` starts a new shot when its distance to
 frame ``t - 1`` exceeds ``floor`` (masks: ``jump``) and ``ratio`` times the median distance of the
@@ -35,12 +37,13 @@ BLOCK = 128
 @dataclass(frozen=True)
 class ShotParams:
     """The cut detector's parameters (``fqhma segment --shot-*``); frames are those the detector is
-    given (the working frames: the templates' rate)."""
+    given (the working frames: the templates' rate). The defaults were chosen on synthetic clips
+    (``benchmarks/shot_defaults.py``, docs/footage.md "Scene cuts")."""
 
-    bins: int = param(8, integer(2, 64, unit="bins per colour channel"))
-    grid: int = param(2, integer(1, 8, unit="cells per side of the frame"))
+    bins: int = param(16, integer(2, 64, unit="bins per colour channel"))
+    grid: int = param(1, integer(1, 8, unit="cells per side of the frame"))
     ratio: float = param(3.0, number(1, lo_open=True, unit="times the running median distance"))
-    floor: float = param(0.05, number(0, 1, hi_open=True, unit="Bhattacharyya distance"))
+    floor: float = param(0.06, number(0, 1, hi_open=True, unit="Bhattacharyya distance"))
     jump: float = param(0.3, number(0, lo_open=True, unit="body heights"))
     history: int = param(12, integer(2, unit="frames"))
     min_frames: int = param(8, integer(2, unit="frames"))
@@ -74,8 +77,8 @@ def frame_histograms(frames: np.ndarray, bins: int = 8, grid: int = 1) -> np.nda
         raise ValueError(f"a {W}x{H} frame cannot be cut into {grid} x {grid} cells")
     cells = grid * grid
     nb = bins ** 3
-    rows = np.arange(H) * grid // H
-    cols = np.arange(W) * grid // W
+    rows = np.repeat(np.arange(grid), np.diff(np.arange(grid + 1) * H // grid))   # cell row of each pixel row
+    cols = np.repeat(np.arange(grid), np.diff(np.arange(grid + 1) * W // grid))
     cell = (rows[:, None] * grid + cols[None, :]).astype(np.int64)          # (H, W)
     size = np.bincount(cell.ravel(), minlength=cells).astype(np.float64)    # pixels per cell
     out = np.empty((T, cells, nb))
@@ -111,7 +114,7 @@ def silhouette_features(masks: np.ndarray) -> np.ndarray:
     masks = np.asarray(masks, bool)
     if masks.ndim != 3:
         raise ValueError(f"masks must be (T, H, W), got shape {masks.shape}")
-    T, H, W = masks.shape
+    H, W = masks.shape[1:]
     area = masks.sum((1, 2)).astype(float)
     rows, cols = masks.any(2), masks.sum(1)
     with np.errstate(invalid="ignore", divide="ignore"):

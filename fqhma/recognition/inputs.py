@@ -285,7 +285,7 @@ def read_footage(path, options: FootageOptions, extract, templates_fps: float, t
     elif options.height != "none":
         height = int(options.height)
     info.update(source_height=int(H), height=int(height), source_frames=int(T), frames=int(len(keep)))
-    from fqhma.data.shots import shot_bounds, shot_cuts
+    from fqhma.data.shots import shot_cuts
 
     if masks is not None:
         masks = resize_masks(masks[keep], height)
@@ -299,11 +299,19 @@ def read_footage(path, options: FootageOptions, extract, templates_fps: float, t
         info["silhouettes"] = how
         return Footage(masks, frames, out_fps, info, keep)
     cuts = shot_cuts(frames, shots)
-    parts = [silhouettes_of_frames(frames[a:b], params, bg, options.background) for a, b in shot_bounds(cuts, len(frames))]
-    masks = np.concatenate([m for m, _ in parts])
-    info["silhouettes"] = parts[0][1] + (f", per shot ({len(parts)} shots)" if len(parts) > 1 else "")
+    masks, how = _shot_silhouettes(frames, cuts, params, bg, options.background)
+    info["silhouettes"] = how
     info["cuts"] = [int(c) for c in cuts]
     return Footage(masks, frames, out_fps, info, keep, cuts)
+
+
+def _shot_silhouettes(frames, cuts, params, bg=None, background=None):
+    """:func:`silhouettes_of_frames` of each shot that ``cuts`` make of ``frames``, joined: ``(masks, how)``."""
+    from fqhma.data.shots import shot_bounds
+
+    parts = [silhouettes_of_frames(frames[a:b], params, bg, background) for a, b in shot_bounds(cuts, len(frames))]
+    how = parts[0][1] + (f", per shot ({len(parts)} shots)" if len(parts) > 1 else "")
+    return np.concatenate([m for m, _ in parts]), how
 
 
 def silhouettes_of_frames(frames, params, bg=None, background=None):

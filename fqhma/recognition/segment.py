@@ -185,13 +185,13 @@ def segment_costs(costs, bounds, classes, n_frames: int, switch_cost: float = DE
 MIN_SHOT = 4
 
 
-def shot_windows(shots, fps: float, window_s: float, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+def shot_windows(shots, fps: float, window_s: float, step_s: float, skip=()) -> tuple[np.ndarray, np.ndarray]:
     """The windows of each shot (``shots``: ``(n, 2)`` frame bounds ``[start, stop)``), none across a
     cut: ``(bounds (n_windows, 2), the shot of each window (n_windows,))``; a shot shorter than a window
-    has one window of its frames, one shorter than :data:`MIN_SHOT` none."""
+    has one window of its frames, one shorter than :data:`MIN_SHOT` none, nor the shots in ``skip``."""
     bounds, of = [np.zeros((0, 2), np.int64)], [np.zeros(0, np.int64)]
     for k, (a, b) in enumerate(np.asarray(shots)):
-        if b - a < MIN_SHOT:
+        if b - a < MIN_SHOT or k in skip:
             continue
         w = window_bounds(int(b - a), fps, window_s, step_s) + a
         bounds.append(w)
