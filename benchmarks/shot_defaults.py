@@ -10,9 +10,10 @@ does; printed per histogram (bins, grid) and history: the least such ratio at a 
 inside a shot (from ``min_frames`` on), and the distances themselves; then the settings (with ratio
 and floor) that miss the fewest cuts plus find the fewest false ones. Then the largest distance a
 person's motion alone makes in a noise-free scene (what ``floor`` must stay above), and the
-silhouettes' jumps (body heights) inside clips and at the joins (``jump``).
+silhouettes' jumps (body heights) inside clips and at the joins (``jump``), and how often the
+silhouettes that background subtraction takes of single clips jump that far.
 
-    python benchmarks/shot_defaults.py [--seeds 7 0 1]      (one set of clips per seed, pooled)
+    python benchmarks/shot_defaults.py [--seeds 7 0 1] [--params params.yaml]   (one set of clips per seed, pooled)
 """
 from __future__ import annotations
 
@@ -84,12 +85,14 @@ def ratios(d, edges, history: int, min_frames: int):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[7, 0, 1])
+    ap.add_argument("--params", default="params.yaml", help="the configuration whose extract.* takes the silhouettes")
     args = ap.parse_args(argv)
-    cs, joined = [], []
+    cs, joined, takes = [], [], []
     for seed in args.seeds:
         c = clips(seed)
-        joined += [(np.concatenate([c[i][0] for i in o]), np.r_[0, np.cumsum([len(c[i][0]) for i in o])])
-                   for o in orders(len(c), seed)]
+        for o in orders(len(c), seed):
+            joined.append((np.concatenate([c[i][0] for i in o]), np.r_[0, np.cumsum([len(c[i][0]) for i in o])]))
+            takes.append(np.array([a // 2 == b // 2 for a, b in zip(o, o[1:])]))   # a scene and its other take
         cs += c
     p = shots.ShotParams()
     print(f"{len(cs)} clips, {sum(len(e) - 2 for _, e in joined)} cuts in {len(joined)} orders")
@@ -104,15 +107,18 @@ def main(argv=None) -> int:
                   f"| {d_at.min():.3f} {d_in.max():.3f}")
             for ratio, floor in itertools.product(RATIOS, FLOORS):
                 q = replace(p, bins=bins, grid=grid, history=history, ratio=ratio, floor=floor)
-                miss = false = 0
-                for d, e in D:
+                miss = false = miss_takes = 0
+                for (d, e), tk in zip(D, takes):
                     got, cuts = shots.detect_cuts(d, q), e[1:-1]
-                    miss += sum(got.size == 0 or np.abs(got - c).min() > 1 for c in cuts)
+                    missed = np.array([got.size == 0 or np.abs(got - c).min() > 1 for c in cuts])
+                    miss += missed.sum()
+                    miss_takes += (missed & tk).sum()
                     false += sum(np.abs(cuts - g).min() > 1 for g in got)
-                errors[(bins, grid, history, ratio, floor)] = (miss, false)
-    print("fewest errors (missed cuts + false cuts) over the joined clips: bins grid history ratio floor: missed false")
-    for k, (miss, false) in sorted(errors.items(), key=lambda kv: (sum(kv[1]), kv[1][0]))[:12]:
-        print(f"  {k}: {miss} {false}")
+                errors[(bins, grid, history, ratio, floor)] = (int(miss), int(false), int(miss_takes))
+    print("fewest errors (missed cuts + false cuts) over the joined clips: bins grid history ratio floor: "
+          "missed (of them between takes of one scene) false")
+    for k, (miss, false, mt) in sorted(errors.items(), key=lambda kv: (kv[1][0] + kv[1][1], kv[1][0]))[:12]:
+        print(f"  {k}: {miss} ({mt}) {false}")
     print(f"  the defaults {(p.bins, p.grid, p.history, p.ratio, p.floor)}: "
           f"{errors.get((p.bins, p.grid, p.history, p.ratio, p.floor))}")
     clean = []
@@ -132,6 +138,14 @@ def main(argv=None) -> int:
     at = np.array(at)
     print(f"silhouette jumps (body heights): inside clips at most {inside.max():.3f}, median {np.median(inside):.3f}; "
           f"at joins median {np.median(at):.3f}, {np.mean(at > p.jump):.0%} above jump {p.jump}")
+    from omegaconf import OmegaConf
+
+    from fqhma.data.silhouettes import extract_silhouettes, subtraction_params
+
+    sub = subtraction_params(OmegaConf.load(args.params))[0]
+    false = sum(len(shots.shot_cuts(extract_silhouettes(f[..., ::-1].copy(), sub)[0], p)) for f, _ in cs)  # (BGR)
+    print(f"silhouettes by background subtraction ({args.params} extract.*) searched for jumps: "
+          f"{false} false cuts in {len(cs)} single clips")
     return 0
 
 

@@ -94,7 +94,7 @@ def add_shot_options(p: argparse.ArgumentParser) -> None:
     from fqhma.data.shots import HELP, ShotParams
 
     p.add_argument("--no-shots", dest="shots", action="store_false",
-                   help="do not cut a video at its scene cuts (default: each shot its own background, track and windows)")
+                   help="do not cut the input at its scene cuts (default: each shot its own background, track and windows)")
     for f in fields(ShotParams):
         p.add_argument(f"--shot-{f.name.replace('_', '-')}", dest=f"shot_{f.name}", default=f.default,
                        type=_spec_type(f.metadata["spec"], type(f.default)), metavar=f.name.upper(),
@@ -329,8 +329,8 @@ class Job:
                                  pool, str(path))
 
     def analyse_shots(self, path, pool, shots=None):
-        """Read, cut a video into shots (``shots``: :class:`fqhma.data.shots.ShotParams`; None: one shot),
-        each with its own background and its own track: ``(Footage, Analysis, the shots (n, 2) frame
+        """Read, cut the input into shots (``shots``: :class:`fqhma.data.shots.ShotParams`; None: one
+        shot), a video's each with its own background, each with its own track: ``(Footage, Analysis, the shots (n, 2) frame
         bounds, the shots with no silhouette)``."""
         from fqhma.data.shots import shot_bounds
         from fqhma.recognition.segment import analyse_shots
@@ -513,7 +513,7 @@ def cmd_segment(job) -> int:
     job.draw(foot, an, labels=labels)
     write_segments(job, out, an.fps, {"frames": int(len(an.masks)), "source": foot.info,
                                       "windows": int(len(bounds)), "cuts": [int(c) for c in foot.cuts],
-                                      "shots": None if shot_params(args) is None else as_mapping(shot_params(args))})
+                                      "shot_detection": None if shot_params(args) is None else as_mapping(shot_params(args))})
     return 0
 
 
@@ -534,7 +534,8 @@ def follow(job) -> int:
         printed.append(d)
         print(segment_line(d) + f" (decided {d['latency_s']:.2f} s after its last frame arrived, "
               f"{d['lag_frames']} frames later)", flush=True)
-        write_segments(job, printed, seg.fps, {"frames": seg.n_frames, "lag_windows": seg.lag})
+        write_segments(job, printed, seg.fps, {"frames": seg.n_frames, "lag_windows": seg.lag,
+                                               "cuts": list(seg.cut_frames)})
     return 0
 
 

@@ -150,6 +150,7 @@ class StreamSegmenter:
         self.background, self.sid, self.height = background, sequence_id, height
         self.masks, self.frames, self.arrival = [], [], []
         self.shots = []      # the finished shots: (start, stop, per run its track table)
+        self.cut_frames = []  # the working frames that started a new shot
         self.n_frames = 0
         self._open_shot(0)
 
@@ -322,6 +323,7 @@ class StreamSegmenter:
                 if self.cuts is not None and self.cuts.push(w):
                     yield from self._stamp(self._close_shot(j))
                     self._open_shot(j)
+                    self.cut_frames.append(j)
                 j += 1
                 yield from self._stamp(self._step())
         self.n_frames = len(self.arrival)

@@ -194,8 +194,10 @@ def test_fqhma_overlay_describe_and_segment(repo, tmp_path):
     p = _fqhma(path, env, "segment", str(tmp_path / "joined.npz"), "--exclude-subject", "s01",
                "--out", str(tmp_path / "s.json"), "--csv", str(tmp_path / "s.csv"))
     assert p.returncode == 0, p.stderr
-    segs = json.loads((tmp_path / "s.json").read_text())["segments"]
+    out = json.loads((tmp_path / "s.json").read_text())
+    segs = out["segments"]
     assert segs[0]["start"] == 0 and segs[-1]["end"] == len(a) + len(b)
+    assert set(out["cuts"]) <= {len(a)} and [s["shot"] for s in segs] == sorted(s["shot"] for s in segs)
     assert all(x["end"] == y["start"] for x, y in zip(segs, segs[1:]))
     csv = (tmp_path / "s.csv").read_text().splitlines()
     assert csv[0] == "start,end,start_s,end_s,activity,margin" and len(csv) == len(segs) + 1
