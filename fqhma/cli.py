@@ -453,6 +453,7 @@ def _each_input(job, work):
 
 def cmd_recognise(job) -> int:
     from fqhma.io import write_json
+    from fqhma.recognition.inputs import IN_PLACE
     from fqhma.recognition.footage import recognise_analysis
 
     args = job.args
@@ -460,6 +461,10 @@ def cmd_recognise(job) -> int:
     def work(path, ex):
         foot, an = job.analyse(path, ex)
         res, quality = recognise_analysis(an, job.templates, job.settings)
+        if foot.info.get("silhouettes") == IN_PLACE:
+            res.warnings.append("the person stays in place and no --background was given: the background "
+                                "comes from the video alone; give --background (an image or a video of the "
+                                "empty scene) if the answer looks wrong")
         if args.sheet is not None:
             from fqhma.tracking.drawing import track_contact_sheet, write_png
 

@@ -314,6 +314,12 @@ def _shot_silhouettes(frames, cuts, params, bg=None, background=None):
     return np.concatenate([m for m, _ in parts]), how
 
 
+#: How the silhouettes were found when the person stays in place and no background was given
+#: (``extract.inplace``): the command warns with it.
+IN_PLACE = ("against a background from the video alone (the person stays in place: what never moves "
+            "cannot be told from the scene; --background gives the empty scene)")
+
+
 def silhouettes_of_frames(frames, params, bg=None, background=None):
     """``(masks, how)``: the frames' silhouettes against ``bg`` (the ``background`` file's image, or a
     video's median used as a donor), else against the frames' own median; ``how`` says which."""
@@ -322,7 +328,10 @@ def silhouettes_of_frames(frames, params, bg=None, background=None):
     from fqhma.data.silhouettes import extract_silhouettes, segment
 
     if bg is None:
-        return extract_silhouettes(frames, params)[0], "against the video's median background"
+        masks, info = extract_silhouettes(frames, params)
+        if info.get("in_place"):
+            return masks, IN_PLACE
+        return masks, "against the video's median background"
     bg = cv2.resize(bg, (frames.shape[2], frames.shape[1]), interpolation=cv2.INTER_AREA)
     if Path(background).suffix.lower() in IMAGE_SUFFIXES:
         return segment(frames, bg, params), f"against {background}"

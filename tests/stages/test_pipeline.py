@@ -205,25 +205,27 @@ def test_fqhma_overlay_describe_and_segment(repo, tmp_path):
 
 def test_recognise_reproduces_the_pipelines_template(repo, tmp_path):
     """A video of the dataset, recognised by the command, has the very QNT the pipeline built for it:
-    silhouettes, track, states and template come out the same, so its nearest template is its own."""
+    silhouettes, track, states and template come out the same, so its nearest template is its own. (A
+    run, whose person crosses the field: the stage repairs the tiny set's short walks from donor videos
+    of the scene, which the command does not have.)"""
     path, env, _ = repo
     out = tmp_path / "r.json"
-    video = "data/synthetic/videos/s01_walk_A_1.avi"
+    video = "data/synthetic/videos/s02_run_A_1.avi"
     p = _recognise(path, env, video, "--out", str(out), "--sheet", str(tmp_path / "sheets"))
     assert p.returncode == 0, p.stderr
     ans = json.loads(out.read_text())["answers"][0]
-    assert ans["activity"] == "walk" and ans["nearest"]["sequence_id"] == "s01_walk_A_1"
+    assert ans["activity"] == "run" and ans["nearest"]["sequence_id"] == "s02_run_A_1"
     assert ans["nearest"]["distance"] < 1e-4 and not ans["novel"]
     assert ans["frames"] == ans["source_frames"] and ans["fps"] == 25.0
-    assert (tmp_path / "sheets" / "s01_walk_A_1.png").stat().st_size > 0
-    assert "s01_walk_A_1.avi: walk" in p.stdout
+    assert (tmp_path / "sheets" / "s02_run_A_1.png").stat().st_size > 0
+    assert "s02_run_A_1.avi: run" in p.stdout
     # without its own subject's templates the answer comes from the other subjects
-    p = _recognise(path, env, video, "--exclude-subject", "s01", "--set", "s1", "--out", str(out))
+    p = _recognise(path, env, video, "--exclude-subject", "s02", "--set", "s1", "--out", str(out))
     assert p.returncode == 0, p.stderr
     d = json.loads(out.read_text())
     ans = d["answers"][0]
-    assert d["templates"]["classes"] == ["jog", "run", "walk"] and d["templates"]["excluded_subjects"] == ["s01"]
-    assert ans["nearest"]["subject"] != "s01" and set(ans["distances"]) == {"jog", "run", "walk"}
+    assert d["templates"]["classes"] == ["jog", "run", "walk"] and d["templates"]["excluded_subjects"] == ["s02"]
+    assert ans["nearest"]["subject"] != "s02" and set(ans["distances"]) == {"jog", "run", "walk"}
     assert ans["nearest"]["distance"] > 0 and ans["margin"] >= 0
 
 
@@ -241,11 +243,13 @@ def test_recognise_refuses_bad_inputs_before_any_work(repo, tmp_path):
     assert p.returncode == 0, p.stderr
     a = json.loads(out.read_text())["answers"]
     assert a[0]["activity"] == "jack" and a[0]["silhouettes"] == "given"
-    # a person who stays in place is in the video's own median: a clear error, and with the empty
-    # scene given (--background) the answer
+    # a person who stays in place: the background from the video alone, with a warning that names
+    # --background, and with the empty scene given (--background) the answer
     video = "data/synthetic/videos/s02_wave2_A_1.avi"
-    p = _recognise(path, env, video, "--exclude-subject", "s02")
-    assert p.returncode == 2 and "--background" in p.stderr
+    p = _recognise(path, env, video, "--exclude-subject", "s02", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    ans = json.loads(out.read_text())["answers"][0]
+    assert "stays in place" in ans["silhouettes"] and any("--background" in w for w in ans["warnings"])
     p = _recognise(path, env, video, "--exclude-subject", "s02", "--background", "data/synthetic/backgrounds/A.png",
                    "--out", str(out))
     assert p.returncode == 0, p.stderr
@@ -280,11 +284,11 @@ def test_tracker_runs_rerun_track_and_reach_the_recogniser(repo, tmp_path):
     assert "track" in ran and not {"synthesize", "extract"} & ran
     assert json.loads((path / "metrics" / "s1.json").read_text())["tracker_runs"] == 2
     out = tmp_path / "r.json"
-    video = "data/synthetic/videos/s01_walk_A_1.avi"
+    video = "data/synthetic/videos/s02_run_A_1.avi"  # (see test_recognise_reproduces_the_pipelines_template)
     p = _recognise(path, env, video, "--out", str(out))
     assert p.returncode == 0, p.stderr
     ans = json.loads(out.read_text())["answers"][0]
-    assert ans["runs"] == 2 and ans["activity"] == "walk" and ans["distances"]["walk"] < 1e-4
+    assert ans["runs"] == 2 and ans["activity"] == "run" and ans["distances"]["run"] < 1e-4
     pytest.importorskip("distributed", reason="the dask extra is not installed: pip install -e '.[test,dask]'")
     params = yaml.safe_load((path / "params.yaml").read_text())
     params["compute"].update(executor="dask", n_jobs=1)
