@@ -159,8 +159,11 @@ def test_a_background_video_repairs_the_median_of_a_body_that_stays_in_place(tmp
     write_dib_avi(tmp_path / "still.avi", big(still), fps=25.0)
     write_dib_avi(tmp_path / "walker.avi", big(walker), fps=25.0)
     alone, info = silhouettes(tmp_path / "still.avi", _args(), extract_params, 25.0, 144)
-    assert info["silhouettes"] == "against the video's median background" and given == [None]
-    assert alone.shape == masks.shape and iou(alone, masks).mean() < 0.5  # the trunk is part of the median
+    from fqhma.recognition.inputs import IN_PLACE
+
+    # (from the video alone: a trunk that never moves is part of every background it can give)
+    assert info["silhouettes"] == IN_PLACE and given == [None]
+    assert alone.shape == masks.shape and iou(alone, masks).mean() < 0.5
     m, info = silhouettes(tmp_path / "still.avi", _args("--background", str(tmp_path / "walker.avi")),
                           extract_params, 25.0, 144)
     assert info["silhouettes"] == f"against the video's median background repaired from {tmp_path / 'walker.avi'}"
