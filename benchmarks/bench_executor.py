@@ -86,6 +86,15 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def _capped(subjects: int) -> list[str]:
+    """Overrides that hold the environments with subjects of their own (the KTH-like ones) to ``subjects``."""
+    from stages._common import composed
+
+    envs = composed([])["synthetic"]["environments"]
+    return [f"synthetic.environments.{e}.subjects={min(subjects, v['subjects'])}"
+            for e, v in envs.items() if v.get("subjects") is not None]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--subjects", type=int, default=1, help="subjects of the default synthetic dataset")
@@ -95,7 +104,7 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     work = a.out or Path(tempfile.mkdtemp(prefix="bench_executor."))
     work.mkdir(parents=True, exist_ok=True)
-    base = [f"synthetic.subjects={a.subjects}", f"tracking.runs={a.runs}"]
+    base = [f"synthetic.subjects={a.subjects}", f"tracking.runs={a.runs}"] + _capped(a.subjects)
 
     import pandas as pd
 
