@@ -158,7 +158,7 @@ def main(argv=None):
     ap.add_argument("tracks", nargs="+", help="NAME=PATH of a track table, NAME in paper, full, ours")
     ap.add_argument("--params", default="params.yaml", help="a composed params.yaml (dataset.sets, eval)")
     ap.add_argument("--sets", nargs="*", help="protocol sets (default: all of dataset.sets)")
-    ap.add_argument("--json", help="also write the rows here")
+    ap.add_argument("--json", help="also write the rows here, with the dataset and the tracker seed of --params")
     a = ap.parse_args(argv)
     tracks = {}
     for t in a.tracks:
@@ -171,8 +171,9 @@ def main(argv=None):
     ev = {k: cfg["eval"][k] for k in ("train_fraction", "permutations", "seed")}
     rows = ablation(tracks, sets, ev, log=lambda s: print(s, file=sys.stderr))
     print(table(rows, list(sets)))
-    if a.json:
-        Path(a.json).write_text(json.dumps(rows, indent=1))
+    if a.json:  # (python -m stages.results --ablation FILE puts it in docs/results.md)
+        entry = {"dataset": cfg["dataset"]["name"], "seed": cfg["tracking"]["seed"], "rows": rows}
+        Path(a.json).write_text(json.dumps(entry, indent=1))
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ Usage (from the repository root):
   metrics, and the workspace's run, to ``docs/results.json``, then write the documents;
 - ``python -m stages.results --add DIR [DIR ...]``: add the run in each DIR (another clone or copy of the
   project where ``dvc repro`` ran: its ``params.yaml`` and ``metrics/*.json``), then write;
+- ``python -m stages.results --ablation FILE [FILE ...]``: add each ``benchmarks/ablation.py --json``
+  output to ``docs/ablation.json`` (one per dataset and tracker seed; a newer one replaces it), then write;
 - ``python -m stages.results``: write ``docs/results.md`` and the README's table from ``docs/results.json``;
 - ``python -m stages.results --check``: exit 1 when either differs from what ``docs/results.json`` gives.
 
@@ -25,6 +27,7 @@ from omegaconf import OmegaConf
 from stages._common import log
 
 RECORDS, DOC, README = Path("docs/results.json"), Path("docs/results.md"), Path("README.md")
+ABLATION = Path("docs/ablation.json")
 
 
 def machine() -> str:
@@ -94,7 +97,21 @@ def presets(records) -> dict:
             for n in names}
 
 
-def render_all(records) -> str:
+def merged_ablation(old: list, files) -> list:
+    """``old`` with each ablation file's entry added; one entry per (dataset, seed), the newer kept."""
+    out = {(e["dataset"], e["seed"]): e for e in old}
+    for f in files:
+        try:
+            e = json.loads(Path(f).read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise ValueError(f"{f}: not an ablation file ({err})") from None
+        if not isinstance(e, dict) or not {"dataset", "seed", "rows"} <= set(e):
+            raise ValueError(f"{f}: not an ablation file (needs dataset, seed, rows: benchmarks/ablation.py --json)")
+        out[(e["dataset"], e["seed"])] = e
+    return [out[k] for k in sorted(out, key=lambda k: (str(k[0]), k[1]))]
+
+
+def render_all(records, ablation=()) -> str:
     """``docs/results.md`` of ``records``, each judged against its own dataset's presets."""
     from fqhma.evaluation.summary import method_of, render
 
@@ -105,7 +122,11 @@ def render_all(records) -> str:
         name = (p.get("dataset") or {}).get("name")
         return method_of(p, by_name[name]) if name in by_name else None
 
-    return render(records, method)
+    return render(records, method, ablation)
+
+
+def _files_after(args, flag):
+    return [a for a in args[args.index(flag) + 1:] if not a.startswith("--")] if flag in args else []
 
 
 def main(argv=None) -> int:
@@ -119,13 +140,21 @@ def main(argv=None) -> int:
         if Path("metrics").is_dir():
             new.append(_run_in(Path(".")))
         records = merged(records, new)
+    ablation = json.loads(ABLATION.read_text()) if ABLATION.exists() else []
+    if "--ablation" in args:
+        files = _files_after(args, "--ablation")
+        if not files:
+            print("--ablation needs one or more files (benchmarks/ablation.py --json)", file=sys.stderr)
+            return 2
+        ablation = merged_ablation(ablation, files)
+        write_text(ABLATION, json.dumps(ablation, indent=1, sort_keys=True) + "\n")
     if "--add" in args:
-        folders = [Path(a) for a in args[args.index("--add") + 1:] if not a.startswith("--")]
+        folders = [Path(a) for a in _files_after(args, "--add")]
         if not folders:
             print("--add needs one or more folders", file=sys.stderr)
             return 2
         records = merged(records, [_run_in(f) for f in folders])
-    doc = render_all(records)
+    doc = render_all(records, ablation)
     readme = README.read_text()
     table = splice(readme, cut(doc))
     if "--check" in args:

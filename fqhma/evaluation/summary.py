@@ -217,9 +217,10 @@ def timing_table(grouped: dict, machines: dict) -> list[str]:
     return lines
 
 
-def render(records: list, method) -> str:
+def render(records: list, method, ablation: list = ()) -> str:
     """``docs/results.md``: the sets' table, the seeds, the classes and the timings of ``records``, each
-    record's method (``ours``, ``paper`` or None: left out) given by ``method(record)``."""
+    record's method (``ours``, ``paper`` or None: left out) given by ``method(record)``, and the ablation
+    of ``ablation`` (:func:`ablation_table`)."""
     grouped = rows(records, method)
     machines = {}
     for key in grouped:
@@ -246,7 +247,48 @@ def render(records: list, method) -> str:
                              "The drawn model's IoU with each frame's silhouette and the frames the tracker marks lost",
                              "(`metrics/tracking.json`, `view.*`; a whole body is a silhouette clear of the image's",
                              "border).", "", *(view_table(records, method) or ["No record has these figures yet.", ""]),
+                             "## The ablation", "",
+                             "From the paper's method to ours, one choice at a time, cumulatively (`benchmarks/ablation.py`;",
+                             "docs/decisions.md#ablation gives the order and the track tables): the QNT's rate, mean ± sd over",
+                             "the tracker seeds recorded (`docs/ablation.json`).", "",
+                             *(ablation_table(list(ablation)) if ablation else ["No ablation recorded yet."]), "",
                              "## Time", "", *timing_table(grouped, machines), ""])
+
+
+#: Short column labels of the ablation table, in its order.
+ABLATION_COLUMNS = (("synthetic", "s1", "synthetic s1"), ("synthetic", "s2", "s2"), ("synthetic", "s3", "s3"),
+                    ("weizmann", "s2", "Weizmann S2"), ("weizmann", "all10", "all 10"), ("kth", "s1", "KTH S1"))
+
+
+def ablation_table(entries: list) -> list[str]:
+    """The ablation (``benchmarks/ablation.py --json``: ``{"dataset", "seed", "rows"}`` per dataset and
+    tracker seed) as one table: a row per step, a column per set, mean ± sd of the QNT's rate over the
+    seeds recorded for that dataset (``–``: not measured)."""
+    by_ds = defaultdict(dict)
+    for e in entries:
+        by_ds[e["dataset"]].setdefault(e["seed"], e["rows"])
+    steps = []
+    for e in entries:
+        for r in e["rows"]:
+            if (r["step"], r["anchor"]) not in steps:
+                steps.append((r["step"], r["anchor"]))
+    cols = [c for c in ABLATION_COLUMNS if c[0] in by_ds]
+    head = [f"{label} ({len(by_ds[ds])} seed{'s' if len(by_ds[ds]) > 1 else ''})" for ds, _, label in cols]
+    out = ["| step | tracks | " + " | ".join(head) + " |", "|---|---|" + "---|" * len(cols)]
+    for step, anchor in steps:
+        cells, tracks = [], ""
+        for ds, s, _ in cols:
+            vals = []
+            for rows_ in by_ds[ds].values():
+                for r in rows_:
+                    if r["step"] == step:
+                        tracks = tracks or f"{r['tracks']}, {r['runs']} run{'s' if r['runs'] > 1 else ''}"
+                        v = r["rates"].get(s)
+                        if v is not None:
+                            vals.append(v / 100.0)
+            cells.append(_stat(vals))
+        out.append(f"| {step} ([why](decisions.md#{anchor})) | {tracks} | " + " | ".join(cells) + " |")
+    return out
 
 
 def _revs(records, method) -> list[str]:

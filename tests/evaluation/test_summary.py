@@ -86,3 +86,20 @@ def test_person_tables_give_each_person_over_the_seeds():
     assert lines[4] == "| eli | 3 | 100.0 ± 0.0 | – | – | – |"
     assert lines[5].startswith(f"| ido | 4 | 75.0 ± {statistics.stdev([100.0, 50.0]):.1f} | 25.0 ± 0.0 |")
     assert lines[6].startswith("| mean |  | 87.5 ± 17.7 |")
+
+
+def test_ablation_table_gives_each_step_over_each_datasets_seeds():
+    def entry(ds, seed, rates, full=None):
+        rows = [{"step": "paper's method", "anchor": "a", "tracks": "paper", "runs": 1, "rates": rates},
+                {"step": "+ full skeleton", "anchor": "b", "tracks": "full", "runs": 1,
+                 "rates": {s: full for s in rates}}]
+        return {"dataset": ds, "seed": seed, "rows": rows}
+
+    entries = [entry("weizmann", 0, {"s2": 30.0, "all10": 10.0}), entry("weizmann", 1, {"s2": 40.0, "all10": 20.0}),
+               entry("kth", 0, {"s1": 33.0}, full=50.0)]
+    lines = S.ablation_table(entries)
+    assert lines[0] == "| step | tracks | Weizmann S2 (2 seeds) | all 10 (2 seeds) | KTH S1 (1 seed) |"
+    sd = statistics.stdev([30.0, 40.0])
+    assert lines[2] == f"| paper's method ([why](decisions.md#a)) | paper, 1 run | 35.0 ± {sd:.1f} | 15.0 ± {sd:.1f} | 33.0 |"
+    assert lines[3] == "| + full skeleton ([why](decisions.md#b)) | full, 1 run | – | – | 50.0 |"
+    assert "## The ablation" in S.render([_record(0)], _method, entries)
