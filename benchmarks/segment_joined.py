@@ -2,7 +2,7 @@
 
     python benchmarks/segment_joined.py write WEIZMANN_DIR OUT_DIR     # OUT_DIR/joined.avi, joined_masks.npz, truth.json
     fqhma segment OUT_DIR/joined.avi --exclude-subject ... --out seg.json
-    python benchmarks/segment_joined.py score OUT_DIR/truth.json seg.json [--window 1.6]
+    python benchmarks/segment_joined.py score OUT_DIR/truth.json seg.json [--window 0.8]
     python benchmarks/segment_joined.py pairs WEIZMANN_DIR OUT_DIR [--json out.json] [-- SEGMENT_OPTIONS]
 
 ``write``: every video of ``WEIZMANN_DIR/videos`` in name order (uncompressed DIB AVI, as Weizmann's),
@@ -133,17 +133,18 @@ def main(argv=None) -> int:
     pr.add_argument("src", type=Path)
     pr.add_argument("out", type=Path)
     pr.add_argument("--json", type=Path, help="write every pair's score here")
-    pr.add_argument("segment_options", nargs=argparse.REMAINDER, help="after --: options of fqhma segment")
     for q in (s, pr):
-        q.add_argument("--window", type=float, default=1.6, help="seconds (the segment command's --window)")
-    a = ap.parse_args(argv)
+        q.add_argument("--window", type=float, default=0.8, help="seconds (the segment command's --window)")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    seg_opts = argv[argv.index("--") + 1:] if "--" in argv else []  # (after --: options of fqhma segment)
+    a = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
     if a.cmd == "write":
         write(a.src, a.out, a.clips)
     elif a.cmd == "score":
         for p in a.seg:
             print_score(score(a.truth, p, a.window))
     else:
-        opts = [o for o in a.segment_options if o != "--"]
+        opts = list(seg_opts)
         if "--window" not in opts:
             opts += ["--window", str(a.window)]
         results = pairs(a.src, a.out, a.window, opts)

@@ -2,7 +2,7 @@
 
     fqhma recognise VIDEO [VIDEO ...] [--out answers.json] [--overlay out.mp4] [--gif out.gif]
     fqhma describe VIDEO [--out description.json]
-    fqhma segment LONG_VIDEO [--window 1.6] [--step 0.2] [--out segments.json] [--csv segments.csv] [--follow]
+    fqhma segment LONG_VIDEO [--window 0.8] [--step 0.2] [--out segments.json] [--csv segments.csv] [--follow]
 
 Run in the project (the folder of ``dvc.yaml``): the configuration is ``params.yaml`` (or
 ``FQHMA_PARAMS``, ``--params``) and the templates ``data/qnt.parquet`` (or ``--templates DIR``), the

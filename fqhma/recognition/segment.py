@@ -33,9 +33,9 @@ import numpy as np
 
 #: Default window (s), step (s) and switching cost (QNT distance units); chosen on synthetic data
 #: (docs/footage.md, "Choosing the window").
-DEFAULT_WINDOW_S = 1.6
+DEFAULT_WINDOW_S = 0.8
 DEFAULT_STEP_S = 0.2
-DEFAULT_SWITCH_COST = 2.0
+DEFAULT_SWITCH_COST = 1.0
 
 
 def window_bounds(n_frames: int, fps: float, window_s: float, step_s: float) -> np.ndarray:
