@@ -184,7 +184,8 @@ extract:
   shadow_min: 0.3
   shadow_max: 0.97
   shadow_chroma: 4.0
-  shadow_texture: 0.3
+  shadow_texture: 0.15
+  shadow_texture_grey: 0.7
   shadow_flat: 0.5
   shadow_flat_std: 2.5
   shadow_flat_noise: 1.3

@@ -13,7 +13,7 @@ Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255
    connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
    ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]``, colour distortion ``||I - aB|| < shadow_chroma``,
    and the ground's texture preserved: local correlation with the background >= ``shadow_texture``,
-   which also tells grey clothes from shadows in grey-level videos such as KTH).
+   or ``shadow_texture_grey`` in grey-level videos such as KTH, where it carries the decision alone).
 3. **Clean-up**: morphological opening (noise) and closing (gaps), holes up to ``max_hole`` px filled
    (not the loop between raised arms and the head), and the largest blob containing a strong pixel
    kept; a blob under ``min_area`` px means no person (empty mask).
@@ -73,7 +73,10 @@ class SubtractionParams:
     shadow_min: float = param(0.3, number(0, 1.5, lo_open=True))
     shadow_max: float = param(0.97, number(0, 1.5, lo_open=True))
     shadow_chroma: float = param(4.0, number(0, unit="grey levels"))
-    shadow_texture: float = param(0.3, number(-1, 1, hi_open=True))
+    shadow_texture: float = param(0.15, number(-1, 1, hi_open=True))
+    #: the same threshold in monochrome video (:func:`is_monochrome`), where the colour test says
+    #: nothing and a grey person's own texture can pass for the ground's
+    shadow_texture_grey: float = param(0.7, number(-1, 1, hi_open=True))
     #: where the background is too plain for that test: a shadow's brightness ratio is at least this
     #: (a soft shadow on a plain wall or floor), in [shadow_min, shadow_max); 0 = off
     shadow_flat: float = param(0.5, number(0, 1.5))
@@ -483,6 +486,13 @@ def illumination_gain(ratio, window: int) -> np.ndarray:
     return np.stack([cv2.medianBlur(x, window) for x in q]).astype(np.float32).clip(1.0) / 64.0
 
 
+def is_monochrome(background) -> bool:
+    """Whether a background image (H, W, 3) is grey-level: its colour channels differ by under one grey
+    level on average (a grey video decoded to BGR, whatever its codec's chroma noise)."""
+    bg = np.asarray(background, np.float32)
+    return float(np.abs(bg - bg.mean(axis=2, keepdims=True)).mean()) < 1.0
+
+
 def foreground_evidence(frames, background, params: SubtractionParams = SubtractionParams(), margin=None):
     """Weak and strong foreground maps (bool (T, H, W) each) of ``frames`` against ``background``.
 
@@ -503,15 +513,16 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     else:
         gain = np.ones((t, h, w), np.float32)
     flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
-    if params.shadow_texture > 0 or flat_std > 0:
+    min_texture = params.shadow_texture_grey if is_monochrome(bg) else params.shadow_texture
+    if min_texture > 0 or flat_std > 0:
         texture, flat = patch_texture(frames, bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
-        if params.shadow_texture <= 0:
+        if min_texture <= 0:
             texture = np.ones((t, h, w), np.float32)
     else:
         texture, flat = np.ones((t, h, w), np.float32), np.zeros((t, h, w), np.bool_)
     weak = np.empty((t, h, w), np.bool_)
     strong = np.empty((t, h, w), np.bool_)
-    _evidence(frames, bg, ratio, gain, texture, np.float32(params.shadow_texture), flat,
+    _evidence(frames, bg, ratio, gain, texture, np.float32(min_texture), flat,
               np.float32(params.shadow_flat if params.shadow_flat > 0 else np.inf), margin, np.float32(params.low), np.float32(params.high),
               np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
               weak, strong)

@@ -272,6 +272,41 @@ def test_soft_shadow_on_a_plain_wall():
     assert iou(on, truth).mean() > iou(off, truth).mean() + 0.2
 
 
+def test_monochrome_video_takes_the_grey_texture_threshold():
+    """A darkened patch whose 7x7 texture correlates with the ground's by about 0.4: a shadow under the
+    colour threshold (0.15), foreground under the grey one (0.7); which one applies depends only on
+    whether the background's channels are equal (is_monochrome)."""
+    import cv2
+
+    from fqhma.data.silhouettes import foreground_evidence, is_monochrome, patch_texture
+
+    rng = np.random.default_rng(0)
+    h, w = 40, 50
+    ground = cv2.GaussianBlur(rng.normal(150, 25, (h, w)).astype(np.float32), (0, 0), 1.0)
+    noise = cv2.GaussianBlur(rng.normal(0, 25, (h, w)).astype(np.float32), (0, 0), 1.0)
+    frame = ground.copy()
+    frame[10:30, 15:35] = 0.6 * (ground[10:30, 15:35] + 2.0 * noise[10:30, 15:35])
+    for colour in (False, True):
+        bg = np.repeat(ground[..., None], 3, axis=2)
+        fr = np.repeat(frame[..., None], 3, axis=2)
+        if colour:  # the same scene, tinted: a colour video (channels scaled alike keep the colour test)
+            bg, fr = bg * (1.0, 0.9, 0.8), fr * (1.0, 0.9, 0.8)
+        bg, fr = bg.astype(np.float32), np.clip(fr, 0, 255).astype(np.uint8)[None]
+        assert is_monochrome(bg) is not colour
+        tex = patch_texture(fr, bg)[0][0, 13:27, 18:32]
+        assert 0.2 < float(np.median(tex)) < 0.6
+        patch = np.s_[0, 13:27, 18:32]
+        low = dataclasses.replace(P, shadow_flat=0.0, shadow_texture=0.15, shadow_texture_grey=0.7)
+        weak = foreground_evidence(fr, bg, low)[0]
+        swapped = dataclasses.replace(low, shadow_texture=0.7, shadow_texture_grey=0.15)
+        weak_swapped = foreground_evidence(fr, bg, swapped)[0]
+        fg, fg_swapped = weak[patch].mean(), weak_swapped[patch].mean()
+        if colour:
+            assert fg < 0.3 < 0.7 < fg_swapped  # colour: shadow_texture rules
+        else:
+            assert fg_swapped < 0.3 < 0.7 < fg  # grey: shadow_texture_grey rules
+
+
 def test_params_validation():
     SubtractionParams()
     for bad, key in [(dict(low=0), "low"), (dict(high=1.0), "high"), (dict(illumination_window=4), "illumination_window"),
