@@ -227,7 +227,8 @@ def view_frames(silhouettes_dir) -> "pd.DataFrame":
 def view_report(tracks, views) -> dict:
     """Flat metrics of the tracks against what each frame shows (:func:`view_frames`, matched on
     sequence_id, frame), overall and per ``activity.<a>.`` and ``env.<E>.``: ``mean_iou`` (the tracks'
-    model-silhouette IoU over frames with a silhouette), ``lost_pct`` (% of all frames lost),
+    model-silhouette IoU over frames with a silhouette), ``mean_iou_whole`` (the same over frames with a
+    whole body in view: a silhouette clear of the border), ``lost_pct`` (% of all frames lost),
     ``lost_whole_pct`` (% of the frames with a whole body in view, a silhouette clear of the border,
     that are lost), ``edge_pct`` (% of frames whose body is partly out of view) and ``empty_pct``
     (% of frames with no silhouette)."""
@@ -239,6 +240,7 @@ def view_report(tracks, views) -> dict:
     for p, g in groups:
         seen, whole = ~g["empty"], ~g["empty"] & ~g["edge"]
         out[p + "view.mean_iou"] = float(g.loc[seen, "iou"].mean()) if seen.any() else None
+        out[p + "view.mean_iou_whole"] = float(g.loc[whole, "iou"].mean()) if whole.any() else None
         out[p + "view.lost_pct"] = float(100 * g["lost"].mean())
         out[p + "view.lost_whole_pct"] = float(100 * g.loc[whole, "lost"].mean()) if whole.any() else 0.0
         out[p + "view.edge_pct"] = float(100 * (seen & g["edge"]).mean())

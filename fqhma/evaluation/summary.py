@@ -163,7 +163,8 @@ def person_tables(grouped: dict) -> list[str]:
 
 
 #: Columns of :func:`view_table`: the tracking metric (``metrics/tracking.json``) and its header.
-VIEW_COLUMNS = (("view.mean_iou", "model IoU"), ("view.lost_pct", "lost, % of frames"),
+VIEW_COLUMNS = (("view.mean_iou", "model IoU"), ("view.mean_iou_whole", "model IoU, whole body in view"),
+                ("view.lost_pct", "lost, % of frames"),
                 ("view.lost_whole_pct", "lost, % of frames with a whole body"),
                 ("view.edge_pct", "body partly in view, %"), ("view.empty_pct", "no silhouette, %"))
 
@@ -198,7 +199,7 @@ def view_table(records: list, method) -> list[str]:
         for part in [""] + parts:
             pre = f"{part}." if part else ""
             cells = [_num([m.get(pre + k) for m in ms],
-                          digits=2 if k == "view.mean_iou" else 1) for k, _ in VIEW_COLUMNS]
+                          digits=2 if k.startswith("view.mean_iou") else 1) for k, _ in VIEW_COLUMNS]
             label = part.replace("activity.", "").replace("env.", "") if part else "all"
             out.append(f"| {label} | " + " | ".join(cells) + " |")
         out.append("")

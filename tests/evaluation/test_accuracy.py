@@ -146,5 +146,6 @@ def test_view_report_counts_what_each_frame_shows(tmp_path):
     assert r["view.lost_pct"] == pytest.approx(50.0)
     assert r["view.lost_whole_pct"] == pytest.approx(100 / 3)   # frames a1, b0, b1: b0 lost
     assert r["view.mean_iou"] == pytest.approx(np.mean([0.8, 0.4, 0.6, 0.9, 0.7]))
+    assert r["view.mean_iou_whole"] == pytest.approx(np.mean([0.8, 0.9, 0.7]))   # a1, b0, b1
     assert r["activity.walk.view.lost_whole_pct"] == 0.0 and r["env.d2.view.lost_whole_pct"] == 50.0
     assert r["activity.walk.view.mean_iou"] == pytest.approx(0.6)

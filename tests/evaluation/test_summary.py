@@ -59,7 +59,7 @@ def test_view_table_gives_each_part_over_the_seeds():
         r = _record(seed)
         r["params"]["extract"]["source"] = "video"
         r["params"]["dataset"]["name"] = "kth"
-        r["metrics"]["tracking"] = {"view.mean_iou": 0.6 + 0.1 * seed, "view.lost_pct": lost, "view.lost_whole_pct": 1.0,
+        r["metrics"]["tracking"] = {"view.mean_iou": 0.6 + 0.1 * seed, "view.mean_iou_whole": 0.7, "view.lost_pct": lost, "view.lost_whole_pct": 1.0,
                                     "view.edge_pct": 30.0, "view.empty_pct": 20.0,
                                     "env.d2.view.mean_iou": 0.5, "env.d2.view.lost_pct": 2 * lost,
                                     "env.d2.view.lost_whole_pct": 4.0, "env.d2.view.edge_pct": 1.0,
@@ -69,8 +69,8 @@ def test_view_table_gives_each_part_over_the_seeds():
     masks["metrics"]["tracking"] = {"view.lost_pct": 99.0}
     lines = S.view_table([rec(0, 10.0), rec(1, 20.0), masks], _method)
     assert lines[0] == "#### kth, ours (2 seeds)"
-    assert f"| all | 0.65 ± {statistics.stdev([0.6, 0.7]):.2f} | 15.0 ± {statistics.stdev([10.0, 20.0]):.1f} |" in lines[4]
-    assert lines[5].startswith("| d2 | 0.50 ± 0.00 | 30.0 ± 14.1 | 4.0 ± 0.0 |")
+    assert f"| all | 0.65 ± {statistics.stdev([0.6, 0.7]):.2f} | 0.70 ± 0.00 | 15.0 ± {statistics.stdev([10.0, 20.0]):.1f} |" in lines[4]
+    assert lines[5].startswith("| d2 | 0.50 ± 0.00 | – | 30.0 ± 14.1 | 4.0 ± 0.0 |")  # (no whole-body figure recorded)
     assert "99.0" not in "\n".join(lines)
 
 
