@@ -126,7 +126,15 @@ def render_all(records, ablation=()) -> str:
 
 
 def _files_after(args, flag):
-    return [a for a in args[args.index(flag) + 1:] if not a.startswith("--")] if flag in args else []
+    """The arguments after ``flag`` up to the next option."""
+    if flag not in args:
+        return []
+    out = []
+    for a in args[args.index(flag) + 1:]:
+        if a.startswith("--"):
+            break
+        out.append(a)
+    return out
 
 
 def main(argv=None) -> int:
