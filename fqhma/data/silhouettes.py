@@ -487,10 +487,13 @@ def illumination_gain(ratio, window: int) -> np.ndarray:
 
 
 def is_monochrome(background) -> bool:
-    """Whether a background image (H, W, 3) is grey-level: its colour channels differ by under one grey
-    level on average (a grey video decoded to BGR, whatever its codec's chroma noise)."""
+    """Whether a background image (H, W, 3) is grey-level: its colour channels equal up to a constant
+    offset each (a codec's chroma bias), to within half a grey level on average. (Grey videos, KTH's and
+    the synthetic grey scenes through MPEG-4, give 0.00-0.01; the Weizmann videos 2.2-3.3.)"""
     bg = np.asarray(background, np.float32)
-    return float(np.abs(bg - bg.mean(axis=2, keepdims=True)).mean()) < 1.0
+    d = bg - bg.mean(axis=2, keepdims=True)
+    d -= np.median(d.reshape(-1, 3), axis=0)
+    return float(np.abs(d).mean()) < 0.5
 
 
 def foreground_evidence(frames, background, params: SubtractionParams = SubtractionParams(), margin=None):

@@ -293,6 +293,7 @@ def test_monochrome_video_takes_the_grey_texture_threshold():
             bg, fr = bg * (1.0, 0.9, 0.8), fr * (1.0, 0.9, 0.8)
         bg, fr = bg.astype(np.float32), np.clip(fr, 0, 255).astype(np.uint8)[None]
         assert is_monochrome(bg) is not colour
+        assert is_monochrome(bg + (0.0, 1.5, -2.0)) is not colour  # (a codec's chroma offset)
         tex = patch_texture(fr, bg)[0][0, 13:27, 18:32]
         assert 0.2 < float(np.median(tex)) < 0.6
         patch = np.s_[0, 13:27, 18:32]
