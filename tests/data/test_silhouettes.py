@@ -289,8 +289,11 @@ def test_monochrome_video_takes_the_grey_texture_threshold():
     for colour in (False, True):
         bg = np.repeat(ground[..., None], 3, axis=2)
         fr = np.repeat(frame[..., None], 3, axis=2)
-        if colour:  # the same scene, tinted: a colour video (channels scaled alike keep the colour test)
-            bg, fr = bg * (1.0, 0.9, 0.8), fr * (1.0, 0.9, 0.8)
+        if colour:  # the same scene in colour: each pixel's channels scaled by its own tint (frame and
+            # background alike, so that the darkened patch passes the colour test)
+            u = cv2.GaussianBlur(rng.uniform(0, 1, (h, w, 2)).astype(np.float32), (0, 0), 3.0)
+            tint = np.dstack([np.ones((h, w), np.float32), 0.4 + u[..., 0], 0.3 + u[..., 1]])
+            bg, fr = bg * tint, fr * tint
         bg, fr = bg.astype(np.float32), np.clip(fr, 0, 255).astype(np.uint8)[None]
         assert is_monochrome(bg) is not colour
         assert is_monochrome(bg + (0.0, 1.5, -2.0)) is not colour  # (a codec's chroma offset)
