@@ -11,7 +11,7 @@ Usage (from the repository root):
 - ``python -m stages.results``: write ``docs/results.md`` and the README's table from ``docs/results.json``;
 - ``python -m stages.results --check``: exit 1 when either differs from what ``docs/results.json`` gives.
 
-A record is kept once per (dataset, extraction, configuration, tracker seed); a newer one replaces it.
+A record is kept once per (dataset, silhouettes' source, configuration, tracker seed); a newer one replaces it.
 """
 from __future__ import annotations
 
@@ -72,8 +72,12 @@ def _experiments() -> list[dict]:
 
 
 def _identity(r: dict) -> str:
+    """What makes two records runs of one configuration: the dataset, the silhouettes' source, the
+    tracking, circle, QNT and evaluation keys (worker counts aside). The other extraction keys are left
+    out, so that a run after a change of the extraction's defaults replaces the run before it."""
     p = r.get("params") or {}
-    keep = {g: p.get(g) for g in ("dataset", "extract", "tracking", "circle", "qnt", "eval")}
+    keep = {g: p.get(g) for g in ("dataset", "tracking", "circle", "qnt", "eval")}
+    keep["source"] = (p.get("extract") or {}).get("source")
     for g in ("tracking", "eval"):
         if isinstance(keep.get(g), dict):
             keep[g] = {k: v for k, v in keep[g].items() if k != "n_jobs"}
