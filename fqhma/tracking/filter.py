@@ -1471,7 +1471,9 @@ def _outputs(flt: _Filter, track: _Track) -> dict:
 def _drawn(est: np.ndarray, frames: list, model: BodyModel, heights):
     """``(iou (T,), lengths {k: (T,)} px, landmarks {name: (T, 2)} image px)`` of the estimates
     ``est`` (T, D) drawn at each frame's body height (``heights``, None: the model's), all capsules
-    of one height drawn at once; ``iou``: the drawn estimate's overlap with the frame's silhouette."""
+    of one height drawn at once; ``iou``: the drawn estimate's overlap with the frame's silhouette within
+    the image (model pixels off the image are not counted: the silhouette there is unknown, and a body
+    partly in view, tracked right, overlaps what is in view)."""
     T = len(frames)
     body = np.full(T, model.height) if heights is None else heights
     iou = np.zeros(T)
@@ -1482,7 +1484,8 @@ def _drawn(est: np.ndarray, frames: list, model: BodyModel, heights):
         model.set_height(h)
         caps = model.capsules(est[sel])
         for i, t in enumerate(sel):
-            iou[t] = lk.iou_from_stats(lk.render_stats(caps[i:i + 1], frames[t]), frames[t].fg_area)[0]
+            on_image = replace(frames[t], off_image=False)
+            iou[t] = lk.iou_from_stats(lk.render_stats(caps[i:i + 1], on_image), on_image.fg_area)[0]
         for k in LENGTH_KEYS:
             lengths[k][sel] = model.lengths[k]
         for name, v in model.landmarks_image(est[sel]).items():
@@ -1630,7 +1633,7 @@ def tracks_schema(skeleton_name: str):
              "len_*": "px", "<L>_x, <L>_y": "image px (y down)",
              "ess": "effective sample size (particles)",
              "log_likelihood": "log of the mean unnormalised particle score (likelihood times pose prior)",
-             "iou": "intersection over union of the drawn estimate with the silhouette",
+             "iou": "intersection over union of the drawn estimate with the silhouette, within the image",
              "lost": "silhouette empty or body lost (coasting on the dynamics)"}
     meta = {"units": json.dumps(units), "angle_convention": json.dumps(ANGLE_CONVENTION),
             "skeleton": json.dumps({"name": skel.name, "joints": list(skel.joints),

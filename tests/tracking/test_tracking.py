@@ -1047,3 +1047,20 @@ def test_min_area_zero_treats_empty_frames_as_empty(walk, scale):
     for k in one:
         np.testing.assert_array_equal(zero[k], one[k], err_msg=k)
     assert zero["lost"][8:11].all()
+
+
+def test_the_drawn_estimates_iou_counts_the_image_only():
+    """A body half out of the frame, drawn exactly where its visible half is: IoU 1 within the image
+    (the silhouette off the image is unknown), whatever the likelihood does with off-image pixels;
+    the same body fully in view: IoU 1 too. Oracle: the masks rasterised on a wider canvas."""
+    model = tr.BodyModel(FULL, 80.0, tr.TrackerParams())
+    inside, edge = _standing(model, tx=90.0), _standing(model, tx=2.0)
+    wide = np.zeros((H, W + 200), bool)
+    shifted = edge.copy()
+    shifted[0] += 100.0
+    full = lk.rasterize(model.capsules(shifted[None])[0], wide.shape)
+    visible = full[:, 100:100 + W]
+    assert 0.2 < visible.sum() / full.sum() < 0.8  # (partly in view)
+    frames = [lk.prepare_frame(_render(model, inside), 8.0), lk.prepare_frame(visible, 8.0)]
+    iou, _, _ = tr._drawn(np.stack([inside, edge]), frames, model, None)
+    np.testing.assert_allclose(iou, 1.0, atol=1e-9)
