@@ -76,7 +76,7 @@ class SubtractionParams:
     shadow_texture: float = param(0.15, number(-1, 1, hi_open=True))
     #: the same threshold in monochrome video (:func:`is_monochrome`), where the colour test says
     #: nothing and a grey person's own texture can pass for the ground's
-    shadow_texture_grey: float = param(0.7, number(-1, 1, hi_open=True))
+    shadow_texture_grey: float = param(0.3, number(-1, 1, hi_open=True))
     #: where the background is too plain for that test: a shadow's brightness ratio is at least this
     #: (a soft shadow on a plain wall or floor), in [shadow_min, shadow_max); 0 = off
     shadow_flat: float = param(0.5, number(0, 1.5))
