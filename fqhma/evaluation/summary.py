@@ -268,26 +268,21 @@ def ablation_table(entries: list) -> list[str]:
     by_ds = defaultdict(dict)
     for e in entries:
         by_ds[e["dataset"]].setdefault(e["seed"], e["rows"])
-    steps = []
-    for e in entries:
-        for r in e["rows"]:
-            if (r["step"], r["anchor"]) not in steps:
-                steps.append((r["step"], r["anchor"]))
+    steps, found = [], defaultdict(list)  # found: (dataset, step) -> that step's row of each seed
+    for ds, seeds in by_ds.items():
+        for rows_ in seeds.values():
+            for r in rows_:
+                found[(ds, r["step"])].append(r)
+                if (r["step"], r["anchor"]) not in steps:
+                    steps.append((r["step"], r["anchor"]))
     cols = [c for c in ABLATION_COLUMNS if c[0] in by_ds]
     head = [f"{label} ({len(by_ds[ds])} seed{'s' if len(by_ds[ds]) > 1 else ''})" for ds, _, label in cols]
     out = ["| step | tracks | " + " | ".join(head) + " |", "|---|---|" + "---|" * len(cols)]
     for step, anchor in steps:
-        cells, tracks = [], ""
-        for ds, s, _ in cols:
-            vals = []
-            for rows_ in by_ds[ds].values():
-                for r in rows_:
-                    if r["step"] == step:
-                        tracks = tracks or f"{r['tracks']}, {r['runs']} run{'s' if r['runs'] > 1 else ''}"
-                        v = r["rates"].get(s)
-                        if v is not None:
-                            vals.append(v / 100.0)
-            cells.append(_stat(vals))
+        first = next((found[(ds, step)][0] for ds, _, _ in cols if found[(ds, step)]), None)
+        tracks = "" if first is None else f"{first['tracks']}, {first['runs']} run{'s' if first['runs'] > 1 else ''}"
+        cells = [_stat([r["rates"][s] / 100.0 for r in found[(ds, step)] if r["rates"].get(s) is not None])
+                 for ds, s, _ in cols]
         out.append(f"| {step} ([why](decisions.md#{anchor})) | {tracks} | " + " | ".join(cells) + " |")
     return out
 
