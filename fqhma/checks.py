@@ -8,8 +8,8 @@ dataset allows. ``python -m stages.compose`` and the DVC stage ``check`` call it
 from __future__ import annotations
 
 from fqhma.compute import Compute
-from fqhma.config import ConfigError, build, from_config, plain
-from fqhma.data.datasets import DatasetParams, check_source
+from fqhma.config import ConfigError, build, from_config, invalid, plain
+from fqhma.data.datasets import DatasetParams, check_source, part_sources
 from fqhma.data.silhouettes import ExtractParams
 from fqhma.data.synthetic import SyntheticParams
 from fqhma.evaluation.protocol import EvalParams, SetParams
@@ -36,4 +36,14 @@ def check_config(cfg) -> dict:
     for name, st in out["dataset"].sets.items():
         build(SetParams, st, f"dataset.sets.{name}")
     check_source(out["dataset"], out["extract"])
+    _check_truth(out["dataset"], out["extract"], out["synthetic"])
     return out
+
+
+def _check_truth(ds: DatasetParams, extract: ExtractParams, synthetic: SyntheticParams) -> None:
+    """The synthetic set's true silhouettes as the source only when the synthesize stage writes them."""
+    if extract.source != "masks" or synthetic.masks:
+        return
+    if part_sources({"name": ds.name, "parts": ds.parts}, extract.source).get("synthetic") == "masks":
+        raise invalid("extract.source", extract.source,
+                      "video (synthetic.masks is false: the synthetic set's true silhouettes are not written)")

@@ -3,7 +3,9 @@
 Writes ``data/silhouettes/`` as a whole (``index.parquet`` + ``<sequence_id>.npz``, see
 docs/architecture.md) and ``reports/skipped.json`` (sequences left out with ``dataset.on_error: skip``
 and why; an empty list when none). ``extract.source``: ``video`` (background subtraction,
-:mod:`fqhma.data.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``). A combined dataset
+:mod:`fqhma.data.silhouettes`) or ``masks`` (Weizmann's official ``original_masks``; the synthetic
+set's true silhouettes, the rendered body without its shadow: tracking on them measures the tracker
+alone). A combined dataset
 (``dataset.parts``, e.g. KTH + Weizmann for S3) takes ``masks`` per part: the official masks where the
 part has them, video for the others (:func:`fqhma.data.datasets.part_sources`); the index's metadata
 ``sources`` records each part's.
@@ -23,7 +25,7 @@ from fqhma.config import from_config
 from fqhma.data.datasets import (DatasetError, DatasetParams, Sequence, check_source, list_sequences,
                                  load_weizmann_masks, part_sources)
 from fqhma.data.silhouettes import ExtractParams, extract_silhouettes, motion_span
-from fqhma.io import atomic_dir, pack_masks, save_masks, write_json, write_npz, write_parquet
+from fqhma.io import atomic_dir, load_masks, pack_masks, save_masks, write_json, write_npz, write_parquet
 from fqhma.data.video import Decoder, VideoError, avi_header
 from stages._common import main, progress
 
@@ -154,6 +156,9 @@ def _from_masks(seqs, root, tmp, rows, fail, bar) -> None:
 
 
 def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
+    if masks_file.suffix == ".npz":  # one sequence's true silhouettes (the synthetic set)
+        _from_truth(masks_file, seqs, root, tmp, rows, fail, bar)
+        return
     allm = load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs})
     for seq in seqs:
         try:
@@ -166,6 +171,22 @@ def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
                 if n_video is not None and n_video != len(m):
                     raise DatasetError(f"{seq.video}: has {n_video} frames, {masks_file} original_masks."
                                        f"{seq.mask_key} has {len(m)}: mask and video disagree")
+            save_masks(tmp / f"{seq.sequence_id}.npz", m)
+            rows.append(_row(seq, len(m), m.shape[1], m.shape[2], root, int((m.sum((1, 2)) == 0).sum())))
+        except SEQUENCE_ERRORS as e:
+            fail([seq], e)
+        bar.update()
+
+
+def _from_truth(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
+    """A synthetic sequence's true silhouettes, copied after checking them against the index."""
+    for seq in seqs:
+        try:
+            m = load_masks(masks_file)
+            want = (seq.extra["n_frames"], seq.extra["height"], seq.extra["width"])
+            if m.shape != want:
+                raise DatasetError(f"{masks_file}: true silhouettes of shape {m.shape}, the index says "
+                                   f"{want} (frames, height, width)")
             save_masks(tmp / f"{seq.sequence_id}.npz", m)
             rows.append(_row(seq, len(m), m.shape[1], m.shape[2], root, int((m.sum((1, 2)) == 0).sum())))
         except SEQUENCE_ERRORS as e:

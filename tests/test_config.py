@@ -72,6 +72,15 @@ def test_bad_values_are_refused_with_key_value_and_allowed(key, value, allowed):
     assert allowed in str(e.value) and "\n" not in str(e.value)
 
 
+def test_official_masks_only_where_a_dataset_has_them():
+    check_config(composed(["extract=masks"]))  # the synthetic set's true silhouettes
+    for over, why in ((["synthetic.masks=false"], "synthetic.masks is false"),
+                      (["dataset=kth"], "dataset 'kth' has no official masks")):
+        with pytest.raises(ConfigError, match=re.escape("config key 'extract.source' = 'masks' is invalid")) as e:
+            check_config(composed(["extract=masks", *over]))
+        assert why in str(e.value) and "\n" not in str(e.value)
+
+
 def test_missing_keys_are_named():
     cfg = OmegaConf.create(composed())
     del cfg.qnt["trunk_weight"]

@@ -1,4 +1,5 @@
-# Foreground silhouettes (stage `extract`): `video` = background subtraction, `masks` = official masks.
+# Foreground silhouettes (stage `extract`): `video` = background subtraction, `masks` = official masks
+# (Weizmann's; the synthetic set's true silhouettes, without the cast shadow).
 source: video
 # Background subtraction (fqhma/data/silhouettes.py); distances are RGB grey levels (0..255), areas pixels.
 low: 18.0               # hysteresis low threshold on ||frame - background||

@@ -28,8 +28,9 @@ from typing import ClassVar
 from fqhma.config import BOOLEAN, MAPPING, TEXT, Spec, check_fields, invalid, names, one_of, param
 
 DATASETS = ("synthetic", "weizmann", "kth")
-#: datasets that ship official silhouettes (``extract.source=masks``)
-WITH_MASKS = ("weizmann",)
+#: datasets that ship official silhouettes (``extract.source=masks``): Weizmann's, and the synthetic
+#: set's true silhouettes (the rendered body without its cast shadow)
+WITH_MASKS = ("weizmann", "synthetic")
 WEIZMANN_ACTIONS = ("bend", "jack", "jump", "pjump", "run", "side", "skip", "walk", "wave1", "wave2")
 KTH_ACTIONS = ("boxing", "handclapping", "handwaving", "jogging", "running", "walking")
 KTH_ACTIVITY_NAMES = {"walking": "walk", "jogging": "jog", "running": "run", "boxing": "box",
@@ -139,8 +140,8 @@ def check_source(ds: DatasetParams, extract) -> None:
 def list_sequences(dataset_cfg: dict, source: str = "video", problems: list | None = None) -> list[Sequence]:
     """The sequences of the dataset ``dataset_cfg['name']`` under ``dataset_cfg['root']``.
 
-    ``source``: ``video`` lists the videos found; ``masks`` (Weizmann only) lists the entries of the
-    official mask file, with their video when it is present. For a combined dataset (``parts``),
+    ``source``: ``video`` lists the videos found; ``masks`` lists the entries of Weizmann's official
+    mask file, with their video when it is present, or the synthetic set's true silhouettes. For a combined dataset (``parts``),
     ``masks`` applies to the parts that have official masks, the others are listed from video
     (:func:`part_sources`). ``problems``: None raises DatasetError at a clip that breaks its dataset's
     listing (KTH's ``00sequences.txt``, :func:`_kth`); a list receives one ``{sequence_id, video,
@@ -210,8 +211,8 @@ def part_sources(dataset_cfg: dict, source: str) -> dict[str, str]:
     """The silhouette source of every part (a single dataset is one part named after it).
 
     ``video``: every part from video. ``masks``: the official masks for the parts whose dataset ships
-    them (:data:`WITH_MASKS`, Weizmann), video for the others (KTH has none); an error if no part has
-    masks.
+    them (:data:`WITH_MASKS`: Weizmann, the synthetic set), video for the others (KTH has none); an
+    error if no part has masks.
     """
     if source not in ("video", "masks"):
         raise DatasetError(f"source must be 'video' or 'masks', not {source!r}")
@@ -297,7 +298,13 @@ def _synthetic(root: Path, cfg) -> list[Sequence]:
     missing = [c for c in SYNTHETIC_COLUMNS if c not in table.column_names]
     if missing:
         raise DatasetError(f"{index}: missing column(s) {missing}")
-    rows = table.select(list(SYNTHETIC_COLUMNS)).to_pylist()
+    truth = cfg.get("_source") == "masks"
+    if truth and "masks" not in table.column_names:
+        raise DatasetError(f"{index}: no 'masks' column (the true silhouettes; run the synthesize stage again)")
+    rows = table.select(list(SYNTHETIC_COLUMNS) + (["masks"] if truth else [])).to_pylist()
+    if truth and not all(r["masks"] for r in rows):
+        raise DatasetError(f"{index}: no true silhouettes written (synthetic.masks is false); "
+                           "use extract.source=video")
     ids = [r["sequence_id"] for r in rows]
     if len(set(ids)) != len(ids):
         raise DatasetError(f"{index}: duplicate sequence_id values")
@@ -308,7 +315,8 @@ def _synthetic(root: Path, cfg) -> list[Sequence]:
                             repetition=int(r["repetition"]), video=root / str(r["video"]), start=0,
                             stop=int(r["n_frames"]), fps=float(r["fps"]), scene=f"synthetic-{r['environment']}",
                             extra={"n_frames": int(r["n_frames"]), "height": int(r["height"]),
-                                   "width": int(r["width"])}))
+                                   "width": int(r["width"])},
+                            mask_file=root / str(r["masks"]) if truth else None))
     return _filter_activities(out, cfg, {s.activity for s in out}, str(index))
 
 

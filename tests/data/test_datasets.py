@@ -214,7 +214,17 @@ def test_synthetic_index(tmp_path):
     (tmp_path / "index.parquet").unlink()
     with pytest.raises(FileNotFoundError, match="index.parquet: synthetic index not found"):
         list_sequences({"name": "synthetic", "root": str(tmp_path)})
-    with pytest.raises(DatasetError, match="no official silhouettes"):
+    _index(tmp_path, [row])
+    with pytest.raises(DatasetError, match="index.parquet: no 'masks' column"):
+        list_sequences({"name": "synthetic", "root": str(tmp_path)}, source="masks")
+    pq.write_table(pq.read_table(tmp_path / "index.parquet").append_column("masks", pa.array(["masks/a.npz"])),
+                   tmp_path / "index.parquet")
+    (s,) = list_sequences({"name": "synthetic", "root": str(tmp_path)}, source="masks")
+    assert s.mask_file == tmp_path / "masks" / "a.npz"
+    assert list_sequences({"name": "synthetic", "root": str(tmp_path)})[0].mask_file is None
+    pq.write_table(pq.read_table(tmp_path / "index.parquet").set_column(10, "masks", pa.array([""])),
+                   tmp_path / "index.parquet")
+    with pytest.raises(DatasetError, match=r"no true silhouettes written \(synthetic.masks is false\)"):
         list_sequences({"name": "synthetic", "root": str(tmp_path)}, source="masks")
 
 

@@ -17,8 +17,9 @@ import pytest
 import scipy.io as sio
 from omegaconf import OmegaConf
 
+from fqhma.data.datasets import DatasetError
 from fqhma.data.silhouettes import iou
-from fqhma.io import load_masks
+from fqhma.io import load_masks, save_masks
 from fqhma.data.video import Decoder, write_dib_avi
 from stages._common import ConfigError
 from stages.compose import composed
@@ -47,8 +48,9 @@ def no_leftovers(cwd: Path):
     assert hidden == [], hidden
 
 
-def write_synthetic(root: Path):
-    """A synthetic-layout dataset: two walkers and one person who stays in place (scene A)."""
+def write_synthetic(root: Path, with_masks: bool = False):
+    """A synthetic-layout dataset: two walkers and one person who stays in place (scene A); with
+    ``with_masks``, their true silhouettes under masks/ and the index's ``masks`` column."""
     (root / "videos").mkdir(parents=True)
     specs = [("s01_walk_A_1", "walk", 1), ("s02_walk_A_1", "walk", 2), ("s03_walk_A_1", "walk", 3),
              ("s01_jack_A_1", "stay", 4)]
@@ -60,10 +62,13 @@ def write_synthetic(root: Path):
         subj, act, env, rep = sid.split("_")
         rows.append(dict(sequence_id=sid, subject=subj, activity=act, environment=env, repetition=int(rep),
                          n_frames=24, height=96, width=128, fps=25.0, video=f"videos/{sid}.avi"))
+        if with_masks:
+            save_masks(root / "masks" / f"{sid}.npz", masks)
+            rows[-1]["masks"] = f"masks/{sid}.npz"
     schema = pa.schema([("sequence_id", pa.string()), ("subject", pa.string()), ("activity", pa.string()),
                         ("environment", pa.string()), ("repetition", pa.int32()), ("n_frames", pa.int32()),
                         ("height", pa.int32()), ("width", pa.int32()), ("fps", pa.float64()),
-                        ("video", pa.string())])
+                        ("video", pa.string())] + ([("masks", pa.string())] if with_masks else []))
     pq.write_table(pa.Table.from_pylist(rows, schema=schema), root / "index.parquet")
     return truth
 
@@ -101,6 +106,33 @@ def test_synthetic_frame_count_mismatch_and_missing_video(tmp_path, monkeypatch)
     assert set(skipped) == {"s02_walk_A_1", "s03_walk_A_1"}
     assert "s03_walk_A_1.avi: video file not found" in skipped["s03_walk_A_1"]
     assert {p.stem for p in OUT.glob("*.npz")} == {"s01_walk_A_1", "s01_jack_A_1"}
+
+
+def test_synthetic_true_silhouettes(tmp_path, monkeypatch):
+    truth = write_synthetic(tmp_path / "syn", with_masks=True)
+    monkeypatch.chdir(tmp_path)
+    run_stage(config(f"dataset.root={tmp_path / 'syn'}", "extract=masks"))
+    t = pq.read_table(OUT / "index.parquet")
+    assert t.schema.metadata[b"source"] == b"masks"
+    assert json.loads(t.schema.metadata[b"sources"]) == {"synthetic": "masks"}
+    for sid, m in truth.items():
+        assert np.array_equal(load_masks(OUT / f"{sid}.npz"), m), sid
+    shutil.rmtree(OUT)
+    Path("reports/skipped.json").unlink()
+    # a file that does not match its index row: named, nothing half-written; skip leaves it out
+    save_masks(tmp_path / "syn" / "masks" / "s02_walk_A_1.npz", truth["s02_walk_A_1"][:20])
+    with pytest.raises(DatasetError, match=r"s02_walk_A_1.npz: true silhouettes of shape \(20, 96, 128\), "
+                                           r"the index says \(24, 96, 128\)"):
+        run_stage(config(f"dataset.root={tmp_path / 'syn'}", "extract=masks"))
+    no_leftovers(tmp_path)
+    run_stage(config(f"dataset.root={tmp_path / 'syn'}", "extract=masks", "dataset.on_error=skip"))
+    assert [s["sequence_id"] for s in json.loads(Path("reports/skipped.json").read_text())] == ["s02_walk_A_1"]
+    shutil.rmtree(OUT)
+    Path("reports/skipped.json").unlink()
+    write_synthetic(tmp_path / "plain")  # no masks column: the synthesize stage ran with synthetic.masks false
+    with pytest.raises(DatasetError, match=r"plain/index.parquet: no 'masks' column"):
+        run_stage(config(f"dataset.root={tmp_path / 'plain'}", "extract=masks"))
+    no_leftovers(tmp_path)
 
 
 def test_weizmann_official_masks(weizmann_dir, tmp_path, monkeypatch):
