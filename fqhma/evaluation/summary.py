@@ -89,7 +89,9 @@ def _stat(values) -> str:
 
 def _label(ds, source, s) -> str:
     base = SET_LABELS.get((ds, s), f"{ds} {s}")
-    return base + (", official masks" if source == "masks" else "")
+    if source != "masks":
+        return base
+    return base + (", true silhouettes" if ds == "synthetic" else ", official masks")
 
 
 def _order(key):
@@ -206,6 +208,45 @@ def view_table(records: list, method) -> list[str]:
     return out
 
 
+#: Columns of :func:`truth_table` (Table II of Sec. III-B, with the silhouettes' own error first):
+#: ``metrics/tracking.json`` key (after ``env.<E>.``), header, digits.
+TRUTH_COLUMNS = (("silhouette_iou", "silhouette IoU against truth", 2), ("mean_iou", "model IoU", 2),
+                 ("lost_pct", "lost, %", 1), ("trunk.mae_deg", "trunk, deg", 1),
+                 ("shoulder.mae_deg", "shoulder, deg", 1), ("elbow.mae_deg", "elbow, deg", 1),
+                 ("hip.mae_deg", "hip, deg", 1), ("knee.mae_deg", "knee, deg", 1),
+                 ("landmark_error_px", "landmarks, px", 2))
+#: How :func:`truth_table` names a silhouette source.
+TRUTH_SOURCES = {"video": "silhouettes from video", "masks": "true silhouettes"}
+
+
+def truth_table(records: list, method) -> list[str]:
+    """Per method and silhouette source of the records with ground truth (the synthetic set): the
+    tracking error against truth per environment, mean ± sd over the tracker seeds recorded. The true
+    silhouettes' rows are the tracker's own error; the gap to the video's rows is the extraction's."""
+    groups = defaultdict(dict)
+    for r in records:
+        p, m = r.get("params") or {}, (r.get("metrics") or {}).get("tracking") or {}
+        name = method(r)
+        if name is None or not m.get("ground_truth"):
+            continue
+        source = _get(p, ("extract", "source")) or "video"
+        groups[(name, source)].setdefault(_get(p, SEED_KEY), m)
+    out = []
+    for (name, source), by_seed in sorted(groups.items(), key=lambda kv: (kv[0][0] != "ours", kv[0][1] != "video")):
+        ms = [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
+        envs = sorted({k.split(".")[1] for k in ms[0] if k.startswith("env.") and k.endswith(".silhouette_iou")},
+                      key=lambda e: (len(e) > 1, e))
+        out += [f"#### {'ours' if name == 'ours' else 'the paper'}, {TRUTH_SOURCES.get(source, source)} "
+                f"({len(ms)} seeds)", "",
+                "| environment | " + " | ".join(h for _, h, _ in TRUTH_COLUMNS) + " |",
+                "|---|" + "---|" * len(TRUTH_COLUMNS)]
+        for env in envs:
+            cells = [_num([m.get(f"env.{env}.{k}") for m in ms], digits=d) for k, _, d in TRUTH_COLUMNS]
+            out.append(f"| {env} | " + " | ".join(cells) + " |")
+        out.append("")
+    return out
+
+
 def timing_table(grouped: dict, machines: dict) -> list[str]:
     """Seconds of one set's whole evaluation (every recogniser, every fraction), per set, with the machine."""
     lines = ["| set | method | evaluation, s | machine |", "|---|---|---|---|"]
@@ -248,6 +289,12 @@ def render(records: list, method, ablation: list = ()) -> str:
                              "The drawn model's IoU with each frame's silhouette and the frames the tracker marks lost",
                              "(`metrics/tracking.json`, `view.*`; a whole body is a silhouette clear of the image's",
                              "border).", "", *(view_table(records, method) or ["No record has these figures yet.", ""]),
+                             "## Tracking against truth", "",
+                             "Table II of the paper per synthetic environment (`metrics/tracking.json`, `env.<E>.*`):",
+                             "the silhouettes against the true ones (the body without its cast shadow), and the tracked",
+                             "joint angles (mean absolute error) and landmarks against the rendered pose. On the true",
+                             "silhouettes (`extract=masks`) the error is the tracker's alone.", "",
+                             *(truth_table(records, method) or ["No record has these figures yet.", ""]),
                              "## The ablation", "",
                              "From the paper's method to ours, one choice at a time, cumulatively (`benchmarks/ablation.py`;",
                              "docs/decisions.md#ablation gives the order and the track tables): the QNT's rate, mean ± sd over",

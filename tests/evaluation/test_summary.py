@@ -74,6 +74,32 @@ def test_view_table_gives_each_part_over_the_seeds():
     assert "99.0" not in "\n".join(lines)
 
 
+def test_truth_table_gives_each_environment_per_source_over_the_seeds():
+    def rec(seed, source, knee):
+        r = _record(seed)
+        r["params"]["extract"]["source"] = source
+        r["params"]["dataset"]["name"] = "synthetic"
+        r["metrics"]["tracking"] = {"ground_truth": True, "env.A.silhouette_iou": 0.9, "env.A.knee.mae_deg": knee,
+                                    "env.indoor.silhouette_iou": 0.4 if source == "video" else 1.0,
+                                    "env.indoor.knee.mae_deg": 3 * knee, "env.indoor.landmark_error_px": 12.0}
+        return r
+    no_truth = _record(3)  # Weizmann: no ground truth, left out
+    no_truth["metrics"]["tracking"] = {"env.weizmann.knee.mae_deg": 1.0}
+    lines = S.truth_table([rec(1, "masks", 4.0), rec(0, "video", 5.0), rec(1, "video", 7.0), no_truth], _method)
+    heads = [x for x in lines if x.startswith("####")]
+    assert heads == ["#### ours, silhouettes from video (2 seeds)", "#### ours, true silhouettes (1 seeds)"]
+    video = lines[lines.index(heads[0]):lines.index(heads[1])]
+    knee = [h for _, h, _ in S.TRUTH_COLUMNS].index("knee, deg") + 1
+    cells = lambda row: [c.strip() for c in row.strip("|").split("|")]  # noqa: E731
+    a = cells(next(x for x in video if x.startswith("| A |")))
+    indoor = cells(next(x for x in video if x.startswith("| indoor |")))
+    assert a[1] == "0.90 ± 0.00" and a[knee] == f"6.0 ± {statistics.stdev([5.0, 7.0]):.1f}"
+    assert indoor[1] == "0.40 ± 0.00" and indoor[knee] == f"18.0 ± {statistics.stdev([15.0, 21.0]):.1f}"
+    assert indoor[-1] == "12.00 ± 0.00" and a[-1] == "–"
+    true = cells(next(x for x in lines[lines.index(heads[1]):] if x.startswith("| indoor |")))
+    assert true[1] == "1.00" and true[knee] == "12.0"
+
+
 def test_person_tables_give_each_person_over_the_seeds():
     recs = []
     for seed, a in ((0, 1.0), (1, 0.5)):
