@@ -186,7 +186,6 @@ extract:
   shadow_chroma: 4.0
   shadow_texture: 0.15
   shadow_texture_grey: 0.3
-  shadow_open_grey: 0
   shadow_flat: 0.5
   shadow_flat_std: 2.5
   shadow_flat_noise: 1.3

@@ -13,8 +13,7 @@ Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255
    connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
    ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]``, colour distortion ``||I - aB|| < shadow_chroma``,
    and the ground's texture preserved: local correlation with the background >= ``shadow_texture``,
-   or ``shadow_texture_grey`` in grey-level videos such as KTH, where it carries the decision alone
-   and its labels count only where they form regions: ``shadow_open_grey``).
+   or ``shadow_texture_grey`` in grey-level videos such as KTH, where it carries the decision alone).
 3. **Clean-up**: morphological opening (noise) and closing (gaps), holes up to ``max_hole`` px filled
    (not the loop between raised arms and the head), and the largest blob containing a strong pixel
    kept; a blob under ``min_area`` px means no person (empty mask).
@@ -78,9 +77,6 @@ class SubtractionParams:
     #: the same threshold in monochrome video (:func:`is_monochrome`), where the colour test says
     #: nothing and a grey person's own texture can pass for the ground's
     shadow_texture_grey: float = param(0.3, number(-1, 1, hi_open=True))
-    #: in monochrome video, the texture test's shadow labels must survive a morphological opening of this
-    #: radius (a cast shadow is a region; labels scattered over a grey person are the test's noise); 0 = off
-    shadow_open_grey: int = param(0, integer(0, unit="px"))
     #: where the background is too plain for that test: a shadow's brightness ratio is at least this
     #: (a soft shadow on a plain wall or floor), in [shadow_min, shadow_max); 0 = off
     shadow_flat: float = param(0.5, number(0, 1.5))
@@ -505,8 +501,7 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
 
     weak: ``d > low + margin`` and not shadow; strong: ``d > high + margin`` and not shadow (``d`` the
     RGB distance to the background rescaled by :func:`illumination_gain`; ``margin`` (H, W) grey
-    levels, 0 when None: more evidence where the background is uncertain). In monochrome video the
-    shadow labels are first made :func:`coherent` (``shadow_open_grey``).
+    levels, 0 when None: more evidence where the background is uncertain).
     """
     frames = _check_frames(frames)
     bg = np.ascontiguousarray(background, np.float32)
@@ -521,8 +516,7 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     else:
         gain = np.ones((t, h, w), np.float32)
     flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
-    mono = is_monochrome(bg)
-    min_texture = params.shadow_texture_grey if mono else params.shadow_texture
+    min_texture = params.shadow_texture_grey if is_monochrome(bg) else params.shadow_texture
     if min_texture > 0 or flat_std > 0:
         texture, flat = patch_texture(frames, bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
         if min_texture <= 0:
@@ -531,23 +525,11 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
         texture, flat = np.ones((t, h, w), np.float32), np.zeros((t, h, w), np.bool_)
     weak = np.empty((t, h, w), np.bool_)
     strong = np.empty((t, h, w), np.bool_)
-    shadow = np.empty((t, h, w), np.bool_)
     _evidence(frames, bg, ratio, gain, texture, np.float32(min_texture), flat,
               np.float32(params.shadow_flat if params.shadow_flat > 0 else np.inf), margin, np.float32(params.low), np.float32(params.high),
               np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
-              weak, strong, shadow)
-    if mono and params.shadow_open_grey > 0:
-        shadow = coherent(shadow, params.shadow_open_grey)
-    return weak & ~shadow, strong & ~shadow
-
-
-def coherent(labels, radius: int) -> np.ndarray:
-    """What of bool ``labels`` (T, H, W) survives a morphological opening by a disc of ``radius`` px,
-    per frame."""
-    import cv2
-
-    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    return np.stack([cv2.morphologyEx(x.view(np.uint8), cv2.MORPH_OPEN, disk) for x in labels]).view(np.bool_)
+              weak, strong)
+    return weak, strong
 
 
 @numba.njit(cache=True, parallel=False, fastmath=True)
@@ -566,7 +548,7 @@ def _brightness_ratio(frames, bg):
 
 @numba.njit(cache=True, fastmath=True)
 def _evidence(frames, bg, ratio, gain, texture, shadow_texture, flat, shadow_flat, margin, low, high, shadow_min, shadow_max,
-              shadow_chroma, weak, strong, shadows):
+              shadow_chroma, weak, strong):
     t, h, w, _ = frames.shape
     for k in range(t):
         for y in range(h):
@@ -585,9 +567,8 @@ def _evidence(frames, bg, ratio, gain, texture, shadow_texture, flat, shadow_fla
                 m = margin[y, x]
                 lo = low + m
                 hi = high + m
-                shadows[k, y, x] = shadow
-                weak[k, y, x] = d2 > lo * lo
-                strong[k, y, x] = d2 > hi * hi
+                weak[k, y, x] = (not shadow) and d2 > lo * lo
+                strong[k, y, x] = (not shadow) and d2 > hi * hi
 
 
 def clean_masks(weak, strong, params: SubtractionParams = SubtractionParams()) -> np.ndarray:
