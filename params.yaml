@@ -185,7 +185,10 @@ extract:
   shadow_max: 0.97
   shadow_chroma: 4.0
   shadow_texture: 0.15
-  shadow_texture_grey: 0.3
+  shadow_texture_grey: 0.7
+  shadow_uniform_grey: 0.06
+  shadow_uniform_min: 0.7
+  shadow_uniform_max: 0.95
   shadow_flat: 0.5
   shadow_flat_std: 2.5
   shadow_flat_noise: 1.3

@@ -8,7 +8,10 @@ shadow_min: 0.3         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_m
 shadow_max: 0.97
 shadow_chroma: 4.0      # ... and colour distortion ||I - aB|| below this
 shadow_texture: 0.15    # ... and local 7x7 correlation with the background above this, in [-1, 1) (0: off; docs/decisions.md#shadows)
-shadow_texture_grey: 0.3  # the same in monochrome video (channels equal), where texture alone tells a shadow, in [-1, 1)
+shadow_texture_grey: 0.7  # the same in monochrome video (channels equal), in [-1, 1)
+shadow_uniform_grey: 0.06 # monochrome: or its ratio to the background is this uniform (std over 5x5 px, >= 0; 0: off)
+shadow_uniform_min: 0.7   # ... and that ratio within (min, max): a soft shadow's darkening (0..1.5)
+shadow_uniform_max: 0.95
 shadow_flat: 0.5        # where the background is too plain for that test: a shadow's brightness ratio is at least this, in [shadow_min, shadow_max) (0: off; docs/decisions.md#shadows)
 shadow_flat_std: 2.5    # ... and the frame stays plain there: RMS detail (frame minus its 1.5 px blur, 7x7) below this, grey levels > 0
 shadow_flat_noise: 1.3  # ... or below this many times the frame's median detail (its noise), >= 0 (0: off)

@@ -13,7 +13,8 @@ Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255
    connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
    ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]``, colour distortion ``||I - aB|| < shadow_chroma``,
    and the ground's texture preserved: local correlation with the background >= ``shadow_texture``,
-   or ``shadow_texture_grey`` in grey-level videos such as KTH, where it carries the decision alone).
+   or ``shadow_texture_grey`` in grey-level videos such as KTH, where the colour test says nothing;
+   there a patch whose ratio to the background is uniform is a shadow too, :func:`uniform_ratio`).
 3. **Clean-up**: morphological opening (noise) and closing (gaps), holes up to ``max_hole`` px filled
    (not the loop between raised arms and the head), and the largest blob containing a strong pixel
    kept; a blob under ``min_area`` px means no person (empty mask).
@@ -76,7 +77,13 @@ class SubtractionParams:
     shadow_texture: float = param(0.15, number(-1, 1, hi_open=True))
     #: the same threshold in monochrome video (:func:`is_monochrome`), where the colour test says
     #: nothing and a grey person's own texture can pass for the ground's
-    shadow_texture_grey: float = param(0.3, number(-1, 1, hi_open=True))
+    shadow_texture_grey: float = param(0.7, number(-1, 1, hi_open=True))
+    #: monochrome video: a patch whose ratio to the background is as uniform as this (its std over 5x5 px;
+    #: 0 = off), within [shadow_uniform_min, shadow_uniform_max], is a shadow too: a shadow scales the
+    #: ground whatever its texture, so where noise hides the texture the ratio stays flat
+    shadow_uniform_grey: float = param(0.06, number(0))
+    shadow_uniform_min: float = param(0.7, number(0, 1.5))
+    shadow_uniform_max: float = param(0.95, number(0, 1.5))
     #: where the background is too plain for that test: a shadow's brightness ratio is at least this
     #: (a soft shadow on a plain wall or floor), in [shadow_min, shadow_max); 0 = off
     shadow_flat: float = param(0.5, number(0, 1.5))
@@ -121,6 +128,8 @@ class SubtractionParams:
         for key, ok, allowed in (("high", self.high >= self.low, f"a number >= low = {self.low:g}"),
                                  ("shadow_max", self.shadow_max > self.shadow_min,
                                   f"a number in (shadow_min = {self.shadow_min:g}, 1.5]"),
+                                 ("shadow_uniform_max", self.shadow_uniform_max > self.shadow_uniform_min,
+                                  f"a number in (shadow_uniform_min = {self.shadow_uniform_min:g}, 1.5]"),
                                  ("shadow_flat", self.shadow_flat == 0
                                   or self.shadow_min <= self.shadow_flat < self.shadow_max,
                                   f"0 (off) or a number in [shadow_min = {self.shadow_min:g}, "
@@ -477,6 +486,28 @@ def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0, fl
     return out, flat
 
 
+#: Side (px) of the patch over which :func:`uniform_ratio` measures the ratio's spread.
+UNIFORM_WINDOW = 5
+
+
+def uniform_ratio(frames, background, max_std: float, lo: float, hi: float) -> np.ndarray:
+    """Where the grey frame's ratio to the grey background, ``r = I / B``, lies in ``(lo, hi)`` and
+    varies over the :data:`UNIFORM_WINDOW`-px patch around each pixel by a standard deviation under
+    ``max_std`` -> bool (T, H, W). A cast shadow scales the ground by one factor, whatever its texture
+    (Jacques et al.'s grey-level shadow test); a person's own grey level does not follow the ground's."""
+    import cv2
+
+    gb = np.maximum(cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY), 1.0)
+    k = (UNIFORM_WINDOW, UNIFORM_WINDOW)
+    out = np.empty(frames.shape[:3], bool)
+    for i, f in enumerate(frames):
+        r = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY).astype(np.float32) / gb
+        m = cv2.blur(r, k)
+        sd = np.sqrt(np.maximum(cv2.blur(r * r, k) - m * m, 0))
+        out[i] = (sd < max_std) & (r > lo) & (r < hi)
+    return out
+
+
 def illumination_gain(ratio, window: int) -> np.ndarray:
     """Slowly varying illumination change per frame: the median filter (``window`` px) of the brightness
     ratio ``ratio`` (T, H, W) = <I, B>/<B, B>. A person narrower than half the window does not move it."""
@@ -516,16 +547,22 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     else:
         gain = np.ones((t, h, w), np.float32)
     flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
-    min_texture = params.shadow_texture_grey if is_monochrome(bg) else params.shadow_texture
+    mono = is_monochrome(bg)
+    min_texture = params.shadow_texture_grey if mono else params.shadow_texture
     if min_texture > 0 or flat_std > 0:
         texture, flat = patch_texture(frames, bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
         if min_texture <= 0:
             texture = np.ones((t, h, w), np.float32)
     else:
         texture, flat = np.ones((t, h, w), np.float32), np.zeros((t, h, w), np.bool_)
+    if mono and params.shadow_uniform_grey > 0:
+        uniform = uniform_ratio(frames, bg, params.shadow_uniform_grey, params.shadow_uniform_min,
+                                params.shadow_uniform_max)
+    else:
+        uniform = np.zeros((t, h, w), np.bool_)
     weak = np.empty((t, h, w), np.bool_)
     strong = np.empty((t, h, w), np.bool_)
-    _evidence(frames, bg, ratio, gain, texture, np.float32(min_texture), flat,
+    _evidence(frames, bg, ratio, gain, texture, np.float32(min_texture), flat, uniform,
               np.float32(params.shadow_flat if params.shadow_flat > 0 else np.inf), margin, np.float32(params.low), np.float32(params.high),
               np.float32(params.shadow_min), np.float32(params.shadow_max), np.float32(params.shadow_chroma),
               weak, strong)
@@ -547,7 +584,7 @@ def _brightness_ratio(frames, bg):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _evidence(frames, bg, ratio, gain, texture, shadow_texture, flat, shadow_flat, margin, low, high, shadow_min, shadow_max,
+def _evidence(frames, bg, ratio, gain, texture, shadow_texture, flat, uniform, shadow_flat, margin, low, high, shadow_min, shadow_max,
               shadow_chroma, weak, strong):
     t, h, w, _ = frames.shape
     for k in range(t):
@@ -563,7 +600,8 @@ def _evidence(frames, bg, ratio, gain, texture, shadow_texture, flat, shadow_fla
                     d2 += (f - b) * (f - b)
                     c2 += (f - a * b) * (f - a * b)
                 shadow = ((a > shadow_min) and (a < shadow_max) and (c2 < shadow_chroma * shadow_chroma)
-                          and (texture[k, y, x] >= shadow_texture or (flat[k, y, x] and a >= shadow_flat)))
+                          and (texture[k, y, x] >= shadow_texture or (flat[k, y, x] and a >= shadow_flat)
+                               or uniform[k, y, x]))
                 m = margin[y, x]
                 lo = low + m
                 hi = high + m
