@@ -97,7 +97,7 @@ def _label(ds, source, s) -> str:
 def _order(key):
     ds, source, s, method = key
     return (["synthetic", "weizmann", "kth"].index(ds) if ds in ("synthetic", "weizmann", "kth") else 9,
-            ds, source, s, method != "ours")
+            ds, s, source != "video", method != "ours")
 
 
 def main_table(grouped: dict) -> list[str]:
