@@ -79,7 +79,7 @@ class SubtractionParams:
     #: nothing and a grey person's own texture can pass for the ground's
     shadow_texture_grey: float = param(0.7, number(-1, 1, hi_open=True))
     #: monochrome video: a patch whose ratio to the background is as uniform as this (its std over 5x5 px;
-    #: 0 = off), within [shadow_uniform_min, shadow_uniform_max], is a shadow too: a shadow scales the
+    #: 0 = off), within (shadow_uniform_min, shadow_uniform_max), is a shadow too: a shadow scales the
     #: ground whatever its texture, so where noise hides the texture the ratio stays flat
     shadow_uniform_grey: float = param(0.06, number(0))
     shadow_uniform_min: float = param(0.7, number(0, 1.5))
