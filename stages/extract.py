@@ -156,7 +156,7 @@ def _from_masks(seqs, root, tmp, rows, fail, bar) -> None:
 
 
 def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
-    if masks_file.suffix == ".npz":  # one sequence's true silhouettes (the synthetic set)
+    if seqs[0].mask_key is None:  # a file per sequence, its true silhouettes (the synthetic set)
         _from_truth(masks_file, seqs, root, tmp, rows, fail, bar)
         return
     allm = load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs})

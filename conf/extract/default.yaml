@@ -4,10 +4,10 @@ source: video
 # Background subtraction (fqhma/data/silhouettes.py); distances are RGB grey levels (0..255), areas pixels.
 low: 18.0               # hysteresis low threshold on ||frame - background||
 high: 30.0              # a blob must contain at least one pixel above this
-shadow_min: 0.3         # cast shadow: brightness ratio <I,B>/<B,B> in [shadow_min, shadow_max] ...
+shadow_min: 0.3         # cast shadow: brightness ratio <I,B>/<B,B> in (shadow_min, shadow_max) ...
 shadow_max: 0.97
 shadow_chroma: 4.0      # ... and colour distortion ||I - aB|| below this
-shadow_texture: 0.15    # ... and local 7x7 correlation with the background above this, in [-1, 1) (0: off; docs/decisions.md#shadows)
+shadow_texture: 0.15    # ... and local 7x7 correlation with the background at least this, in [-1, 1) (0: off; docs/decisions.md#shadows)
 shadow_texture_grey: 0.7  # the same in monochrome video (channels equal), in [-1, 1)
 shadow_uniform_grey: 0.06 # monochrome: or its ratio to the background is this uniform (std over 5x5 px, >= 0; 0: off)
 shadow_uniform_min: 0.7   # ... and that ratio within (min, max): a soft shadow's darkening (0..1.5)

@@ -11,7 +11,7 @@ Pipeline per video (all images uint8 BGR, distances in grey levels of the 0..255
 2. **Foreground**: colour distance ``d = ||I - gB||_2`` to the background rescaled by a slowly varying
    illumination gain ``g`` (auto exposure, lights), with hysteresis (pixels above ``low`` kept when
    connected to pixels above ``high``), minus cast shadows (Horprasert et al.: brightness ratio
-   ``a = <I,B>/<B,B>`` in ``[shadow_min, shadow_max]``, colour distortion ``||I - aB|| < shadow_chroma``,
+   ``a = <I,B>/<B,B>`` in ``(shadow_min, shadow_max)``, colour distortion ``||I - aB|| < shadow_chroma``,
    and the ground's texture preserved: local correlation with the background >= ``shadow_texture``,
    or ``shadow_texture_grey`` in grey-level videos such as KTH, where the colour test says nothing;
    there a patch whose ratio to the background is uniform is a shadow too, :func:`uniform_ratio`).
@@ -494,7 +494,9 @@ def uniform_ratio(frames, background, max_std: float, lo: float, hi: float) -> n
     """Where the grey frame's ratio to the grey background, ``r = I / B``, lies in ``(lo, hi)`` and
     varies over the :data:`UNIFORM_WINDOW`-px patch around each pixel by a standard deviation under
     ``max_std`` -> bool (T, H, W). A cast shadow scales the ground by one factor, whatever its texture
-    (Jacques et al.'s grey-level shadow test); a person's own grey level does not follow the ground's."""
+    (Jacques et al.'s grey-level shadow test); a person's own grey level does not follow the ground's.
+    The ratio is the raw one, not divided by :func:`illumination_gain` (as chosen and measured): a change
+    of the light by more than the range's margins (about +-10 % for a shadow at 0.8) moves a shadow out."""
     import cv2
 
     gb = np.maximum(cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY), 1.0)

@@ -8,6 +8,8 @@ within a row, and a row's figure is the mean ± standard deviation over its seed
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from collections import defaultdict
 
@@ -191,12 +193,14 @@ def view_table(records: list, method) -> list[str]:
         name = method(r)
         if name is None or "view.lost_pct" not in m or (_get(p, ("extract", "source")) or "video") != "video":
             continue
-        groups[(_get(p, ("dataset", "name")), name)].setdefault(_get(p, SEED_KEY), m)
+        groups[(_get(p, ("dataset", "name")), name, _synthetic_variant(p))].setdefault(_get(p, SEED_KEY), m)
+    labels = _variant_labels(groups)
     out = []
-    for (ds, name), by_seed in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1] != "ours")):
+    for key, by_seed in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1] != "ours", kv[0][2])):
+        ds, name, _ = key
         ms = [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
-        parts = sorted({k.rsplit(".view.", 1)[0] for k in ms[0] if ".view." in k})
-        out += [f"#### {ds}, {'ours' if name == 'ours' else 'the paper'} ({len(ms)} seeds)", "",
+        parts = sorted({k.rsplit(".view.", 1)[0] for m in ms for k in m if ".view." in k})
+        out += [f"#### {ds}, {'ours' if name == 'ours' else 'the paper'}{labels[key]} ({len(ms)} seeds)", "",
                 "| frames | " + " | ".join(h for _, h in VIEW_COLUMNS) + " |", "|---|" + "---|" * len(VIEW_COLUMNS)]
         for part in [""] + parts:
             pre = f"{part}." if part else ""
@@ -219,6 +223,25 @@ TRUTH_COLUMNS = (("silhouette_iou", "silhouette IoU against truth", 2), ("mean_i
 TRUTH_SOURCES = {"video": "silhouettes from video", "masks": "true silhouettes"}
 
 
+def _synthetic_variant(params: dict) -> str:
+    """What tells apart two synthetic sets of the same method: a digest of ``synthetic.*`` (worker
+    counts aside) and the protocol sets; '' for the other datasets."""
+    if _get(params, ("dataset", "name")) != "synthetic":
+        return ""
+    syn = {k: v for k, v in (params.get("synthetic") or {}).items() if k != "n_jobs"}
+    blob = json.dumps({"synthetic": syn, "sets": _get(params, ("dataset", "sets"))}, sort_keys=True, default=str)
+    return hashlib.sha1(blob.encode()).hexdigest()[:8]
+
+
+def _variant_labels(keys) -> dict:
+    """``{key: ''}`` where a group's (dataset or method, source) has one synthetic variant, else
+    ``{key: ', synthetic set <digest>'}``: runs of different synthetic data are never averaged."""
+    count = defaultdict(set)
+    for k in keys:
+        count[k[:-1]].add(k[-1])
+    return {k: (f", synthetic set {k[-1]}" if len(count[k[:-1]]) > 1 else "") for k in keys}
+
+
 def truth_table(records: list, method) -> list[str]:
     """Per method and silhouette source of the records with ground truth (the synthetic set): the
     tracking error against truth per environment, mean ± sd over the tracker seeds recorded. The true
@@ -230,14 +253,16 @@ def truth_table(records: list, method) -> list[str]:
         if name is None or not m.get("ground_truth"):
             continue
         source = _get(p, ("extract", "source")) or "video"
-        groups[(name, source)].setdefault(_get(p, SEED_KEY), m)
+        groups[(name, source, _synthetic_variant(p))].setdefault(_get(p, SEED_KEY), m)
+    labels = _variant_labels(groups)
     out = []
-    for (name, source), by_seed in sorted(groups.items(), key=lambda kv: (kv[0][0] != "ours", kv[0][1] != "video")):
+    for key, by_seed in sorted(groups.items(), key=lambda kv: (kv[0][0] != "ours", kv[0][1] != "video", kv[0][2])):
+        name, source, _ = key
         ms = [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
-        envs = sorted({k.split(".")[1] for k in ms[0] if k.startswith("env.") and k.endswith(".silhouette_iou")},
+        envs = sorted({k.split(".")[1] for m in ms for k in m if k.startswith("env.") and k.endswith(".silhouette_iou")},
                       key=lambda e: (len(e) > 1, e))
-        out += [f"#### {'ours' if name == 'ours' else 'the paper'}, {TRUTH_SOURCES.get(source, source)} "
-                f"({len(ms)} seeds)", "",
+        out += [f"#### {'ours' if name == 'ours' else 'the paper'}, {TRUTH_SOURCES.get(source, source)}"
+                f"{labels[key]} ({len(ms)} seeds)", "",
                 "| environment | " + " | ".join(h for _, h, _ in TRUTH_COLUMNS) + " |",
                 "|---|" + "---|" * len(TRUTH_COLUMNS)]
         for env in envs:

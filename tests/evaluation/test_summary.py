@@ -98,6 +98,32 @@ def test_truth_table_gives_each_environment_per_source_over_the_seeds():
     assert indoor[-1] == "12.00 ± 0.00" and a[-1] == "–"
     true = cells(next(x for x in lines[lines.index(heads[1]):] if x.startswith("| indoor |")))
     assert true[1] == "1.00" and true[knee] == "12.0"
+    # another synthetic set (here more subjects) is its own table, never averaged in; an environment
+    # recorded by one seed only still has its row
+    wild = rec(0, "video", 9.0)
+    wild["params"]["synthetic"] = {"subjects": 12}
+    wild["metrics"]["tracking"]["env.scale.silhouette_iou"] = 0.6
+    lines = S.truth_table([rec(0, "video", 5.0), wild, rec(1, "video", 7.0)], _method)
+    heads = [x for x in lines if x.startswith("####")]
+    assert len(heads) == 2 and all(", synthetic set " in h for h in heads), heads
+    assert {h.rsplit("(", 1)[1] for h in heads} == {"2 seeds)", "1 seeds)"}
+    one = lines[lines.index(next(h for h in heads if "1 seeds" in h)):]
+    assert any(x.startswith("| scale | 0.60 |") for x in one)
+    assert cells(next(x for x in one if x.startswith("| A |")))[knee] == "9.0"
+
+
+def test_sets_table_names_the_true_silhouettes_and_puts_them_after_the_video():
+    def rec(source, method_runs, qnt):
+        r = _record(0, runs=method_runs, qnt=qnt)
+        r["params"]["dataset"] = {"name": "synthetic", "sets": {"s1": {}}}
+        r["params"]["extract"]["source"] = source
+        r["metrics"] = {"s1": r["metrics"]["s2"]}
+        return r
+    grouped = S.rows([rec("masks", 3, 0.99), rec("video", 1, 0.6), rec("video", 3, 0.95)], _method)
+    body = S.main_table(grouped)[2:]
+    assert [x.split(" | ")[0:2] for x in body] == [["| synthetic s1 (walk, jog, run)", "ours"],
+                                                  ["| synthetic s1 (walk, jog, run)", "the paper"],
+                                                  ["| synthetic s1 (walk, jog, run), true silhouettes", "ours"]]
 
 
 def test_person_tables_give_each_person_over_the_seeds():
