@@ -165,9 +165,11 @@ class Dask(Executor):
         # ^C reaches its worker too) would bury the stage's: a task's error comes back as its exception
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
         if address is None:
-            # one thread per worker: a task is a Python loop over frames; processes keep numba and numpy apart
+            # one thread per worker: a task is a Python loop over frames; processes keep numba and numpy apart.
+            # The scheduler's HTTP server on a free port: with the dashboard off it still takes 8787, and a
+            # second cluster on the machine (another stage, another user) warns on stderr that it is taken
             self.cluster = LocalCluster(n_workers=n_jobs, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+                                        dashboard_address=":0", silence_logs=logging.ERROR)
             address = self.cluster.scheduler_address
         try:
             self.client = Client(address, set_as_default=False)
