@@ -156,21 +156,14 @@ def _from_masks(seqs, root, tmp, rows, fail, bar) -> None:
 
 
 def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
+    """Each sequence's official masks from ``masks_file``, checked, written with its index row."""
     if seqs[0].mask_key is None:  # a file per sequence, its true silhouettes (the synthetic set)
-        _from_truth(masks_file, seqs, root, tmp, rows, fail, bar)
-        return
-    allm = load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs})
+        read = _truth_reader(masks_file)
+    else:
+        read = _weizmann_reader(masks_file, load_weizmann_masks(masks_file, keys={s.mask_key for s in seqs}))
     for seq in seqs:
         try:
-            m = allm.get(seq.mask_key)
-            if m is None:
-                raise DatasetError(f"{masks_file}: no original_masks entry {seq.mask_key!r}")
-            if seq.video is not None:
-                hdr = avi_header(seq.video) if Path(seq.video).exists() else None
-                n_video = (hdr or {}).get("total_frames")
-                if n_video is not None and n_video != len(m):
-                    raise DatasetError(f"{seq.video}: has {n_video} frames, {masks_file} original_masks."
-                                       f"{seq.mask_key} has {len(m)}: mask and video disagree")
+            m = read(seq)
             save_masks(tmp / f"{seq.sequence_id}.npz", m)
             rows.append(_row(seq, len(m), m.shape[1], m.shape[2], root, int((m.sum((1, 2)) == 0).sum())))
         except SEQUENCE_ERRORS as e:
@@ -178,20 +171,32 @@ def _from_mask_file(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
         bar.update()
 
 
-def _from_truth(masks_file: Path, seqs, root, tmp, rows, fail, bar) -> None:
-    """A synthetic sequence's true silhouettes, copied after checking them against the index."""
-    for seq in seqs:
-        try:
-            m = load_masks(masks_file)
-            want = (seq.extra["n_frames"], seq.extra["height"], seq.extra["width"])
-            if m.shape != want:
-                raise DatasetError(f"{masks_file}: true silhouettes of shape {m.shape}, the index says "
-                                   f"{want} (frames, height, width)")
-            save_masks(tmp / f"{seq.sequence_id}.npz", m)
-            rows.append(_row(seq, len(m), m.shape[1], m.shape[2], root, int((m.sum((1, 2)) == 0).sum())))
-        except SEQUENCE_ERRORS as e:
-            fail([seq], e)
-        bar.update()
+def _weizmann_reader(masks_file: Path, allm: dict):
+    """A sequence's entry of Weizmann's ``original_masks``, checked against its video's frame count."""
+    def read(seq):
+        m = allm.get(seq.mask_key)
+        if m is None:
+            raise DatasetError(f"{masks_file}: no original_masks entry {seq.mask_key!r}")
+        if seq.video is not None:
+            hdr = avi_header(seq.video) if Path(seq.video).exists() else None
+            n_video = (hdr or {}).get("total_frames")
+            if n_video is not None and n_video != len(m):
+                raise DatasetError(f"{seq.video}: has {n_video} frames, {masks_file} original_masks."
+                                   f"{seq.mask_key} has {len(m)}: mask and video disagree")
+        return m
+    return read
+
+
+def _truth_reader(masks_file: Path):
+    """A synthetic sequence's true silhouettes, checked against its index row."""
+    def read(seq):
+        m = load_masks(masks_file)
+        want = (seq.extra["n_frames"], seq.extra["height"], seq.extra["width"])
+        if m.shape != want:
+            raise DatasetError(f"{masks_file}: true silhouettes of shape {m.shape}, the index says "
+                               f"{want} (frames, height, width)")
+        return m
+    return read
 
 
 _DECODERS: dict = {}  # a worker's decoder, kept across its tasks (a fresh child per clip costs its start)

@@ -75,7 +75,12 @@ def rows(records: list, method) -> dict:
             m = (r.get("metrics") or {}).get(s)
             if m and "ccr_mean" in m:
                 out[(ds, source, s, method_name)].setdefault(seed, m)
-    return {k: [v[s] for s in sorted(v, key=lambda x: (x is None, x))] for k, v in out.items()}
+    return {k: _in_seed_order(v) for k, v in out.items()}
+
+
+def _in_seed_order(by_seed: dict) -> list:
+    """The values of ``{seed: metrics}`` in seed order (an unknown seed, None, last)."""
+    return [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
 
 
 def _stat(values) -> str:
@@ -198,7 +203,7 @@ def view_table(records: list, method) -> list[str]:
     out = []
     for key, by_seed in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1] != "ours", kv[0][2])):
         ds, name, _ = key
-        ms = [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
+        ms = _in_seed_order(by_seed)
         parts = sorted({k.rsplit(".view.", 1)[0] for m in ms for k in m if ".view." in k})
         out += [f"#### {ds}, {'ours' if name == 'ours' else 'the paper'}{labels[key]} ({len(ms)} seeds)", "",
                 "| frames | " + " | ".join(h for _, h in VIEW_COLUMNS) + " |", "|---|" + "---|" * len(VIEW_COLUMNS)]
@@ -258,7 +263,7 @@ def truth_table(records: list, method) -> list[str]:
     out = []
     for key, by_seed in sorted(groups.items(), key=lambda kv: (kv[0][0] != "ours", kv[0][1] != "video", kv[0][2])):
         name, source, _ = key
-        ms = [by_seed[k] for k in sorted(by_seed, key=lambda x: (x is None, x))]
+        ms = _in_seed_order(by_seed)
         envs = sorted({k.split(".")[1] for m in ms for k in m if k.startswith("env.") and k.endswith(".silhouette_iou")},
                       key=lambda e: (len(e) > 1, e))
         out += [f"#### {'ours' if name == 'ours' else 'the paper'}, {TRUTH_SOURCES.get(source, source)}"
