@@ -121,10 +121,10 @@ synthetic:
       codec: mp4v
       body: figure
       outfit: plain
-      shadow: 0.35
-      shadow_length: 0.6
-      shadow_direction: 30.0
-      shadow_softness: 0.06
+      shadow: 0.55
+      shadow_length: 2.0
+      shadow_direction: 165.0
+      shadow_softness: 0.02
       shake: 0.6
       light_drift: 0.05
       edges: 0.3
@@ -196,6 +196,7 @@ extract:
   close_radius: 2
   max_hole: 50
   min_area: 80
+  reach: 0.5
   background_frames: 300
   illumination_window: 51
   repair_threshold: 60.0

@@ -19,6 +19,7 @@ open_radius: 1          # morphological opening radius (px): removes isolated no
 close_radius: 2         # closing radius (px): bridges small gaps in limbs
 max_hole: 50            # holes up to this area (px) are filled (not the loop of raised arms)
 min_area: 80            # a largest blob smaller than this (px) is noise: empty frame
+reach: 0.5              # a silhouette keeps what lies within this many body heights of its core (trunk, thighs): a limb reaches no farther, a low sun's shadow does (>= 0; 0: off; docs/decisions.md#shadows)
 background_frames: 300  # at most this many evenly spaced frames enter the median background
 illumination_window: 51  # px, odd: per-frame illumination gain = median filter of the brightness ratio (0: off)
 # Repair of the median background when the person stays in place (jack, wave, bend), from donor

@@ -63,12 +63,16 @@ environments:
     light_drift: 0.05
     edges: 0.5
     contrast: 35.0
-  # KTH d2: outdoors with scale change: walking towards / away from the camera, and zooming
+  # KTH d2: outdoors with scale change: walking towards / away from the camera, and zooming; a low
+  # sun: a hard shadow two body heights long and thin, as in KTH's sunny d2 videos
   scale:
     <<: *outdoor
     body_height: 44.0
     ground: 0.7
-    shadow_direction: 30.0
+    shadow: 0.55
+    shadow_length: 2.0
+    shadow_direction: 165.0
+    shadow_softness: 0.02
     depth_change: 1.8
     zoom: 1.6
     shake: 0.6

@@ -96,6 +96,9 @@ class SubtractionParams:
     close_radius: int = param(2, integer(0, unit="px"))
     max_hole: int = param(50, integer(0, unit="px"))
     min_area: int = param(80, integer(1, unit="px"))
+    #: a silhouette keeps what lies within this many body heights of its core (trunk and thighs): a
+    #: limb reaches no farther, a long shadow on the ground does (:func:`limb_reach`); 0 = off
+    reach: float = param(0.5, number(0, unit="body heights"))
     background_frames: int = param(300, integer(1, unit="frames"))
     illumination_window: int = param(51, Spec(lambda v: is_int(v) and (v == 0 or (v >= 3 and v % 2 == 1)),
                                               "0 (off) or an odd integer >= 3 (px)"))
@@ -453,23 +456,40 @@ def local_correlation(frames, background, window: int = 7) -> np.ndarray:
 FLAT_STD = 2.0
 
 
+def grey(images) -> np.ndarray:
+    """Grey levels float32 (..., H, W) of BGR images (..., H, W, 3), converted in their own dtype (uint8
+    frames round to whole grey levels, as a grey video would be); grey images pass as float32."""
+    import cv2
+
+    x = np.asarray(images)
+    if x.shape[-1:] != (3,):
+        return x.astype(np.float32, copy=False)
+    if x.ndim == 3:
+        return cv2.cvtColor(x, cv2.COLOR_BGR2GRAY).astype(np.float32)
+    out = np.empty(x.shape[:-1], np.float32)
+    for k, f in enumerate(x.reshape(-1, *x.shape[-3:])):
+        out.reshape(-1, *x.shape[-3:-1])[k] = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY)
+    return out
+
+
 def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0, flat_noise: float = 0.0):
     """``(correlation, flat)``: :func:`local_correlation`'s map, and bool (T, H, W) where the background
     patch is flat (its texture as a shadow would leave it under :data:`FLAT_STD`, so the correlation
     cannot tell) and the frame patch is flat too (RMS over the patch of the frame minus its 1.5 px
     Gaussian blur under ``flat_std`` grey levels, or under ``flat_noise`` times that RMS's median over
     the frame, its noise; all False when ``flat_std`` is 0):
-    a soft shadow on a plain wall darkens it and stays plain, a person brings edges and folds."""
+    a soft shadow on a plain wall darkens it and stays plain, a person brings edges and folds.
+    ``frames`` and ``background`` are BGR or already grey (:func:`grey`)."""
     import cv2
 
-    gb = cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY)
+    gb = grey(background)
     box = lambda x: cv2.boxFilter(x, -1, (window, window), borderType=cv2.BORDER_REFLECT)  # noqa: E731
     mb = box(gb)
     vb = box(gb * gb) - mb * mb
     out = np.empty(frames.shape[:3], np.float32)
     flat = np.zeros(frames.shape[:3], bool)
     for k, f in enumerate(frames):
-        g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        g = grey(f)
         mf = box(g)
         vf = box(g * g) - mf * mf
         cov = box(g * gb) - mf * mb
@@ -490,23 +510,26 @@ def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0, fl
 UNIFORM_WINDOW = 5
 
 
-def uniform_ratio(frames, background, max_std: float, lo: float, hi: float) -> np.ndarray:
-    """Where the grey frame's ratio to the grey background, ``r = I / B``, lies in ``(lo, hi)`` and
+def uniform_ratio(frames, background, max_std: float, lo: float, hi: float, gain=None) -> np.ndarray:
+    """Where the grey frame's ratio to the grey background, ``r = I / B``, divided by the illumination
+    ``gain`` (T, H, W; :func:`illumination_gain`, 1 when None), lies in ``(lo, hi)`` and whose raw ratio
     varies over the :data:`UNIFORM_WINDOW`-px patch around each pixel by a standard deviation under
     ``max_std`` -> bool (T, H, W). A cast shadow scales the ground by one factor, whatever its texture
     (Jacques et al.'s grey-level shadow test); a person's own grey level does not follow the ground's.
-    The ratio is the raw one, not divided by :func:`illumination_gain` (as chosen and measured): a change
-    of the light by more than the range's margins (about +-10 % for a shadow at 0.8) moves a shadow out."""
+    Dividing by the gain keeps a shadow in the range while the light drifts, as the other shadow tests
+    do; the spread is the raw ratio's (the gain is smooth over a patch). ``frames`` and ``background``
+    are BGR or already grey (:func:`grey`)."""
     import cv2
 
-    gb = np.maximum(cv2.cvtColor(np.asarray(background, np.float32), cv2.COLOR_BGR2GRAY), 1.0)
+    gb = np.maximum(grey(background), 1.0)
     k = (UNIFORM_WINDOW, UNIFORM_WINDOW)
-    out = np.empty(frames.shape[:3], bool)
+    out = np.empty(np.shape(frames)[:3], bool)
     for i, f in enumerate(frames):
-        r = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY).astype(np.float32) / gb
+        r = grey(f) / gb
         m = cv2.blur(r, k)
         sd = np.sqrt(np.maximum(cv2.blur(r * r, k) - m * m, 0))
-        out[i] = (sd < max_std) & (r > lo) & (r < hi)
+        a = r if gain is None else r / gain[i]
+        out[i] = (sd < max_std) & (a > lo) & (a < hi)
     return out
 
 
@@ -551,15 +574,18 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
     mono = is_monochrome(bg)
     min_texture = params.shadow_texture_grey if mono else params.shadow_texture
+    uniform_on = mono and params.shadow_uniform_grey > 0
+    if min_texture > 0 or flat_std > 0 or uniform_on:  # the grey frames once, for both grey tests
+        g_frames, g_bg = grey(frames), grey(bg)
     if min_texture > 0 or flat_std > 0:
-        texture, flat = patch_texture(frames, bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
+        texture, flat = patch_texture(g_frames, g_bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
         if min_texture <= 0:
             texture = np.ones((t, h, w), np.float32)
     else:
         texture, flat = np.ones((t, h, w), np.float32), np.zeros((t, h, w), np.bool_)
-    if mono and params.shadow_uniform_grey > 0:
-        uniform = uniform_ratio(frames, bg, params.shadow_uniform_grey, params.shadow_uniform_min,
-                                params.shadow_uniform_max)
+    if uniform_on:
+        uniform = uniform_ratio(g_frames, g_bg, params.shadow_uniform_grey, params.shadow_uniform_min,
+                                params.shadow_uniform_max, gain)
     else:
         uniform = np.zeros((t, h, w), np.bool_)
     weak = np.empty((t, h, w), np.bool_)
@@ -653,6 +679,62 @@ def keep_largest(masks, min_area: int = 1) -> np.ndarray:
     return out
 
 
+#: Radius (body heights) of the disc whose opening of a silhouette leaves its core (:func:`limb_reach`):
+#: the trunk and the thighs are wider than twice this, a shank or a forearm is not.
+CORE_RADIUS = 0.04
+#: Frames (either side) over which :func:`frame_heights` takes the median of the silhouettes' heights.
+HEIGHT_WINDOW = 12
+
+
+def frame_heights(masks) -> np.ndarray:
+    """Body height (px) per frame of ``masks`` (T, H, W): the median over +-:data:`HEIGHT_WINDOW`
+    frames of the silhouettes' box heights, counting only silhouettes clear of the top and bottom rows
+    (a body cut there is shorter); the nearest such frames' when none is that near, 0 when none at all."""
+    m = np.asarray(masks, bool)
+    rows = m.any(2)
+    on = rows.any(1) & ~rows[:, 0] & ~rows[:, -1]
+    top = np.argmax(rows, 1)
+    bottom = m.shape[1] - 1 - np.argmax(rows[:, ::-1], 1)
+    h = (bottom - top + 1).astype(float)
+    idx = np.flatnonzero(on)
+    if not len(idx):
+        return np.zeros(len(m))
+    out = np.empty(len(m))
+    for t in range(len(m)):
+        near = idx[np.abs(idx - t) <= HEIGHT_WINDOW]
+        if not len(near):
+            d = np.abs(idx - t)
+            near = idx[d == d.min()]
+        out[t] = np.median(h[near])
+    return out
+
+
+def limb_reach(masks, reach: float) -> np.ndarray:
+    """Each silhouette of ``masks`` (T, H, W) cut to the part connected to its core within ``reach``
+    body heights (Euclidean distance from the core; :func:`frame_heights`), the core being the largest
+    blob of its opening by a disc of :data:`CORE_RADIUS` body heights. From the trunk and thighs a hand
+    or a foot is at most about 0.45 body heights away; a shadow cast on the ground by a low sun goes
+    on for body heights. A frame without a core (a foot or an arm in view) is left as it is."""
+    import cv2
+
+    m = np.asarray(masks, bool)
+    out = m.copy()
+    if reach <= 0:
+        return out
+    heights = frame_heights(m)
+    for t in np.flatnonzero(m.any((1, 2)) & (heights > 0)):
+        x = m[t].astype(np.uint8)
+        core = cv2.morphologyEx(x, cv2.MORPH_OPEN, _disk(max(1, int(round(CORE_RADIUS * heights[t])))))
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
+        if n <= 1:
+            continue
+        core = (lab == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))).astype(np.uint8)
+        near = cv2.distanceTransform(1 - core, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) <= reach * heights[t]
+        _, lab = cv2.connectedComponents((x.astype(bool) & near).astype(np.uint8), connectivity=8)
+        out[t] = lab == lab[core.astype(bool)][0]
+    return out
+
+
 def segment(frames, background, params: SubtractionParams = SubtractionParams(), margin=None) -> np.ndarray:
     """Silhouettes bool (T, H, W) of ``frames`` uint8 (T, H, W, 3) against ``background`` (H, W, 3);
     ``margin`` (H, W) raises both thresholds locally (see :func:`foreground_evidence`)."""
@@ -678,7 +760,8 @@ def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(),
     backgrounds of the same scene) when given; when no donor repaired it, re-estimated from this
     video alone if its person stays in place (``params.inplace``: :func:`person_cover`,
     :func:`never_free_fraction`, :func:`inplace_background`); then :func:`segment`, with thresholds
-    raised by ``repair_margin`` where the background is uncertain (inpainted).
+    raised by ``repair_margin`` where the background is uncertain (inpainted); last, each silhouette cut to
+    its limbs' reach (:func:`limb_reach`, ``params.reach``).
 
     Returns ``(masks bool (T, H, W), info dict)`` with ``background`` (float32 (H, W, 3)),
     ``repaired_fraction`` (of the image), the keys of :func:`repair_background`'s info, ``never_free``
@@ -703,11 +786,11 @@ def extract_silhouettes(frames, params: SubtractionParams = SubtractionParams(),
             margin = np.where(repaired, params.repair_margin, 0.0)
         else:  # (the first pass is the answer: no need to weigh the evidence twice)
             masks = clean_masks(weak, strong, params)
-            return masks, {**info, "background": bg, "repaired_fraction": 0.0}
+            return limb_reach(masks, params.reach), {**info, "background": bg, "repaired_fraction": 0.0}
     masks = segment(frames, bg, params, margin=margin)
     if info["in_place"] and params.inplace_refine == "grabcut":
         masks = keep_largest(refine_uncertain(frames, masks, repaired), params.min_area)
-    return masks, {**info, "background": bg, "repaired_fraction": float(repaired.mean())}
+    return limb_reach(masks, params.reach), {**info, "background": bg, "repaired_fraction": float(repaired.mean())}
 
 
 #: Where silhouettes come from (``extract.source``): background subtraction of the videos, or official masks.

@@ -354,13 +354,83 @@ def test_a_uniform_ratio_marks_a_grey_shadow_where_noise_hides_the_texture():
     assert np.array_equal(got[close], want[close]) and 0 < want.sum() < want.size
 
 
+def _body_and_streak(t=5, h=80, w=420, streak=120):
+    """Frames (T, H, W) bool: a standing body 60 px tall (a trunk 16 px wide, two legs 6 px wide, an
+    arm 5 px wide held out level 25 px from the trunk) with a streak 4 px thick going ``streak`` px
+    left from the feet, a low sun's shadow."""
+    m = np.zeros((t, h, w), bool)
+    m[:, 10:20, 146:154] = True        # head
+    m[:, 20:45, 142:158] = True        # trunk
+    m[:, 45:70, 143:149] = m[:, 45:70, 151:157] = True  # legs
+    m[:, 24:29, 158:183] = True        # an arm held out
+    m[:, 66:70, 143 - streak:143] = True
+    return m
+
+
+def test_limb_reach_cuts_a_long_shadow_and_keeps_the_limbs():
+    """A streak from the feet is cut where it is ``reach`` body heights (Euclidean) from the core
+    (trunk and thighs); the legs, the head and an arm held out stay whole; a frame with no core (only a
+    thin streak) is left as it is; reach 0 changes nothing. Distances against scipy's exact EDT."""
+    from scipy import ndimage
+
+    from fqhma.data.silhouettes import CORE_RADIUS, frame_heights, limb_reach
+
+    m = _body_and_streak()
+    m[4] = False
+    m[4, 66:70, 20:143] = True         # the shadow alone, its person gone
+    assert np.array_equal(limb_reach(m, 0.0), m)
+    h = frame_heights(m)
+    assert np.allclose(h[:4], 60) and h[4] == 60  # (the last frame: its neighbours' median)
+    got = limb_reach(m, 0.5)
+    body = _body_and_streak(streak=0)[0]
+    assert np.all(got[0][body]) and np.array_equal(got[4], m[4])
+    core = ndimage.binary_opening(m[0], ndimage.iterate_structure(ndimage.generate_binary_structure(2, 1),
+                                                                  int(round(CORE_RADIUS * 60))))
+    dist = ndimage.distance_transform_edt(~core)
+    streak = m[0] & ~body
+    far, near = streak & (dist > 0.5 * 60 + 1.5), streak & (dist < 0.5 * 60 - 1.5)
+    assert far.any() and near.any() and not got[0][far].any() and got[0][near].all()
+    assert np.array_equal(got[0], got[1])
+
+
+def test_extraction_applies_the_limb_reach():
+    """``extract.reach`` cuts a dark streak from a walking body's feet in the extracted silhouettes
+    (0: kept)."""
+    T = 9
+    fig = _body_and_streak(T, streak=60)
+    fig = np.stack([np.roll(f, 25 * t, axis=1) for t, f in enumerate(fig)])  # walking right
+    rng = np.random.default_rng(0)
+    frames = np.where(fig[..., None], 30, 160 + rng.normal(0, 2, fig.shape + (3,))).clip(0, 255).astype(np.uint8)
+    kept = extract_silhouettes(frames, dataclasses.replace(P, reach=0.0))[0]
+    cut = extract_silhouettes(frames, dataclasses.replace(P, reach=0.5))[0]
+    assert iou(kept, fig).min() > 0.9
+    assert (cut <= kept).all() and ((kept & ~cut).sum((1, 2)) > 80).all()
+
+
+def test_frame_heights_skip_bodies_cut_at_the_top_or_bottom():
+    """Box heights, median over +-HEIGHT_WINDOW frames, of silhouettes clear of the top and bottom rows;
+    none clear: 0."""
+    from fqhma.data.silhouettes import HEIGHT_WINDOW, frame_heights
+
+    T = 3 * HEIGHT_WINDOW
+    m = np.zeros((T, 100, 40), bool)
+    for t in range(T):
+        m[t, 10:10 + 20 + t, 5:10] = True  # 20 + t px tall
+    m[0, 0:50, 20:25] = True               # frame 0 touches the top: not counted
+    got = frame_heights(m)
+    for t in (0, 1, T // 2, T - 1):
+        near = [u for u in range(1, T) if abs(u - t) <= HEIGHT_WINDOW]
+        assert got[t] == np.median([20 + u for u in near])
+    assert not frame_heights(np.ones((2, 5, 5), bool)).any()
+
+
 def test_params_validation():
     SubtractionParams()
     for bad, key in [(dict(low=0), "low"), (dict(high=1.0), "high"), (dict(illumination_window=4), "illumination_window"),
                      (dict(shadow_min=0.99), "shadow_max"), (dict(inplace="sometimes"), "inplace"),
                      (dict(inplace_never_free=1.5), "inplace_never_free"), (dict(inplace_refine="snake"), "inplace_refine"),
                      (dict(shadow_flat=0.1), "shadow_flat"), (dict(inplace_min_free=0), "inplace_min_free"),
-                     (dict(shadow_uniform_min=0.96), "shadow_uniform_max")]:
+                     (dict(shadow_uniform_min=0.96), "shadow_uniform_max"), (dict(reach=-0.1), "reach")]:
         with pytest.raises(ValueError, match=f"extract.{key}"):
             SubtractionParams(**bad)
 
