@@ -5,7 +5,7 @@ same run on the same clips.
 Usage: ``python benchmarks/bench_real_video.py KTH_ROOT [--clips 3] [--sequences 4] [--repeat 2]``
 
 ``without``: ``extract.inplace: off``, ``shadow_flat: 0``, ``shadow_texture`` and ``shadow_texture_grey: 0.15``,
-``shadow_uniform_grey: 0``, ``shadow_flat_noise: 0``,
+``shadow_uniform_grey: 0``, ``shadow_flat_noise: 0``, ``reach: 0``,
 ``tracking.scale: sequence`` (the code's behaviour without its real-video options); ``default``: the
 defaults.
 Extract: every repetition of a clip (its frame range of ``00sequences.txt``) through
@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         by_env.setdefault(p.stem.replace("_uncomp", "")[-2:], p)
     chosen = list(dict.fromkeys(list(by_env.values()) + clips))[:args.clips]
     ex = {"without": SubtractionParams(inplace="off", shadow_flat=0.0, shadow_texture=0.15, shadow_texture_grey=0.15,
-                                       shadow_uniform_grey=0.0, shadow_flat_noise=0.0),
+                                       shadow_uniform_grey=0.0, shadow_flat_noise=0.0, reach=0.0),
           "default": SubtractionParams()}
     tp = {"without": TrackerParams(scale="sequence"), "default": TrackerParams()}
     ext = {k: [] for k in ex}
