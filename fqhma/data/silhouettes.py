@@ -457,16 +457,19 @@ FLAT_STD = 2.0
 
 
 def grey(images) -> np.ndarray:
-    """Grey levels float32 (..., H, W) of BGR images (..., H, W, 3), converted in their own dtype (uint8
-    frames round to whole grey levels, as a grey video would be); grey images pass as float32."""
+    """Grey levels of BGR images (..., H, W, 3): uint8 images stay uint8 (rounded to whole grey levels,
+    as a grey video would be), others become float32; grey images (..., H, W) pass as they are. (A grey
+    video 3 px wide would be read as colour.)"""
     import cv2
 
     x = np.asarray(images)
     if x.shape[-1:] != (3,):
-        return x.astype(np.float32, copy=False)
+        return x
+    if x.dtype != np.uint8:
+        x = x.astype(np.float32)
     if x.ndim == 3:
-        return cv2.cvtColor(x, cv2.COLOR_BGR2GRAY).astype(np.float32)
-    out = np.empty(x.shape[:-1], np.float32)
+        return cv2.cvtColor(x, cv2.COLOR_BGR2GRAY)
+    out = np.empty(x.shape[:-1], x.dtype)
     for k, f in enumerate(x.reshape(-1, *x.shape[-3:])):
         out.reshape(-1, *x.shape[-3:-1])[k] = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY)
     return out
@@ -482,14 +485,14 @@ def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0, fl
     ``frames`` and ``background`` are BGR or already grey (:func:`grey`)."""
     import cv2
 
-    gb = grey(background)
+    gb = grey(np.asarray(background, np.float32))
     box = lambda x: cv2.boxFilter(x, -1, (window, window), borderType=cv2.BORDER_REFLECT)  # noqa: E731
     mb = box(gb)
     vb = box(gb * gb) - mb * mb
     out = np.empty(frames.shape[:3], np.float32)
     flat = np.zeros(frames.shape[:3], bool)
     for k, f in enumerate(frames):
-        g = grey(f)
+        g = grey(f).astype(np.float32)
         mf = box(g)
         vf = box(g * g) - mf * mf
         cov = box(g * gb) - mf * mb
@@ -521,11 +524,11 @@ def uniform_ratio(frames, background, max_std: float, lo: float, hi: float, gain
     are BGR or already grey (:func:`grey`)."""
     import cv2
 
-    gb = np.maximum(grey(background), 1.0)
+    gb = np.maximum(grey(np.asarray(background, np.float32)), 1.0)
     k = (UNIFORM_WINDOW, UNIFORM_WINDOW)
     out = np.empty(np.shape(frames)[:3], bool)
     for i, f in enumerate(frames):
-        r = grey(f) / gb
+        r = grey(f).astype(np.float32) / gb
         m = cv2.blur(r, k)
         sd = np.sqrt(np.maximum(cv2.blur(r * r, k) - m * m, 0))
         a = r if gain is None else r / gain[i]
@@ -575,7 +578,7 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     mono = is_monochrome(bg)
     min_texture = params.shadow_texture_grey if mono else params.shadow_texture
     uniform_on = mono and params.shadow_uniform_grey > 0
-    if min_texture > 0 or flat_std > 0 or uniform_on:  # the grey frames once, for both grey tests
+    if min_texture > 0 or flat_std > 0 or uniform_on:  # the grey frames once (uint8), for both grey tests
         g_frames, g_bg = grey(frames), grey(bg)
     if min_texture > 0 or flat_std > 0:
         texture, flat = patch_texture(g_frames, g_bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
@@ -680,13 +683,13 @@ def keep_largest(masks, min_area: int = 1) -> np.ndarray:
 
 
 #: Radius (body heights) of the disc whose opening of a silhouette leaves its core (:func:`limb_reach`):
-#: the trunk and the thighs are wider than twice this, a shank or a forearm is not.
+#: the trunk and the thighs are wider than the disc (twice this), a shank or a forearm is not.
 CORE_RADIUS = 0.04
-#: Frames (either side) over which :func:`frame_heights` takes the median of the silhouettes' heights.
+#: Frames (either side) over which :func:`box_heights` takes the median of the silhouettes' heights.
 HEIGHT_WINDOW = 12
 
 
-def frame_heights(masks) -> np.ndarray:
+def box_heights(masks) -> np.ndarray:
     """Body height (px) per frame of ``masks`` (T, H, W): the median over +-:data:`HEIGHT_WINDOW`
     frames of the silhouettes' box heights, counting only silhouettes clear of the top and bottom rows
     (a body cut there is shorter); the nearest such frames' when none is that near, 0 when none at all."""
@@ -711,7 +714,7 @@ def frame_heights(masks) -> np.ndarray:
 
 def limb_reach(masks, reach: float) -> np.ndarray:
     """Each silhouette of ``masks`` (T, H, W) cut to the part connected to its core within ``reach``
-    body heights (Euclidean distance from the core; :func:`frame_heights`), the core being the largest
+    body heights (Euclidean distance from the core; :func:`box_heights`), the core being the largest
     blob of its opening by a disc of :data:`CORE_RADIUS` body heights. From the trunk and thighs a hand
     or a foot is at most about 0.45 body heights away; a shadow cast on the ground by a low sun goes
     on for body heights. A frame without a core (a foot or an arm in view) is left as it is."""
@@ -721,7 +724,7 @@ def limb_reach(masks, reach: float) -> np.ndarray:
     out = m.copy()
     if reach <= 0:
         return out
-    heights = frame_heights(m)
+    heights = box_heights(m)
     for t in np.flatnonzero(m.any((1, 2)) & (heights > 0)):
         x = m[t].astype(np.uint8)
         core = cv2.morphologyEx(x, cv2.MORPH_OPEN, _disk(max(1, int(round(CORE_RADIUS * heights[t])))))

@@ -355,41 +355,49 @@ def test_a_uniform_ratio_marks_a_grey_shadow_where_noise_hides_the_texture():
 
 
 def _body_and_streak(t=5, h=80, w=420, streak=120):
-    """Frames (T, H, W) bool: a standing body 60 px tall (a trunk 16 px wide, two legs 6 px wide, an
-    arm 5 px wide held out level 25 px from the trunk) with a streak 4 px thick going ``streak`` px
-    left from the feet, a low sun's shadow."""
+    """Frames (T, H, W) bool: a standing body 60 px tall (a trunk 16 px wide, thighs 6 px wide, shanks 3
+    px wide, an upper arm 6 px thick held out level and a forearm 3 px thick beyond it) with a streak 3 px
+    thick going ``streak`` px left and up from the feet at 15 degrees, a low sun's shadow."""
     m = np.zeros((t, h, w), bool)
     m[:, 10:20, 146:154] = True        # head
     m[:, 20:45, 142:158] = True        # trunk
-    m[:, 45:70, 143:149] = m[:, 45:70, 151:157] = True  # legs
-    m[:, 24:29, 158:183] = True        # an arm held out
-    m[:, 66:70, 143 - streak:143] = True
+    m[:, 45:57, 143:149] = m[:, 45:57, 151:157] = True  # thighs
+    m[:, 57:70, 145:148] = m[:, 57:70, 152:155] = True  # shanks
+    m[:, 22:28, 158:168] = True        # upper arm
+    m[:, 23:26, 168:185] = True        # forearm
+    for x in range(145 - int(streak * np.cos(np.pi / 12)), 145):  # 3 px tall in every column
+        y = int(round(68 - (145 - x) * np.tan(np.pi / 12)))
+        m[:, y - 1:y + 2, x] = True
     return m
 
 
 def test_limb_reach_cuts_a_long_shadow_and_keeps_the_limbs():
     """A streak from the feet is cut where it is ``reach`` body heights (Euclidean) from the core
-    (trunk and thighs); the legs, the head and an arm held out stay whole; a frame with no core (only a
-    thin streak) is left as it is; reach 0 changes nothing. Distances against scipy's exact EDT."""
+    (trunk and thighs: the opening by a disc of CORE_RADIUS body heights); the shanks and the forearm,
+    thinner than the disc, are outside the core and within reach, and stay whole, as does the head; a
+    frame with no core (only a thin streak) is left as it is; reach 0 changes nothing. Distances
+    against scipy's exact EDT from a core opened by scipy."""
     from scipy import ndimage
 
-    from fqhma.data.silhouettes import CORE_RADIUS, frame_heights, limb_reach
+    from fqhma.data.silhouettes import CORE_RADIUS, box_heights, limb_reach
 
     m = _body_and_streak()
     m[4] = False
     m[4, 66:70, 20:143] = True         # the shadow alone, its person gone
     assert np.array_equal(limb_reach(m, 0.0), m)
-    h = frame_heights(m)
-    assert np.allclose(h[:4], 60) and h[4] == 60  # (the last frame: its neighbours' median)
+    h = box_heights(m)
+    assert np.allclose(h, 60)          # (frame 4's own 4 px is outvoted in the median)
     got = limb_reach(m, 0.5)
     body = _body_and_streak(streak=0)[0]
     assert np.all(got[0][body]) and np.array_equal(got[4], m[4])
-    core = ndimage.binary_opening(m[0], ndimage.iterate_structure(ndimage.generate_binary_structure(2, 1),
-                                                                  int(round(CORE_RADIUS * 60))))
+    r = int(round(CORE_RADIUS * 60))
+    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    core = ndimage.binary_opening(m[0], yy ** 2 + xx ** 2 <= r * r)
+    assert not core[60:64, 143:157].any() and not core[23:26, 170:185].any()  # shanks, forearm: not core
     dist = ndimage.distance_transform_edt(~core)
     streak = m[0] & ~body
     far, near = streak & (dist > 0.5 * 60 + 1.5), streak & (dist < 0.5 * 60 - 1.5)
-    assert far.any() and near.any() and not got[0][far].any() and got[0][near].all()
+    assert far.sum() > 50 and near.any() and not got[0][far].any() and got[0][near].all()
     assert np.array_equal(got[0], got[1])
 
 
@@ -403,25 +411,61 @@ def test_extraction_applies_the_limb_reach():
     frames = np.where(fig[..., None], 30, 160 + rng.normal(0, 2, fig.shape + (3,))).clip(0, 255).astype(np.uint8)
     kept = extract_silhouettes(frames, dataclasses.replace(P, reach=0.0))[0]
     cut = extract_silhouettes(frames, dataclasses.replace(P, reach=0.5))[0]
-    assert iou(kept, fig).min() > 0.9
-    assert (cut <= kept).all() and ((kept & ~cut).sum((1, 2)) > 80).all()
+    body = np.stack([np.roll(f, 25 * t, axis=1) for t, f in enumerate(_body_and_streak(T, streak=0))])
+    assert iou(kept, fig).min() > 0.9 and (cut & body).sum() > 0.95 * body.sum()
+    assert (cut <= kept).all() and ((kept & ~cut).sum((1, 2)) > 40).all()
 
 
-def test_frame_heights_skip_bodies_cut_at_the_top_or_bottom():
+def test_box_heights_skip_bodies_cut_at_the_top_or_bottom():
     """Box heights, median over +-HEIGHT_WINDOW frames, of silhouettes clear of the top and bottom rows;
     none clear: 0."""
-    from fqhma.data.silhouettes import HEIGHT_WINDOW, frame_heights
+    from fqhma.data.silhouettes import HEIGHT_WINDOW, box_heights
 
     T = 3 * HEIGHT_WINDOW
     m = np.zeros((T, 100, 40), bool)
     for t in range(T):
         m[t, 10:10 + 20 + t, 5:10] = True  # 20 + t px tall
     m[0, 0:50, 20:25] = True               # frame 0 touches the top: not counted
-    got = frame_heights(m)
+    got = box_heights(m)
     for t in (0, 1, T // 2, T - 1):
         near = [u for u in range(1, T) if abs(u - t) <= HEIGHT_WINDOW]
         assert got[t] == np.median([20 + u for u in near])
-    assert not frame_heights(np.ones((2, 5, 5), bool)).any()
+    assert not box_heights(np.ones((2, 5, 5), bool)).any()
+    far = np.zeros((3 * HEIGHT_WINDOW, 100, 40), bool)
+    far[0, 10:30, 5:10] = far[-1, 10:50, 5:10] = True  # only the first and the last frames counted
+    got = box_heights(far)
+    assert got[1] == 20 and got[-2] == 40 and got[len(far) // 2] in (20, 40)
+
+
+def test_uniform_ratio_is_divided_by_the_illumination_gain():
+    """A shadow at 0.8 of the ground under light 1.2 times brighter has a raw ratio of 0.96, out of
+    (0.7, 0.95); divided by the gain it is 0.8 again, in the range; the spread is the raw ratio's."""
+    from fqhma.data.silhouettes import uniform_ratio
+
+    rng = np.random.default_rng(3)
+    ground = 150 + rng.normal(0, 1.0, (30, 40)).astype(np.float32)
+    frame = np.clip(ground * 1.2 * 0.8, 0, 255).round().astype(np.uint8)
+    bg = np.repeat(ground[..., None], 3, axis=2)
+    fr = np.repeat(frame[..., None], 3, axis=2)[None]
+    raw = uniform_ratio(fr, bg, 0.06, 0.7, 0.95)[0]
+    gained = uniform_ratio(fr, bg, 0.06, 0.7, 0.95, np.full((1, 30, 40), 1.2, np.float32))[0]
+    assert not raw.any() and gained.all()
+
+
+def test_grey_converts_as_opencv_and_passes_grey_images():
+    """uint8 BGR frames: cv2's own uint8 conversion (whole grey levels), frame by frame for a video;
+    float images: cv2's float32 conversion; grey images pass unchanged."""
+    import cv2
+
+    from fqhma.data.silhouettes import grey
+
+    rng = np.random.default_rng(4)
+    video = rng.integers(0, 256, (3, 6, 7, 3), dtype=np.uint8)
+    got = grey(video)
+    assert got.dtype == np.uint8 and np.array_equal(got, np.stack([cv2.cvtColor(f, cv2.COLOR_BGR2GRAY) for f in video]))
+    bg = rng.uniform(0, 255, (6, 7, 3))
+    assert np.allclose(grey(bg), cv2.cvtColor(bg.astype(np.float32), cv2.COLOR_BGR2GRAY)) and grey(bg).dtype == np.float32
+    assert grey(got) is got
 
 
 def test_params_validation():
