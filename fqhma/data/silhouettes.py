@@ -725,16 +725,23 @@ def limb_reach(masks, reach: float) -> np.ndarray:
     if reach <= 0:
         return out
     heights = box_heights(m)
+    H, W = m.shape[1:]
     for t in np.flatnonzero(m.any((1, 2)) & (heights > 0)):
-        x = m[t].astype(np.uint8)
-        core = cv2.morphologyEx(x, cv2.MORPH_OPEN, _disk(max(1, int(round(CORE_RADIUS * heights[t])))))
+        r = max(1, int(round(CORE_RADIUS * heights[t])))
+        # the silhouette's box with a margin wider than the disc: the same result, a fraction of the work
+        ys, xs = np.flatnonzero(m[t].any(1)), np.flatnonzero(m[t].any(0))
+        y0, y1 = max(ys[0] - r - 2, 0), min(ys[-1] + r + 3, H)
+        x0, x1 = max(xs[0] - r - 2, 0), min(xs[-1] + r + 3, W)
+        x = m[t, y0:y1, x0:x1].astype(np.uint8)
+        core = cv2.morphologyEx(x, cv2.MORPH_OPEN, _disk(r))
         n, lab, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
         if n <= 1:
             continue
         core = (lab == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))).astype(np.uint8)
         near = cv2.distanceTransform(1 - core, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) <= reach * heights[t]
         _, lab = cv2.connectedComponents((x.astype(bool) & near).astype(np.uint8), connectivity=8)
-        out[t] = lab == lab[core.astype(bool)][0]
+        out[t] = False
+        out[t, y0:y1, x0:x1] = lab == lab[core.astype(bool)][0]
     return out
 
 
