@@ -174,14 +174,11 @@ def register_background(donor, target):
 
     Returns ``(warped float32 (H, W, 3), ecc correlation)``; correlation -1 when ECC fails.
     """
-    import cv2
-
     donor = np.asarray(donor, np.float32)
     target = np.asarray(target, np.float32)
     if donor.shape != target.shape:
         return None, -1.0
-    g_d = cv2.cvtColor(donor, cv2.COLOR_BGR2GRAY)
-    g_t = cv2.cvtColor(target, cv2.COLOR_BGR2GRAY)
+    g_d, g_t = grey(donor), grey(target)
     h, w = target.shape[:2]
     warp = np.eye(2, 3, dtype=np.float32)
     if np.median(np.abs((g_d - g_d.mean()) - (g_t - g_t.mean()))) < 2.0:
@@ -467,12 +464,11 @@ def grey(images) -> np.ndarray:
         return x
     if x.dtype != np.uint8:
         x = x.astype(np.float32)
-    if x.ndim == 3:
-        return cv2.cvtColor(x, cv2.COLOR_BGR2GRAY)
-    out = np.empty(x.shape[:-1], x.dtype)
-    for k, f in enumerate(x.reshape(-1, *x.shape[-3:])):
-        out.reshape(-1, *x.shape[-3:-1])[k] = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY)
-    return out
+    images = x.reshape(-1, *x.shape[-3:])
+    out = np.empty(images.shape[:-1], x.dtype)
+    for k, f in enumerate(images):
+        out[k] = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY)
+    return out.reshape(x.shape[:-1])
 
 
 def patch_texture(frames, background, window: int = 7, flat_std: float = 0.0, flat_noise: float = 0.0):
@@ -577,10 +573,10 @@ def foreground_evidence(frames, background, params: SubtractionParams = Subtract
     flat_std = params.shadow_flat_std if params.shadow_flat > 0 else 0.0
     mono = is_monochrome(bg)
     min_texture = params.shadow_texture_grey if mono else params.shadow_texture
-    uniform_on = mono and params.shadow_uniform_grey > 0
-    if min_texture > 0 or flat_std > 0 or uniform_on:  # the grey frames once (uint8), for both grey tests
+    texture_on, uniform_on = min_texture > 0 or flat_std > 0, mono and params.shadow_uniform_grey > 0
+    if texture_on or uniform_on:  # the grey frames once (uint8), for both grey tests
         g_frames, g_bg = grey(frames), grey(bg)
-    if min_texture > 0 or flat_std > 0:
+    if texture_on:
         texture, flat = patch_texture(g_frames, g_bg, flat_std=flat_std, flat_noise=params.shadow_flat_noise)
         if min_texture <= 0:
             texture = np.ones((t, h, w), np.float32)
