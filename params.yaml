@@ -104,7 +104,7 @@ synthetic:
       shadow_softness: 0.06
       shake: 0.4
       light_drift: 0.05
-      edges: 0.5
+      edges: 1.0
       contrast: 35.0
     scale:
       activities:
@@ -127,7 +127,7 @@ synthetic:
       shadow_softness: 0.02
       shake: 0.6
       light_drift: 0.05
-      edges: 0.3
+      edges: 1.0
       contrast: 35.0
       depth_change: 1.8
       zoom: 1.6
@@ -152,7 +152,7 @@ synthetic:
       shadow_softness: 0.06
       shake: 0.4
       light_drift: 0.05
-      edges: 0.5
+      edges: 1.0
       contrast: 35.0
     indoor:
       activities:
@@ -175,7 +175,7 @@ synthetic:
       shadow_softness: 0.02
       shake: 0.4
       light_drift: 0.08
-      edges: 0.5
+      edges: 1.0
       contrast: 35.0
 extract:
   source: video

@@ -61,7 +61,7 @@ environments:
     shadow_softness: 0.06
     shake: 0.4
     light_drift: 0.05
-    edges: 0.5
+    edges: 1.0
     contrast: 35.0
   # KTH d2: outdoors with scale change: walking towards / away from the camera, and zooming; a low
   # sun: a hard shadow two body heights long and thin, as in KTH's sunny d2 videos
@@ -76,7 +76,6 @@ environments:
     depth_change: 1.8
     zoom: 1.6
     shake: 0.6
-    edges: 0.3
   # KTH d3: outdoors with different clothes: coats, skirts, loose trousers
   clothes:
     <<: *outdoor

@@ -203,6 +203,8 @@ class Scene:
                                optional=True)
     edges: float = param(0.0, number(0, 1, unit="fraction of travelling clips entering or leaving").or_null(),
                          optional=True)
+    edge_visible: float = param(0.3, number(0, 1, lo_open=True, unit="least fraction of the body's width in view "
+                                             "in an entering or leaving clip's frames").or_null(), optional=True)
     contrast: float = param(70.0, number(0, 200, unit="least RGB distance clothes-background").or_null(),
                             optional=True)
     grey: bool = param(False, BOOLEAN.with_words("true | false (a monochrome camera, as KTH's)").or_null(),

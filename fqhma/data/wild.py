@@ -8,7 +8,7 @@ simulate`, on an unbounded floor) and then staged (:func:`stage`):
   ``s`` changes by up to that ratio over the clip, ``1 / s`` linear in time (constant speed in depth),
   and its feet move on the floor between the horizon and the ground row as perspective has them;
 - *edges*: that fraction of the travelling clips enters or leaves through the frame's side edges; the
-  clip keeps the first run of frames in which at least a quarter of the body's width is in view;
+  clip keeps the first run of frames in which at least ``edge_visible`` of the body's width is in view;
 - *zoom*: the camera zooms in or out by up to that ratio, smoothly over part of the clip, about a
   point near the frame's centre (background and body alike, as KTH's d2);
 - *shake*: a smooth random translation of the camera (std px), background and body alike;
@@ -31,8 +31,6 @@ from fqhma.data import body as bd
 
 #: Background margin (px) beyond the frame on every side, for the shake.
 MARGIN = 12
-#: Least fraction of the body's width in view for a frame to stay in an edge clip.
-MIN_VISIBLE = 0.25
 #: Rec. 601 luma weights of a monochrome camera (``grey``).
 LUMA = np.array([0.299, 0.587, 0.114])
 
@@ -112,10 +110,14 @@ def stage(motion, env, rng):
         u = rng.random()
         mode = "enter" if u < env.edges / 2 else ("exit" if u < env.edges else "inside")
     d = motion.direction
-    if mode == "enter":
-        x0 = (0.0 if d > 0 else W) + d * rng.uniform(-0.1, 0.15) * h0 * s[0] - x[0]
-    elif mode == "exit":
-        x0 = (W if d > 0 else 0.0) + d * rng.uniform(-0.15, 0.1) * h0 * s[-1] - x[-1]
+    # an entering body starts out of view and a leaving one ends out of view (the hip 0.3-0.7 body
+    # heights past the edge, at most half the clip's travel), as KTH's clips, which begin and end
+    # with a fragment of the body in view
+    if mode in ("enter", "exit"):
+        k = 0 if mode == "enter" else -1
+        out = min(rng.uniform(0.3, 0.7) * h0 * s[k], 0.5 * abs(x[-1] - x[0]))
+        edge = (0.0 if d > 0 else W) if mode == "enter" else (W if d > 0 else 0.0)
+        x0 = edge + (-d if mode == "enter" else d) * out - x[k]
     else:
         left_need = np.maximum.accumulate(2.0 - lo)
         right_allow = np.minimum.accumulate(W - 2.0 - hi)
@@ -125,7 +127,7 @@ def stage(motion, env, rng):
         n = int(fits[-1]) + 1
         x0 = left_need[n - 1] + rng.random() * (right_allow[n - 1] - left_need[n - 1])
     vis = (np.clip(hi + x0, 0, W) - np.clip(lo + x0, 0, W)) / np.maximum(hi - lo, 1e-9)
-    ok = vis >= (MIN_VISIBLE if mode != "inside" else 1.0 - 1e-9)
+    ok = vis >= (env.edge_visible if mode != "inside" else 1.0 - 1e-9)
     if not ok.any():
         raise ValueError(f"{motion.sequence_id}: no frame with the body in view")
     a = int(np.argmax(ok))

@@ -238,3 +238,26 @@ def test_wild_environment_is_detected():
     assert sy.make_environment("A", shadow=0.2).wild and sy.make_environment("Q", body="figure").wild
     assert set(sy.WILD_KEYS) <= set(sy.Environment.__dataclass_fields__)
     assert sk.get_skeleton("full")  # the truth's skeleton
+
+
+def test_edge_clips_begin_or_end_with_a_fragment_of_the_body():
+    # the hip starts (ends) past the edge: the clip's end frame shows little of the body, yet at least
+    # edge_visible of its width, and a higher threshold keeps fewer frames
+    ends, lengths = [], {}
+    for ev in (0.3, 0.6):
+        env = _env(edges=1.0, noise=0.0, edge_visible=ev)
+        for i in range(4):
+            m, _, masks, vis = _clip(env, "walk", i=i, n=40)
+            lengths.setdefault(i, []).append(len(vis))
+            if ev == 0.3:
+                area = masks.sum((1, 2))
+                whole = area[vis > 0.999]
+                k = 0 if vis[0] < vis[-1] else -1
+                ends.append(area[k] / np.median(whole) if len(whole) else area[k] / area.max())
+    assert all(a >= b for a, b in lengths.values()) and any(a > b for a, b in lengths.values())
+    assert np.median(ends) < 0.3 and min(ends) > 0
+
+
+def test_edge_visible_is_checked():
+    with pytest.raises(ValueError, match="edge_visible"):
+        _env(edges=1.0, edge_visible=0.0)
