@@ -169,14 +169,15 @@ synthetic:
       codec: mp4v
       body: figure
       outfit: plain
-      shadow: 0.5
+      shadow: 0.55
       shadow_length: 0.9
       shadow_direction: 70.0
-      shadow_softness: 0.02
+      shadow_softness: 0.08
       shake: 0.4
       light_drift: 0.08
       edges: 1.0
       contrast: 35.0
+      exposure: 0.8
 extract:
   source: video
   low: 18.0

@@ -82,7 +82,7 @@ environments:
     body_height: 60.0
     outfit: varied
     shadow_direction: 120.0
-  # KTH d4: indoors, a hard shadow on the floor, flickering light
+  # KTH d4: indoors, a soft shadow on the wall behind, flickering light, motion blur (a long shutter)
   indoor:
     <<: *outdoor
     body_height: 70.0
@@ -90,8 +90,9 @@ environments:
     blur: 0.5
     style: room
     ground: 0.9
-    shadow: 0.5
+    shadow: 0.55
     shadow_length: 0.9
     shadow_direction: 70.0
-    shadow_softness: 0.02
+    shadow_softness: 0.08
     light_drift: 0.08
+    exposure: 0.8

@@ -166,7 +166,7 @@ def make_subject(seed: int, index: int) -> Subject:
 #: The keys of a scene that draw what cameras do (docs/synthetic.md): away from their defaults, the
 #: scene is drawn by :mod:`fqhma.data.wild`. Units: fractions of the body height for lengths.
 WILD_KEYS = ("body", "outfit", "shadow", "shadow_length", "shadow_direction", "shadow_softness", "depth_change",
-             "zoom", "shake", "light_drift", "edges", "contrast", "grey")
+             "zoom", "shake", "light_drift", "edges", "contrast", "grey", "exposure")
 
 
 @dataclass(frozen=True)
@@ -207,6 +207,8 @@ class Scene:
                                              "in an entering or leaving clip's frames").or_null(), optional=True)
     contrast: float = param(70.0, number(0, 200, unit="least RGB distance clothes-background").or_null(),
                             optional=True)
+    exposure: float = param(0.0, number(0, 1, unit="fraction of the frame interval the shutter is open "
+                                        "(motion blur); 0: an instant").or_null(), optional=True)
     grey: bool = param(False, BOOLEAN.with_words("true | false (a monochrome camera, as KTH's)").or_null(),
                        optional=True)
 

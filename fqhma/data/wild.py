@@ -16,7 +16,8 @@ simulate`, on an unbounded floor) and then staged (:func:`stage`):
 and rendered (:func:`render`): the background warped by the camera, the subject's cast shadow on the
 floor (an affine projection of its silhouette from the feet's ground row, of ``shadow_length`` body
 heights towards ``shadow_direction``, blurred by ``shadow_softness`` body heights, darkening the floor
-by ``shadow`` at its core), the body (:mod:`fqhma.data.body`, or the tracker's capsules), a slow drift
+by ``shadow`` at its core), the body (:mod:`fqhma.data.body`, or the tracker's capsules; blurred by
+its motion while the shutter is open, ``exposure`` of the frame interval), a slow drift
 of the light (``light_drift``: gain amplitude), optical blur, a monochrome sensor (``grey``) and noise. The true silhouette is
 the body alone, never its shadow; ``visible`` is the fraction of it inside the frame. Joint angles
 are unchanged by all of this (zoom and shake are a scale and a translation, not a rotation).
@@ -188,6 +189,47 @@ def _colours(subject, figure, env, bg, motion):
     return col
 
 
+def _drawer(motion, figure, colours, h: float, scale: float):
+    """``lt -> layers`` of one frame's body (:mod:`fqhma.data.body`) at landmarks ``lt`` (px): the
+    figure, or the tracker's capsules when ``figure`` is None."""
+    if figure is not None:
+        return lambda lt: bd.layers(figure, lt, h, motion.direction, motion.view)
+    widths = {k: v * scale for k, v in motion.widths.items()}
+    rgb = {k: np.asarray(v) for k, v in colours.items()}
+    return lambda lt: bd.capsule_layers(lt, widths, motion.lengths["head_radius"] * scale, rgb, motion.view)
+
+
+def _exposed(draw, lm: dict, t: int, exposure: float, h: float):
+    """The body of frame ``t`` as the sensor sees it while the shutter is open for ``exposure`` of
+    the frame interval: premultiplied colour and coverage averaged over sub-frame poses (landmarks
+    ``lm`` (T, 2) each, linear between frames, at most a pixel apart), the sharp body at the frame's
+    own instant (coverage >= 0.5: the truth) and their common grid ``(x0, y0, width, height)``."""
+    lt = {k: v[t] for k, v in lm.items()}
+    T = len(next(iter(lm.values())))
+    times = [float(t)]
+    if exposure > 0 and T > 1:
+        lo, hi = max(t - exposure / 2, 0.0), min(t + exposure / 2, T - 1.0)
+        step = max(float(np.abs(v[min(t + 1, T - 1)] - v[max(t - 1, 0)]).max()) / 2 for v in lm.values())
+        n = int(np.clip(np.ceil(step * (hi - lo)), 1, 16)) + 1
+        times = list(np.linspace(lo, hi, n))
+    frames = np.arange(T)
+    poses = [{k: np.array([np.interp(u, frames, v[:, 0]), np.interp(u, frames, v[:, 1])]) for k, v in lm.items()}
+             for u in times]
+    boxes = np.array([bd.bounding_box(p, h) for p in poses + [lt]])
+    x0, y0 = boxes[:, 0].min(), boxes[:, 1].min()
+    x1, y1 = (boxes[:, 0] + boxes[:, 2]).max(), (boxes[:, 1] + boxes[:, 3]).max()
+    box = (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
+    if len(times) == 1:
+        pre, alpha = bd.rasterise(draw(lt), *box)
+        return pre, alpha, alpha >= 0.5, box
+    pre, alpha = np.zeros((box[3], box[2], 3)), np.zeros((box[3], box[2]))
+    for p in poses:
+        c, a = bd.rasterise(draw(p), *box)
+        pre += c / len(poses)
+        alpha += a / len(poses)
+    return pre, alpha, bd.rasterise(draw(lt), *box)[1] >= 0.5, box
+
+
 def render(motion, subject, env, big, seed: int, figure=None):
     """Frames (T, H, W, 3) uint8 RGB, true silhouettes (T, H, W) bool (the body without its shadow)
     and the visible fraction (T,) of a staged ``motion`` (:func:`stage`) over ``big``
@@ -225,15 +267,8 @@ def render(motion, subject, env, big, seed: int, figure=None):
         else:
             img = cv2.warpAffine(big, M, (W, H), flags=cv2.INTER_LINEAR,
                                  borderMode=cv2.BORDER_REFLECT).astype(np.float64)
-        lt = {k: v[t] for k, v in lm.items()}
-        x0, y0, bw, bh = bd.bounding_box(lt, h_px[t])
-        if figure is not None:
-            layer_list = bd.layers(figure, lt, h_px[t], motion.direction, motion.view)
-        else:
-            widths = {k: v * motion.scale[t] for k, v in motion.widths.items()}
-            layer_list = bd.capsule_layers(lt, widths, motion.lengths["head_radius"] * motion.scale[t],
-                                           {k: np.asarray(v) for k, v in col.items()}, motion.view)
-        pre, alpha = bd.rasterise(layer_list, x0, y0, bw, bh)
+        draw = _drawer(motion, figure, col, h_px[t], motion.scale[t])
+        pre, alpha, sharp, (x0, y0, bw, bh) = _exposed(draw, lm, t, env.exposure, h_px[t])
         if env.shadow > 0:
             Ms = _shadow_matrix(env, cam["ground_y"][t]) @ np.array([[1.0, 0, x0], [0, 1.0, y0], [0, 0, 1]])
             sh = cv2.warpAffine(alpha.astype(np.float32), Ms, (W, H), flags=cv2.INTER_LINEAR)
@@ -243,13 +278,13 @@ def render(motion, subject, env, big, seed: int, figure=None):
             img *= (1.0 - env.shadow * np.clip(sh, 0, 1))[..., None]
         # the body's grid cut to the frame
         fx0, fy0, fx1, fy1 = max(x0, 0), max(y0, 0), min(x0 + bw, W), min(y0 + bh, H)
-        full = float((alpha >= 0.5).sum())
+        full = float(sharp.sum())
         if fx1 > fx0 and fy1 > fy0:
             a = alpha[fy0 - y0:fy1 - y0, fx0 - x0:fx1 - x0]
             p = pre[fy0 - y0:fy1 - y0, fx0 - x0:fx1 - x0]
             sub = img[fy0:fy1, fx0:fx1]
             img[fy0:fy1, fx0:fx1] = sub * (1 - a[..., None]) + p
-            masks[t, fy0:fy1, fx0:fx1] = a >= 0.5
+            masks[t, fy0:fy1, fx0:fx1] = sharp[fy0 - y0:fy1 - y0, fx0 - x0:fx1 - x0]
         visible[t] = masks[t].sum() / full if full > 0 else 0.0
         img *= gain[t]
         if env.blur > 0:

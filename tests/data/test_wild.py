@@ -261,3 +261,21 @@ def test_edge_clips_begin_or_end_with_a_fragment_of_the_body():
 def test_edge_visible_is_checked():
     with pytest.raises(ValueError, match="edge_visible"):
         _env(edges=1.0, edge_visible=0.0)
+
+
+def test_exposure_blurs_the_moving_body_and_keeps_its_truth():
+    # the shutter open for most of the frame interval smears a runner along its path; the truth is
+    # the body at the frame's instant, the same as without blur
+    sharp_env, blur_env = _env(noise=0.0), _env(noise=0.0, exposure=0.8)
+    _, f0, m0, v0 = _clip(sharp_env, "run", n=12)
+    _, f1, m1, v1 = _clip(blur_env, "run", n=12)
+    np.testing.assert_array_equal(m0, m1)
+    np.testing.assert_array_equal(v0, v1)
+    bg = wild.base_view(wild.background(sharp_env, SEED)).astype(float)
+    touched0 = (np.abs(f0 - bg).max(-1) > 8).sum()
+    touched1 = (np.abs(f1 - bg).max(-1) > 8).sum()
+    assert touched1 > 1.1 * touched0                  # the smear covers more of the background
+    gx0 = np.abs(np.diff(f0.astype(float).mean(-1), axis=2))[m0[:, :, 1:] | m0[:, :, :-1]].mean()
+    gx1 = np.abs(np.diff(f1.astype(float).mean(-1), axis=2))[m1[:, :, 1:] | m1[:, :, :-1]].mean()
+    assert gx1 < 0.9 * gx0                            # edges across the motion are softer
+
