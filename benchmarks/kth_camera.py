@@ -13,8 +13,8 @@ docs/synthetic.md sets the KTH-like environments by:
   the speed times the exposure ``e`` widens an edge so that ``w_run^2 - w_walk^2 = 0.36 e^2 (v_run^2 -
   v_walk^2)``, which gives ``e`` from a scenario's runners and walkers;
 - **wall shadow** (d4): the darkest ratio of frame to median background (over the light's gain) within
-  half a body height of the silhouette and outside it; for the synthetic indoor environment the darkest
-  ratio of noise-free renderings.
+  half a body height of the silhouette and outside it; for the synthetic indoor environment the same of
+  renderings without noise, light drift or motion blur.
 """
 from __future__ import annotations
 
@@ -109,41 +109,37 @@ def wall_shadow(M: np.ndarray, G: np.ndarray, background: np.ndarray) -> list:
     return dark
 
 
-def synthetic_indoor_darkest(params: dict, name: str = "indoor", seed: int = 2009) -> float:
-    """Median darkest ratio (0.1th percentile, outside the body) of noise-free renderings of ``name``
-    without motion blur (the blurred body would count as shadow)."""
-    import cv2
-
+def synthetic_indoor_darkest(params: dict, name: str = "indoor") -> float:
+    """:func:`wall_shadow`'s median darkest ratio on renderings of ``name``'s walks (3 subjects) without
+    noise, light drift or motion blur (a smeared body would count as shadow), as on KTH's d4 videos."""
     from fqhma.data import body as bd
     from fqhma.data import synthetic as sy
     from fqhma.data import wild
 
-    syn = params["synthetic"]
+    syn, seed = params["synthetic"], params["synthetic"]["seed"]
     keys = {k: v for k, v in syn["environments"][name].items()
             if k not in ("activities", "repetitions", "subjects", "codec")}
     env = sy.make_environment(name, width=syn["width"], height=syn["height"], fps=syn["fps"],
                               **dict(keys, noise=0.0, light_drift=0.0, exposure=0.0))
-    bg = wild.base_view(wild.background(env, seed)).mean(2)
-    out = []
+    big = wild.background(env, seed)
+    bg = wild.base_view(big).astype(float) @ wild.LUMA
+    dark = []
     for i in range(3):
         sub = sy.make_subject(seed, i)
         mot = wild.simulate(sub, "walk", env, 1, 30, seed)
-        frames, masks, _ = wild.render(mot, sub, env, wild.background(env, seed), seed,
-                                       bd.make_figure(seed, i, sub.colours, env.outfit))
-        for t in range(5, len(frames), 5):
-            r = frames[t].astype(float).mean(2) / np.maximum(bg, 1)
-            r[cv2.dilate(masks[t].astype(np.uint8), np.ones((7, 7), np.uint8)) > 0] = 1.0
-            out.append(np.percentile(r, 0.1))
-    return float(np.median(out))
+        frames, masks, _ = wild.render(mot, sub, env, big, seed, bd.make_figure(seed, i, sub.colours, env.outfit))
+        dark += wall_shadow(masks, frames.astype(float) @ wild.LUMA, bg)
+    return float(np.median(dark))
 
 
-def synthetic_clip_ends(params: dict, seed: int = 2009) -> dict:
-    """:func:`clip_ends` of the true silhouettes of walks and runs in the four KTH-like environments."""
+def synthetic_clip_ends(params: dict) -> dict:
+    """:func:`clip_ends` of the true silhouettes of walks and runs (3 subjects) in the four KTH-like
+    environments."""
     from fqhma.data import body as bd
     from fqhma.data import synthetic as sy
     from fqhma.data import wild
 
-    syn = params["synthetic"]
+    syn, seed = params["synthetic"], params["synthetic"]["seed"]
     masks = []
     for name in ("outdoor", "scale", "clothes", "indoor"):
         keys = {k: v for k, v in syn["environments"][name].items()
@@ -178,7 +174,7 @@ def main(argv=None) -> None:
     s = synthetic_clip_ends(params)
     print(f"synthetic clip ends (true silhouettes, walk and run, 3 subjects x 4 environments): {s['on_border']} of "
           f"{s['ends']} on the border; p10 {s['p10']:.2f}, median {s['p50']:.2f}, p90 {s['p90']:.2f}")
-    blur, shadows = {}, {}
+    blur, shadows, medians = {}, {}, {}
     for r in idx.itertuples():
         M = masks[r.sequence_id]
         G = _grey_clip(a.kth / Path(r.video).name, int(r.start_frame), len(M))
@@ -187,8 +183,10 @@ def main(argv=None) -> None:
         blur.setdefault((scen, r.activity), ([], [])); blur[(scen, r.activity)][0].extend(w)
         blur[(scen, r.activity)][1].append(v)
         if scen == "d4":
-            full = _grey_clip(a.kth / Path(r.video).name, 0, 10 ** 6)
-            shadows.setdefault(r.sequence_id.rsplit("_", 1)[0], []).extend(wall_shadow(M, G, np.median(full, 0)))
+            video = r.sequence_id.rsplit("_", 1)[0]
+            if video not in medians:
+                medians[video] = np.median(_grey_clip(a.kth / Path(r.video).name, 0, 10 ** 6), 0)
+            shadows.setdefault(video, []).extend(wall_shadow(M, G, medians[video]))
     print("motion blur: scenario, activity, edge 20-80 % rise (px), speed (px/frame), n edges")
     for (scen, act), (w, v) in sorted(blur.items()):
         print(f"  {scen} {act:5s} {np.median(w):.2f} {np.median(v):.1f} {len(w)}")
@@ -202,7 +200,7 @@ def main(argv=None) -> None:
     print("wall shadow (d4): video, darkest ratio (median over frames)")
     for vid, d in sorted(shadows.items()):
         print(f"  {vid} {np.median(d):.2f}")
-    print(f"synthetic indoor (noise-free renderings): darkest ratio {synthetic_indoor_darkest(params):.2f}")
+    print(f"synthetic indoor (walks without noise or blur): darkest ratio {synthetic_indoor_darkest(params):.2f}")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@ seed: 2009
 # number of synthetic subjects s01..sNN (the same people in every environment)
 subjects: 9
 # wanted clip length (frames); travelling clips (walk, jog, run, jump) end earlier when the body would
-# leave the frame (static camera; the whole body stays in view in every frame)
+# leave the frame (the whole body in view in every frame, but for the clips of an environment with
+# `edges`, which enter or leave)
 frames: 50
 # each clip's wanted length is drawn uniformly in frames +- frames_jitter
 frames_jitter: 8
@@ -95,4 +96,4 @@ environments:
     shadow_direction: 70.0
     shadow_softness: 0.08
     light_drift: 0.08
-    exposure: 0.8
+    exposure: 0.8     # share of the frame interval the shutter is open, in [0, 1]: a motion blur

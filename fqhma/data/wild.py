@@ -7,8 +7,9 @@ simulate`, on an unbounded floor) and then staged (:func:`stage`):
 - *depth* (``depth_change``): a travelling subject walks towards or away from the camera; its scale
   ``s`` changes by up to that ratio over the clip, ``1 / s`` linear in time (constant speed in depth),
   and its feet move on the floor between the horizon and the ground row as perspective has them;
-- *edges*: that fraction of the travelling clips enters or leaves through the frame's side edges; the
-  clip keeps the first run of frames in which at least ``edge_visible`` of the body's width is in view;
+- *edges*: that fraction of the travelling clips enters or leaves through the frame's side edges,
+  from or to out of view; the clip keeps the longest run of frames in which at least ``edge_visible``
+  of the body's width is in view;
 - *zoom*: the camera zooms in or out by up to that ratio, smoothly over part of the clip, about a
   point near the frame's centre (background and body alike, as KTH's d2);
 - *shake*: a smooth random translation of the camera (std px), background and body alike;
@@ -32,6 +33,9 @@ from fqhma.data import body as bd
 
 #: Background margin (px) beyond the frame on every side, for the shake.
 MARGIN = 12
+#: Most sub-frame poses a frame's motion blur averages (``exposure``; a pixel of travel apart or less
+#: up to this many).
+MAX_EXPOSURE_SAMPLES = 16
 #: Rec. 601 luma weights of a monochrome camera (``grey``).
 LUMA = np.array([0.299, 0.587, 0.114])
 
@@ -68,6 +72,14 @@ def _depth_scale(env, motion, rng):
     r = r if rng.random() < 0.5 else 1.0 / r    # approaching or receding
     s0, s1 = r ** -0.5, r ** 0.5
     return 1.0 / (1.0 / s0 + (1.0 / s1 - 1.0 / s0) * np.arange(T) / max(T - 1, 1))
+
+
+def _longest_run(ok: np.ndarray) -> tuple[int, int]:
+    """``(a, b)``: the longest run ``ok[a:b]`` of True (the first of the longest; ``ok`` has a True)."""
+    edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    j = int(np.argmax(ends - starts))
+    return int(starts[j]), int(ends[j])
 
 
 def _camera(env, T, rng):
@@ -111,12 +123,13 @@ def stage(motion, env, rng):
         u = rng.random()
         mode = "enter" if u < env.edges / 2 else ("exit" if u < env.edges else "inside")
     d = motion.direction
-    # an entering body starts out of view and a leaving one ends out of view (the hip 0.3-0.7 body
-    # heights past the edge, at most half the clip's travel), as KTH's clips, which begin and end
-    # with a fragment of the body in view
+    # an entering body starts out of view, a leaving one ends out of view (the hip 0.3-0.7 body
+    # heights past the edge, at most half as far as the body gets from there), so that the clip
+    # begins or ends with a fragment of the body in view, as KTH's clips do
     if mode in ("enter", "exit"):
         k = 0 if mode == "enter" else -1
-        out = min(rng.uniform(0.3, 0.7) * h0 * s[k], 0.5 * abs(x[-1] - x[0]))
+        reach = float(np.max(d * (x - x[0]))) if mode == "enter" else float(np.max(d * (x[-1] - x)))
+        out = min(rng.uniform(0.3, 0.7) * h0 * s[k], 0.5 * max(reach, 0.0))
         edge = (0.0 if d > 0 else W) if mode == "enter" else (W if d > 0 else 0.0)
         x0 = edge + (-d if mode == "enter" else d) * out - x[k]
     else:
@@ -128,11 +141,12 @@ def stage(motion, env, rng):
         n = int(fits[-1]) + 1
         x0 = left_need[n - 1] + rng.random() * (right_allow[n - 1] - left_need[n - 1])
     vis = (np.clip(hi + x0, 0, W) - np.clip(lo + x0, 0, W)) / np.maximum(hi - lo, 1e-9)
-    ok = vis >= (env.edge_visible if mode != "inside" else 1.0 - 1e-9)
+    need = env.edge_visible if mode != "inside" else 1.0 - 1e-9
+    ok = vis >= need
     if not ok.any():
-        raise ValueError(f"{motion.sequence_id}: no frame with the body in view")
-    a = int(np.argmax(ok))
-    b = a + int(np.argmin(ok[a:])) if not ok[a:].all() else T
+        raise ValueError(f"{motion.sequence_id}: no frame with {need:.2f} of the body's width in view "
+                         f"(synthetic.environments.{env.name}.edge_visible; a longer clip, or a lower value)")
+    a, b = _longest_run(ok)
     z, centre, shift = _camera(env, T, rng)
     tx_s, ty_s, gy_s = x0 + x, ground - s * hip_height, ground
     tx = z * (tx_s - centre[0]) + centre[0] + shift[:, 0]
@@ -201,33 +215,39 @@ def _drawer(motion, figure, colours, h: float, scale: float):
 
 def _exposed(draw, lm: dict, t: int, exposure: float, h: float):
     """The body of frame ``t`` as the sensor sees it while the shutter is open for ``exposure`` of
-    the frame interval: premultiplied colour and coverage averaged over sub-frame poses (landmarks
-    ``lm`` (T, 2) each, linear between frames, at most a pixel apart), the sharp body at the frame's
-    own instant (coverage >= 0.5: the truth) and their common grid ``(x0, y0, width, height)``."""
+    the frame interval, centred on the frame's instant: premultiplied colour and coverage averaged over
+    sub-frame poses (landmarks ``lm`` (T, 2) px each, linear between frames and extrapolated past the
+    clip's ends, at the midpoints of at most :data:`MAX_EXPOSURE_SAMPLES` equal parts of the exposure,
+    each part a pixel of travel or less where that many suffice), the sharp body at the frame's instant
+    (coverage >= 0.5: the truth) and their common grid ``(x0, y0, width, height)`` px. ``h``: the body
+    height (px) that pads the grid."""
     lt = {k: v[t] for k, v in lm.items()}
     T = len(next(iter(lm.values())))
-    times = [float(t)]
-    if exposure > 0 and T > 1:
-        lo, hi = max(t - exposure / 2, 0.0), min(t + exposure / 2, T - 1.0)
-        step = max(float(np.abs(v[min(t + 1, T - 1)] - v[max(t - 1, 0)]).max()) / 2 for v in lm.values())
-        n = int(np.clip(np.ceil(step * (hi - lo)), 1, 16)) + 1
-        times = list(np.linspace(lo, hi, n))
-    frames = np.arange(T)
-    poses = [{k: np.array([np.interp(u, frames, v[:, 0]), np.interp(u, frames, v[:, 1])]) for k, v in lm.items()}
-             for u in times]
+    if exposure <= 0 or T < 2:
+        box = bd.bounding_box(lt, h)
+        pre, alpha = bd.rasterise(draw(lt), *box)
+        return pre, alpha, alpha >= 0.5, box
+    # the fastest landmark's travel per frame, on whichever side of the frame it is faster
+    speed = max(float(np.abs(np.diff(v[max(t - 1, 0):t + 2], axis=0)).max()) for v in lm.values())
+    n = int(np.clip(np.ceil(speed * exposure), 1, MAX_EXPOSURE_SAMPLES))
+    poses = [_pose_at(lm, u, T) for u in t + exposure * ((np.arange(n) + 0.5) / n - 0.5)]
     boxes = np.array([bd.bounding_box(p, h) for p in poses + [lt]])
     x0, y0 = boxes[:, 0].min(), boxes[:, 1].min()
     x1, y1 = (boxes[:, 0] + boxes[:, 2]).max(), (boxes[:, 1] + boxes[:, 3]).max()
     box = (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
-    if len(times) == 1:
-        pre, alpha = bd.rasterise(draw(lt), *box)
-        return pre, alpha, alpha >= 0.5, box
     pre, alpha = np.zeros((box[3], box[2], 3)), np.zeros((box[3], box[2]))
     for p in poses:
         c, a = bd.rasterise(draw(p), *box)
         pre += c / len(poses)
         alpha += a / len(poses)
     return pre, alpha, bd.rasterise(draw(lt), *box)[1] >= 0.5, box
+
+
+def _pose_at(lm: dict, u: float, T: int) -> dict:
+    """Landmarks at the time ``u`` (frames): linear between the frames about it, the first or last
+    pair's line beyond the clip's ends."""
+    i = int(np.clip(np.floor(u), 0, T - 2))
+    return {k: v[i] + (u - i) * (v[i + 1] - v[i]) for k, v in lm.items()}
 
 
 def render(motion, subject, env, big, seed: int, figure=None):

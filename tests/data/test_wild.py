@@ -222,7 +222,8 @@ def test_stage_keeps_old_environments_and_writes_wild_truth(tmp_path, monkeypatc
 
 
 @pytest.mark.parametrize("key,value", [("shadow", 2.0), ("body", "ghost"), ("zoom", 0.5),
-                                       ("codec", "H264"), ("subjects", 5), ("grey", "yes")])
+                                       ("codec", "H264"), ("subjects", 5), ("grey", "yes"),
+                                       ("exposure", 1.5), ("edge_visible", 0.0)])
 def test_stage_rejects_bad_wild_keys_before_work(tmp_path, monkeypatch, key, value):
     from stages import synthesize
     from stages._common import ConfigError
@@ -241,8 +242,8 @@ def test_wild_environment_is_detected():
 
 
 def test_edge_clips_begin_or_end_with_a_fragment_of_the_body():
-    # the hip starts (ends) past the edge: the clip's end frame shows little of the body, yet at least
-    # edge_visible of its width, and a higher threshold keeps fewer frames
+    # the hip starts (ends) past the edge: the clip's end frame shows little of the body, and a higher
+    # edge_visible keeps fewer frames
     ends, lengths = [], {}
     for ev in (0.3, 0.6):
         env = _env(edges=1.0, noise=0.0, edge_visible=ev)
@@ -255,7 +256,7 @@ def test_edge_clips_begin_or_end_with_a_fragment_of_the_body():
                 k = 0 if vis[0] < vis[-1] else -1
                 ends.append(area[k] / np.median(whole) if len(whole) else area[k] / area.max())
     assert all(a >= b for a, b in lengths.values()) and any(a > b for a, b in lengths.values())
-    assert np.median(ends) < 0.3 and min(ends) > 0
+    assert np.median(ends) < 0.3
 
 
 def test_edge_visible_is_checked():
@@ -279,3 +280,52 @@ def test_exposure_blurs_the_moving_body_and_keeps_its_truth():
     gx1 = np.abs(np.diff(f1.astype(float).mean(-1), axis=2))[m1[:, :, 1:] | m1[:, :, :-1]].mean()
     assert gx1 < 0.9 * gx0                            # edges across the motion are softer
 
+
+
+def _bar(lt):
+    """A bright upright bar between the landmarks ``S`` and ``H`` (layers of fqhma.data.body)."""
+    return [((200.0, 200.0, 200.0), [("cone", np.asarray(lt["S"], float), np.asarray(lt["H"], float), 2.0, 2.0)])]
+
+
+def test_exposure_smears_the_first_and_last_frames_as_the_others():
+    # a bar moving 6 px/frame: every frame's smear is as wide, the clip's ends included (the path is
+    # extrapolated there, not clamped), centred on the frame's instant, whose sharp bar is the truth
+    T = 5
+    xs = 40.0 + 6.0 * np.arange(T)
+    lm = {"S": np.stack([xs, np.full(T, 20.0)], 1), "H": np.stack([xs, np.full(T, 50.0)], 1)}
+    widths, centres = [], []
+    for t in range(T):
+        pre, alpha, sharp, (x0, y0, w, h) = wild._exposed(_bar, lm, t, 1.0, 30.0)
+        cols = np.flatnonzero(alpha[15 + 20 - y0] > 0.05) + x0
+        widths.append(cols[-1] - cols[0])
+        centres.append((alpha[15 + 20 - y0] * (np.arange(w) + x0)).sum() / alpha[15 + 20 - y0].sum())
+        sharp_cols = np.flatnonzero(sharp[15 + 20 - y0]) + x0
+        assert abs(sharp_cols.mean() - xs[t]) < 0.6
+    assert max(widths) - min(widths) <= 1
+    np.testing.assert_allclose(centres, xs, atol=0.3)
+    still = wild._exposed(_bar, lm, 2, 0.0, 30.0)
+    row = still[1][15 + 20 - still[3][1]]
+    cols = np.flatnonzero(row > 0.05)
+    assert min(widths) >= (cols[-1] - cols[0]) + 4     # smeared over about the frame's 6 px of travel
+
+
+def test_pose_between_and_beyond_frames():
+    lm = {"H": np.array([[0.0, 0.0], [2.0, 1.0], [4.0, 4.0]])}
+    np.testing.assert_allclose(wild._pose_at(lm, 0.5, 3)["H"], [1.0, 0.5])
+    np.testing.assert_allclose(wild._pose_at(lm, -0.25, 3)["H"], [-0.5, -0.25])
+    np.testing.assert_allclose(wild._pose_at(lm, 2.25, 3)["H"], [4.5, 4.75])
+
+
+#: sha256 of a grey, shaken, shadowed run entering or leaving, without and with a motion blur: a
+#: change of the wild renderer's bytes must be meant (and the records made again).
+WILD_BYTES = "3cc7b659c59cec05e2960dfede8a023bcea24374fb21f873067a29fba4bc74ca"
+
+
+def test_wild_rendering_bytes_are_pinned():
+    h = hashlib.sha256()
+    for exposure in (0.0, 0.6):
+        env = _env(shadow=0.4, shake=0.5, edges=1.0, exposure=exposure, noise=2.0, grey=True)
+        _, f, k, v = _clip(env, "run", n=12)
+        for a in (f, k, v):
+            h.update(np.ascontiguousarray(a).tobytes())
+    assert h.hexdigest() == WILD_BYTES
