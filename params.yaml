@@ -340,6 +340,7 @@ eval:
   - fhmm
   - mhi
   n_jobs: 2
+  verification: rival
   hmm:
     n_states: 4
     codebook_size: 64

@@ -42,7 +42,7 @@ def _validate(cfg, set_name):
     v = {"activities": list(st.activities), "train_env": list(st.train_environments),
          "test_env": list(st.test_environments), "seed": e.seed, "permutations": e.permutations,
          "train_fraction": e.train_fraction, "train_fractions": list(e.train_fractions), "methods": list(e.methods),
-         "n_jobs": e.n_jobs}
+         "n_jobs": e.n_jobs, "verification": e.verification}
     if any(m in v["methods"] for m in ("hmm", "fhmm")):
         v["hmm"] = {k: getattr(e.hmm, k) for k in ("n_states", "codebook_size", "n_iter", "tol", "pseudocount")}
         v["hmm"]["seed"] = e.seed
@@ -207,7 +207,7 @@ def evaluate_set(meta, inputs: dict, factories: dict, v: dict, extra_time: dict 
         m.update(P.per_subject_rates(lo, y, subj, prefix=f"{p}loso."))
         scores = np.concatenate([r.scores for r in lo])
         actual = np.concatenate([y[r.test] for r in lo])
-        roc = P.roc_per_class(actual, scores, classes)
+        roc = P.roc_per_class(actual, scores, classes, v["verification"])
         for c in classes:
             m[f"{p}auc.{c}"] = roc[c][2] if c in roc else float("nan")
         m[f"{p}time_per_recognition_s"] = s["time_per_recognition_s"] + (extra_time or {}).get(method, 0.0)

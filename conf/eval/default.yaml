@@ -11,6 +11,9 @@ train_fractions: [0.01, 0.2, 0.5]
 methods: [qnt, hmm, fhmm, mhi]
 # Parallel worker processes for the splits (joblib); 1 = in process.
 n_jobs: 2
+# Score of a claimed class in the verification ROCs (Fig. 9, leave-one-subject-out): rival (its score
+# minus the best other class's; docs/decisions.md#verification) | distance (its score alone).
+verification: rival
 # Discrete HMM baseline (fqhma/recognition/baselines/hmm.py): left-right hidden states per class (the paper: 4),
 hmm:
   n_states: 4

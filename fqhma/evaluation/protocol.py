@@ -96,6 +96,10 @@ def _distinct_methods(v) -> bool:
     return isinstance(v, (list, tuple)) and len(v) >= 1 and len(set(v)) == len(v) and all(m in METHODS for m in v)
 
 
+#: Scores of a claimed class in the verification ROCs (Fig. 9; :func:`roc_per_class`).
+VERIFICATION_SCORES = ("rival", "distance")
+
+
 @dataclass(frozen=True)
 class EvalParams:
     """The ``eval`` group (meanings: conf/eval/default.yaml)."""
@@ -108,6 +112,7 @@ class EvalParams:
     train_fractions: tuple = param((0.01, 0.2, 0.5), numbers(number(0, 1, lo_open=True)))
     methods: tuple = param(METHODS, names(METHODS, what="methods"))
     n_jobs: int = param(2, integer(1))
+    verification: str = param("rival", one_of(VERIFICATION_SCORES))
     hmm: HMMParams = param(factory=HMMParams)
     fhmm: FHMMParams = param(factory=FHMMParams)
     mhi: MHIParams = param(factory=MHIParams)
@@ -390,25 +395,41 @@ def summarize(results, y, classes) -> dict:
     }
 
 
-def roc_per_class(y_true, scores, classes) -> dict:
-    """ROC of every class as a verification task (positives: that class; score: its column).
+def verification_scores(scores, k: int, rule: str = "rival") -> np.ndarray:
+    """Score (n,) of the claim "each query is of class ``k``" from the recogniser's ``scores`` (n, C),
+    higher = more likely (:data:`VERIFICATION_SCORES`): ``distance``, column ``k`` alone; ``rival``,
+    column ``k`` minus the best other column, so that a query far from every template, or near every
+    one, is judged by how much nearer it is to the claimed class than to its best rival (a likelihood
+    ratio against the best impostor, not a distance whose scale changes from query to query).
+    ``-inf`` (class untrained) ranks below all others; with no finite rival the column alone counts."""
+    if rule not in VERIFICATION_SCORES:
+        raise ValueError(f"eval.verification = {rule!r}: allowed are {', '.join(VERIFICATION_SCORES)}")
+    scores = np.asarray(scores, float)
+    s = scores[:, k].copy()
+    if rule == "rival" and scores.shape[1] > 1:
+        other = np.delete(scores, k, axis=1).max(1)
+        s = np.where(np.isfinite(s) & np.isfinite(other), s - other, s)
+    finite = np.isfinite(s)
+    if not finite.all():
+        s[~finite] = (s[finite].min() - 1.0) if finite.any() else 0.0
+    return s
+
+
+def roc_per_class(y_true, scores, classes, rule: str = "rival") -> dict:
+    """ROC of every class as a verification task (positives: that class; score:
+    :func:`verification_scores` by ``rule``).
 
     Returns ``class -> (fpr, tpr, auc)`` (scikit-learn ``roc_curve``/``auc``); classes without both
-    positives and negatives are left out. ``-inf`` scores (class untrained) rank below all others.
+    positives and negatives are left out.
     """
     from sklearn.metrics import auc, roc_curve
 
     y_true = np.asarray(y_true).astype(str)
-    scores = np.asarray(scores, float)
     out = {}
     for k, c in enumerate(classes):
         pos = y_true == c
         if pos.all() or not pos.any():
             continue
-        s = scores[:, k].copy()
-        finite = np.isfinite(s)
-        if not finite.all():
-            s[~finite] = (s[finite].min() - 1.0) if finite.any() else 0.0
-        fpr, tpr, _ = roc_curve(pos, s)
+        fpr, tpr, _ = roc_curve(pos, verification_scores(scores, k, rule))
         out[c] = (fpr, tpr, float(auc(fpr, tpr)))
     return out

@@ -93,11 +93,31 @@ def test_rates_confusion_and_roc_against_sklearn():
     np.testing.assert_array_equal(P.confusion(y, pred, classes), confusion_matrix(y, pred, labels=classes))
     scores = rng.normal(size=(200, 3)) + (y[:, None] == classes) * 1.5
     scores[0, 1] = -np.inf
-    roc = P.roc_per_class(y, scores, classes)
+    roc = P.roc_per_class(y, scores, classes, "distance")
     for k, c in enumerate(classes):
         s = np.where(np.isfinite(scores[:, k]), scores[:, k], -1e9)
         assert roc[c][2] == pytest.approx(roc_auc_score(y == c, s))
+    rival = P.roc_per_class(y, scores, classes, "rival")
+    for k, c in enumerate(classes):
+        other = np.delete(scores, k, axis=1).max(1)
+        s = scores[:, k] - other
+        s = np.where(np.isfinite(s), s, np.where(np.isfinite(scores[:, k]), scores[:, k], -1e9))
+        assert rival[c][2] == pytest.approx(roc_auc_score(y == c, s))
     assert np.isnan(P.ccr_per_class(["a"], ["a"], ["a", "b"])[1])
+
+
+def test_rival_verification_is_blind_to_a_query_s_own_scale():
+    # minus distances whose scale changes from query to query (some queries far from every template):
+    # the claimed class's score alone ranks them badly, its lead over the best rival does not
+    rng = np.random.default_rng(1)
+    classes = np.array(["a", "b"])
+    y = rng.choice(classes, 300)
+    d = np.where(y[:, None] == classes, 1.0, 2.0) * rng.uniform(0.5, 20.0, (300, 1))
+    scores = -d
+    assert P.roc_per_class(y, scores, classes, "distance")["a"][2] < 0.8
+    assert P.roc_per_class(y, scores, classes, "rival")["a"][2] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="eval.verification"):
+        P.verification_scores(scores, 0, "ratio")
 
 
 def _qnt_like(subj, lab, seed=0):
