@@ -399,19 +399,26 @@ def verification_scores(scores, k: int, rule: str = "rival") -> np.ndarray:
     """Score (n,) of the claim "each query is of class ``k``" from the recogniser's ``scores`` (n, C),
     higher = more likely (:data:`VERIFICATION_SCORES`): ``distance``, column ``k`` alone; ``rival``,
     column ``k`` minus the best other column, so that a query far from every template, or near every
-    one, is judged by how much nearer it is to the claimed class than to its best rival (a likelihood
-    ratio against the best impostor, not a distance whose scale changes from query to query).
-    ``-inf`` (class untrained) ranks below all others; with no finite rival the column alone counts."""
+    one, is judged by how much nearer it is to the claimed class than to its best rival (a difference
+    of distances for the QNT and MEI/MHI, a log-likelihood ratio for the HMMs), not by a score whose
+    scale changes from query to query. ``-inf`` (a class untrained, or impossible) ranks a claim
+    below all others; a claim whose every rival is ``-inf`` ranks above all others; with one class,
+    the column alone."""
     if rule not in VERIFICATION_SCORES:
         raise ValueError(f"eval.verification = {rule!r}: allowed are {', '.join(VERIFICATION_SCORES)}")
     scores = np.asarray(scores, float)
-    s = scores[:, k].copy()
+    own = scores[:, k]
+    s = own.copy()
     if rule == "rival" and scores.shape[1] > 1:
         other = np.delete(scores, k, axis=1).max(1)
-        s = np.where(np.isfinite(s) & np.isfinite(other), s - other, s)
+        both = np.isfinite(own) & np.isfinite(other)
+        s = np.full(len(own), -np.inf)
+        s[both] = own[both] - other[both]
+        s[np.isfinite(own) & ~np.isfinite(other)] = np.inf      # no rival at all
     finite = np.isfinite(s)
     if not finite.all():
-        s[~finite] = (s[finite].min() - 1.0) if finite.any() else 0.0
+        lo, hi = (s[finite].min(), s[finite].max()) if finite.any() else (0.0, 0.0)
+        s = np.where(s == np.inf, hi + 1.0, np.where(finite, s, lo - 1.0))
     return s
 
 

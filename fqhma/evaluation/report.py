@@ -380,7 +380,8 @@ def _auc_table(r: _Run) -> list[str]:
         return "–" if v is None else f"{v:.3f}"
 
     rows = [[HEADERS[c], f"{PAPER['auc'][c]:.3f}"] + [auc(c, meth) for meth in r.methods] for c in ("jog", "run", "walk")]
-    return (["## Fig. 9: area under the ROC curve, S1 (leave-one-subject-out verification)", ""]
+    rule = r.ev.get("verification", "distance")  # (a run before the key: the score alone)
+    return ([f"## Fig. 9: area under the ROC curve, S1 (leave-one-subject-out verification; score: {rule})", ""]
             + _table(["Activity", "paper (QNT)"] + [f"ours {METHOD_NAMES[m]}" for m in r.methods], rows) + [""])
 
 

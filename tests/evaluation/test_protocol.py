@@ -100,8 +100,7 @@ def test_rates_confusion_and_roc_against_sklearn():
     rival = P.roc_per_class(y, scores, classes, "rival")
     for k, c in enumerate(classes):
         other = np.delete(scores, k, axis=1).max(1)
-        s = scores[:, k] - other
-        s = np.where(np.isfinite(s), s, np.where(np.isfinite(scores[:, k]), scores[:, k], -1e9))
+        s = np.where(np.isfinite(scores[:, k]), scores[:, k] - np.where(np.isfinite(other), other, -1e9), -1e9)
         assert rival[c][2] == pytest.approx(roc_auc_score(y == c, s))
     assert np.isnan(P.ccr_per_class(["a"], ["a"], ["a", "b"])[1])
 
@@ -118,6 +117,20 @@ def test_rival_verification_is_blind_to_a_query_s_own_scale():
     assert P.roc_per_class(y, scores, classes, "rival")["a"][2] == pytest.approx(1.0)
     with pytest.raises(ValueError, match="eval.verification"):
         P.verification_scores(scores, 0, "ratio")
+
+
+def test_rival_verification_ranks_impossible_rivals_and_claims():
+    inf = np.inf
+    scores = np.array([[-1.0, -inf], [-10.0, -inf], [-3.0, -1.0], [-2.0, -5.0], [-inf, -2.0], [-inf, -inf]])
+    s = P.verification_scores(scores, 0, "rival")
+    # claims 0, 1 have no possible rival: first; then the leads 3 (query 3) and -2 (query 2); claims 4, 5
+    # are impossible: last
+    assert s[0] == s[1] > s[3] > s[2] > s[4] == s[5]
+    assert s[3] - s[2] == pytest.approx(5.0)
+    np.testing.assert_array_equal(P.verification_scores(scores[:, :1], 0, "rival"),
+                                  P.verification_scores(scores[:, :1], 0, "distance"))
+    with np.errstate(all="raise"):                         # no inf - inf evaluated
+        P.verification_scores(scores, 1, "rival")
 
 
 def _qnt_like(subj, lab, seed=0):

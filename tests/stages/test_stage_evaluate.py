@@ -77,6 +77,7 @@ def test_cross_environment_set(workdir, monkeypatch):
 
 @pytest.mark.parametrize("key,value,match", [
     ("permutations", 0, "eval.permutations"),
+    ("verification", "ratio", "eval.verification"),
     ("train_fraction", 0.0, "eval.train_fraction"),
     ("train_fraction", 1.5, "eval.train_fraction"),
     ("methods", ["qnt", "svm"], "eval.methods"),
