@@ -25,6 +25,9 @@ SET_LABELS = {
 }
 #: Keys that tell runs of one row apart without making them different methods.
 SEED_KEY = ("tracking", "seed")
+#: Keys that change a record's ROC areas and nothing the tables give (the rates): runs that differ only
+#: in them are runs of one method (each record keeps its own value in its params).
+ROC_ONLY_KEYS = (("eval", "verification"),)
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
@@ -47,10 +50,11 @@ def _leaves(d: dict, prefix=()):
 
 def method_of(params: dict, presets: dict) -> str | None:
     """The name of the preset (``{"ours": composed params, "paper": ...}``) whose every tracking, circle,
-    qnt and eval value the record's params equal, the tracker's seed and worker counts aside; else None."""
+    qnt and eval value the record's params equal, the tracker's seed, worker counts and
+    :data:`ROC_ONLY_KEYS` aside; else None."""
     def key(p):
         return {path: v for path, v in _leaves({g: p.get(g) or {} for g in ("tracking", "circle", "qnt", "eval")})
-                if path != SEED_KEY and path[-1] != "n_jobs"}
+                if path != SEED_KEY and path[-1] != "n_jobs" and path not in ROC_ONLY_KEYS}
 
     mine = key(params)
     for name, preset in presets.items():

@@ -26,6 +26,11 @@ def _method(r):
 
 def test_method_ignores_the_seed_and_worker_counts_only():
     assert _method(_record(3, n_jobs=7)) == "ours"
+    r = _record(2)
+    r["params"]["eval"]["verification"] = "distance"     # the ROC's score: not another method
+    assert _method(r) == "ours"
+    r["params"]["eval"]["permutations"] = 10
+    assert _method(r) is None
     assert _method(_record(1, runs=1)) == "paper"
     assert _method(_record(0, m=12)) is None
 

@@ -32,6 +32,12 @@ def test_a_newer_run_replaces_the_one_before_a_change_of_the_extraction():
     assert len(new) == 3
     assert [r["params"]["extract"]["shadow_texture"] for r in new if r["params"]["tracking"]["seed"] == 0
             and r["params"]["extract"]["source"] == "video"] == [0.15]
+    rival = rec(0.15, 1, ccr=0.85)
+    rival["params"]["eval"]["verification"] = "rival"          # only the ROC's score differs
+    assert len(results.merged(new, [rival])) == 3
+    other = rec(0.15, 1)
+    other["params"]["eval"]["permutations"] = 10
+    assert len(results.merged(new, [other])) == 4
 
 
 def test_ablation_files_are_checked_and_one_is_kept_per_dataset_and_seed(tmp_path):
