@@ -119,7 +119,14 @@ def _command(tiny, tmp_path, *overrides):
     (tmp_path / "data" / "silhouettes").symlink_to(cwd / "data" / "silhouettes")
     (tmp_path / "params.yaml").write_text(render(composed([*TINY, *overrides])))
     return subprocess.Popen([sys.executable, "-m", "stages.track"], cwd=tmp_path, env=_stage_env(tmp_path),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+
+
+def _default_sigint():
+    """In the stage's process: SIGINT as a terminal gives it. A suite started in the background by a
+    shell without job control inherits SIGINT ignored, and the stage rightly keeps an ignored signal
+    ignored (stages._common.raise_on_signals)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def test_unreachable_scheduler_is_one_line_naming_it(tiny, tmp_path):
