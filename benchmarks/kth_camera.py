@@ -19,17 +19,31 @@ docs/synthetic.md sets the KTH-like environments by:
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import functools
 from pathlib import Path
 
 import numpy as np
 
 
-def _grey_clip(video: Path, start: int, n: int) -> np.ndarray:
+@functools.lru_cache(maxsize=1)
+def _grey_video(video: Path) -> np.ndarray:
+    """The grey frames (T, H, W) uint8 of ``video``, decoded once for all its clips (the index lists
+    a video's clips one after another)."""
     from fqhma.data.silhouettes import grey
     from fqhma.data.video import read_video
 
-    frames = read_video(video)
-    return grey(frames[start:start + n]).astype(float)
+    return grey(read_video(video))
+
+
+def _environment(params: dict, name: str, **over):
+    """``(environment, synthetic params)``: the renderer's environment ``name`` of ``params``' synthetic
+    group, checked as the synthesize stage checks it, with the scene keys ``over`` replaced."""
+    from fqhma.config import from_config
+    from fqhma.data import synthetic as sy
+
+    syn = from_config(sy.SyntheticParams, params, "synthetic")
+    return dataclasses.replace(sy.environment(name, syn.environments[name], syn), **over), syn
 
 
 def _touches(m: np.ndarray) -> bool:
@@ -116,11 +130,8 @@ def synthetic_indoor_darkest(params: dict, name: str = "indoor") -> float:
     from fqhma.data import synthetic as sy
     from fqhma.data import wild
 
-    syn, seed = params["synthetic"], params["synthetic"]["seed"]
-    keys = {k: v for k, v in syn["environments"][name].items()
-            if k not in ("activities", "repetitions", "subjects", "codec")}
-    env = sy.make_environment(name, width=syn["width"], height=syn["height"], fps=syn["fps"],
-                              **dict(keys, noise=0.0, light_drift=0.0, exposure=0.0))
+    env, syn = _environment(params, name, noise=0.0, light_drift=0.0, exposure=0.0)
+    seed = syn.seed
     big = wild.background(env, seed)
     bg = wild.base_view(big).astype(float) @ wild.LUMA
     dark = []
@@ -139,18 +150,16 @@ def synthetic_clip_ends(params: dict) -> dict:
     from fqhma.data import synthetic as sy
     from fqhma.data import wild
 
-    syn, seed = params["synthetic"], params["synthetic"]["seed"]
     masks = []
     for name in ("outdoor", "scale", "clothes", "indoor"):
-        keys = {k: v for k, v in syn["environments"][name].items()
-                if k not in ("activities", "repetitions", "subjects", "codec")}
-        env = sy.make_environment(name, width=syn["width"], height=syn["height"], fps=syn["fps"], **keys)
+        env, syn = _environment(params, name)
+        big = wild.background(env, syn.seed)
         for i in range(3):
+            sub = sy.make_subject(syn.seed, i)
+            fig = bd.make_figure(syn.seed, i, sub.colours, env.outfit)
             for act in ("walk", "run"):
-                sub = sy.make_subject(seed, i)
-                mot = wild.simulate(sub, act, env, 1, syn["frames"], seed)
-                masks.append(wild.render(mot, sub, env, wild.background(env, seed), seed,
-                                         bd.make_figure(seed, i, sub.colours, env.outfit))[1])
+                mot = wild.simulate(sub, act, env, 1, syn.frames, syn.seed)
+                masks.append(wild.render(mot, sub, env, big, syn.seed, fig)[1])
     return clip_ends(masks)
 
 
@@ -177,7 +186,8 @@ def main(argv=None) -> None:
     blur, shadows, medians = {}, {}, {}
     for r in idx.itertuples():
         M = masks[r.sequence_id]
-        G = _grey_clip(a.kth / Path(r.video).name, int(r.start_frame), len(M))
+        video_grey = _grey_video(a.kth / Path(r.video).name)
+        G = video_grey[int(r.start_frame):int(r.start_frame) + len(M)].astype(float)
         scen = r.sequence_id.split("_")[2]
         w, v = edge_widths(M, G)
         blur.setdefault((scen, r.activity), ([], [])); blur[(scen, r.activity)][0].extend(w)
@@ -185,7 +195,7 @@ def main(argv=None) -> None:
         if scen == "d4":
             video = r.sequence_id.rsplit("_", 1)[0]
             if video not in medians:
-                medians[video] = np.median(_grey_clip(a.kth / Path(r.video).name, 0, 10 ** 6), 0)
+                medians[video] = np.median(video_grey, 0).astype(float)
             shadows.setdefault(video, []).extend(wall_shadow(M, G, medians[video]))
     print("motion blur: scenario, activity, edge 20-80 % rise (px), speed (px/frame), n edges")
     for (scen, act), (w, v) in sorted(blur.items()):
