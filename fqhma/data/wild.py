@@ -127,11 +127,11 @@ def stage(motion, env, rng):
     # heights past the edge, at most half as far as the body gets from there), so that the clip
     # begins or ends with a fragment of the body in view, as KTH's clips do
     if mode in ("enter", "exit"):
-        k = 0 if mode == "enter" else -1
-        reach = float(np.max(d * (x - x[0]))) if mode == "enter" else float(np.max(d * (x[-1] - x)))
+        # k: the clip's end out of view; its edge; the way out of view from it
+        k, edge, away = (0, 0.0 if d > 0 else W, -d) if mode == "enter" else (-1, W if d > 0 else 0.0, d)
+        reach = float(np.max(-away * (x - x[k])))        # how far in the body gets from that end
         out = min(rng.uniform(0.3, 0.7) * h0 * s[k], 0.5 * max(reach, 0.0))
-        edge = (0.0 if d > 0 else W) if mode == "enter" else (W if d > 0 else 0.0)
-        x0 = edge + (-d if mode == "enter" else d) * out - x[k]
+        x0 = edge + away * out - x[k]
     else:
         left_need = np.maximum.accumulate(2.0 - lo)
         right_allow = np.minimum.accumulate(W - 2.0 - hi)
