@@ -74,16 +74,16 @@ def _experiments() -> list[dict]:
 def _identity(r: dict) -> str:
     """What makes two records runs of one configuration: the dataset, the silhouettes' source, the
     tracking, circle, QNT and evaluation keys (worker counts and the ROC's score aside:
-    fqhma.evaluation.summary.ROC_ONLY_KEYS). The other extraction keys are left out, so that a run after
+    fqhma.evaluation.summary.incidental). The other extraction keys are left out, so that a run after
     a change of the extraction's defaults replaces the run before it."""
-    from fqhma.evaluation.summary import ROC_ONLY_KEYS
+    from fqhma.evaluation.summary import incidental
 
     p = r.get("params") or {}
     keep = {g: p.get(g) for g in ("dataset", "tracking", "circle", "qnt", "eval")}
     keep["source"] = (p.get("extract") or {}).get("source")
     for g in ("tracking", "eval"):
         if isinstance(keep.get(g), dict):
-            keep[g] = {k: v for k, v in keep[g].items() if k != "n_jobs" and (g, k) not in ROC_ONLY_KEYS}
+            keep[g] = {k: v for k, v in keep[g].items() if not incidental((g, k))}
     return json.dumps(keep, sort_keys=True)
 
 

@@ -28,6 +28,12 @@ SEED_KEY = ("tracking", "seed")
 #: Keys that change a record's ROC areas and nothing the tables give (the rates): runs that differ only
 #: in them are runs of one method (each record keeps its own value in its params).
 ROC_ONLY_KEYS = (("eval", "verification"),)
+
+
+def incidental(path: tuple) -> bool:
+    """Whether the key at ``path`` changes neither what a run computes nor the rates the tables give: a
+    worker count, or one of :data:`ROC_ONLY_KEYS`."""
+    return path[-1] == "n_jobs" or path in ROC_ONLY_KEYS
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
@@ -50,11 +56,11 @@ def _leaves(d: dict, prefix=()):
 
 def method_of(params: dict, presets: dict) -> str | None:
     """The name of the preset (``{"ours": composed params, "paper": ...}``) whose every tracking, circle,
-    qnt and eval value the record's params equal, the tracker's seed, worker counts and
-    :data:`ROC_ONLY_KEYS` aside; else None."""
+    qnt and eval value the record's params equal, the tracker's seed and the :func:`incidental` keys
+    aside; else None."""
     def key(p):
         return {path: v for path, v in _leaves({g: p.get(g) or {} for g in ("tracking", "circle", "qnt", "eval")})
-                if path != SEED_KEY and path[-1] != "n_jobs" and path not in ROC_ONLY_KEYS}
+                if path != SEED_KEY and not incidental(path)}
 
     mine = key(params)
     for name, preset in presets.items():
