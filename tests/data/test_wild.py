@@ -281,7 +281,6 @@ def test_exposure_blurs_the_moving_body_and_keeps_its_truth():
     assert gx1 < 0.9 * gx0                            # edges across the motion are softer
 
 
-
 def _bar(lt):
     """A bright upright bar between the landmarks ``S`` and ``H`` (layers of fqhma.data.body)."""
     return [((200.0, 200.0, 200.0), [("cone", np.asarray(lt["S"], float), np.asarray(lt["H"], float), 2.0, 2.0)])]
